@@ -1,0 +1,17 @@
+add_library(paplan_core
+  camera.cc
+  candidate_sampler.cc
+  config.cc
+  depth_image.cc
+  feasibility.cc
+  flatness.cc
+  json_reader.cc
+  polynomial.cc
+  trajectory.cc
+)
+add_library(paplan::core ALIAS paplan_core)
+target_include_directories(paplan_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(paplan_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE opencv_core opencv_imgcodecs paplan_warnings)
+set_target_properties(paplan_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,73 @@
+// Configuration with the SPEC §10 defaults, and its JSON form (SPEC §9).
+//
+// Every parser returns Expected<T>; its error names the field, e.g. "planner.v_max: must be
+// > 0, got -1". Unknown fields are errors too, so that a typo does not silently fall back to a
+// default. See docs/input_formats.md for which fields are required.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "paplan/core/camera.h"
+#include "paplan/core/candidate_sampler.h"
+#include "paplan/core/depth_image.h"
+#include "paplan/core/feasibility.h"
+#include "paplan/core/flatness.h"
+#include "paplan/core/status.h"
+
+namespace paplan::core {
+
+inline constexpr double kFrameRateHz = 15.0;
+
+struct PerceptionConfig {
+  double sample_dt = 1.0 / kFrameRateHz;  // s, Δt between cost samples
+  int min_visible_features = 6;
+};
+
+struct PlannerConfig {
+  double k_perc = 100.0;
+  std::uint64_t seed = 0;
+  int threads = 0;            // 0: all cores
+  long long candidates = 0;   // > 0: deterministic mode with this many candidates
+  double budget_ms = 0.0;     // > 0: budget mode; 0 with candidates == 0: the frame default
+  bool prune = true;          // the exact §7 speed-cost bound
+  double radius_true = 0.26, radius_plan = 0.46;  // m
+  double min_check_depth = 1.0;                   // m
+  DepthPolicy depth;
+  InputLimits limits;
+  double v_max = 5.0;                  // m/s
+  bool has_floor = false;
+  double z_floor = 0.0;                // m, only when has_floor
+  SamplingRange sampling;
+  PerceptionConfig perception;
+  double yaw_hold_radius = kDefaultYawHoldRadius;  // m
+  double goal_tolerance = 0.3;                     // m
+};
+
+// A candidate as the `cost` command takes it: min-jerk from (p0, v0, a0) to rest at pf.
+struct CandidateSpec {
+  Vec3 p0 = Vec3::Zero(), v0 = Vec3::Zero(), a0 = Vec3::Zero(), pf = Vec3::Zero();
+  double T = 1.0;
+  bool has_yaw0 = false;  // yaw to hold if the start is inside the hold radius
+  double yaw0 = 0.0;
+};
+
+struct CostScenario {
+  Camera camera;
+  PerceptionConfig perception;
+  Vec3 goal = Vec3::Zero();
+  std::vector<Vec3> features;  // world frame
+  std::vector<CandidateSpec> candidates;
+  double yaw_hold_radius = kDefaultYawHoldRadius;
+};
+
+Expected<Camera> ParseCamera(const nlohmann::json& j, const std::string& path = "camera");
+Expected<PerceptionConfig> ParsePerception(const nlohmann::json& j, const std::string& path = "perception");
+Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::string& path = "planner");
+Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::string& path = "features");
+Expected<CostScenario> ParseCostScenario(const nlohmann::json& j);
+
+}  // namespace paplan::core

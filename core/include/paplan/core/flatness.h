@@ -1,0 +1,65 @@
+// Attitude, yaw and body rates from the flat outputs (SPEC §3).
+//
+// The yaw faces the goal, ψ(t) = atan2(g_y − y, g_x − x), except inside the horizontal
+// yaw_hold_radius, where it holds the value it had when the trajectory last entered the radius
+// (ψ̇ = 0 there). A trajectory that starts inside the radius holds the vehicle's current yaw.
+// The entry and exit times are the exact roots of |g_xy − s_xy(t)|² − r² (degree 10).
+//
+// Attitude: τ = s̈ + g e_z, f = ‖τ‖ (mass-normalised thrust, m/s²), z_B = τ/f,
+// x_C = (cos ψ, sin ψ, 0), y_B = z_B × x_C / ‖·‖, x_B = y_B × z_B, R_WB = [x_B y_B z_B].
+// Body rates (body frame, rad/s): h = (j − (z_B·j) z_B)/f, p = −h·y_B, q = h·x_B and the exact
+// r = (p z_B·x_C + ψ̇ y_B·y_C)/(x_B·x_C) with y_C = (−sin ψ, cos ψ, 0) (not Mellinger's
+// approximation).
+#pragma once
+
+#include <vector>
+
+#include "paplan/core/trajectory.h"
+#include "paplan/core/types.h"
+
+namespace paplan::core {
+
+inline constexpr double kDefaultYawHoldRadius = 0.3;  // m (SPEC §3)
+
+// Yaw along one trajectory, with the hold-radius rule resolved once at construction.
+class YawProfile {
+ public:
+  // current_yaw is used when the trajectory starts inside the radius.
+  YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw,
+             double hold_radius = kDefaultYawHoldRadius);
+
+  // ψ(t) and ψ̇(t).
+  void Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const;
+  // Intervals [begin, end] in which the yaw is held, with the held value.
+  struct Hold {
+    double begin, end, yaw;
+  };
+  const std::vector<Hold>& holds() const { return holds_; }
+
+ private:
+  Vec3 goal_;
+  std::vector<Hold> holds_;
+};
+
+struct FlatState {
+  Vec3 position;      // t_WB, world
+  Vec3 velocity;      // world
+  Vec3 acceleration;  // world
+  Vec3 jerk;          // world
+  double yaw = 0.0;
+  double yaw_rate = 0.0;
+  double thrust = 0.0;  // f, m/s²
+  Mat3 R_WB;            // body → world
+  Vec3 omega;           // body rates (p, q, r), body frame
+};
+
+// Attitude and body rates from acceleration, jerk, yaw and yaw rate. thrust must be > 0.
+void AttitudeAndRates(const Vec3& acceleration, const Vec3& jerk, double yaw, double yaw_rate,
+                      Mat3* R_WB, Vec3* omega, double* thrust);
+
+// Only the attitude: R_WB from the acceleration and yaw (used for a state given without R_WB).
+Mat3 AttitudeFromAcceleration(const Vec3& acceleration, double yaw);
+
+FlatState EvaluateFlat(const Trajectory& traj, const YawProfile& yaw, double t);
+
+}  // namespace paplan::core

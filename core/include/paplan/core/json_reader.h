@@ -1,0 +1,65 @@
+// Field-checked reading of JSON input, so that every error names its field (SPEC §9).
+//
+// JsonObject wraps one JSON object and its dotted path ("planner", "candidates[3]"). Each
+// getter validates the type and finiteness and throws FieldError with a one-line message,
+// e.g. "camera.fx: expected a number, got string". The API functions in config.h catch
+// FieldError and return it as a Status; nothing outside core sees the exception.
+#pragma once
+
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "paplan/core/status.h"
+#include "paplan/core/types.h"
+
+namespace paplan::core {
+
+struct FieldError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Parses JSON text. NaN, Infinity and -Infinity literals (as Python's json writes them) are
+// accepted by the parser and then rejected by the getters with the field's name.
+Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::string& source);
+// Reads and parses a file; source errors name the path.
+Expected<nlohmann::json> ReadJsonFile(const std::string& path);
+
+class JsonObject {
+ public:
+  JsonObject(const nlohmann::json& j, std::string path);
+
+  const std::string& path() const { return path_; }
+  std::string Field(const char* key) const;
+  bool Has(const char* key) const;
+  const nlohmann::json& Raw(const char* key) const;  // required, any type
+
+  double Number(const char* key) const;
+  double Number(const char* key, double fallback) const;
+  double PositiveNumber(const char* key, double fallback) const;  // > 0
+  long long Integer(const char* key, long long fallback, long long min_value) const;
+  bool Bool(const char* key, bool fallback) const;
+  std::string String(const char* key, const std::string& fallback) const;
+  Vec3 Vector3(const char* key) const;
+  Vec3 Vector3(const char* key, const Vec3& fallback) const;
+  Mat3 Matrix3(const char* key, const Mat3& fallback) const;  // row-major nested arrays
+  JsonObject Object(const char* key) const;
+  // The array at key; throws unless it is one.
+  const nlohmann::json& Array(const char* key) const;
+
+  // Throws for a key not in the list (catches typos such as "fxx").
+  void RejectUnknown(std::initializer_list<const char*> known) const;
+
+  [[noreturn]] void Fail(const char* key, const std::string& why) const;
+
+ private:
+  const nlohmann::json& j_;
+  std::string path_;
+};
+
+// Element helpers for arrays of numbers.
+double NumberAt(const nlohmann::json& j, const std::string& path);
+Vec3 Vector3At(const nlohmann::json& j, const std::string& path);
+
+}  // namespace paplan::core

@@ -1,0 +1,27 @@
+// Perception and speed cost of explicitly given candidates, with no collision check: the
+// engine behind `paplan cost` (SPEC §9) and `paplan demo`.
+#pragma once
+
+#include <vector>
+
+#include "paplan/core/config.h"
+#include "paplan/kernels/perception_reference.h"
+
+namespace paplan::scheduler {
+
+struct CandidateCost {
+  double c_perc = kernels::kInfiniteCost;  // +∞ when degenerate
+  double c_speed = 0.0;
+  std::vector<kernels::SampleCost> samples;
+};
+
+// Evaluates every candidate of the scenario with the float64 reference.
+std::vector<CandidateCost> EvaluateCostScenario(const core::CostScenario& scenario);
+
+// The trajectory and yaw of one candidate spec (yaw0 defaults to facing the goal from p0,
+// or 0 when p0 is on the goal's vertical).
+core::Trajectory BuildTrajectory(const core::CandidateSpec& spec);
+core::YawProfile BuildYaw(const core::CandidateSpec& spec, const core::Trajectory& traj,
+                          const core::Vec3& goal, double hold_radius);
+
+}  // namespace paplan::scheduler

@@ -1,0 +1,26 @@
+include(GoogleTest)
+
+add_library(paplan_testing INTERFACE)
+target_include_directories(paplan_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(paplan_testing INTERFACE
+  PAPLAN_DATA_DIR="${PAPLAN_DATA_DIR}"
+  PAPLAN_BINARY="$<TARGET_FILE:paplan>")
+
+# One test binary per source file it covers (STYLE "Tests").
+function(paplan_test name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE paplan::scheduler paplan_testing GTest::gtest GTest::gtest_main paplan_warnings ${ARGN})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+paplan_test(polynomial_test)
+paplan_test(trajectory_test)
+paplan_test(flatness_test)
+paplan_test(feasibility_test)
+paplan_test(camera_test)
+paplan_test(depth_image_test opencv_core opencv_imgcodecs)
+paplan_test(config_test)
+paplan_test(candidate_sampler_test)
+paplan_test(perception_reference_test)
+paplan_test(paplan_cli_test)
+add_dependencies(paplan_cli_test paplan)

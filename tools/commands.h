@@ -1,0 +1,20 @@
+// The `paplan` subcommands. Each returns the process exit code and throws UsageError for bad
+// input (see cli_common.h).
+#pragma once
+
+#include <string>
+
+namespace paplan::tools {
+
+struct CostOptions {
+  std::string scenario_path;
+  std::string backend;  // "" = fastest available
+};
+int RunCost(const CostOptions& opt);
+
+struct DemoOptions {
+  unsigned long long seed = 1;
+};
+int RunDemo(const DemoOptions& opt);
+
+}  // namespace paplan::tools
