@@ -9,9 +9,13 @@ namespace paplan::core {
 
 namespace {
 
+// Markers as decoded strings, and as they are written into the JSON text (escaped U+0001).
 constexpr const char* kNan = "\x01paplan:NaN";
 constexpr const char* kInf = "\x01paplan:Infinity";
 constexpr const char* kNegInf = "\x01paplan:-Infinity";
+constexpr const char* kNanText = "\"\\u0001paplan:NaN\"";
+constexpr const char* kInfText = "\"\\u0001paplan:Infinity\"";
+constexpr const char* kNegInfText = "\"\\u0001paplan:-Infinity\"";
 
 // Replaces bare NaN / Infinity / -Infinity tokens (outside strings) by marker strings.
 std::string MarkNonFinite(const std::string& in) {
@@ -33,13 +37,13 @@ std::string MarkNonFinite(const std::string& in) {
     }
     auto match = [&](const char* tok) { return in.compare(i, std::char_traits<char>::length(tok), tok) == 0; };
     if (match("NaN")) {
-      out += std::string("\"") + kNan + "\"";
+      out += kNanText;
       i += 2;
     } else if (match("-Infinity")) {
-      out += std::string("\"") + kNegInf + "\"";
+      out += kNegInfText;
       i += 8;
     } else if (match("Infinity")) {
-      out += std::string("\"") + kInf + "\"";
+      out += kInfText;
       i += 7;
     } else {
       out += c;

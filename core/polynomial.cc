@@ -69,12 +69,13 @@ Polynomial Polynomial::operator*(const Polynomial& o) const {
 
 namespace {
 
-// Rounding scale of p on [a, b]: sum |c_i| m^i, with m = max(|a|, |b|, 1).
-double Magnitude(const Polynomial& p, double a, double b) {
-  const double m = std::max({std::fabs(a), std::fabs(b), 1.0});
+// A bound on the rounding error of Horner's rule for p at t: 2 (n + 1) eps Σ |c_i| |t|^i.
+// |p(t)| below it is indistinguishable from zero.
+double ZeroTolerance(const Polynomial& p, double t) {
+  const double m = std::fabs(t);
   double s = 0.0, mi = 1.0;
   for (int i = 0; i <= p.degree(); ++i, mi *= m) s += std::fabs(p[i]) * mi;
-  return s;
+  return 2.0 * (p.degree() + 1) * std::numeric_limits<double>::epsilon() * s;
 }
 
 // The single root of a monotonic p on [lo, hi], given a sign change. Newton steps are taken
@@ -122,7 +123,6 @@ int Polynomial::RealRootsIn(double a, double b, double* out) const {
   crit[0] = a;
   crit[nc + 1] = b;
   const int nb = nc + 2;
-  const double tol = 64.0 * std::numeric_limits<double>::epsilon() * Magnitude(*this, a, b);
 
   int n = 0;
   auto push = [&](double r) {
@@ -130,12 +130,12 @@ int Polynomial::RealRootsIn(double a, double b, double* out) const {
     if (n < kMaxDegree) out[n++] = r;
   };
   double f_prev = Evaluate(crit[0]);
-  if (std::fabs(f_prev) <= tol) push(crit[0]);
+  if (std::fabs(f_prev) <= ZeroTolerance(*this, crit[0])) push(crit[0]);
   for (int i = 1; i < nb; ++i) {
     const double lo = crit[i - 1], hi = crit[i];
     const double f_hi = Evaluate(hi);
-    const bool lo_zero = std::fabs(f_prev) <= tol;
-    const bool hi_zero = std::fabs(f_hi) <= tol;
+    const bool lo_zero = std::fabs(f_prev) <= ZeroTolerance(*this, lo);
+    const bool hi_zero = std::fabs(f_hi) <= ZeroTolerance(*this, hi);
     if (!lo_zero && !hi_zero && ((f_prev < 0.0) != (f_hi < 0.0)) && hi > lo) {
       push(SolveBracketed(*this, dp, lo, hi, f_prev));
     }

@@ -1,2 +1,122 @@
+#include "paplan/core/config.h"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { SUCCEED(); }
+
+#include <nlohmann/json.hpp>
+
+#include "paplan/core/json_reader.h"
+
+namespace paplan::core {
+namespace {
+
+using nlohmann::json;
+
+json Parse(const std::string& text) {
+  auto j = ParseJsonText(text, "test");
+  EXPECT_TRUE(j.ok()) << j.status().message();
+  return j.ok() ? *j : json();
+}
+
+// Expects an error whose message starts with the given field name.
+void ExpectFieldError(const Status& s, const std::string& field) {
+  ASSERT_FALSE(s.ok()) << "expected an error about " << field;
+  EXPECT_EQ(s.message().rfind(field, 0), 0u) << s.message();
+  EXPECT_EQ(s.message().find('\n'), std::string::npos) << "one line: " << s.message();
+}
+
+TEST(PlannerConfig, DefaultsAreTheSpecTable) {
+  const auto c = ParsePlannerConfig(json::object());
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->k_perc, 100.0);
+  EXPECT_EQ(c->radius_true, 0.26);
+  EXPECT_EQ(c->radius_plan, 0.46);
+  EXPECT_EQ(c->min_check_depth, 1.0);
+  EXPECT_EQ(c->depth.invalid, InvalidDepthPolicy::kOccupied);
+  EXPECT_EQ(c->depth.invalid_depth_m, 0.5);
+  EXPECT_EQ(c->depth.max_range_m, 20.0);
+  EXPECT_EQ(c->limits.f_min, 5.0);
+  EXPECT_EQ(c->limits.f_max, 30.0);
+  EXPECT_EQ(c->limits.w_max, 20.0);
+  EXPECT_EQ(c->v_max, 5.0);
+  EXPECT_EQ(c->sampling.depth_min, 1.5);
+  EXPECT_EQ(c->sampling.depth_max, 4.0);
+  EXPECT_EQ(c->sampling.T_min, 1.0);
+  EXPECT_EQ(c->sampling.T_max, 4.0);
+  EXPECT_EQ(c->goal_tolerance, 0.3);
+  EXPECT_TRUE(c->prune);
+  EXPECT_FALSE(c->has_floor);
+  EXPECT_DOUBLE_EQ(c->perception.sample_dt, 1.0 / 15.0);
+  EXPECT_EQ(c->perception.min_visible_features, 6);
+}
+
+TEST(PlannerConfig, ReadsEveryOverride) {
+  const auto c = ParsePlannerConfig(Parse(R"({"k_perc": 0, "seed": 42, "threads": 2, "candidates": 500,
+      "prune": false, "invalid_depth": "max_range", "v_max": 3.5, "z_floor": 0.2,
+      "depth_range": [1, 3], "T_range": [0.5, 2], "sample_dt": 0.1, "min_visible_features": 8})"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->k_perc, 0.0);
+  EXPECT_EQ(c->seed, 42u);
+  EXPECT_EQ(c->candidates, 500);
+  EXPECT_FALSE(c->prune);
+  EXPECT_EQ(c->depth.invalid, InvalidDepthPolicy::kMaxRange);
+  EXPECT_EQ(c->v_max, 3.5);
+  EXPECT_TRUE(c->has_floor);
+  EXPECT_EQ(c->z_floor, 0.2);
+  EXPECT_EQ(c->sampling.depth_max, 3.0);
+  EXPECT_EQ(c->sampling.T_min, 0.5);
+  EXPECT_EQ(c->perception.min_visible_features, 8);
+}
+
+TEST(PlannerConfig, ErrorsNameTheField) {
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"v_max": -1})")).status(), "planner.v_max");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"k_perc": "high"})")).status(), "planner.k_perc");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"invalid_depth": "maybe"})")).status(), "planner.invalid_depth");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"depth_range": [3]})")).status(), "planner.depth_range");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"T_range": [4, 1]})")).status(), "planner.T_range");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"candidates": 10, "budget_ms": 50})")).status(), "planner.budget_ms");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"candidates": 2.5})")).status(), "planner.candidates");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"radius_plan": 0.1})")).status(), "planner.radius_plan");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"v_maxx": 1})")).status(), "planner.v_maxx");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"f_max": NaN})")).status(), "planner.f_max");
+  ExpectFieldError(ParsePlannerConfig(Parse("[]")).status(), "planner");
+}
+
+TEST(JsonReader, ReportsInvalidJsonWithItsPosition) {
+  const auto j = ParseJsonText("{\"a\": 1,\n \"b\": }", "scene.json");
+  ASSERT_FALSE(j.ok());
+  EXPECT_EQ(j.status().message().rfind("scene.json: invalid JSON", 0), 0u) << j.status().message();
+  EXPECT_NE(j.status().message().find("line 2"), std::string::npos) << j.status().message();
+}
+
+TEST(JsonReader, KeepsNaNInsideStringsAsText) {
+  const auto j = ParseJsonText(R"({"name": "NaN Infinity", "x": NaN})", "t");
+  ASSERT_TRUE(j.ok());
+  EXPECT_EQ((*j)["name"], "NaN Infinity");
+  const JsonObject o(*j, "root");
+  try {
+    (void)o.Number("x");
+    FAIL() << "NaN accepted";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(std::string(e.what()), "root.x: expected a number, got NaN");
+  }
+}
+
+TEST(CameraConfig, RequiresIntrinsicsAndDefaultsTheRest) {
+  auto c = ParseCamera(Parse(R"({"fx": 500, "fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480})"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->exposure_s, 0.008);
+  EXPECT_LT((c->R_BC - ForwardCameraRotation()).norm(), 1e-15);
+  ExpectFieldError(ParseCamera(Parse(R"({"fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480})")).status(),
+                   "camera.fx");
+  ExpectFieldError(ParseCamera(Parse(R"({"fx": 500, "fy": 500, "cx": 320, "cy": 240, "width": 640})")).status(),
+                   "camera.height");
+  ExpectFieldError(ParseCamera(Parse(R"({"fx": 500, "fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480,
+                                          "R_BC": [[1,0,0],[0,1,0],[0,0,2]]})")).status(),
+                   "camera.R_BC");
+  ExpectFieldError(ParseCamera(Parse(R"({"fx": 500, "fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480,
+                                          "t_BC": [0, 0]})")).status(),
+                   "camera.t_BC");
+}
+
+}  // namespace
+}  // namespace paplan::core
