@@ -1,5 +1,6 @@
 add_library(paplan_core
   camera.cc
+  candidate_batch.cc
   candidate_sampler.cc
   config.cc
   depth_image.cc

@@ -1,0 +1,56 @@
+// The `simd` backend's kernels (Google Highway, dynamic dispatch): the batch sampler and the
+// float32 information kernels of perception_kernels.h (SPEC §6, §8).
+//
+// The best target the CPU supports (AVX-512, AVX2+FMA, SSE4, or portable scalar code) is chosen
+// once, by SelectSimdKernels(); a PerceptionEngine stores the returned table and never
+// dispatches per call. Every kernel is noexcept, allocates nothing and writes only the output
+// ranges it is given.
+#pragma once
+
+#include <cstdint>
+
+#include "paplan/core/candidate_batch.h"
+#include "paplan/kernels/perception_kernels.h"
+
+namespace paplan::kernels {
+
+// What sampling needs besides the batch: the camera mount and the shifted origin O.
+struct SamplingParams {
+  double R_BC[9];    // row-major, camera → body
+  double t_BC[3];    // m, in B
+  double origin[3];  // O, m, in W
+};
+
+// Samples lanes[i] of the batch at t_j = jT/N, j = 1..N, N = first_pose[i+1] − first_pose[i]
+// (SPEC §6; the caller computes N with PerceptionSampleCount), with the yaw-hold rule from the
+// batch's hold columns (SPEC §3), and writes rows first_pose[i] + j − 1 of `poses` and of
+// t_out. Both must have room for kFeaturePad rows past the last one (full-width stores).
+using SamplePosesFn = void (*)(const core::CandidateBatch& batch, const int* lanes, const int* first_pose,
+                               int num_lanes, const SamplingParams& params, const PoseTable& poses,
+                               double* t_out);
+
+// Accumulates the 21 upper entries of σ_n² Λ_j (perception_kernels.h) for poses
+// [first, first + count) into info_out[21 (p − first) + e], and the visible count into
+// visible_out[p − first]. scratch must hold 3 (features.count + 2 kFeaturePad) floats, 64-byte
+// aligned.
+using InformationFn = void (*)(const KernelCamera& camera, const FeatureTable& features, const PoseTable& poses,
+                               int first, int count, float* scratch, double* info_out, int* visible_out);
+
+// Which vectorisation axis an information kernel uses (docs/kernels.md compares them).
+enum class SimdAxis {
+  kFeaturesCompacted,  // lanes = features; visible features compacted first (the engine's choice)
+  kFeaturesMasked,     // lanes = features; invisible lanes masked out
+  kPoses,              // lanes = poses (samples of all candidates, flattened); features broadcast
+};
+
+struct SimdKernels {
+  SamplePosesFn sample_poses = nullptr;
+  InformationFn information[3] = {nullptr, nullptr, nullptr};  // indexed by SimdAxis
+  const char* target = "";  // Highway's name of the chosen target, e.g. "AVX3"
+  int float_lanes = 0;      // float32 lanes per vector on that target
+};
+
+// The kernels of the best target this CPU supports (hwy::SupportedTargets()).
+SimdKernels SelectSimdKernels();
+
+}  // namespace paplan::kernels

@@ -1,0 +1,351 @@
+#include "paplan/kernels/perception_engine.h"
+
+#include <hwy/aligned_allocator.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "paplan/core/check.h"
+#include "paplan/kernels/perception_simd.h"
+#include "paplan/kernels/pose_covariance.h"
+#if defined(PAPLAN_HAVE_CUDA)
+#include "perception_cuda.h"
+#endif
+
+namespace paplan::kernels {
+
+using core::CandidateBatch;
+using core::Stage;
+using core::Status;
+
+const char* ToString(Backend b) {
+  switch (b) {
+    case Backend::kScalar: return "scalar";
+    case Backend::kSimd: return "simd";
+    case Backend::kCuda: return "cuda";
+  }
+  return "unknown";
+}
+
+core::Expected<Backend> ParseBackend(std::string_view name) {
+  for (Backend b : {Backend::kScalar, Backend::kSimd, Backend::kCuda})
+    if (name == ToString(b)) return b;
+  return Status::InvalidArgument("backend: \"" + std::string(name) + "\" is not one of scalar, simd, cuda");
+}
+
+Status CheckBackend(Backend b) {
+  if (b != Backend::kCuda) return Status::Ok();
+#if defined(PAPLAN_HAVE_CUDA)
+  std::string why;
+  if (!cuda::DeviceAvailable(&why)) return Status::Unavailable("cuda: " + why);
+  return Status::Ok();
+#else
+  return Status::Unavailable("cuda: not built (nvcc was not found at configure time, or PAPLAN_WITH_CUDA=OFF)");
+#endif
+}
+
+Status PerceptionEngine::EvaluatePending(CandidateBatch* batch, PerceptionDetail* detail) {
+  std::vector<int> lanes;
+  for (int i = 0; i < batch->size(); ++i)
+    if (batch->stage()[i] == Stage::kPending) lanes.push_back(i);
+  return Evaluate(batch, lanes.data(), static_cast<int>(lanes.size()), detail);
+}
+
+Backend FastestBackend() { return CheckBackend(Backend::kCuda).ok() ? Backend::kCuda : Backend::kSimd; }
+
+namespace {
+
+void StartDetail(const CandidateBatch& batch, PerceptionDetail* detail) {
+  if (detail == nullptr) return;
+  detail->first.assign(static_cast<std::size_t>(batch.size()) + 1, 0);
+  detail->samples.clear();
+}
+
+// Closes lane i's sample range (lanes are visited in ascending order; skipped lanes get none).
+void CloseDetailLane(int lane, int batch_size, PerceptionDetail* detail) {
+  if (detail == nullptr) return;
+  const int end = static_cast<int>(detail->samples.size());
+  for (int j = lane + 1; j <= batch_size; ++j) detail->first[static_cast<std::size_t>(j)] = end;
+}
+
+void SetResult(CandidateBatch* batch, int lane, bool degenerate, double c_perc) {
+  batch->c_perc()[lane] = degenerate ? kInfiniteCost : c_perc;
+  if (degenerate) batch->stage()[lane] = Stage::kPerceptionDegenerate;
+}
+
+[[maybe_unused]] bool Ascending(const int* lanes, int count, int size) {
+  for (int i = 0; i < count; ++i)
+    if (lanes[i] < 0 || lanes[i] >= size || (i > 0 && lanes[i] <= lanes[i - 1])) return false;
+  return true;
+}
+
+// ------------------------------------------------------------------------------------------
+// kScalar: the float64 reference, candidate by candidate.
+class ScalarEngine final : public PerceptionEngine {
+ public:
+  Backend backend() const override { return Backend::kScalar; }
+  std::string description() const override { return "scalar (float64 reference)"; }
+
+  Status SetScene(const core::Camera& camera, const core::PerceptionConfig& perception,
+                  const std::vector<core::Vec3>& features) override {
+    if (Status s = camera.Validate(); !s.ok()) return s;
+    camera_ = camera;
+    perception_ = perception;
+    features_ = features;
+    has_scene_ = true;
+    return Status::Ok();
+  }
+
+  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
+    if (!has_scene_) return Status::Internal("PerceptionEngine::Evaluate: SetScene was not called");
+    PAPLAN_DCHECK(Ascending(lanes, count, batch->size()));
+    StartDetail(*batch, detail);
+    for (int li = 0; li < count; ++li) {
+      const int lane = lanes[li];
+      const core::Trajectory traj = batch->trajectory(lane);
+      const auto poses = SamplePoses(traj, batch->yaw_profile(lane), perception_.sample_dt);
+      PerceptionCost pc = PerceptionCostReference(poses, camera_, features_, perception_.min_visible_features);
+      SetResult(batch, lane, pc.degenerate, pc.c_perc);
+      if (detail != nullptr) detail->samples.insert(detail->samples.end(), pc.samples.begin(), pc.samples.end());
+      CloseDetailLane(lane, batch->size(), detail);
+    }
+    return Status::Ok();
+  }
+
+ private:
+  core::Camera camera_;
+  core::PerceptionConfig perception_;
+  std::vector<core::Vec3> features_;
+  bool has_scene_ = false;
+};
+
+// ------------------------------------------------------------------------------------------
+// The float32 backends share sampling (the SIMD sampler) and the per-candidate reduction; they
+// differ in how the poses become (visible, pos_std, ok).
+class FloatEngine : public PerceptionEngine {
+ public:
+  FloatEngine() : kernels_(SelectSimdKernels()) {}
+
+  Status SetScene(const core::Camera& camera, const core::PerceptionConfig& perception,
+                  const std::vector<core::Vec3>& features) override {
+    if (Status s = camera.Validate(); !s.ok()) return s;
+    if (!(perception.sample_dt > 0.0)) return Status::InvalidArgument("perception.sample_dt: must be > 0");
+    camera_ = camera;
+    perception_ = perception;
+    features_ = features;
+    kcam_ = KernelCamera{static_cast<float>(camera.fx),     static_cast<float>(camera.fy),
+                         static_cast<float>(camera.cx),     static_cast<float>(camera.cy),
+                         static_cast<float>(camera.width),  static_cast<float>(camera.height),
+                         static_cast<float>(camera.z_min),  static_cast<float>(camera.z_max),
+                         static_cast<float>(camera.exposure_s * camera.exposure_s / 12.0),
+                         static_cast<float>(camera.sigma_px * camera.sigma_px)};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) sampling_.R_BC[3 * r + c] = camera.R_BC(r, c);
+    for (int i = 0; i < 3; ++i) sampling_.t_BC[i] = camera.t_BC[i];
+    has_scene_ = true;
+    features_dirty_ = true;
+    return Status::Ok();
+  }
+
+  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
+    if (!has_scene_) return Status::Internal("PerceptionEngine::Evaluate: SetScene was not called");
+    PAPLAN_DCHECK(Ascending(lanes, count, batch->size()));
+    StartDetail(*batch, detail);
+    if (count == 0) {
+      CloseDetailLane(-1, batch->size(), detail);
+      return Status::Ok();
+    }
+    // The first candidate's start is the float origin O (perception_kernels.h).
+    const core::Vec3 origin = batch->p0(lanes[0]);
+    if (features_dirty_ || origin != origin_) {
+      origin_ = origin;
+      for (int i = 0; i < 3; ++i) sampling_.origin[i] = origin[i];
+      if (Status s = ConvertFeatures(); !s.ok()) return s;
+      features_dirty_ = false;
+    }
+    first_pose_.assign(static_cast<std::size_t>(count) + 1, 0);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i)
+      first_pose_[i + 1] =
+          first_pose_[i] + PerceptionSampleCount(batch->T()[lanes[i]], perception_.sample_dt);
+    const int total = first_pose_.back();
+    EnsurePoseCapacity(total);
+    kernels_.sample_poses(*batch, lanes, first_pose_.data(), count, sampling_, poses_, t_.get());
+    pos_std_.resize(3 * static_cast<std::size_t>(total));
+    visible_.resize(static_cast<std::size_t>(total));
+    ok_.resize(static_cast<std::size_t>(total));
+    if (Status s = EvaluatePoses(total); !s.ok()) return s;
+
+    for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
+      const int lane = lanes[i];
+      const int a = first_pose_[i], b = first_pose_[i + 1];
+      double sum = 0.0;
+      bool degenerate = false;
+      for (int p = a; p < b; ++p) {
+        const double* s = &pos_std_[3 * static_cast<std::size_t>(p)];
+        if (ok_[static_cast<std::size_t>(p)]) {
+          sum += s[0] + s[1] + s[2];
+        } else {
+          degenerate = true;
+        }
+        if (detail != nullptr) {
+          SampleCost sc;
+          sc.t = t_[static_cast<std::size_t>(p)];
+          sc.visible = visible_[static_cast<std::size_t>(p)];
+          sc.degenerate = !ok_[static_cast<std::size_t>(p)];
+          if (!sc.degenerate) sc.pos_std = core::Vec3(s[0], s[1], s[2]);
+          detail->samples.push_back(sc);
+        }
+      }
+      SetResult(batch, lane, degenerate, sum / (3.0 * static_cast<double>(b - a)));
+      CloseDetailLane(lane, batch->size(), detail);
+    }
+    return Status::Ok();
+  }
+
+ protected:
+  // Writes visible_, pos_std_ and ok_ for poses [0, total) of poses_.
+  virtual Status EvaluatePoses(int total) = 0;
+  // Called after features_f_ was rebuilt (e.g. to upload it).
+  virtual Status FeaturesChanged() { return Status::Ok(); }
+
+  FeatureTable feature_table() const {
+    const std::size_t cap = FeatureCapacity();
+    return {features_f_.get(), features_f_.get() + cap, features_f_.get() + 2 * cap,
+            static_cast<int>(features_.size())};
+  }
+
+  SimdKernels kernels_;
+  core::Camera camera_;
+  core::PerceptionConfig perception_;
+  KernelCamera kcam_{};
+  PoseTable poses_;
+  std::vector<int> first_pose_;
+  std::vector<double> pos_std_;
+  std::vector<int> visible_;
+  std::vector<unsigned char> ok_;
+
+ private:
+  std::size_t FeatureCapacity() const {
+    const std::size_t n = features_.size();
+    return (n + kFeaturePad - 1) / kFeaturePad * kFeaturePad + kFeaturePad;
+  }
+
+  Status ConvertFeatures() {
+    const std::size_t cap = FeatureCapacity();
+    features_f_ = hwy::AllocateAligned<float>(3 * cap);
+    std::fill(features_f_.get(), features_f_.get() + 3 * cap, 0.0f);
+    for (std::size_t k = 0; k < features_.size(); ++k)
+      for (int a = 0; a < 3; ++a)
+        features_f_[static_cast<std::size_t>(a) * cap + k] = static_cast<float>(features_[k][a] - origin_[a]);
+    return FeaturesChanged();
+  }
+
+  void EnsurePoseCapacity(int total) {
+    const std::size_t need = static_cast<std::size_t>(total) + kFeaturePad;
+    if (need <= poses_.stride && t_) return;
+    const std::size_t stride = std::max<std::size_t>(need, 2 * poses_.stride);
+    pose_storage_ = hwy::AllocateAligned<float>(stride * kPoseFields);
+    std::fill(pose_storage_.get(), pose_storage_.get() + stride * kPoseFields, 0.0f);
+    poses_ = PoseTable{pose_storage_.get(), stride};
+    t_ = hwy::AllocateAligned<double>(stride);
+  }
+
+  std::vector<core::Vec3> features_;
+  hwy::AlignedFreeUniquePtr<float[]> features_f_;
+  hwy::AlignedFreeUniquePtr<float[]> pose_storage_;
+  hwy::AlignedFreeUniquePtr<double[]> t_;
+  SamplingParams sampling_{};
+  core::Vec3 origin_ = core::Vec3::Zero();
+  bool has_scene_ = false;
+  bool features_dirty_ = true;
+};
+
+// ------------------------------------------------------------------------------------------
+// kSimd: Highway kernels on this core.
+class SimdEngine final : public FloatEngine {
+ public:
+  Backend backend() const override { return Backend::kSimd; }
+  std::string description() const override {
+    return std::string("simd (") + kernels_.target + ", " + std::to_string(kernels_.float_lanes) + " float lanes)";
+  }
+
+ protected:
+  Status EvaluatePoses(int total) override {
+    const FeatureTable f = feature_table();
+    const std::size_t scratch = 3 * (static_cast<std::size_t>(f.count) + 2 * kFeaturePad);
+    if (scratch > scratch_size_) {
+      scratch_ = hwy::AllocateAligned<float>(scratch);
+      scratch_size_ = scratch;
+    }
+    // Poses in chunks so that the float64 Λ buffer stays small and in cache.
+    constexpr int kChunk = 64;
+    double info[kChunk * kInfoEntries];
+    const InformationFn information = kernels_.information[static_cast<int>(SimdAxis::kFeaturesCompacted)];
+    const double scale = 1.0 / static_cast<double>(kcam_.sigma2);
+    for (int p0 = 0; p0 < total; p0 += kChunk) {
+      const int n = std::min(kChunk, total - p0);
+      information(kcam_, f, poses_, p0, n, scratch_.get(), info, &visible_[static_cast<std::size_t>(p0)]);
+      for (int q = 0; q < n; ++q) {
+        const std::size_t p = static_cast<std::size_t>(p0 + q);
+        ok_[p] = visible_[p] >= perception_.min_visible_features &&
+                 PositionStdFromInformation(&info[q * kInfoEntries], scale, &pos_std_[3 * p]);
+      }
+    }
+    return Status::Ok();
+  }
+
+ private:
+  hwy::AlignedFreeUniquePtr<float[]> scratch_;
+  std::size_t scratch_size_ = 0;
+};
+
+#if defined(PAPLAN_HAVE_CUDA)
+// ------------------------------------------------------------------------------------------
+// kCuda: sampling on the host (SIMD), Λ and the finish on the device.
+class CudaEngine final : public FloatEngine {
+ public:
+  explicit CudaEngine(std::unique_ptr<cuda::Context> ctx) : ctx_(std::move(ctx)) {}
+  Backend backend() const override { return Backend::kCuda; }
+  std::string description() const override { return "cuda (" + ctx_->device_name() + ")"; }
+
+ protected:
+  Status FeaturesChanged() override {
+    std::string error;
+    if (!ctx_->UploadFeatures(feature_table(), &error)) return Status::Internal("cuda: " + error);
+    return Status::Ok();
+  }
+  Status EvaluatePoses(int total) override {
+    std::string error;
+    if (!ctx_->EvaluatePoses(kcam_, poses_, total, 1.0 / static_cast<double>(kcam_.sigma2),
+                             perception_.min_visible_features, pos_std_.data(), visible_.data(), ok_.data(), &error))
+      return Status::Internal("cuda: " + error);
+    return Status::Ok();
+  }
+
+ private:
+  std::unique_ptr<cuda::Context> ctx_;
+};
+#endif
+
+}  // namespace
+
+core::Expected<std::unique_ptr<PerceptionEngine>> MakePerceptionEngine(Backend backend) {
+  if (Status s = CheckBackend(backend); !s.ok()) return s;
+  switch (backend) {
+    case Backend::kScalar: return std::unique_ptr<PerceptionEngine>(new ScalarEngine());
+    case Backend::kSimd: return std::unique_ptr<PerceptionEngine>(new SimdEngine());
+    case Backend::kCuda: {
+#if defined(PAPLAN_HAVE_CUDA)
+      std::string error;
+      std::unique_ptr<cuda::Context> ctx = cuda::Context::Create(&error);
+      if (!ctx) return Status::Unavailable("cuda: " + error);
+      return std::unique_ptr<PerceptionEngine>(new CudaEngine(std::move(ctx)));
+#else
+      break;
+#endif
+    }
+  }
+  return Status::Unavailable(std::string(ToString(backend)) + ": not built");
+}
+
+}  // namespace paplan::kernels

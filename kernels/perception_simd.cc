@@ -1,0 +1,396 @@
+// The `simd` backend's kernels, compiled once per Highway target (foreach_target) and chosen at
+// run time. See perception_simd.h for the contract and perception_kernels.h for the algebra;
+// docs/kernels.md for the measurements behind the choice of axis.
+#include "paplan/kernels/perception_simd.h"
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "perception_simd.cc"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include "paplan/core/check.h"
+#include "paplan/core/types.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace paplan::kernels {
+namespace HWY_NAMESPACE {
+
+namespace hn = hwy::HWY_NAMESPACE;
+
+// ---------------------------------------------------------------------------------------------
+// Sampling (float64, lanes = the samples of one candidate).
+//
+// Across samples rather than across candidates: candidates have different N (T differs), so
+// lanes over candidates would idle until the longest one ends, while a candidate's samples pad
+// at most one vector. Sampling is ~1 % of the work (N poses against N × F feature-poses).
+
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V Horner(D d, const double* c, int n, V t) {
+  // c[0] + c[1] t + … + c[n−1] t^(n−1)
+  V r = hn::Set(d, c[n - 1]);
+  for (int k = n - 2; k >= 0; --k) r = hn::MulAdd(r, t, hn::Set(d, c[k]));
+  return r;
+}
+
+void SamplePoses(const core::CandidateBatch& batch, const int* lanes, const int* first_pose, int num_lanes,
+                 const SamplingParams& sp, const PoseTable& poses, double* t_out) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<float, decltype(d)> df;
+  using V = hn::Vec<decltype(d)>;
+  const int N = static_cast<int>(hn::Lanes(d));
+  const V gx = hn::Set(d, batch.goal().x()), gy = hn::Set(d, batch.goal().y());
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  // t_C = R_CB t_BC, constant per camera.
+  double tc[3];
+  for (int i = 0; i < 3; ++i)
+    tc[i] = sp.R_BC[0 * 3 + i] * sp.t_BC[0] + sp.R_BC[1 * 3 + i] * sp.t_BC[1] + sp.R_BC[2 * 3 + i] * sp.t_BC[2];
+
+  for (int li = 0; li < num_lanes; ++li) {
+    const int lane = lanes[li];
+    const int n = first_pose[li + 1] - first_pose[li];
+    const int base = first_pose[li];
+    const double T = batch.T()[lane];
+    // Per axis: position, velocity, acceleration and jerk coefficients (ascending).
+    double cp[3][6], cv[3][5], ca[3][4], cj[3][3];
+    for (int a = 0; a < 3; ++a) {
+      for (int k = 0; k < 6; ++k) cp[a][k] = batch.coeff(a, k)[lane];
+      for (int k = 0; k < 5; ++k) cv[a][k] = (k + 1) * cp[a][k + 1];
+      for (int k = 0; k < 4; ++k) ca[a][k] = (k + 1) * cv[a][k + 1];
+      for (int k = 0; k < 3; ++k) cj[a][k] = (k + 1) * ca[a][k + 1];
+    }
+    const int holds = batch.hold_count()[lane];
+    const V vT = hn::Set(d, T), vn = hn::Set(d, static_cast<double>(n));
+    for (int j0 = 0; j0 < n; j0 += N) {
+      // t = jT/N exactly as the reference computes it (j·T, then / N), so that the closed
+      // hold intervals [begin, end] classify every sample the same way.
+      const V t = hn::Div(hn::Mul(hn::Iota(d, static_cast<double>(j0 + 1)), vT), vn);
+      V p[3], v[3], acc[3], jerk[3];
+      for (int a = 0; a < 3; ++a) {
+        p[a] = Horner(d, cp[a], 6, t);
+        v[a] = Horner(d, cv[a], 5, t);
+        acc[a] = Horner(d, ca[a], 4, t);
+        jerk[a] = Horner(d, cj[a], 3, t);
+      }
+      // Yaw faces the goal: (cos ψ, sin ψ) = d_xy/‖d_xy‖ without atan2; ψ̇ = (d_y v_x − d_x v_y)/‖d_xy‖².
+      const V dx = hn::Sub(gx, p[0]), dy = hn::Sub(gy, p[1]);
+      const V r2 = hn::MulAdd(dx, dx, hn::Mul(dy, dy));
+      const auto away = hn::Gt(r2, zero);
+      const V r2s = hn::IfThenElse(away, r2, one);
+      const V inv_r = hn::Div(one, hn::Sqrt(r2s));
+      V cpsi = hn::IfThenElse(away, hn::Mul(dx, inv_r), one);  // atan2(0, 0) = 0
+      V spsi = hn::IfThenElseZero(away, hn::Mul(dy, inv_r));
+      V rate = hn::IfThenElseZero(away, hn::Div(hn::NegMulAdd(dx, v[1], hn::Mul(dy, v[0])), r2s));
+      for (int h = 0; h < holds; ++h) {
+        const auto in = hn::And(hn::Ge(t, hn::Set(d, batch.hold_begin(h)[lane])),
+                                hn::Le(t, hn::Set(d, batch.hold_end(h)[lane])));
+        cpsi = hn::IfThenElse(in, hn::Set(d, batch.hold_cos(h)[lane]), cpsi);
+        spsi = hn::IfThenElse(in, hn::Set(d, batch.hold_sin(h)[lane]), spsi);
+        rate = hn::IfThenZeroElse(in, rate);
+      }
+      // Attitude (SPEC §3): z_B = τ/‖τ‖, y_B ∝ z_B × x_C, x_B = y_B × z_B.
+      const V tz = hn::Add(acc[2], hn::Set(d, core::kGravity));
+      const V f = hn::Sqrt(hn::MulAdd(acc[0], acc[0], hn::MulAdd(acc[1], acc[1], hn::Mul(tz, tz))));
+      const V inv_f = hn::Div(one, f);
+      const V zb[3] = {hn::Mul(acc[0], inv_f), hn::Mul(acc[1], inv_f), hn::Mul(tz, inv_f)};
+      V yb[3] = {hn::Neg(hn::Mul(zb[2], spsi)), hn::Mul(zb[2], cpsi),
+                 hn::NegMulAdd(zb[1], cpsi, hn::Mul(zb[0], spsi))};
+      const V inv_y = hn::Div(one, hn::Sqrt(hn::MulAdd(yb[0], yb[0], hn::MulAdd(yb[1], yb[1], hn::Mul(yb[2], yb[2])))));
+      for (V& c : yb) c = hn::Mul(c, inv_y);
+      const V xb[3] = {hn::NegMulAdd(yb[2], zb[1], hn::Mul(yb[1], zb[2])),
+                       hn::NegMulAdd(yb[0], zb[2], hn::Mul(yb[2], zb[0])),
+                       hn::NegMulAdd(yb[1], zb[0], hn::Mul(yb[0], zb[1]))};
+      // Body rates: h = (j − (z_B·j) z_B)/f, p = −h·y_B, q = h·x_B,
+      // r = (p z_B·x_C + ψ̇ y_B·y_C)/(x_B·x_C).
+      const V zj = hn::MulAdd(zb[0], jerk[0], hn::MulAdd(zb[1], jerk[1], hn::Mul(zb[2], jerk[2])));
+      V hv[3];
+      for (int a = 0; a < 3; ++a) hv[a] = hn::Mul(hn::NegMulAdd(zj, zb[a], jerk[a]), inv_f);
+      const V pr = hn::Neg(hn::MulAdd(hv[0], yb[0], hn::MulAdd(hv[1], yb[1], hn::Mul(hv[2], yb[2]))));
+      const V qr = hn::MulAdd(hv[0], xb[0], hn::MulAdd(hv[1], xb[1], hn::Mul(hv[2], xb[2])));
+      const V zx = hn::MulAdd(zb[0], cpsi, hn::Mul(zb[1], spsi));
+      const V yy = hn::MulAdd(yb[1], cpsi, hn::Neg(hn::Mul(yb[0], spsi)));
+      const V xx = hn::MulAdd(xb[0], cpsi, hn::Mul(xb[1], spsi));
+      const V rr = hn::Div(hn::MulAdd(pr, zx, hn::Mul(rate, yy)), xx);
+      const V omega[3] = {pr, qr, rr};
+      // Camera pose: row i of R_CW = Σ_m R_BC(m, i) (column m of R_WB); t_WC = s + R_WB t_BC.
+      const V* cols[3] = {xb, yb, zb};
+      V R[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c)
+          R[i][c] = hn::MulAdd(hn::Set(d, sp.R_BC[0 * 3 + i]), cols[0][c],
+                               hn::MulAdd(hn::Set(d, sp.R_BC[1 * 3 + i]), cols[1][c],
+                                          hn::Mul(hn::Set(d, sp.R_BC[2 * 3 + i]), cols[2][c])));
+      V twc[3];
+      for (int c = 0; c < 3; ++c)
+        twc[c] = hn::MulAdd(hn::Set(d, sp.t_BC[0]), xb[c],
+                            hn::MulAdd(hn::Set(d, sp.t_BC[1]), yb[c],
+                                       hn::MulAdd(hn::Set(d, sp.t_BC[2]), zb[c], hn::Sub(p[c], hn::Set(d, sp.origin[c])))));
+      V w[3], out[kPoseFields];
+      for (int i = 0; i < 3; ++i) {
+        w[i] = hn::MulAdd(hn::Set(d, sp.R_BC[0 * 3 + i]), omega[0],
+                          hn::MulAdd(hn::Set(d, sp.R_BC[1 * 3 + i]), omega[1],
+                                     hn::Mul(hn::Set(d, sp.R_BC[2 * 3 + i]), omega[2])));
+        for (int c = 0; c < 3; ++c) out[kPoseR00 + 3 * i + c] = R[i][c];
+        out[kPoseO0 + i] = hn::MulAdd(R[i][0], twc[0], hn::MulAdd(R[i][1], twc[1], hn::Mul(R[i][2], twc[2])));
+        out[kPoseW0 + i] = w[i];
+      }
+      // k = w × t_C + R_CW v.
+      for (int i = 0; i < 3; ++i) {
+        const int a = (i + 1) % 3, b = (i + 2) % 3;
+        const V cross = hn::NegMulAdd(w[b], hn::Set(d, tc[a]), hn::Mul(w[a], hn::Set(d, tc[b])));
+        out[kPoseK0 + i] =
+            hn::Add(cross, hn::MulAdd(R[i][0], v[0], hn::MulAdd(R[i][1], v[1], hn::Mul(R[i][2], v[2]))));
+      }
+      const std::size_t row = static_cast<std::size_t>(base + j0);
+      for (int fi = 0; fi < kPoseFields; ++fi) hn::StoreU(hn::DemoteTo(df, out[fi]), df, poses.field(fi) + row);
+      hn::StoreU(t, d, t_out + row);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Information kernels (float32).
+
+template <class V>
+struct CameraConsts {
+  V fx, fy, cx, cy, width, height, z_min, z_max, blur_a, sigma2, zero, one;
+};
+
+template <class D>
+CameraConsts<hn::Vec<D>> MakeCameraConsts(D d, const KernelCamera& c) {
+  return {hn::Set(d, c.fx),    hn::Set(d, c.fy),     hn::Set(d, c.cx),     hn::Set(d, c.cy),
+          hn::Set(d, c.width), hn::Set(d, c.height), hn::Set(d, c.z_min),  hn::Set(d, c.z_max),
+          hn::Set(d, c.blur_a), hn::Set(d, c.sigma2), hn::Zero(d),         hn::Set(d, 1.0f)};
+}
+
+// Camera-frame coordinates of features (px, py, pz relative to O) at a pose, and visibility.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE hn::Mask<D> Project(D, const CameraConsts<V>& cc, const V* R, const V* no, V px, V py, V pz, V* xb, V* yb,
+                               V* iz) {
+  // no = −o, negated once per pose.
+  const V X = hn::MulAdd(R[0], px, hn::MulAdd(R[1], py, hn::MulAdd(R[2], pz, no[0])));
+  const V Y = hn::MulAdd(R[3], px, hn::MulAdd(R[4], py, hn::MulAdd(R[5], pz, no[1])));
+  const V Z = hn::MulAdd(R[6], px, hn::MulAdd(R[7], py, hn::MulAdd(R[8], pz, no[2])));
+  const auto in_depth = hn::And(hn::Gt(Z, cc.z_min), hn::Lt(Z, cc.z_max));
+  *iz = hn::Div(cc.one, Z);
+  *xb = hn::Mul(X, *iz);
+  *yb = hn::Mul(Y, *iz);
+  const V u = hn::MulAdd(cc.fx, *xb, cc.cx), v = hn::MulAdd(cc.fy, *yb, cc.cy);
+  const auto in_u = hn::And(hn::Ge(u, cc.zero), hn::Lt(u, cc.width));
+  const auto in_v = hn::And(hn::Ge(v, cc.zero), hn::Lt(v, cc.height));
+  return hn::And(in_depth, hn::And(in_u, in_v));
+}
+
+// Adds j1 j1ᵀ + j2 j2ᵀ − c g gᵀ of the lanes' features to the 21 accumulators. With kMasked,
+// lanes outside `m` add nothing (their inputs must still be finite).
+template <bool kMasked, class D, class V = hn::Vec<D>>
+HWY_INLINE void Accumulate(D, const CameraConsts<V>& cc, const V* m6, V xb, V yb, V iz, hn::Mask<D> m, V* acc) {
+  // j1 = fx [ι, 0, −x̄ι, −x̄ȳ, 1 + x̄², −ȳ], j2 = fy [0, ι, −ȳι, −(1 + ȳ²), x̄ȳ, x̄].
+  const V xy = hn::Mul(xb, yb);
+  const V a0 = hn::Mul(cc.fx, iz);
+  const V a2 = hn::Neg(hn::Mul(a0, xb));
+  const V a3 = hn::Neg(hn::Mul(cc.fx, xy));
+  const V a4 = hn::MulAdd(hn::Mul(cc.fx, xb), xb, cc.fx);
+  const V a5 = hn::Neg(hn::Mul(cc.fx, yb));
+  const V b1 = hn::Mul(cc.fy, iz);
+  const V b2 = hn::Neg(hn::Mul(b1, yb));
+  const V b3 = hn::Neg(hn::MulAdd(hn::Mul(cc.fy, yb), yb, cc.fy));
+  const V b4 = hn::Mul(cc.fy, xy);
+  const V b5 = hn::Mul(cc.fy, xb);
+  // −ḃ = J m: the sign does not matter below.
+  const V ud = hn::MulAdd(a0, m6[0], hn::MulAdd(a2, m6[2], hn::MulAdd(a3, m6[3], hn::MulAdd(a4, m6[4], hn::Mul(a5, m6[5])))));
+  const V vd = hn::MulAdd(b1, m6[1], hn::MulAdd(b2, m6[2], hn::MulAdd(b3, m6[3], hn::MulAdd(b4, m6[4], hn::Mul(b5, m6[5])))));
+  const V n2 = hn::MulAdd(ud, ud, hn::Mul(vd, vd));
+  V c = hn::Div(cc.blur_a, hn::MulAdd(cc.blur_a, n2, cc.sigma2));
+  const V g[6] = {hn::Mul(ud, a0),
+                  hn::Mul(vd, b1),
+                  hn::MulAdd(ud, a2, hn::Mul(vd, b2)),
+                  hn::MulAdd(ud, a3, hn::Mul(vd, b3)),
+                  hn::MulAdd(ud, a4, hn::Mul(vd, b4)),
+                  hn::MulAdd(ud, a5, hn::Mul(vd, b5))};
+  V A[6] = {a0, cc.zero, a2, a3, a4, a5};
+  V B[6] = {cc.zero, b1, b2, b3, b4, b5};
+  if (kMasked) {
+    c = hn::IfThenElseZero(m, c);
+    for (int i = 0; i < 6; ++i) {
+      A[i] = hn::IfThenElseZero(m, A[i]);
+      B[i] = hn::IfThenElseZero(m, B[i]);
+    }
+  }
+  V h[6];
+  for (int i = 0; i < 6; ++i) h[i] = hn::Mul(c, g[i]);
+  // Unrolled by hand so that the zeros of j1 (index 1) and j2 (index 0) cost nothing.
+  int e = 0;
+  for (int a = 0; a < 6; ++a) {
+    for (int b = a; b < 6; ++b, ++e) {
+      V s = acc[e];
+      if (a != 1 && b != 1) s = hn::MulAdd(A[a], A[b], s);
+      if (a != 0 && b != 0) s = hn::MulAdd(B[a], B[b], s);
+      acc[e] = hn::NegMulAdd(h[a], g[b], s);
+    }
+  }
+}
+
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE void PoseVectors(D d, const PoseTable& poses, std::size_t p, V* R, V* no, V* m6) {
+  for (int i = 0; i < 9; ++i) R[i] = hn::Set(d, poses.field(kPoseR00 + i)[p]);
+  for (int i = 0; i < 3; ++i) {
+    no[i] = hn::Set(d, -poses.field(kPoseO0 + i)[p]);
+    m6[i] = hn::Set(d, poses.field(kPoseK0 + i)[p]);
+    m6[3 + i] = hn::Set(d, poses.field(kPoseW0 + i)[p]);
+  }
+}
+
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE void StoreSums(D d, const V* acc, double* out) {
+  // Lane sums in float (each lane holds ≤ F/W terms), then float64 for the finish.
+  for (int e = 0; e < kInfoEntries; ++e) out[e] = static_cast<double>(hn::GetLane(hn::SumOfLanes(d, acc[e])));
+}
+
+// Lanes = features, in two passes per pose: (1) project every feature and compact the visible
+// ones (x̄, ȳ, ι) into scratch, (2) accumulate over the dense visible lanes only.
+void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
+                          int count, float* HWY_RESTRICT scratch, double* info_out, int* visible_out) {
+  const hn::ScalableTag<float> d;
+  using V = hn::Vec<decltype(d)>;
+  const int N = static_cast<int>(hn::Lanes(d));
+  const CameraConsts<V> cc = MakeCameraConsts(d, camera);
+  const std::size_t cap = static_cast<std::size_t>(f.count + 2 * kFeaturePad);
+  float* HWY_RESTRICT sx = scratch;
+  float* HWY_RESTRICT sy = scratch + cap;
+  float* HWY_RESTRICT sz = scratch + 2 * cap;
+  for (int q = 0; q < count; ++q) {
+    const std::size_t p = static_cast<std::size_t>(first + q);
+    V R[9], o[3], m6[6];
+    PoseVectors(d, poses, p, R, o, m6);
+    int nv = 0;
+    for (int i = 0; i < f.count; i += N) {
+      V xb, yb, iz;
+      auto vis = Project(d, cc, R, o, hn::Load(d, f.x + i), hn::Load(d, f.y + i), hn::Load(d, f.z + i), &xb, &yb, &iz);
+      if (i + N > f.count) vis = hn::And(vis, hn::FirstN(d, static_cast<std::size_t>(f.count - i)));
+      hn::StoreU(hn::Compress(xb, vis), d, sx + nv);
+      hn::StoreU(hn::Compress(yb, vis), d, sy + nv);
+      hn::StoreU(hn::Compress(iz, vis), d, sz + nv);
+      nv += static_cast<int>(hn::CountTrue(d, vis));
+    }
+    // Finite values behind the last visible feature, for the masked tail below.
+    hn::StoreU(cc.zero, d, sx + nv);
+    hn::StoreU(cc.zero, d, sy + nv);
+    hn::StoreU(cc.zero, d, sz + nv);
+    V acc[kInfoEntries];
+    for (V& a : acc) a = cc.zero;
+    const auto all = hn::FirstN(d, static_cast<std::size_t>(N));
+    int i = 0;
+    for (; i + N <= nv; i += N)
+      Accumulate<false>(d, cc, m6, hn::LoadU(d, sx + i), hn::LoadU(d, sy + i), hn::LoadU(d, sz + i), all, acc);
+    if (i < nv)
+      Accumulate<true>(d, cc, m6, hn::LoadU(d, sx + i), hn::LoadU(d, sy + i), hn::LoadU(d, sz + i),
+                       hn::FirstN(d, static_cast<std::size_t>(nv - i)), acc);
+    StoreSums(d, acc, info_out + static_cast<std::size_t>(kInfoEntries) * static_cast<std::size_t>(q));
+    visible_out[q] = nv;
+  }
+}
+
+// Lanes = features in one pass, invisible lanes masked (the alternative to compaction).
+void InformationMasked(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
+                       int count, float* /*scratch*/, double* info_out, int* visible_out) {
+  const hn::ScalableTag<float> d;
+  using V = hn::Vec<decltype(d)>;
+  const int N = static_cast<int>(hn::Lanes(d));
+  const CameraConsts<V> cc = MakeCameraConsts(d, camera);
+  for (int q = 0; q < count; ++q) {
+    const std::size_t p = static_cast<std::size_t>(first + q);
+    V R[9], o[3], m6[6];
+    PoseVectors(d, poses, p, R, o, m6);
+    V acc[kInfoEntries];
+    for (V& a : acc) a = cc.zero;
+    int nv = 0;
+    for (int i = 0; i < f.count; i += N) {
+      V xb, yb, iz;
+      auto vis = Project(d, cc, R, o, hn::Load(d, f.x + i), hn::Load(d, f.y + i), hn::Load(d, f.z + i), &xb, &yb, &iz);
+      if (i + N > f.count) vis = hn::And(vis, hn::FirstN(d, static_cast<std::size_t>(f.count - i)));
+      nv += static_cast<int>(hn::CountTrue(d, vis));
+      Accumulate<true>(d, cc, m6, hn::IfThenElseZero(vis, xb), hn::IfThenElseZero(vis, yb), hn::IfThenElseZero(vis, iz),
+                       vis, acc);
+    }
+    StoreSums(d, acc, info_out + static_cast<std::size_t>(kInfoEntries) * static_cast<std::size_t>(q));
+    visible_out[q] = nv;
+  }
+}
+
+// Lanes = poses (flattened over samples and candidates), features broadcast, invisible lanes
+// masked. Needs no horizontal sums, but cannot skip invisible feature-poses.
+void InformationAcrossPoses(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
+                            int count, float* /*scratch*/, double* info_out, int* visible_out) {
+  const hn::ScalableTag<float> d;
+  using V = hn::Vec<decltype(d)>;
+  const int N = static_cast<int>(hn::Lanes(d));
+  const CameraConsts<V> cc = MakeCameraConsts(d, camera);
+  constexpr int kMaxLanes = HWY_MAX_BYTES / sizeof(float);
+  HWY_ALIGN float lanes[kInfoEntries][kMaxLanes];
+  HWY_ALIGN float visible[kMaxLanes];
+  for (int q0 = 0; q0 < count; q0 += N) {
+    const std::size_t p = static_cast<std::size_t>(first + q0);
+    V R[9], o[3], m6[6];
+    // The pose table has kFeaturePad rows of slack, so a full-width load stays in bounds; the
+    // lanes past `count` are never stored.
+    for (int i = 0; i < 9; ++i) R[i] = hn::LoadU(d, poses.field(kPoseR00 + i) + p);
+    for (int i = 0; i < 3; ++i) {
+      o[i] = hn::Neg(hn::LoadU(d, poses.field(kPoseO0 + i) + p));
+      m6[i] = hn::LoadU(d, poses.field(kPoseK0 + i) + p);
+      m6[3 + i] = hn::LoadU(d, poses.field(kPoseW0 + i) + p);
+    }
+    V acc[kInfoEntries];
+    for (V& a : acc) a = cc.zero;
+    V nv = cc.zero;
+    for (int k = 0; k < f.count; ++k) {
+      V xb, yb, iz;
+      const auto vis =
+          Project(d, cc, R, o, hn::Set(d, f.x[k]), hn::Set(d, f.y[k]), hn::Set(d, f.z[k]), &xb, &yb, &iz);
+      nv = hn::Add(nv, hn::IfThenElseZero(vis, cc.one));
+      Accumulate<true>(d, cc, m6, hn::IfThenElseZero(vis, xb), hn::IfThenElseZero(vis, yb), hn::IfThenElseZero(vis, iz),
+                       vis, acc);
+    }
+    for (int e = 0; e < kInfoEntries; ++e) hn::Store(acc[e], d, lanes[e]);
+    hn::Store(nv, d, visible);
+    const int m = count - q0 < N ? count - q0 : N;
+    for (int l = 0; l < m; ++l) {
+      double* out = info_out + static_cast<std::size_t>(kInfoEntries) * static_cast<std::size_t>(q0 + l);
+      for (int e = 0; e < kInfoEntries; ++e) out[e] = static_cast<double>(lanes[e][l]);
+      visible_out[q0 + l] = static_cast<int>(visible[l]);
+    }
+  }
+}
+
+const char* TargetName() { return hwy::TargetName(HWY_TARGET); }
+int FloatLanes() { return static_cast<int>(hn::Lanes(hn::ScalableTag<float>())); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace paplan::kernels
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace paplan::kernels {
+
+HWY_EXPORT(SamplePoses);
+HWY_EXPORT(InformationCompacted);
+HWY_EXPORT(InformationMasked);
+HWY_EXPORT(InformationAcrossPoses);
+HWY_EXPORT(TargetName);
+HWY_EXPORT(FloatLanes);
+
+SimdKernels SelectSimdKernels() {
+  // Resolve the dispatch tables now, so that the pointers below are the chosen target's own
+  // functions rather than the first-call trampolines.
+  hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+  SimdKernels k;
+  k.sample_poses = &HWY_DYNAMIC_DISPATCH(SamplePoses);
+  k.information[static_cast<int>(SimdAxis::kFeaturesCompacted)] = &HWY_DYNAMIC_DISPATCH(InformationCompacted);
+  k.information[static_cast<int>(SimdAxis::kFeaturesMasked)] = &HWY_DYNAMIC_DISPATCH(InformationMasked);
+  k.information[static_cast<int>(SimdAxis::kPoses)] = &HWY_DYNAMIC_DISPATCH(InformationAcrossPoses);
+  k.target = HWY_DYNAMIC_DISPATCH(TargetName)();
+  k.float_lanes = HWY_DYNAMIC_DISPATCH(FloatLanes)();
+  return k;
+}
+
+}  // namespace paplan::kernels
+#endif  // HWY_ONCE
