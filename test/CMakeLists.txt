@@ -25,3 +25,5 @@ paplan_test(candidate_sampler_test)
 paplan_test(perception_reference_test)
 paplan_test(paplan_cli_test)
 add_dependencies(paplan_cli_test paplan)
+# Perception engine and kernels (issue 6).
+paplan_test(perception_engine_test hwy::hwy)
