@@ -23,6 +23,8 @@ paplan_test(depth_image_test opencv_core opencv_imgcodecs)
 paplan_test(config_test)
 paplan_test(candidate_sampler_test)
 paplan_test(perception_reference_test)
+paplan_test(frame_planner_test)
+paplan_test(planner_test)
 paplan_test(paplan_cli_test)
 add_dependencies(paplan_cli_test paplan)
 # Perception engine and kernels (issue 6).

@@ -1,0 +1,339 @@
+#include "paplan/scheduler/frame_planner.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "paplan/core/feasibility.h"
+#include "paplan/kernels/perception_reference.h"
+
+namespace paplan::scheduler {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using core::Stage;
+
+constexpr int kKeepBest = 8;  // fallbacks kept for the safety net
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// (c_tot, id) ordering: lower cost first, ties by candidate index (SPEC §8).
+bool Better(const Choice& a, const Choice& b) {
+  return a.c_tot < b.c_tot || (a.c_tot == b.c_tot && a.id < b.id);
+}
+
+// The kKeepBest best candidates seen, sorted.
+struct TopK {
+  std::vector<Choice> items;
+  void Offer(const Choice& c) {
+    if (static_cast<int>(items.size()) == kKeepBest && !Better(c, items.back())) return;
+    items.insert(std::upper_bound(items.begin(), items.end(), c, Better), c);
+    if (static_cast<int>(items.size()) > kKeepBest) items.pop_back();
+  }
+  void Merge(const TopK& o) {
+    for (const Choice& c : o.items) Offer(c);
+  }
+  double bound() const { return items.empty() ? std::numeric_limits<double>::infinity() : items.front().c_tot; }
+};
+
+void Accumulate(Counters* into, const Counters& c) {
+  into->generated += c.generated;
+  into->pruned += c.pruned;
+  into->infeasible += c.infeasible;
+  into->colliding += c.colliding;
+  into->perception_degenerate += c.perception_degenerate;
+  into->evaluated += c.evaluated;
+  into->batches += c.batches;
+  into->deadline_checks += c.deadline_checks;
+  StageTimes& a = into->stage_ms;
+  const StageTimes& b = c.stage_ms;
+  a.generate_ms += b.generate_ms;
+  a.prune_ms += b.prune_ms;
+  a.feasibility_ms += b.feasibility_ms;
+  a.collision_ms += b.collision_ms;
+  a.perception_ms += b.perception_ms;
+  a.select_ms += b.select_ms;
+}
+
+void FillBatch(const FrameInput& in, std::uint64_t b, int count, core::CandidateBatch* batch) {
+  batch->Reset(in.goal, in.config.yaw_hold_radius);
+  core::CandidateSampler sampler(in.camera, in.state, in.config.sampling, StreamSeed(in.config.seed, b));
+  for (int i = 0; i < count; ++i) {
+    const core::CandidateSample s = sampler.Next();
+    batch->Add(in.state.p, in.state.v, in.state.a, s.pf_W, s.T, in.yaw, b * kBatchSize + static_cast<std::uint64_t>(i));
+  }
+}
+
+// Speed limit, input feasibility and the optional floor (SPEC §4) for one lane.
+void CheckFeasibility(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int lane) {
+  const core::Trajectory traj = batch.trajectory(lane);
+  if (core::MaxSpeed(traj) > cfg.v_max) {
+    batch.stage()[lane] = Stage::kSpeedLimit;
+  } else if (core::CheckInputFeasibility(traj, cfg.limits) != core::InputFeasibility::kFeasible) {
+    batch.stage()[lane] = Stage::kInfeasibleInput;
+  } else if (cfg.has_floor && core::MinHeight(traj) < cfg.z_floor) {
+    batch.stage()[lane] = Stage::kFloor;
+  }
+}
+
+Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
+  Choice c;
+  c.p0 = batch.p0(lane);
+  c.v0 = batch.v0(lane);
+  c.a0 = batch.a0(lane);
+  c.pf = core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
+  c.T = batch.T()[lane];
+  c.yaw0 = batch.yaw0()[lane];
+  c.c_perc = batch.c_perc()[lane];
+  c.c_speed = batch.c_speed()[lane];
+  c.c_tot = batch.c_tot()[lane];
+  c.id = batch.id()[lane];
+  return c;
+}
+
+// Final costs, counts and the offer to the top list for lanes [0, n).
+void Finish(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int n, Counters* cnt, TopK* top) {
+  for (int lane = 0; lane < n; ++lane) {
+    Stage& st = batch.stage()[lane];
+    if (st == Stage::kPending) {
+      batch.c_tot()[lane] = kernels::TotalCost(cfg.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
+      st = Stage::kEvaluated;
+      top->Offer(MakeChoice(batch, lane));
+    }
+    ++cnt->generated;
+    switch (st) {
+      case Stage::kPruned: ++cnt->pruned; break;
+      case Stage::kInfeasibleInput:
+      case Stage::kSpeedLimit:
+      case Stage::kFloor: ++cnt->infeasible; break;
+      case Stage::kCollision: ++cnt->colliding; break;
+      case Stage::kPerceptionDegenerate: ++cnt->perception_degenerate; break;
+      case Stage::kEvaluated: ++cnt->evaluated; break;
+      default: break;
+    }
+  }
+}
+
+// Deterministic mode: batches in order, parallel lanes inside each.
+void RunDeterministic(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+                      tbb::task_arena& arena, Counters* total, TopK* top) {
+  const core::PlannerConfig& cfg = in.config;
+  const bool use_perception = cfg.k_perc != 0.0;
+  tbb::enumerable_thread_specific<std::unique_ptr<PerceptionStage>> stages(
+      [&] { return perception ? perception->Clone() : nullptr; });
+  tbb::enumerable_thread_specific<double> feas_ms(0.0), perc_ms(0.0);
+  core::CandidateBatch batch;
+  std::vector<int> pending;
+  const long long n_total = cfg.candidates;
+  for (std::uint64_t b = 0; static_cast<long long>(b) * kBatchSize < n_total; ++b) {
+    const int n = static_cast<int>(std::min<long long>(kBatchSize, n_total - static_cast<long long>(b) * kBatchSize));
+    Counters cnt;
+    ++cnt.batches;
+    auto t0 = Clock::now();
+    FillBatch(in, b, n, &batch);
+    cnt.stage_ms.generate_ms += MsSince(t0);
+
+    t0 = Clock::now();
+    const double bound = top->bound();  // the best after batch b − 1 (SPEC §8)
+    if (cfg.prune)
+      for (int lane = 0; lane < n; ++lane)
+        if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
+    cnt.stage_ms.prune_ms += MsSince(t0);
+
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
+        const auto t = Clock::now();
+        for (int lane = r.begin(); lane < r.end(); ++lane)
+          if (batch.stage()[lane] == Stage::kPending) CheckFeasibility(cfg, batch, lane);
+        feas_ms.local() += MsSince(t);
+      });
+    });
+
+    // Collision in candidate order on this thread: the pyramid set grows deterministically.
+    t0 = Clock::now();
+    for (int lane = 0; lane < n; ++lane)
+      if (batch.stage()[lane] == Stage::kPending && !collision.IsFree(batch.trajectory(lane)))
+        batch.stage()[lane] = Stage::kCollision;
+    cnt.stage_ms.collision_ms += MsSince(t0);
+
+    if (use_perception) {
+      pending.clear();
+      for (int lane = 0; lane < n; ++lane)
+        if (batch.stage()[lane] == Stage::kPending) pending.push_back(lane);
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(pending.size()), 1),
+                          [&](const tbb::blocked_range<int>& r) {
+                            const auto t = Clock::now();
+                            stages.local()->Evaluate(batch, pending.data() + r.begin(), r.end() - r.begin(), in.camera,
+                                                     in.features, cfg.perception);
+                            perc_ms.local() += MsSince(t);
+                          });
+      });
+    }
+
+    t0 = Clock::now();
+    Finish(cfg, batch, n, &cnt, top);
+    cnt.stage_ms.select_ms += MsSince(t0);
+    Accumulate(total, cnt);
+  }
+  total->stage_ms.feasibility_ms += feas_ms.combine(std::plus<double>());
+  total->stage_ms.perception_ms += perc_ms.combine(std::plus<double>());
+}
+
+// Budget mode: workers take batches until the deadline, lane by lane through every stage.
+void RunBudget(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+               tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top) {
+  const core::PlannerConfig& cfg = in.config;
+  const bool use_perception = cfg.k_perc != 0.0;
+  std::atomic<std::uint64_t> next_batch{0};
+  std::atomic<bool> stop{false};
+  std::mutex merge_mutex;
+  std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
+  arena.execute([&] {
+    tbb::parallel_for(0, workers, [&](int) {
+      std::unique_ptr<PerceptionStage> stage = perception ? perception->Clone() : nullptr;
+      core::CandidateBatch batch;
+      Counters cnt;
+      TopK local;
+      while (!stop.load(std::memory_order_relaxed)) {
+        ++cnt.deadline_checks;
+        if (Clock::now() >= deadline) {
+          stop = true;
+          break;
+        }
+        const std::uint64_t b = next_batch.fetch_add(1);
+        auto t0 = Clock::now();
+        FillBatch(in, b, kBatchSize, &batch);
+        cnt.stage_ms.generate_ms += MsSince(t0);
+        ++cnt.batches;
+        const double bound = std::min(local.bound(), shared_bound.load(std::memory_order_relaxed));
+        int done = 0;
+        for (int lane = 0; lane < kBatchSize; ++lane, ++done) {
+          ++cnt.deadline_checks;
+          if (Clock::now() >= deadline) {
+            stop = true;
+            break;
+          }
+          Stage& st = batch.stage()[lane];
+          auto t = Clock::now();
+          if (cfg.prune && batch.c_speed()[lane] >= bound) st = Stage::kPruned;
+          cnt.stage_ms.prune_ms += MsSince(t);
+          if (st != Stage::kPending) continue;
+          t = Clock::now();
+          CheckFeasibility(cfg, batch, lane);
+          cnt.stage_ms.feasibility_ms += MsSince(t);
+          if (st != Stage::kPending) continue;
+          t = Clock::now();
+          if (!collision.IsFree(batch.trajectory(lane))) st = Stage::kCollision;
+          cnt.stage_ms.collision_ms += MsSince(t);
+          if (st != Stage::kPending || !use_perception) continue;
+          t = Clock::now();
+          stage->Evaluate(batch, &lane, 1, in.camera, in.features, cfg.perception);
+          cnt.stage_ms.perception_ms += MsSince(t);
+        }
+        // Only the lanes that finished count; a lane cut by the deadline was never decided.
+        const auto t = Clock::now();
+        Finish(cfg, batch, done, &cnt, &local);
+        cnt.stage_ms.select_ms += MsSince(t);
+        double cur = shared_bound.load();
+        while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
+        }
+      }
+      std::lock_guard<std::mutex> lock(merge_mutex);
+      Accumulate(total, cnt);
+      top->Merge(local);
+    });
+  });
+  total->deadline_hit = true;
+}
+
+}  // namespace
+
+core::Stage EvaluateOne(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+                        const Choice& spec, Choice* out) {
+  const core::PlannerConfig& cfg = in.config;
+  core::CandidateBatch batch(in.goal, cfg.yaw_hold_radius);
+  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
+  CheckFeasibility(cfg, batch, 0);
+  Stage& st = batch.stage()[0];
+  if (st == Stage::kPending && !collision.IsFree(batch.trajectory(0))) st = Stage::kCollision;
+  if (st == Stage::kPending && cfg.k_perc != 0.0) {
+    const int lane = 0;
+    std::unique_ptr<PerceptionStage> stage =
+        perception ? perception->Clone() : std::make_unique<ReferencePerceptionStage>();
+    stage->Evaluate(batch, &lane, 1, in.camera, in.features, cfg.perception);
+  }
+  if (st == Stage::kPending) {
+    batch.c_tot()[0] = kernels::TotalCost(cfg.k_perc, batch.c_perc()[0], batch.c_speed()[0]);
+    st = Stage::kEvaluated;
+  }
+  *out = MakeChoice(batch, 0);
+  return st;
+}
+
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * (stream + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+double BudgetMs(const core::PlannerConfig& config, double margin_ms) {
+  if (config.budget_ms > 0.0) return config.budget_ms;
+  return std::max(1.0, 1000.0 / core::kFrameRateHz - margin_ms);
+}
+
+FrameResult PlanFrame(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+                      Clock::time_point start) {
+  const core::PlannerConfig& cfg = in.config;
+  const int threads = cfg.threads > 0 ? cfg.threads : tbb::info::default_concurrency();
+  tbb::task_arena arena(threads);
+  FrameResult result;
+  TopK top;
+  const ReferencePerceptionStage reference;
+  if (perception == nullptr && cfg.k_perc != 0.0) perception = &reference;
+
+  const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
+                                                 std::chrono::duration<double, std::milli>(BudgetMs(cfg)));
+  if (cfg.candidates > 0) {
+    RunDeterministic(in, collision, perception, arena, &result.counters, &top);
+  } else {
+    RunBudget(in, collision, perception, arena, threads, deadline, &result.counters, &top);
+  }
+
+  // Safety net: the chosen trajectory must pass the independent verification.
+  const auto t0 = Clock::now();
+  for (const Choice& c : top.items) {
+    if (collision.Verify(c.trajectory())) {
+      result.best = c;
+      break;
+    }
+    ++result.counters.safety_net_rejections;
+  }
+  if (result.best && cfg.k_perc == 0.0) {
+    // The baseline never needed c_perc; report it for the chosen candidate alone.
+    const core::Trajectory traj = result.best->trajectory();
+    const core::YawProfile yaw(traj, in.goal, result.best->yaw0, cfg.yaw_hold_radius);
+    result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
+                                                           in.camera, in.features, cfg.perception.min_visible_features)
+                              .c_perc;
+  }
+  result.counters.stage_ms.verify_ms = MsSince(t0);
+  result.counters.pyramids = collision.pyramids();
+  const auto end = Clock::now();
+  result.counters.stage_ms.total_ms = std::chrono::duration<double, std::milli>(end - start).count();
+  if (cfg.candidates <= 0)
+    result.counters.overrun_ms = std::max(0.0, std::chrono::duration<double, std::milli>(end - deadline).count());
+  return result;
+}
+
+}  // namespace paplan::scheduler

@@ -1,0 +1,101 @@
+// One planning frame (SPEC §7–8): sample candidates, run the staged pipeline over SoA batches
+// with TBB, keep the best. Receding-horizon state (the incumbent) lives in planner.h.
+//
+// Stage order per candidate (SPEC §7): the exact speed-cost bound (c_speed ≥ best c_tot so
+// far: it cannot win, since c_perc ≥ 0), then the speed limit, input feasibility and floor,
+// then collision, then the perception cost. Every generated candidate ends with exactly one
+// reason code (core::Stage), so the counters add up:
+//   generated = pruned + infeasible + colliding + perception_degenerate + evaluated.
+//
+// Modes:
+// - Deterministic (config.candidates > 0): a fixed count in batches of kBatchSize. Batch b
+//   draws its candidates from its own sampler seeded by SplitMix64(seed, b), so no batch
+//   depends on another's random state. The pruning bound is the best c_tot after batch b − 1.
+//   Feasibility and perception run in parallel over lanes; collision runs in candidate order
+//   on the calling thread (a lazily built pyramid set then grows identically). Selection
+//   breaks ties by candidate index. The choice, its costs and every count are bit-identical
+//   for any thread count; the stage times are measurements and are not.
+// - Budget (otherwise): batches run in parallel until the deadline (budget_ms, default the
+//   frame period minus a margin); every worker checks the clock before each candidate, so a
+//   stop is noticed within one candidate's work (well under 1 ms), and between batches.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "paplan/core/camera.h"
+#include "paplan/core/candidate_sampler.h"
+#include "paplan/core/config.h"
+#include "paplan/core/trajectory.h"
+#include "paplan/scheduler/stages.h"
+
+namespace paplan::scheduler {
+
+inline constexpr int kBatchSize = 64;
+inline constexpr double kDefaultMarginMs = 5.0;
+
+// What one frame is planned from. All vectors in the world frame.
+struct FrameInput {
+  core::Camera camera;
+  core::VehicleState state;  // p, v, a, R_WB at the frame's capture time
+  double yaw = 0.0;          // the current yaw (held if a candidate starts inside the hold radius)
+  core::Vec3 goal = core::Vec3::Zero();
+  std::vector<core::Vec3> features;
+  core::PlannerConfig config;
+};
+
+// A candidate with its costs.
+struct Choice {
+  core::Vec3 p0 = core::Vec3::Zero(), v0 = core::Vec3::Zero(), a0 = core::Vec3::Zero(), pf = core::Vec3::Zero();
+  double T = 0.0;
+  double yaw0 = 0.0;
+  double c_perc = 0.0, c_speed = 0.0, c_tot = 0.0;
+  std::uint64_t id = 0;  // candidate index within the frame
+  core::Trajectory trajectory() const { return core::Trajectory::MinJerk(p0, v0, a0, pf, T); }
+};
+
+struct StageTimes {
+  // Summed over worker threads (CPU time per stage), except total_ms.
+  double generate_ms = 0, prune_ms = 0, feasibility_ms = 0, collision_ms = 0, perception_ms = 0, select_ms = 0,
+         verify_ms = 0;
+  double total_ms = 0;  // wall time of the frame
+};
+
+struct Counters {
+  long long generated = 0, pruned = 0, infeasible = 0, colliding = 0, perception_degenerate = 0, evaluated = 0;
+  long long pyramids = 0;
+  long long batches = 0;
+  long long safety_net_rejections = 0;  // chosen candidates that failed the Embree verification
+  long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
+  bool deadline_hit = false;            // budget mode stopped at the deadline
+  StageTimes stage_ms;
+  double overrun_ms = 0.0;  // how far past the deadline the frame returned (0 if on time)
+};
+
+struct FrameResult {
+  std::optional<Choice> best;  // empty: no feasible, collision-free, non-degenerate candidate
+  Counters counters;
+};
+
+// Plans one frame. perception may be null when config.k_perc == 0 (the perception-agnostic
+// baseline does not compute c_perc). `start` is when the frame's clock started (the deadline
+// counts from it).
+FrameResult PlanFrame(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+                      std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
+
+// Runs one explicit trajectory (min-jerk from p0, v0, a0 to rest at pf after T) through the
+// same stages, without pruning: used to re-evaluate the incumbent on a new frame. Returns the
+// final stage (kEvaluated when it passed everything) and fills *out's costs.
+core::Stage EvaluateOne(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+                        const Choice& spec, Choice* out);
+
+// The deadline budget for budget mode: config.budget_ms if set, else the frame period minus
+// the margin.
+double BudgetMs(const core::PlannerConfig& config, double margin_ms = kDefaultMarginMs);
+
+// SplitMix64 of (seed, stream): the per-batch seeds.
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream);
+
+}  // namespace paplan::scheduler

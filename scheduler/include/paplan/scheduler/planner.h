@@ -1,0 +1,49 @@
+// The receding-horizon planner (SPEC §7): one Step per depth frame.
+//
+// Each step (1) detects the goal (within goal_tolerance), (2) re-evaluates the incumbent, the
+// rest of the trajectory being followed, from the current time on the new frame's pyramids and
+// features, (3) plans the frame and (4) switches only to a strictly lower c_tot. If nothing is
+// feasible and the incumbent is no longer verified, the vehicle keeps following the incumbent,
+// which ends at rest (recursive feasibility), and the step reports kNoSolution.
+//
+// Times are seconds on the caller's clock (e.g. simulation time). The rest of a min-jerk
+// trajectory to rest is itself the min-jerk trajectory from the current state to the same end
+// point in the remaining time (Bellman), so the incumbent is re-evaluated as a candidate.
+#pragma once
+
+#include <optional>
+
+#include "paplan/scheduler/frame_planner.h"
+
+namespace paplan::scheduler {
+
+enum class StepStatus { kOk, kNoSolution, kGoalReached };
+const char* ToString(StepStatus s);
+
+struct Incumbent {
+  Choice choice;         // the trajectory as planned, from its own start
+  double t_start = 0.0;  // caller time at which it started
+  core::Trajectory trajectory() const { return choice.trajectory(); }
+};
+
+struct StepResult {
+  StepStatus status = StepStatus::kOk;
+  bool switched = false;                    // a new candidate replaced the incumbent
+  bool incumbent_verified = false;          // the incumbent's rest passed every stage on this frame
+  std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
+  FrameResult frame;                        // the frame's search
+};
+
+class RecedingHorizonPlanner {
+ public:
+  // in.state must be the vehicle's state at time t_now.
+  StepResult Step(const FrameInput& in, double t_now, CollisionStage& collision, const PerceptionStage* perception);
+
+  const std::optional<Incumbent>& incumbent() const { return incumbent_; }
+  void Reset() { incumbent_.reset(); }
+
+ private:
+  std::optional<Incumbent> incumbent_;
+};
+
+}  // namespace paplan::scheduler

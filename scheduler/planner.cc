@@ -1,0 +1,57 @@
+#include "paplan/scheduler/planner.h"
+
+namespace paplan::scheduler {
+
+namespace {
+// A rest shorter than this has arrived: the vehicle hovers at the end point.
+constexpr double kMinRestS = 1e-3;
+}  // namespace
+
+const char* ToString(StepStatus s) {
+  switch (s) {
+    case StepStatus::kOk: return "ok";
+    case StepStatus::kNoSolution: return "no_solution";
+    case StepStatus::kGoalReached: return "goal_reached";
+  }
+  return "?";
+}
+
+StepResult RecedingHorizonPlanner::Step(const FrameInput& in, double t_now, CollisionStage& collision,
+                                        const PerceptionStage* perception) {
+  StepResult r;
+  if ((in.goal - in.state.p).norm() <= in.config.goal_tolerance) {
+    r.status = StepStatus::kGoalReached;
+    return r;
+  }
+
+  if (incumbent_) {
+    const double elapsed = t_now - incumbent_->t_start;
+    const double rest_T = incumbent_->choice.T - elapsed;
+    if (rest_T > kMinRestS) {
+      const core::Trajectory traj = incumbent_->trajectory();
+      Choice spec;
+      spec.p0 = traj.Position(elapsed);
+      spec.v0 = traj.Velocity(elapsed);
+      spec.a0 = traj.Acceleration(elapsed);
+      spec.pf = incumbent_->choice.pf;
+      spec.T = rest_T;
+      spec.yaw0 = in.yaw;
+      spec.id = incumbent_->choice.id;
+      Choice rest;
+      r.incumbent_verified = EvaluateOne(in, collision, perception, spec, &rest) == core::Stage::kEvaluated;
+      r.incumbent_rest = rest;
+    }
+  }
+
+  r.frame = PlanFrame(in, collision, perception);
+  const bool have_candidate = r.frame.best.has_value();
+  if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
+    incumbent_ = Incumbent{*r.frame.best, t_now};
+    r.switched = true;
+  } else if (!have_candidate && !r.incumbent_verified) {
+    r.status = StepStatus::kNoSolution;  // keep following the incumbent: it ends at rest
+  }
+  return r;
+}
+
+}  // namespace paplan::scheduler

@@ -1,0 +1,117 @@
+#include "paplan/scheduler/planner.h"
+
+#include <gtest/gtest.h>
+
+#include "testing/planner_scenes.h"
+
+namespace paplan::scheduler {
+namespace {
+
+using testing::RoomScene;
+using testing::WallStage;
+
+// The state of the followed trajectory at time t (perfect tracking).
+void FollowTo(const Incumbent& inc, double t, FrameInput* in) {
+  const core::Trajectory tr = inc.trajectory();
+  const double e = t - inc.t_start;
+  in->state.p = tr.Position(e);
+  in->state.v = tr.Velocity(e);
+  in->state.a = tr.Acceleration(e);
+}
+
+TEST(RecedingHorizon, FirstFrameAdoptsTheBestCandidate) {
+  FrameInput in = RoomScene(1);
+  in.config.candidates = 128;
+  WallStage wall(8.0, 0.46);
+  RecedingHorizonPlanner planner;
+  const StepResult r = planner.Step(in, 0.0, wall, nullptr);
+  EXPECT_EQ(r.status, StepStatus::kOk);
+  EXPECT_TRUE(r.switched);
+  ASSERT_TRUE(planner.incumbent());
+  EXPECT_EQ(planner.incumbent()->choice.id, r.frame.best->id);
+}
+
+TEST(RecedingHorizon, SwitchesOnlyToAStrictlyLowerTotalCost) {
+  FrameInput in = RoomScene(2);
+  in.config.candidates = 128;
+  WallStage wall(8.0, 0.46);
+  RecedingHorizonPlanner planner;
+  ASSERT_TRUE(planner.Step(in, 0.0, wall, nullptr).switched);
+  int kept = 0, switched = 0;
+  double t = 0.0;
+  for (int frame = 1; frame <= 6; ++frame) {
+    const Incumbent before = *planner.incumbent();
+    t += 1.0 / 15.0;
+    FollowTo(before, t, &in);
+    in.config.seed = 100 + frame;
+    const StepResult r = planner.Step(in, t, wall, nullptr);
+    ASSERT_TRUE(r.incumbent_rest.has_value());
+    EXPECT_TRUE(r.incumbent_verified);
+    ASSERT_TRUE(r.frame.best.has_value());
+    if (r.switched) {
+      ++switched;
+      EXPECT_LT(r.frame.best->c_tot, r.incumbent_rest->c_tot);
+      EXPECT_EQ(planner.incumbent()->t_start, t);
+    } else {
+      ++kept;
+      EXPECT_GE(r.frame.best->c_tot, r.incumbent_rest->c_tot);
+      EXPECT_EQ(planner.incumbent()->choice.id, before.choice.id);
+      EXPECT_EQ(planner.incumbent()->t_start, before.t_start);
+    }
+  }
+  std::printf("over 6 frames: %d switches, %d kept\n", switched, kept);
+}
+
+TEST(RecedingHorizon, NoSolutionKeepsFollowingTheIncumbentToRest) {
+  FrameInput in = RoomScene(3);
+  in.config.candidates = 128;
+  WallStage open_space(50.0, 0.46);
+  RecedingHorizonPlanner planner;
+  ASSERT_TRUE(planner.Step(in, 0.0, open_space, nullptr).switched);
+  const Incumbent inc = *planner.incumbent();
+  // A wall appears right in front: nothing is free, and the incumbent no longer verifies.
+  const double t = 0.2;
+  FollowTo(inc, t, &in);
+  WallStage wall(in.state.p.x() + 0.5, 0.46);
+  const StepResult r = planner.Step(in, t, wall, nullptr);
+  EXPECT_EQ(r.status, StepStatus::kNoSolution);
+  EXPECT_FALSE(r.incumbent_verified);
+  EXPECT_FALSE(r.switched);
+  ASSERT_TRUE(planner.incumbent());
+  EXPECT_EQ(planner.incumbent()->choice.id, inc.choice.id);
+  // What is kept ends at rest.
+  const core::Trajectory tr = planner.incumbent()->trajectory();
+  EXPECT_LT(tr.Velocity(tr.duration()).norm(), 1e-9);
+  EXPECT_LT(tr.Acceleration(tr.duration()).norm(), 1e-9);
+}
+
+TEST(RecedingHorizon, DetectsTheGoalWithinTheTolerance) {
+  FrameInput in = RoomScene(4);
+  in.config.candidates = 64;
+  in.state.p = in.goal + core::Vec3(0.2, 0.1, 0.0);  // 0.22 m < 0.3 m
+  NoCollisionStage free_space;
+  RecedingHorizonPlanner planner;
+  EXPECT_EQ(planner.Step(in, 0.0, free_space, nullptr).status, StepStatus::kGoalReached);
+  in.state.p = in.goal + core::Vec3(0.4, 0.0, 0.0);
+  EXPECT_NE(planner.Step(in, 0.0, free_space, nullptr).status, StepStatus::kGoalReached);
+}
+
+TEST(RecedingHorizon, TheIncumbentsRestIsTheSameMotion) {
+  FrameInput in = RoomScene(5);
+  in.config.candidates = 64;
+  NoCollisionStage free_space;
+  RecedingHorizonPlanner planner;
+  ASSERT_TRUE(planner.Step(in, 0.0, free_space, nullptr).switched);
+  const Incumbent inc = *planner.incumbent();
+  const double t = 0.4;
+  FollowTo(inc, t, &in);
+  const StepResult r = planner.Step(in, t, free_space, nullptr);
+  ASSERT_TRUE(r.incumbent_rest);
+  const core::Trajectory rest = r.incumbent_rest->trajectory();
+  const core::Trajectory full = inc.trajectory();
+  for (double tau = 0; tau < rest.duration(); tau += 0.1)
+    EXPECT_LT((rest.Position(tau) - full.Position(t + tau)).norm(), 1e-9);
+}
+
+}  // namespace
+}  // namespace paplan::scheduler
