@@ -2,7 +2,6 @@ add_library(paplan_scheduler
   cost_evaluation.cc
   frame_planner.cc
   planner.cc
-  stages.cc
 )
 add_library(paplan::scheduler ALIAS paplan_scheduler)
 target_include_directories(paplan_scheduler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

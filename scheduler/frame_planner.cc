@@ -123,13 +123,28 @@ void Finish(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int n, 
   }
 }
 
+using EnginePtr = std::unique_ptr<kernels::PerceptionEngine>;
+
+// An engine with the frame's scene; the backend was checked before, so failure is internal.
+EnginePtr MakeEngine(const FrameInput& in, kernels::Backend backend) {
+  auto engine = kernels::MakePerceptionEngine(backend);
+  if (!engine.ok()) return nullptr;
+  if (!(*engine)->SetScene(in.camera, in.config.perception, in.features).ok()) return nullptr;
+  return std::move(engine).value();
+}
+
+// Perception of lanes[0, count); a failing engine marks them degenerate (never chosen).
+void EvaluatePerception(kernels::PerceptionEngine* engine, core::CandidateBatch& batch, const int* lanes, int count) {
+  if (engine && engine->Evaluate(&batch, lanes, count).ok()) return;
+  for (int i = 0; i < count; ++i) batch.stage()[lanes[i]] = Stage::kPerceptionDegenerate;
+}
+
 // Deterministic mode: batches in order, parallel lanes inside each.
-void RunDeterministic(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                       tbb::task_arena& arena, Counters* total, TopK* top) {
   const core::PlannerConfig& cfg = in.config;
   const bool use_perception = cfg.k_perc != 0.0;
-  tbb::enumerable_thread_specific<std::unique_ptr<PerceptionStage>> stages(
-      [&] { return perception ? perception->Clone() : nullptr; });
+  tbb::enumerable_thread_specific<EnginePtr> engines([&] { return MakeEngine(in, backend); });
   tbb::enumerable_thread_specific<double> feas_ms(0.0), perc_ms(0.0);
   core::CandidateBatch batch;
   std::vector<int> pending;
@@ -173,8 +188,8 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, const Per
         tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(pending.size()), 1),
                           [&](const tbb::blocked_range<int>& r) {
                             const auto t = Clock::now();
-                            stages.local()->Evaluate(batch, pending.data() + r.begin(), r.end() - r.begin(), in.camera,
-                                                     in.features, cfg.perception);
+                            EvaluatePerception(engines.local().get(), batch, pending.data() + r.begin(),
+                                               r.end() - r.begin());
                             perc_ms.local() += MsSince(t);
                           });
       });
@@ -190,7 +205,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, const Per
 }
 
 // Budget mode: workers take batches until the deadline, lane by lane through every stage.
-void RunBudget(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
+void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top) {
   const core::PlannerConfig& cfg = in.config;
   const bool use_perception = cfg.k_perc != 0.0;
@@ -200,7 +215,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, const Perception
   std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
   arena.execute([&] {
     tbb::parallel_for(0, workers, [&](int) {
-      std::unique_ptr<PerceptionStage> stage = perception ? perception->Clone() : nullptr;
+      const EnginePtr engine = use_perception ? MakeEngine(in, backend) : nullptr;
       core::CandidateBatch batch;
       Counters cnt;
       TopK local;
@@ -237,7 +252,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, const Perception
           cnt.stage_ms.collision_ms += MsSince(t);
           if (st != Stage::kPending || !use_perception) continue;
           t = Clock::now();
-          stage->Evaluate(batch, &lane, 1, in.camera, in.features, cfg.perception);
+          EvaluatePerception(engine.get(), batch, &lane, 1);
           cnt.stage_ms.perception_ms += MsSince(t);
         }
         // Only the lanes that finished count; a lane cut by the deadline was never decided.
@@ -258,9 +273,10 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, const Perception
 
 }  // namespace
 
-core::Stage EvaluateOne(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
-                        const Choice& spec, Choice* out) {
+core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
+                                        const Choice& spec, Choice* out) {
   const core::PlannerConfig& cfg = in.config;
+  if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
   core::CandidateBatch batch(in.goal, cfg.yaw_hold_radius);
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
   CheckFeasibility(cfg, batch, 0);
@@ -268,16 +284,16 @@ core::Stage EvaluateOne(const FrameInput& in, CollisionStage& collision, const P
   if (st == Stage::kPending && !collision.IsFree(batch.trajectory(0))) st = Stage::kCollision;
   if (st == Stage::kPending && cfg.k_perc != 0.0) {
     const int lane = 0;
-    std::unique_ptr<PerceptionStage> stage =
-        perception ? perception->Clone() : std::make_unique<ReferencePerceptionStage>();
-    stage->Evaluate(batch, &lane, 1, in.camera, in.features, cfg.perception);
+    const EnginePtr engine = MakeEngine(in, backend);
+    if (!engine) return core::Status::InvalidArgument("perception: the scene is invalid for the engine");
+    EvaluatePerception(engine.get(), batch, &lane, 1);
   }
   if (st == Stage::kPending) {
     batch.c_tot()[0] = kernels::TotalCost(cfg.k_perc, batch.c_perc()[0], batch.c_speed()[0]);
     st = Stage::kEvaluated;
   }
   *out = MakeChoice(batch, 0);
-  return st;
+  return core::Stage(st);
 }
 
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
@@ -292,22 +308,24 @@ double BudgetMs(const core::PlannerConfig& config, double margin_ms) {
   return std::max(1.0, 1000.0 / core::kFrameRateHz - margin_ms);
 }
 
-FrameResult PlanFrame(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
-                      Clock::time_point start) {
+core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
+                                      Clock::time_point start) {
   const core::PlannerConfig& cfg = in.config;
+  if (cfg.k_perc != 0.0) {
+    if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
+    if (!MakeEngine(in, backend)) return core::Status::InvalidArgument("perception: the scene is invalid for the engine");
+  }
   const int threads = cfg.threads > 0 ? cfg.threads : tbb::info::default_concurrency();
   tbb::task_arena arena(threads);
   FrameResult result;
   TopK top;
-  const ReferencePerceptionStage reference;
-  if (perception == nullptr && cfg.k_perc != 0.0) perception = &reference;
 
   const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
                                                  std::chrono::duration<double, std::milli>(BudgetMs(cfg)));
   if (cfg.candidates > 0) {
-    RunDeterministic(in, collision, perception, arena, &result.counters, &top);
+    RunDeterministic(in, collision, backend, arena, &result.counters, &top);
   } else {
-    RunBudget(in, collision, perception, arena, threads, deadline, &result.counters, &top);
+    RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top);
   }
 
   // Safety net: the chosen trajectory must pass the independent verification.

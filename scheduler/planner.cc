@@ -16,8 +16,8 @@ const char* ToString(StepStatus s) {
   return "?";
 }
 
-StepResult RecedingHorizonPlanner::Step(const FrameInput& in, double t_now, CollisionStage& collision,
-                                        const PerceptionStage* perception) {
+core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, double t_now,
+                                                        CollisionStage& collision, kernels::Backend backend) {
   StepResult r;
   if ((in.goal - in.state.p).norm() <= in.config.goal_tolerance) {
     r.status = StepStatus::kGoalReached;
@@ -38,12 +38,16 @@ StepResult RecedingHorizonPlanner::Step(const FrameInput& in, double t_now, Coll
       spec.yaw0 = in.yaw;
       spec.id = incumbent_->choice.id;
       Choice rest;
-      r.incumbent_verified = EvaluateOne(in, collision, perception, spec, &rest) == core::Stage::kEvaluated;
+      const auto stage = EvaluateOne(in, collision, backend, spec, &rest);
+      if (!stage.ok()) return stage.status();
+      r.incumbent_verified = *stage == core::Stage::kEvaluated;
       r.incumbent_rest = rest;
     }
   }
 
-  r.frame = PlanFrame(in, collision, perception);
+  auto frame = PlanFrame(in, collision, backend);
+  if (!frame.ok()) return frame.status();
+  r.frame = std::move(frame).value();
   const bool have_candidate = r.frame.best.has_value();
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
     incumbent_ = Incumbent{*r.frame.best, t_now};

@@ -49,9 +49,9 @@ TEST(FramePlanner, OneAndTwoThreadsGiveBitIdenticalResultsOverTwentyFrames) {
     in.config.candidates = 150;
     WallStage wall1(4.0, 0.46), wall2(4.0, 0.46);
     in.config.threads = 1;
-    const FrameResult one = PlanFrame(in, wall1, nullptr);
+    const FrameResult one = PlanFrame(in, wall1).value();
     in.config.threads = 2;
-    const FrameResult two = PlanFrame(in, wall2, nullptr);
+    const FrameResult two = PlanFrame(in, wall2).value();
     ExpectIdentical(one, two);
     ExpectCountersAddUp(one.counters);
     EXPECT_EQ(one.counters.generated, 150);
@@ -59,12 +59,51 @@ TEST(FramePlanner, OneAndTwoThreadsGiveBitIdenticalResultsOverTwentyFrames) {
   }
 }
 
+TEST(FramePlanner, TheSimdBackendIsBitIdenticalOnOneAndTwoThreadsToo) {
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    FrameInput in = RoomScene(seed);
+    in.config.candidates = 200;
+    WallStage wall1(4.0, 0.46), wall2(4.0, 0.46);
+    in.config.threads = 1;
+    const FrameResult one = PlanFrame(in, wall1, kernels::Backend::kSimd).value();
+    in.config.threads = 2;
+    const FrameResult two = PlanFrame(in, wall2, kernels::Backend::kSimd).value();
+    ExpectIdentical(one, two);
+  }
+}
+
+TEST(FramePlanner, SimdAndScalarBackendsAgreeOnTheChoice) {
+  int same = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    FrameInput in = RoomScene(seed);
+    in.config.candidates = 200;
+    WallStage w1(4.0, 0.46), w2(4.0, 0.46);
+    const FrameResult scalar = PlanFrame(in, w1, kernels::Backend::kScalar).value();
+    const FrameResult simd = PlanFrame(in, w2, kernels::Backend::kSimd).value();
+    ASSERT_TRUE(scalar.best && simd.best);
+    EXPECT_NEAR(simd.best->c_tot, scalar.best->c_tot, 1e-4 * std::fabs(scalar.best->c_tot) + 1e-6);
+    same += simd.best->id == scalar.best->id;
+  }
+  EXPECT_GE(same, 9);  // a near-tie within the 1e-4 kernel tolerance may flip one choice
+}
+
+TEST(FramePlanner, AMissingBackendIsAnError) {
+  FrameInput in = RoomScene(1);
+  in.config.candidates = 16;
+  NoCollisionStage free_space;
+  if (kernels::CheckBackend(kernels::Backend::kCuda).ok()) GTEST_SKIP() << "a CUDA device is present";
+  const auto r = PlanFrame(in, free_space, kernels::Backend::kCuda);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("cuda"), std::string::npos) << r.status().message();
+}
+
 TEST(FramePlanner, RepeatedRunsAreBitIdentical) {
   FrameInput in = RoomScene(99);
   in.config.candidates = 200;
   in.config.threads = 2;
   WallStage a(5.0, 0.46), b(5.0, 0.46);
-  ExpectIdentical(PlanFrame(in, a, nullptr), PlanFrame(in, b, nullptr));
+  ExpectIdentical(PlanFrame(in, a).value(), PlanFrame(in, b).value());
 }
 
 TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
@@ -74,9 +113,9 @@ TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
     in.config.candidates = 300;
     WallStage w1(6.0, 0.46), w2(6.0, 0.46);
     in.config.prune = true;
-    const FrameResult on = PlanFrame(in, w1, nullptr);
+    const FrameResult on = PlanFrame(in, w1).value();
     in.config.prune = false;
-    const FrameResult off = PlanFrame(in, w2, nullptr);
+    const FrameResult off = PlanFrame(in, w2).value();
     ASSERT_TRUE(on.best && off.best);
     EXPECT_EQ(on.best->id, off.best->id) << "seed " << seed;
     EXPECT_EQ(on.best->c_tot, off.best->c_tot);
@@ -97,7 +136,7 @@ TEST(FramePlanner, WithoutPerceptionChoosesTheFastestCandidateTowardsTheGoal) {
     in.config.candidates = 256;
     in.config.k_perc = 0.0;
     WallStage wall(4.5, 0.46);
-    const FrameResult r = PlanFrame(in, wall, nullptr);
+    const FrameResult r = PlanFrame(in, wall).value();
     ASSERT_TRUE(r.best);
     double best = 1e9;
     for (std::uint64_t b = 0; b < 4; ++b) {
@@ -139,9 +178,9 @@ TEST(FramePlanner, LongerExposureNeverChoosesAMoreAggressiveTrajectory) {
     in.config.threads = 2;
     WallStage w1(30.0, 0.46), w2(30.0, 0.46);
     in.camera.exposure_s = 0.05e-3;
-    const FrameResult bright = PlanFrame(in, w1, nullptr);
+    const FrameResult bright = PlanFrame(in, w1).value();
     in.camera.exposure_s = 20e-3;
-    const FrameResult dark = PlanFrame(in, w2, nullptr);
+    const FrameResult dark = PlanFrame(in, w2).value();
     ASSERT_TRUE(bright.best && dark.best);
     const double rate_b = MeanBodyRate(*bright.best, in.goal, in.config.yaw_hold_radius);
     const double rate_d = MeanBodyRate(*dark.best, in.goal, in.config.yaw_hold_radius);
@@ -172,7 +211,7 @@ TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
   in.config.threads = 2;
   testing::ClockRecordingStage clock;
   const auto start = std::chrono::steady_clock::now();
-  const FrameResult r = PlanFrame(in, clock, nullptr, start);
+  const FrameResult r = PlanFrame(in, clock, kernels::Backend::kScalar, start).value();
   const auto deadline = start + std::chrono::microseconds(15000);
   const auto times = clock.times();
   ASSERT_FALSE(times.empty());
@@ -189,7 +228,7 @@ TEST(FramePlanner, ReportsNoChoiceWhenEverythingCollides) {
   FrameInput in = RoomScene(8);
   in.config.candidates = 64;
   WallStage wall(0.3, 0.46);  // the vehicle is already inside the inflated wall
-  const FrameResult r = PlanFrame(in, wall, nullptr);
+  const FrameResult r = PlanFrame(in, wall).value();
   EXPECT_FALSE(r.best.has_value());
   EXPECT_EQ(r.counters.colliding + r.counters.infeasible, 64);
 }
@@ -210,9 +249,9 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
   FrameInput in = RoomScene(4);
   in.config.candidates = 128;
   NoCollisionStage free_space;
-  const FrameResult plain = PlanFrame(in, free_space, nullptr);
+  const FrameResult plain = PlanFrame(in, free_space).value();
   RejectFirstVerification rejecting;
-  const FrameResult netted = PlanFrame(in, rejecting, nullptr);
+  const FrameResult netted = PlanFrame(in, rejecting).value();
   ASSERT_TRUE(plain.best && netted.best);
   EXPECT_EQ(netted.counters.safety_net_rejections, 1);
   EXPECT_NE(netted.best->id, plain.best->id);

@@ -24,7 +24,7 @@ TEST(RecedingHorizon, FirstFrameAdoptsTheBestCandidate) {
   in.config.candidates = 128;
   WallStage wall(8.0, 0.46);
   RecedingHorizonPlanner planner;
-  const StepResult r = planner.Step(in, 0.0, wall, nullptr);
+  const StepResult r = planner.Step(in, 0.0, wall).value();
   EXPECT_EQ(r.status, StepStatus::kOk);
   EXPECT_TRUE(r.switched);
   ASSERT_TRUE(planner.incumbent());
@@ -36,7 +36,7 @@ TEST(RecedingHorizon, SwitchesOnlyToAStrictlyLowerTotalCost) {
   in.config.candidates = 128;
   WallStage wall(8.0, 0.46);
   RecedingHorizonPlanner planner;
-  ASSERT_TRUE(planner.Step(in, 0.0, wall, nullptr).switched);
+  ASSERT_TRUE(planner.Step(in, 0.0, wall).value().switched);
   int kept = 0, switched = 0;
   double t = 0.0;
   for (int frame = 1; frame <= 6; ++frame) {
@@ -44,7 +44,7 @@ TEST(RecedingHorizon, SwitchesOnlyToAStrictlyLowerTotalCost) {
     t += 1.0 / 15.0;
     FollowTo(before, t, &in);
     in.config.seed = 100 + frame;
-    const StepResult r = planner.Step(in, t, wall, nullptr);
+    const StepResult r = planner.Step(in, t, wall).value();
     ASSERT_TRUE(r.incumbent_rest.has_value());
     EXPECT_TRUE(r.incumbent_verified);
     ASSERT_TRUE(r.frame.best.has_value());
@@ -67,13 +67,13 @@ TEST(RecedingHorizon, NoSolutionKeepsFollowingTheIncumbentToRest) {
   in.config.candidates = 128;
   WallStage open_space(50.0, 0.46);
   RecedingHorizonPlanner planner;
-  ASSERT_TRUE(planner.Step(in, 0.0, open_space, nullptr).switched);
+  ASSERT_TRUE(planner.Step(in, 0.0, open_space).value().switched);
   const Incumbent inc = *planner.incumbent();
   // A wall appears right in front: nothing is free, and the incumbent no longer verifies.
   const double t = 0.2;
   FollowTo(inc, t, &in);
   WallStage wall(in.state.p.x() + 0.5, 0.46);
-  const StepResult r = planner.Step(in, t, wall, nullptr);
+  const StepResult r = planner.Step(in, t, wall).value();
   EXPECT_EQ(r.status, StepStatus::kNoSolution);
   EXPECT_FALSE(r.incumbent_verified);
   EXPECT_FALSE(r.switched);
@@ -91,9 +91,9 @@ TEST(RecedingHorizon, DetectsTheGoalWithinTheTolerance) {
   in.state.p = in.goal + core::Vec3(0.2, 0.1, 0.0);  // 0.22 m < 0.3 m
   NoCollisionStage free_space;
   RecedingHorizonPlanner planner;
-  EXPECT_EQ(planner.Step(in, 0.0, free_space, nullptr).status, StepStatus::kGoalReached);
+  EXPECT_EQ(planner.Step(in, 0.0, free_space).value().status, StepStatus::kGoalReached);
   in.state.p = in.goal + core::Vec3(0.4, 0.0, 0.0);
-  EXPECT_NE(planner.Step(in, 0.0, free_space, nullptr).status, StepStatus::kGoalReached);
+  EXPECT_NE(planner.Step(in, 0.0, free_space).value().status, StepStatus::kGoalReached);
 }
 
 TEST(RecedingHorizon, TheIncumbentsRestIsTheSameMotion) {
@@ -101,11 +101,11 @@ TEST(RecedingHorizon, TheIncumbentsRestIsTheSameMotion) {
   in.config.candidates = 64;
   NoCollisionStage free_space;
   RecedingHorizonPlanner planner;
-  ASSERT_TRUE(planner.Step(in, 0.0, free_space, nullptr).switched);
+  ASSERT_TRUE(planner.Step(in, 0.0, free_space).value().switched);
   const Incumbent inc = *planner.incumbent();
   const double t = 0.4;
   FollowTo(inc, t, &in);
-  const StepResult r = planner.Step(in, t, free_space, nullptr);
+  const StepResult r = planner.Step(in, t, free_space).value();
   ASSERT_TRUE(r.incumbent_rest);
   const core::Trajectory rest = r.incumbent_rest->trajectory();
   const core::Trajectory full = inc.trajectory();

@@ -29,6 +29,7 @@
 #include "paplan/core/candidate_sampler.h"
 #include "paplan/core/config.h"
 #include "paplan/core/trajectory.h"
+#include "paplan/kernels/perception_engine.h"
 #include "paplan/scheduler/stages.h"
 
 namespace paplan::scheduler {
@@ -79,17 +80,19 @@ struct FrameResult {
   Counters counters;
 };
 
-// Plans one frame. perception may be null when config.k_perc == 0 (the perception-agnostic
-// baseline does not compute c_perc). `start` is when the frame's clock started (the deadline
-// counts from it).
-FrameResult PlanFrame(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
-                      std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
+// Plans one frame with the given perception backend (one engine per worker thread; with
+// config.k_perc == 0 the perception-agnostic baseline computes c_perc for the choice only).
+// `start` is when the frame's clock started: the deadline counts from it. Fails only when the
+// backend is unavailable or the scene is invalid for it.
+core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision,
+                                      kernels::Backend backend = kernels::Backend::kScalar,
+                                      std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
 
 // Runs one explicit trajectory (min-jerk from p0, v0, a0 to rest at pf after T) through the
 // same stages, without pruning: used to re-evaluate the incumbent on a new frame. Returns the
 // final stage (kEvaluated when it passed everything) and fills *out's costs.
-core::Stage EvaluateOne(const FrameInput& in, CollisionStage& collision, const PerceptionStage* perception,
-                        const Choice& spec, Choice* out);
+core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
+                                        const Choice& spec, Choice* out);
 
 // The deadline budget for budget mode: config.budget_ms if set, else the frame period minus
 // the margin.

@@ -37,7 +37,8 @@ struct StepResult {
 class RecedingHorizonPlanner {
  public:
   // in.state must be the vehicle's state at time t_now.
-  StepResult Step(const FrameInput& in, double t_now, CollisionStage& collision, const PerceptionStage* perception);
+  core::Expected<StepResult> Step(const FrameInput& in, double t_now, CollisionStage& collision,
+                                  kernels::Backend backend = kernels::Backend::kScalar);
 
   const std::optional<Incumbent>& incumbent() const { return incumbent_; }
   void Reset() { incumbent_.reset(); }
