@@ -173,11 +173,23 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
       });
     });
 
-    // Collision in candidate order on this thread: the pyramid set grows deterministically.
-    t0 = Clock::now();
-    for (int lane = 0; lane < n; ++lane)
-      if (batch.stage()[lane] == Stage::kPending && !collision.IsFree(batch.trajectory(lane)))
+    // Collision: in parallel when the stage keeps new pyramids private until EndBatch, else in
+    // candidate order on this thread. Either way the pyramid set grows deterministically.
+    auto collide = [&](int lane) {
+      if (batch.stage()[lane] == Stage::kPending && !collision.IsFree(batch.trajectory(lane), batch.id()[lane]))
         batch.stage()[lane] = Stage::kCollision;
+    };
+    t0 = Clock::now();
+    if (collision.DeterministicInParallel()) {
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
+          for (int lane = r.begin(); lane < r.end(); ++lane) collide(lane);
+        });
+      });
+      collision.EndBatch();
+    } else {
+      for (int lane = 0; lane < n; ++lane) collide(lane);
+    }
     cnt.stage_ms.collision_ms += MsSince(t0);
 
     if (use_perception) {
@@ -248,7 +260,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
           cnt.stage_ms.feasibility_ms += MsSince(t);
           if (st != Stage::kPending) continue;
           t = Clock::now();
-          if (!collision.IsFree(batch.trajectory(lane))) st = Stage::kCollision;
+          if (!collision.IsFree(batch.trajectory(lane), batch.id()[lane])) st = Stage::kCollision;
           cnt.stage_ms.collision_ms += MsSince(t);
           if (st != Stage::kPending || !use_perception) continue;
           t = Clock::now();
@@ -281,7 +293,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
   CheckFeasibility(cfg, batch, 0);
   Stage& st = batch.stage()[0];
-  if (st == Stage::kPending && !collision.IsFree(batch.trajectory(0))) st = Stage::kCollision;
+  if (st == Stage::kPending && !collision.IsFree(batch.trajectory(0), spec.id)) st = Stage::kCollision;
   if (st == Stage::kPending && cfg.k_perc != 0.0) {
     const int lane = 0;
     const EnginePtr engine = MakeEngine(in, backend);

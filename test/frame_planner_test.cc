@@ -237,7 +237,7 @@ TEST(FramePlanner, ReportsNoChoiceWhenEverythingCollides) {
 // safety net must fall back to the next best and count it.
 class RejectFirstVerification final : public CollisionStage {
  public:
-  bool IsFree(const core::Trajectory&) override { return true; }
+  bool IsFree(const core::Trajectory&, std::uint64_t) override { return true; }
   bool Verify(const core::Trajectory&) override { return ++verified_ > 1; }
   long long pyramids() const override { return 0; }
 

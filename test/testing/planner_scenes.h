@@ -43,7 +43,7 @@ inline scheduler::FrameInput RoomScene(std::uint64_t seed, double forward_speed 
 class WallStage final : public scheduler::CollisionStage {
  public:
   WallStage(double wall_x, double radius) : wall_x_(wall_x), radius_(radius) {}
-  bool IsFree(const core::Trajectory& traj) override {
+  bool IsFree(const core::Trajectory& traj, std::uint64_t) override {
     ++calls_;
     return MaxX(traj) + radius_ < wall_x_;
   }
@@ -68,7 +68,7 @@ class WallStage final : public scheduler::CollisionStage {
 // Records the clock at every IsFree call, to check that no work starts after a deadline.
 class ClockRecordingStage final : public scheduler::CollisionStage {
  public:
-  bool IsFree(const core::Trajectory&) override {
+  bool IsFree(const core::Trajectory&, std::uint64_t) override {
     std::lock_guard<std::mutex> lock(mutex_);
     times_.push_back(std::chrono::steady_clock::now());
     return true;

@@ -6,18 +6,25 @@
 // perception stage is kernels::PerceptionEngine, one per worker thread.
 #pragma once
 
+#include <cstdint>
+
 #include "paplan/core/trajectory.h"
 
 namespace paplan::scheduler {
 
 // Collision against one depth frame. IsFree and Verify may be called from several threads at
-// once. The deterministic mode calls IsFree in candidate order from one thread, so that a
-// lazily built pyramid set grows the same way whatever the thread count.
+// once. In deterministic mode a stage whose verdicts can depend on thread timing (a lazily
+// built set that publishes new pyramids at once) is called in candidate order from one
+// thread; a stage that reports DeterministicInParallel() (new pyramids stay private until
+// EndBatch) is called in parallel, and EndBatch() runs between batches.
 class CollisionStage {
  public:
   virtual ~CollisionStage() = default;
-  // Whether the world-frame trajectory stays in free space (the exact pyramid test).
-  virtual bool IsFree(const core::Trajectory& traj) = 0;
+  // Whether the world-frame trajectory stays in free space (the exact pyramid test). tag is
+  // the candidate index.
+  virtual bool IsFree(const core::Trajectory& traj, std::uint64_t tag = 0) = 0;
+  virtual bool DeterministicInParallel() const { return false; }
+  virtual void EndBatch() {}
   // The independent verification of a chosen trajectory (Embree); true when verified free.
   virtual bool Verify(const core::Trajectory& traj) = 0;
   // Pyramids built so far for this frame.
@@ -28,7 +35,7 @@ class CollisionStage {
 // for tests of the scheduler's own logic.
 class NoCollisionStage final : public CollisionStage {
  public:
-  bool IsFree(const core::Trajectory&) override { return true; }
+  bool IsFree(const core::Trajectory&, std::uint64_t) override { return true; }
   bool Verify(const core::Trajectory&) override { return true; }
   long long pyramids() const override { return 0; }
 };
