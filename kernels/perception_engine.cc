@@ -7,7 +7,6 @@
 
 #include "paplan/core/check.h"
 #include "paplan/kernels/perception_simd.h"
-#include "paplan/kernels/pose_covariance.h"
 #if defined(PAPLAN_HAVE_CUDA)
 #include "perception_cuda.h"
 #endif
@@ -278,25 +277,30 @@ class SimdEngine final : public FloatEngine {
       scratch_size_ = scratch;
     }
     // Poses in chunks so that the float64 Λ buffer stays small and in cache.
-    constexpr int kChunk = 64;
-    double info[kChunk * kInfoEntries];
     const InformationFn information = kernels_.information[static_cast<int>(SimdAxis::kFeaturesCompacted)];
     const double scale = 1.0 / static_cast<double>(kcam_.sigma2);
     for (int p0 = 0; p0 < total; p0 += kChunk) {
       const int n = std::min(kChunk, total - p0);
-      information(kcam_, f, poses_, p0, n, scratch_.get(), info, &visible_[static_cast<std::size_t>(p0)]);
-      for (int q = 0; q < n; ++q) {
-        const std::size_t p = static_cast<std::size_t>(p0 + q);
-        ok_[p] = visible_[p] >= perception_.min_visible_features &&
-                 PositionStdFromInformation(&info[q * kInfoEntries], scale, &pos_std_[3 * p]);
-      }
+      const std::size_t p = static_cast<std::size_t>(p0);
+      information(kcam_, f, poses_, p0, n, scratch_.get(), info_.get(), kInfoStride, &visible_[p]);
+      kernels_.finish(info_.get(), kInfoStride, &visible_[p], n, scale, perception_.min_visible_features,
+                      &pos_std_[3 * p], &ok_[p]);
     }
     return Status::Ok();
   }
 
  private:
+  static constexpr int kChunk = 64;
+  static constexpr std::size_t kInfoStride = kChunk + kFeaturePad;
   hwy::AlignedFreeUniquePtr<float[]> scratch_;
   std::size_t scratch_size_ = 0;
+  // Λ of one chunk of poses, structure of arrays; zeroed once so that the finish's full-width
+  // loads past the chunk's end read finite values.
+  hwy::AlignedFreeUniquePtr<double[]> info_ = [] {
+    auto p = hwy::AllocateAligned<double>(kInfoEntries * kInfoStride);
+    std::fill(p.get(), p.get() + kInfoEntries * kInfoStride, 0.0);
+    return p;
+  }();
 };
 
 #if defined(PAPLAN_HAVE_CUDA)

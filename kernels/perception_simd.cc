@@ -8,6 +8,8 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <cmath>
+
 #include "paplan/core/check.h"
 #include "paplan/core/types.h"
 
@@ -241,15 +243,17 @@ HWY_INLINE void PoseVectors(D d, const PoseTable& poses, std::size_t p, V* R, V*
 }
 
 template <class D, class V = hn::Vec<D>>
-HWY_INLINE void StoreSums(D d, const V* acc, double* out) {
+HWY_INLINE void StoreSums(D d, const V* acc, double* out, std::size_t stride) {
   // Lane sums in float (each lane holds ≤ F/W terms), then float64 for the finish.
-  for (int e = 0; e < kInfoEntries; ++e) out[e] = static_cast<double>(hn::GetLane(hn::SumOfLanes(d, acc[e])));
+  for (int e = 0; e < kInfoEntries; ++e)
+    out[static_cast<std::size_t>(e) * stride] = static_cast<double>(hn::GetLane(hn::SumOfLanes(d, acc[e])));
 }
 
 // Lanes = features, in two passes per pose: (1) project every feature and compact the visible
 // ones (x̄, ȳ, ι) into scratch, (2) accumulate over the dense visible lanes only.
 void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
-                          int count, float* HWY_RESTRICT scratch, double* info_out, int* visible_out) {
+                          int count, float* HWY_RESTRICT scratch, double* info_out, std::size_t info_stride,
+                          int* visible_out) {
   const hn::ScalableTag<float> d;
   using V = hn::Vec<decltype(d)>;
   const int N = static_cast<int>(hn::Lanes(d));
@@ -285,14 +289,15 @@ void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, con
     if (i < nv)
       Accumulate<true>(d, cc, m6, hn::LoadU(d, sx + i), hn::LoadU(d, sy + i), hn::LoadU(d, sz + i),
                        hn::FirstN(d, static_cast<std::size_t>(nv - i)), acc);
-    StoreSums(d, acc, info_out + static_cast<std::size_t>(kInfoEntries) * static_cast<std::size_t>(q));
+    StoreSums(d, acc, info_out + static_cast<std::size_t>(q), info_stride);
     visible_out[q] = nv;
   }
 }
 
 // Lanes = features in one pass, invisible lanes masked (the alternative to compaction).
 void InformationMasked(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
-                       int count, float* /*scratch*/, double* info_out, int* visible_out) {
+                       int count, float* /*scratch*/, double* info_out, std::size_t info_stride,
+                       int* visible_out) {
   const hn::ScalableTag<float> d;
   using V = hn::Vec<decltype(d)>;
   const int N = static_cast<int>(hn::Lanes(d));
@@ -312,7 +317,7 @@ void InformationMasked(const KernelCamera& camera, const FeatureTable& f, const 
       Accumulate<true>(d, cc, m6, hn::IfThenElseZero(vis, xb), hn::IfThenElseZero(vis, yb), hn::IfThenElseZero(vis, iz),
                        vis, acc);
     }
-    StoreSums(d, acc, info_out + static_cast<std::size_t>(kInfoEntries) * static_cast<std::size_t>(q));
+    StoreSums(d, acc, info_out + static_cast<std::size_t>(q), info_stride);
     visible_out[q] = nv;
   }
 }
@@ -320,7 +325,8 @@ void InformationMasked(const KernelCamera& camera, const FeatureTable& f, const 
 // Lanes = poses (flattened over samples and candidates), features broadcast, invisible lanes
 // masked. Needs no horizontal sums, but cannot skip invisible feature-poses.
 void InformationAcrossPoses(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
-                            int count, float* /*scratch*/, double* info_out, int* visible_out) {
+                            int count, float* /*scratch*/, double* info_out, std::size_t info_stride,
+                       int* visible_out) {
   const hn::ScalableTag<float> d;
   using V = hn::Vec<decltype(d)>;
   const int N = static_cast<int>(hn::Lanes(d));
@@ -354,9 +360,70 @@ void InformationAcrossPoses(const KernelCamera& camera, const FeatureTable& f, c
     hn::Store(nv, d, visible);
     const int m = count - q0 < N ? count - q0 : N;
     for (int l = 0; l < m; ++l) {
-      double* out = info_out + static_cast<std::size_t>(kInfoEntries) * static_cast<std::size_t>(q0 + l);
-      for (int e = 0; e < kInfoEntries; ++e) out[e] = static_cast<double>(lanes[e][l]);
+      for (int e = 0; e < kInfoEntries; ++e)
+        info_out[static_cast<std::size_t>(e) * info_stride + static_cast<std::size_t>(q0 + l)] =
+            static_cast<double>(lanes[e][l]);
       visible_out[q0 + l] = static_cast<int>(visible[l]);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The finish (float64, lanes = poses): the Cholesky factorisation of PositionStdFromInformation,
+// whose sqrt/div chain is latency-bound one pose at a time, 4–8 poses per vector. Same order of
+// operations as the scalar version, so that both flag the same poses as degenerate.
+void FinishPoses(const double* info, std::size_t stride, const int* visible, int count, double scale,
+                 int min_visible, double* pos_std, unsigned char* ok) {
+  const hn::ScalableTag<double> d;
+  using V = hn::Vec<decltype(d)>;
+  const int N = static_cast<int>(hn::Lanes(d));
+  constexpr int kMaxLanes = HWY_MAX_BYTES / sizeof(double);
+  const int perm[6] = {3, 4, 5, 0, 1, 2};
+  const V vscale = hn::Set(d, scale), zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  for (int q0 = 0; q0 < count; q0 += N) {
+    const std::size_t p = static_cast<std::size_t>(q0);
+    V L[6][6];
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j <= i; ++j) {
+        const int a = perm[i] < perm[j] ? perm[i] : perm[j];
+        const int b = perm[i] < perm[j] ? perm[j] : perm[i];
+        L[i][j] = hn::Mul(vscale, hn::LoadU(d, info + static_cast<std::size_t>(InfoIndex(a, b)) * stride + p));
+      }
+    auto good = hn::FirstN(d, static_cast<std::size_t>(N));
+    for (int j = 0; j < 6; ++j) {
+      V dj = L[j][j];
+      for (int k = 0; k < j; ++k) dj = hn::NegMulAdd(L[j][k], L[j][k], dj);
+      const auto pos = hn::Gt(dj, zero);  // false for NaN, as the scalar !(d > 0)
+      good = hn::And(good, pos);
+      const V ljj = hn::Sqrt(hn::IfThenElse(pos, dj, one));
+      L[j][j] = ljj;
+      const V inv = hn::Div(one, ljj);
+      for (int i = j + 1; i < 6; ++i) {
+        V s = L[i][j];
+        for (int k = 0; k < j; ++k) s = hn::NegMulAdd(L[i][k], L[j][k], s);
+        L[i][j] = hn::Mul(s, inv);
+      }
+    }
+    const V a = L[3][3], b = L[4][3], c = L[4][4], dd = L[5][3], e = L[5][4], f = L[5][5];
+    const V m00 = hn::Div(one, a), m11 = hn::Div(one, c), m22 = hn::Div(one, f);
+    const V m10 = hn::Neg(hn::Mul(hn::Mul(b, m00), m11));
+    const V m21 = hn::Neg(hn::Mul(hn::Mul(e, m11), m22));
+    const V m20 = hn::Neg(hn::Mul(hn::MulAdd(dd, m00, hn::Mul(e, m10)), m22));
+    const V var[3] = {hn::MulAdd(m00, m00, hn::MulAdd(m10, m10, hn::Mul(m20, m20))),
+                      hn::MulAdd(m11, m11, hn::Mul(m21, m21)), hn::Mul(m22, m22)};
+    HWY_ALIGN double sd[3][kMaxLanes];
+    HWY_ALIGN double flag[kMaxLanes];
+    for (int i = 0; i < 3; ++i) {
+      // var > 0 and finite (an infinite variance fails var < ∞; NaN fails both).
+      good = hn::And(good, hn::And(hn::Gt(var[i], zero), hn::Lt(var[i], hn::Set(d, HUGE_VAL))));
+      hn::Store(hn::Sqrt(hn::IfThenElse(hn::Gt(var[i], zero), var[i], one)), d, sd[i]);
+    }
+    hn::Store(hn::IfThenElseZero(good, one), d, flag);
+    const int m = count - q0 < N ? count - q0 : N;
+    for (int l = 0; l < m; ++l) {
+      const std::size_t q = static_cast<std::size_t>(q0 + l);
+      ok[q] = flag[l] != 0.0 && visible[q] >= min_visible;
+      for (int i = 0; i < 3; ++i) pos_std[3 * q + i] = sd[i][l];
     }
   }
 }
@@ -375,6 +442,7 @@ HWY_EXPORT(SamplePoses);
 HWY_EXPORT(InformationCompacted);
 HWY_EXPORT(InformationMasked);
 HWY_EXPORT(InformationAcrossPoses);
+HWY_EXPORT(FinishPoses);
 HWY_EXPORT(TargetName);
 HWY_EXPORT(FloatLanes);
 
@@ -387,6 +455,7 @@ SimdKernels SelectSimdKernels() {
   k.information[static_cast<int>(SimdAxis::kFeaturesCompacted)] = &HWY_DYNAMIC_DISPATCH(InformationCompacted);
   k.information[static_cast<int>(SimdAxis::kFeaturesMasked)] = &HWY_DYNAMIC_DISPATCH(InformationMasked);
   k.information[static_cast<int>(SimdAxis::kPoses)] = &HWY_DYNAMIC_DISPATCH(InformationAcrossPoses);
+  k.finish = &HWY_DYNAMIC_DISPATCH(FinishPoses);
   k.target = HWY_DYNAMIC_DISPATCH(TargetName)();
   k.float_lanes = HWY_DYNAMIC_DISPATCH(FloatLanes)();
   return k;

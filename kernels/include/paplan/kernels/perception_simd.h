@@ -7,6 +7,7 @@
 // ranges it is given.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "paplan/core/candidate_batch.h"
@@ -30,11 +31,18 @@ using SamplePosesFn = void (*)(const core::CandidateBatch& batch, const int* lan
                                double* t_out);
 
 // Accumulates the 21 upper entries of σ_n² Λ_j (perception_kernels.h) for poses
-// [first, first + count) into info_out[21 (p − first) + e], and the visible count into
-// visible_out[p − first]. scratch must hold 3 (features.count + 2 kFeaturePad) floats, 64-byte
-// aligned.
+// [first, first + count) into info_out[e · info_stride + (p − first)] (structure of arrays,
+// info_stride ≥ count + kFeaturePad), and the visible count into visible_out[p − first].
+// scratch must hold 3 (features.count + 2 kFeaturePad) floats, 64-byte aligned.
 using InformationFn = void (*)(const KernelCamera& camera, const FeatureTable& features, const PoseTable& poses,
-                               int first, int count, float* scratch, double* info_out, int* visible_out);
+                               int first, int count, float* scratch, double* info_out, std::size_t info_stride,
+                               int* visible_out);
+
+// PositionStdFromInformation (pose_covariance.h) for `count` poses at once, lanes = poses:
+// reads info (as InformationFn writes it), scale = σ_n⁻², and writes pos_std[3 q + i] and
+// ok[q] = 1 when the pose has ≥ min_visible visible features and a positive definite Λ.
+using FinishFn = void (*)(const double* info, std::size_t info_stride, const int* visible, int count, double scale,
+                          int min_visible, double* pos_std, unsigned char* ok);
 
 // Which vectorisation axis an information kernel uses (docs/kernels.md compares them).
 enum class SimdAxis {
@@ -46,6 +54,7 @@ enum class SimdAxis {
 struct SimdKernels {
   SamplePosesFn sample_poses = nullptr;
   InformationFn information[3] = {nullptr, nullptr, nullptr};  // indexed by SimdAxis
+  FinishFn finish = nullptr;
   const char* target = "";  // Highway's name of the chosen target, e.g. "AVX3"
   int float_lanes = 0;      // float32 lanes per vector on that target
 };
