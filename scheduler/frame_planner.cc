@@ -321,7 +321,7 @@ double BudgetMs(const core::PlannerConfig& config, double margin_ms) {
 }
 
 core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                                      Clock::time_point start) {
+                                      Clock::time_point start, double margin_ms) {
   const core::PlannerConfig& cfg = in.config;
   if (cfg.k_perc != 0.0) {
     if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
@@ -333,7 +333,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   TopK top;
 
   const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
-                                                 std::chrono::duration<double, std::milli>(BudgetMs(cfg)));
+                                                 std::chrono::duration<double, std::milli>(BudgetMs(cfg, margin_ms)));
   if (cfg.candidates > 0) {
     RunDeterministic(in, collision, backend, arena, &result.counters, &top);
   } else {
@@ -342,6 +342,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
 
   // Safety net: the chosen trajectory must pass the independent verification.
   const auto t0 = Clock::now();
+  const auto search_end = t0;
   for (const Choice& c : top.items) {
     if (collision.Verify(c.trajectory())) {
       result.best = c;
@@ -361,8 +362,11 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   result.counters.pyramids = collision.pyramids();
   const auto end = Clock::now();
   result.counters.stage_ms.total_ms = std::chrono::duration<double, std::milli>(end - start).count();
-  if (cfg.candidates <= 0)
-    result.counters.overrun_ms = std::max(0.0, std::chrono::duration<double, std::milli>(end - deadline).count());
+  result.counters.finalize_ms = std::chrono::duration<double, std::milli>(end - search_end).count();
+  if (cfg.candidates <= 0) {
+    const double frame_ms = BudgetMs(cfg, margin_ms) + (cfg.budget_ms > 0.0 ? 0.0 : margin_ms);
+    result.counters.overrun_ms = std::max(0.0, result.counters.stage_ms.total_ms - frame_ms);
+  }
   return result;
 }
 

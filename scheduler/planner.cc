@@ -1,5 +1,7 @@
 #include "paplan/scheduler/planner.h"
 
+#include <algorithm>
+
 namespace paplan::scheduler {
 
 namespace {
@@ -16,8 +18,17 @@ const char* ToString(StepStatus s) {
   return "?";
 }
 
+void RecedingHorizonPlanner::UpdateMargin(double finalize_ms) {
+  finalize_history_.push_back(finalize_ms);
+  if (static_cast<int>(finalize_history_.size()) > kMarginWindow) finalize_history_.erase(finalize_history_.begin());
+  double worst = 0.0;
+  for (double f : finalize_history_) worst = std::max(worst, f);
+  margin_ms_ = 1.5 * worst + 0.5;
+}
+
 core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, double t_now,
-                                                        CollisionStage& collision, kernels::Backend backend) {
+                                                        CollisionStage& collision, kernels::Backend backend,
+                                                        std::chrono::steady_clock::time_point start) {
   StepResult r;
   if ((in.goal - in.state.p).norm() <= in.config.goal_tolerance) {
     r.status = StepStatus::kGoalReached;
@@ -45,9 +56,10 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
     }
   }
 
-  auto frame = PlanFrame(in, collision, backend);
+  auto frame = PlanFrame(in, collision, backend, start, margin_ms_);
   if (!frame.ok()) return frame.status();
   r.frame = std::move(frame).value();
+  if (in.config.candidates <= 0) UpdateMargin(r.frame.counters.finalize_ms);
   const bool have_candidate = r.frame.best.has_value();
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
     incumbent_ = Incumbent{*r.frame.best, t_now};

@@ -115,3 +115,25 @@ TEST(RecedingHorizon, TheIncumbentsRestIsTheSameMotion) {
 
 }  // namespace
 }  // namespace paplan::scheduler
+
+namespace paplan::scheduler {
+namespace {
+
+TEST(RecedingHorizon, BudgetModeMeasuresItsMarginFromTheFinalizeTime) {
+  FrameInput in = RoomScene(6);
+  in.config.threads = 2;
+  NoCollisionStage free_space;
+  RecedingHorizonPlanner planner;
+  EXPECT_EQ(planner.margin_ms(), kDefaultMarginMs);
+  double worst = 0.0;
+  for (int frame = 0; frame < 3; ++frame) {
+    const StepResult r = planner.Step(in, 0.0, free_space).value();
+    EXPECT_TRUE(r.frame.counters.deadline_hit);
+    EXPECT_GE(r.frame.counters.overrun_ms, 0.0);
+    worst = std::max(worst, r.frame.counters.finalize_ms);
+    EXPECT_DOUBLE_EQ(planner.margin_ms(), 1.5 * worst + 0.5);
+  }
+}
+
+}  // namespace
+}  // namespace paplan::scheduler

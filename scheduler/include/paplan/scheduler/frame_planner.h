@@ -72,7 +72,8 @@ struct Counters {
   long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
   bool deadline_hit = false;            // budget mode stopped at the deadline
   StageTimes stage_ms;
-  double overrun_ms = 0.0;  // how far past the deadline the frame returned (0 if on time)
+  double overrun_ms = 0.0;   // how far past the frame's end (deadline + margin) it returned, ≥ 0
+  double finalize_ms = 0.0;  // from the end of the search to the return (what the margin covers)
 };
 
 struct FrameResult {
@@ -84,9 +85,12 @@ struct FrameResult {
 // config.k_perc == 0 the perception-agnostic baseline computes c_perc for the choice only).
 // `start` is when the frame's clock started: the deadline counts from it. Fails only when the
 // backend is unavailable or the scene is invalid for it.
+// margin_ms is the part of the frame period kept for what follows the search (the safety net,
+// output); budget mode stops the search at start + BudgetMs(config, margin_ms).
 core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision,
                                       kernels::Backend backend = kernels::Backend::kScalar,
-                                      std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
+                                      std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(),
+                                      double margin_ms = kDefaultMarginMs);
 
 // Runs one explicit trajectory (min-jerk from p0, v0, a0 to rest at pf after T) through the
 // same stages, without pruning: used to re-evaluate the incumbent on a new frame. Returns the

@@ -11,7 +11,9 @@
 // point in the remaining time (Bellman), so the incumbent is re-evaluated as a candidate.
 #pragma once
 
+#include <chrono>
 #include <optional>
+#include <vector>
 
 #include "paplan/scheduler/frame_planner.h"
 
@@ -37,14 +39,23 @@ struct StepResult {
 class RecedingHorizonPlanner {
  public:
   // in.state must be the vehicle's state at time t_now.
+  // start is when the frame's depth image arrived (budget mode counts its deadline from it).
   core::Expected<StepResult> Step(const FrameInput& in, double t_now, CollisionStage& collision,
-                                  kernels::Backend backend = kernels::Backend::kScalar);
+                                  kernels::Backend backend = kernels::Backend::kScalar,
+                                  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
 
   const std::optional<Incumbent>& incumbent() const { return incumbent_; }
   void Reset() { incumbent_.reset(); }
+  // The budget-mode margin in use: measured, not assumed. It starts at kDefaultMarginMs and
+  // follows 1.5 × the largest finalize time of the last kMarginWindow frames, plus 0.5 ms.
+  double margin_ms() const { return margin_ms_; }
+  static constexpr int kMarginWindow = 30;
 
  private:
+  void UpdateMargin(double finalize_ms);
   std::optional<Incumbent> incumbent_;
+  double margin_ms_ = kDefaultMarginMs;
+  std::vector<double> finalize_history_;
 };
 
 }  // namespace paplan::scheduler
