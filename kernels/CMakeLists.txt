@@ -13,3 +13,46 @@ set_target_properties(paplan_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(paplan_kernels PRIVATE hwy::hwy)
 # hwy/foreach_target.h re-includes perception_simd.cc by name (HWY_TARGET_INCLUDE).
 target_include_directories(paplan_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# CUDA backend of the perception engine (issue 6). PAPLAN_WITH_CUDA: AUTO builds it when nvcc is
+# found (also at /usr/local/cuda/bin), ON requires it, OFF skips it. The device code is an object
+# library of its own so that the C++ warning flags (paplan_warnings) never reach nvcc.
+set(PAPLAN_CUDA_BUILT OFF)
+if(NOT PAPLAN_WITH_CUDA STREQUAL "OFF")
+  if(NOT CMAKE_CUDA_COMPILER AND NOT DEFINED ENV{CUDACXX})
+    find_program(PAPLAN_NVCC nvcc HINTS /usr/local/cuda/bin ENV CUDA_PATH PATH_SUFFIXES bin)
+    if(PAPLAN_NVCC)
+      set(CMAKE_CUDA_COMPILER "${PAPLAN_NVCC}" CACHE FILEPATH "CUDA compiler" FORCE)
+    endif()
+  endif()
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 80 90 CACHE STRING "CUDA architectures")
+    endif()
+    enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
+    set(PAPLAN_CUDA_BUILT ON)
+  elseif(PAPLAN_WITH_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "PAPLAN_WITH_CUDA=ON but no CUDA compiler (nvcc) was found")
+  endif()
+endif()
+if(PAPLAN_CUDA_BUILT)
+  add_library(paplan_kernels_cuda OBJECT perception_cuda.cu)
+  target_include_directories(paplan_kernels_cuda PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(paplan_kernels_cuda PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON
+                                                       POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(paplan_kernels_cuda PRIVATE -Xcompiler=-Wall,-Wextra
+                         $<$<BOOL:${PAPLAN_WERROR}>:--Werror=all-warnings>)
+  target_link_libraries(paplan_kernels_cuda PRIVATE CUDA::cudart_static)
+  target_sources(paplan_kernels PRIVATE $<TARGET_OBJECTS:paplan_kernels_cuda>)
+  target_compile_definitions(paplan_kernels PRIVATE PAPLAN_HAVE_CUDA=1)
+  # paplan_kernels was created before CUDA was enabled: give it the architectures too.
+  set_target_properties(paplan_kernels PROPERTIES CUDA_ARCHITECTURES "${CMAKE_CUDA_ARCHITECTURES}")
+  # The static runtime loads the driver at run time: binaries start on machines without CUDA.
+  target_link_libraries(paplan_kernels PUBLIC CUDA::cudart_static)
+  message(STATUS "paplan: CUDA backend ON (${CMAKE_CUDA_COMPILER}, architectures ${CMAKE_CUDA_ARCHITECTURES})")
+else()
+  message(STATUS "paplan: CUDA backend OFF")
+endif()

@@ -29,3 +29,8 @@ paplan_test(paplan_cli_test)
 add_dependencies(paplan_cli_test paplan)
 # Perception engine and kernels (issue 6).
 paplan_test(perception_engine_test hwy::hwy)
+paplan_test(cost_command_test)
+add_dependencies(cost_command_test paplan)
+paplan_test(candidate_batch_test)
+paplan_test(pose_covariance_test)
+paplan_test(perception_simd_test hwy::hwy)

@@ -5,16 +5,26 @@
 #include "commands.h"
 #include "paplan/core/config.h"
 #include "paplan/core/json_reader.h"
+#include "paplan/kernels/perception_engine.h"
 #include "paplan/scheduler/cost_evaluation.h"
 
 namespace paplan::tools {
 
 int RunCost(const CostOptions& opt) {
-  if (!opt.backend.empty() && opt.backend != "scalar")
-    throw UsageError("--backend: \"" + opt.backend + "\" is not available in this build (available: scalar)");
+  // The backend is picked once, before any input is read (SPEC §9: default = fastest available).
+  kernels::Backend backend = kernels::FastestBackend();
+  if (!opt.backend.empty()) {
+    const auto parsed = kernels::ParseBackend(opt.backend);
+    if (!parsed.ok()) throw UsageError("--backend: \"" + opt.backend + "\" is not one of scalar, simd, cuda");
+    backend = *parsed;
+  }
+  auto engine = kernels::MakePerceptionEngine(backend);
+  if (!engine.ok())
+    throw UsageError(std::string("--backend ") + kernels::ToString(backend) + ": not available (" +
+                     engine.status().message() + ")");
   const nlohmann::json doc = ValueOrThrow(core::ReadJsonFile(opt.scenario_path));
   const core::CostScenario sc = ValueOrThrow(core::ParseCostScenario(doc));
-  const auto costs = scheduler::EvaluateCostScenario(sc);
+  const auto costs = ValueOrThrow(scheduler::EvaluateCostScenario(sc, **engine));
 
   nlohmann::json out;
   out["candidates"] = nlohmann::json::array();

@@ -23,6 +23,13 @@
 #include <cstddef>
 #include <cstdint>
 
+// Host and device functions when nvcc compiles them.
+#if defined(__CUDACC__)
+#define PAPLAN_HD __host__ __device__
+#else
+#define PAPLAN_HD
+#endif
+
 namespace paplan::kernels {
 
 // Camera and perception settings in the kernels' float32 form.
@@ -53,7 +60,7 @@ struct PoseTable {
 // The 21 upper-triangular entries of a symmetric 6×6 matrix, row-major: (0,0), (0,1), …,
 // (0,5), (1,1), …, (5,5). ξ = [translation; rotation] as in SPEC §6.
 inline constexpr int kInfoEntries = 21;
-constexpr int InfoIndex(int a, int b) {  // requires a <= b
+PAPLAN_HD constexpr int InfoIndex(int a, int b) {  // requires a <= b
   return a * 6 - a * (a - 1) / 2 + (b - a);
 }
 

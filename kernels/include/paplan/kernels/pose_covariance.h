@@ -14,12 +14,6 @@
 
 #include "paplan/kernels/perception_kernels.h"
 
-#if defined(__CUDACC__)
-#define PAPLAN_HD __host__ __device__
-#else
-#define PAPLAN_HD
-#endif
-
 namespace paplan::kernels {
 
 // Returns false (degenerate) when Λ is not positive definite or a variance is not a positive

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "paplan/core/config.h"
+#include "paplan/core/status.h"
+#include "paplan/kernels/perception_engine.h"
 #include "paplan/kernels/perception_reference.h"
 
 namespace paplan::scheduler {
@@ -17,6 +19,11 @@ struct CandidateCost {
 
 // Evaluates every candidate of the scenario with the float64 reference.
 std::vector<CandidateCost> EvaluateCostScenario(const core::CostScenario& scenario);
+
+// The same with a perception engine of any backend (SPEC §9 `--backend`): the candidates become
+// one CandidateBatch, in order. Fails when the engine rejects the scene or its device fails.
+core::Expected<std::vector<CandidateCost>> EvaluateCostScenario(const core::CostScenario& scenario,
+                                                                kernels::PerceptionEngine& engine);
 
 // The trajectory and yaw of one candidate spec (yaw0 defaults to facing the goal from p0,
 // or 0 when p0 is on the goal's vertical).
