@@ -13,6 +13,8 @@ set_target_properties(paplan_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(paplan_kernels PRIVATE hwy::hwy)
 # hwy/foreach_target.h re-includes perception_simd.cc by name (HWY_TARGET_INCLUDE).
 target_include_directories(paplan_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Batched SPEC §4 checks (issue 6), also Highway.
+target_sources(paplan_kernels PRIVATE batch_feasibility.cc)
 
 # CUDA backend of the perception engine (issue 6). PAPLAN_WITH_CUDA: AUTO builds it when nvcc is
 # found (also at /usr/local/cuda/bin), ON requires it, OFF skips it. The device code is an object
