@@ -34,4 +34,12 @@ add_dependencies(cost_command_test paplan)
 paplan_test(candidate_batch_test)
 paplan_test(pose_covariance_test)
 paplan_test(perception_simd_test hwy::hwy)
+
+# The simulator (tools/sim, issue 5).
+paplan_test(sim_world_test paplan_sim)
+paplan_test(sim_worlds_test paplan_sim)
+paplan_test(sim_depth_camera_test paplan_sim opencv_core)
+paplan_test(sim_feature_sensor_test paplan_sim)
+paplan_test(sim_vio_test paplan_sim opencv_core opencv_calib3d)
+paplan_test(sim_vehicle_test paplan_sim)
 paplan_test(batch_feasibility_test)

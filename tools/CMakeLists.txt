@@ -5,3 +5,6 @@ add_executable(paplan
   demo_command.cc
 )
 target_link_libraries(paplan PRIVATE paplan::scheduler CLI11::CLI11 paplan_warnings)
+
+# The closed-loop simulator library (issue 5).
+add_subdirectory(sim)

@@ -1,0 +1,18 @@
+# The closed-loop simulator (issue 5): worlds, sensors, the VIO model, the vehicle, the
+# closed-loop driver and its reports. Headers are included as "sim/<name>.h".
+add_library(paplan_sim
+  closed_loop.cc
+  depth_camera.cc
+  feature_sensor.cc
+  plot.cc
+  report.cc
+  vehicle.cc
+  vio.cc
+  world.cc
+  worlds.cc
+)
+add_library(paplan::sim ALIAS paplan_sim)
+target_include_directories(paplan_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(paplan_sim
+  PUBLIC paplan::kernels embree nlohmann_json::nlohmann_json opencv_core
+  PRIVATE TBB::tbb opencv_imgproc opencv_imgcodecs paplan_warnings)

@@ -1,0 +1,180 @@
+// The closed-loop driver (issue 5): sensors → VIO → planner → vehicle, at the depth camera's
+// frame rate, with the per-run metrics and their summary.
+//
+// Per frame k (t_k = k / depth.rate_hz):
+//  1. The feature sensor observes the landmarks at the TRUE pose and motion; the IMU gives the
+//     relative motion since the previous frame; the VIO estimates the pose (vio.h).
+//  2. The run ends when the VIO has failed (vio_failure), when the ESTIMATE is within
+//     goal_tolerance_m of the goal (goal_reached; the paper's vehicle also decides from its
+//     VIO), or after max_duration_s (timeout).
+//  3. The depth camera renders at the true pose; the planner gets a PlanRequest that holds only
+//     what the real system has: the depth image, the VIO's estimated state and its landmarks,
+//     the goal and the rest of the trajectory being flown (the incumbent), all in the VIO's
+//     frame. It is called at every depth frame and answers instantly (no latency is modelled).
+//  4. A new trajectory (PlanResult::ok) is handed to the vehicle (vehicle.h); otherwise the
+//     vehicle keeps flying the incumbent, which ends at rest.
+//  5. The vehicle moves to t_{k+1} in `substeps` steps. At each step the true position is
+//     checked against the analytic world: World::Distance(p) <= radius_true_m is a collision
+//     and ends the run.
+// Seeds: run i draws everything from DeriveSeed(seed, i): sensor noise, IMU noise, depth noise
+// per frame and the planner's seed per frame. The same options and planner give bit-identical
+// metrics.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "paplan/core/candidate_sampler.h"
+#include "paplan/core/depth_image.h"
+#include "paplan/core/trajectory.h"
+#include "sim/depth_camera.h"
+#include "sim/feature_sensor.h"
+#include "sim/vehicle.h"
+#include "sim/vio.h"
+#include "sim/world.h"
+
+namespace paplan::sim {
+
+// --- the planner interface ------------------------------------------------------------------
+
+// Everything the planner may know at one depth frame. Frames: the VIO's world frame (which is
+// the true world frame at the start, but drifts from it); the depth image is in the depth
+// camera's frame at the vehicle's current pose, which the planner knows only as estimated_state.
+struct PlanRequest {
+  int frame = 0;
+  double time_s = 0.0;
+  core::DepthImage depth;            // SPEC §5 policy applied (SimOptions::depth_policy)
+  core::Camera depth_camera;         // intrinsics and mount of the depth image
+  core::Camera vio_camera;           // the VIO camera: intrinsics, mount, exposure, σ_n (SPEC §6)
+  core::VehicleState estimated_state;  // p, v, a, R_WB from the VIO
+  double estimated_yaw = 0.0;        // rad
+  Vec3 goal = Vec3::Zero();
+  std::vector<Vec3> vio_landmarks;   // the VIO's map: its own triangulations, not the truth
+  double k_perc = 100.0;             // 100: perception-aware, 0: agnostic (SPEC §7)
+  double yaw_hold_radius = 0.3;      // m (SPEC §3); the vehicle yaws by this rule
+  std::uint64_t seed = 0;            // for the planner's sampling this frame
+  bool has_incumbent = false;
+  core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
+};
+
+struct PlanResult {
+  bool ok = false;              // true: fly `trajectory`; false: keep the incumbent (no_solution)
+  core::Trajectory trajectory;  // from estimated_state at time_s, in the VIO's frame
+  std::string status;           // free text, e.g. "ok", "no_solution"; counted per run
+};
+
+using PlannerFn = std::function<PlanResult(const PlanRequest&)>;
+
+// --- options ----------------------------------------------------------------------------------
+
+struct SimOptions {
+  std::string world = "indoor";
+  std::uint64_t world_seed = 1;  // landmark placement and random forests
+  std::string planner = "aware";  // a label for reports
+  double k_perc = 100.0;
+  int runs = 1;
+  std::uint64_t seed = 1;
+  double max_duration_s = 60.0;
+  int substeps = 10;              // vehicle and collision steps per frame
+  double goal_tolerance_m = 0.3;  // SPEC §10
+  double radius_true_m = 0.26;    // SPEC §10
+  double yaw_hold_radius_m = 0.3;
+  DepthCameraOptions depth;       // its rate_hz is the frame rate of the loop
+  core::DepthPolicy depth_policy;
+  FeatureSensorOptions features;  // features.camera.exposure_s is the light level
+  VioOptions vio;                 // vio.imu is also the noise SimulateImu draws
+  VehicleOptions vehicle;
+
+  Status Validate() const;
+};
+
+// The defaults for a world: its light level (World::default_exposure_s) and name.
+SimOptions DefaultSimOptions(const World& world);
+
+// --- results ----------------------------------------------------------------------------------
+
+enum class EndReason { kGoal, kCollision, kVioFailure, kTimeout };
+const char* ToString(EndReason r);
+
+struct FrameRecord {
+  double t = 0.0;
+  Vec3 p_true = Vec3::Zero(), p_est = Vec3::Zero();
+  double yaw_true = 0.0, yaw_est = 0.0;
+  int features_in_fov = 0;     // features the VIO camera observed this frame
+  int tracked = 0;             // PnP inliers
+  int map_size = 0;
+  bool has_pos_std = false;
+  double pos_std_m = 0.0;      // mean of the three pos_std axes (SPEC §6, N = 1)
+  double angular_velocity = 0.0;  // ‖ω‖ true, rad/s
+  double speed = 0.0;          // ‖v‖ true, m/s
+  VioStatus vio = VioStatus::kTracking;
+  std::string plan_status;     // "" when the planner was not called this frame
+};
+
+// The issue's per-run metrics (docs/simulator.md defines each one).
+struct RunMetrics {
+  int run = 0;
+  std::uint64_t seed = 0;
+  double final_pos_error_m = 0.0;            // ‖p̂ − p‖ at the last frame
+  double mean_pos_std_m = 0.0;               // over frames with a pos_std; NaN if none
+  double mean_angular_velocity_rad_s = 0.0;  // time average of ‖ω‖ over the flight
+  double mean_features_in_fov = 0.0;         // over frames
+  double mean_speed_m_s = 0.0;               // path length / flight time
+  bool vio_failure = false;
+  bool collision = false;
+  bool goal_reached = false;
+  EndReason end_reason = EndReason::kTimeout;
+  double flight_time_s = 0.0;
+  double path_length_m = 0.0;
+  double min_clearance_m = 0.0;  // smallest World::Distance along the flight
+  double max_pos_error_m = 0.0;
+  int frames = 0;
+  int lost_frames = 0;
+  int plans_ok = 0;
+  int plans_failed = 0;
+};
+
+struct RunResult {
+  RunMetrics metrics;
+  std::vector<FrameRecord> frames;
+};
+
+// Means over the runs WITHOUT a VIO failure (as the paper excludes its diverged flights);
+// NaN when there are none. The counts are over all runs.
+struct SimSummary {
+  int runs = 0;
+  int runs_in_means = 0;
+  double mean_final_pos_error_m = 0.0;
+  double mean_pos_std_m = 0.0;
+  double mean_angular_velocity_rad_s = 0.0;
+  double mean_features_in_fov = 0.0;
+  double mean_speed_m_s = 0.0;
+  int vio_failures = 0;
+  int collisions = 0;
+  int goal_reached = 0;
+};
+
+struct SimResult {
+  SimOptions options;
+  std::vector<RunResult> runs;
+  SimSummary summary;
+};
+
+SimSummary Summarize(const std::vector<RunResult>& runs);
+
+// One closed-loop flight (run index i of options.runs). An exception from the planner, or a
+// planner trajectory that does not start at the estimate, is an Internal error.
+Expected<RunResult> RunOnce(const World& world, const SimOptions& options, const PlannerFn& planner, int run);
+
+using ProgressFn = std::function<void(const std::string& line)>;
+
+// options.runs flights. progress (if set) gets one line per finished run.
+Expected<SimResult> RunSimulation(const World& world, const SimOptions& options, const PlannerFn& planner,
+                                  const ProgressFn& progress = {});
+// The same in MakeWorld(options.world, options.world_seed).
+Expected<SimResult> RunSimulation(const SimOptions& options, const PlannerFn& planner,
+                                  const ProgressFn& progress = {});
+
+}  // namespace paplan::sim

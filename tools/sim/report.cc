@@ -1,0 +1,292 @@
+#include "sim/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "sim/plot.h"
+
+namespace paplan::sim {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+std::string Fmt(double v, int digits) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string Percent(double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%+.1f %%", v);
+  return buf;
+}
+
+// The paper's "original" (k_perc = 0) and "proposed" (k_perc > 0) among the results.
+bool FindPair(const std::vector<SimResult>& results, const SimResult** original, const SimResult** proposed) {
+  *original = *proposed = nullptr;
+  for (const SimResult& r : results) {
+    if (r.options.k_perc == 0.0 && *original == nullptr) *original = &r;
+    if (r.options.k_perc > 0.0 && *proposed == nullptr) *proposed = &r;
+  }
+  return *original != nullptr && *proposed != nullptr;
+}
+
+cv::Scalar PlannerColor(const SimResult& r, std::size_t index) {
+  if (r.options.k_perc == 0.0) return cv::Scalar(40, 40, 215);  // original: red
+  static const cv::Scalar kOthers[] = {cv::Scalar(190, 100, 20), cv::Scalar(30, 150, 30), cv::Scalar(160, 40, 160),
+                                       cv::Scalar(0, 140, 230)};
+  return kOthers[index % 4];
+}
+
+std::string PlannerLabel(const SimResult& r) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%s (k_perc %g)", r.options.planner.c_str(), r.options.k_perc);
+  return buf;
+}
+
+}  // namespace
+
+nlohmann::json ToJson(const RunMetrics& m) {
+  return {{"run", m.run},
+          {"seed", m.seed},
+          {"final_pos_error_m", Num(m.final_pos_error_m)},
+          {"mean_pos_std_m", Num(m.mean_pos_std_m)},
+          {"mean_angular_velocity_rad_s", Num(m.mean_angular_velocity_rad_s)},
+          {"mean_features_in_fov", Num(m.mean_features_in_fov)},
+          {"mean_speed_m_s", Num(m.mean_speed_m_s)},
+          {"vio_failure", m.vio_failure},
+          {"collision", m.collision},
+          {"goal_reached", m.goal_reached},
+          {"end", ToString(m.end_reason)},
+          {"flight_time_s", Num(m.flight_time_s)},
+          {"path_length_m", Num(m.path_length_m)},
+          {"min_clearance_m", Num(m.min_clearance_m)},
+          {"max_pos_error_m", Num(m.max_pos_error_m)},
+          {"frames", m.frames},
+          {"lost_frames", m.lost_frames},
+          {"plans_ok", m.plans_ok},
+          {"plans_failed", m.plans_failed}};
+}
+
+nlohmann::json ToJson(const SimSummary& s) {
+  return {{"mean_final_pos_error_m", Num(s.mean_final_pos_error_m)},
+          {"mean_pos_std_m", Num(s.mean_pos_std_m)},
+          {"mean_angular_velocity_rad_s", Num(s.mean_angular_velocity_rad_s)},
+          {"mean_features_in_fov", Num(s.mean_features_in_fov)},
+          {"mean_speed_m_s", Num(s.mean_speed_m_s)},
+          {"vio_failures", s.vio_failures},
+          {"collisions", s.collisions},
+          {"goal_reached", s.goal_reached},
+          {"runs", s.runs},
+          {"runs_in_means", s.runs_in_means}};
+}
+
+nlohmann::json ToJson(const SimResult& r) {
+  nlohmann::json runs = nlohmann::json::array();
+  for (const RunResult& run : r.runs) runs.push_back(ToJson(run.metrics));
+  return {{"world", r.options.world},
+          {"planner", r.options.planner},
+          {"k_perc", r.options.k_perc},
+          {"exposure_ms", r.options.features.camera.exposure_s * 1e3},
+          {"seed", r.options.seed},
+          {"runs", runs},
+          {"summary", ToJson(r.summary)}};
+}
+
+nlohmann::json MetricsDocument(const std::vector<SimResult>& results) {
+  if (results.size() == 1) return ToJson(results.front());
+  nlohmann::json doc = {{"runs", nlohmann::json::array()}, {"summary", nlohmann::json::object()},
+                        {"planners", nlohmann::json::array()}};
+  for (const SimResult& r : results) {
+    nlohmann::json one = ToJson(r);
+    for (nlohmann::json run : one["runs"]) {
+      run["planner"] = r.options.planner;
+      doc["runs"].push_back(run);
+    }
+    doc["summary"][r.options.planner] = one["summary"];
+    doc["planners"].push_back(one);
+  }
+  return doc;
+}
+
+double PercentDifference(double original, double proposed) {
+  if (!std::isfinite(original) || !std::isfinite(proposed) || original == 0.0) return kNaN;
+  return 100.0 * (proposed - original) / original;
+}
+
+bool PaperResults(const std::string& world, PaperTable* t) {
+  // Tables I–III of the paper (original = perception-agnostic RAPPIDS, proposed = k_perc 100).
+  if (world == "indoor") {
+    *t = {{0.141, 0.114}, {kNaN, kNaN}, {1.390, 1.052}, {97.892, 103.806}, {1.376, 1.298}, {2, 0}, 12};
+    return true;
+  }
+  if (world == "road") {
+    *t = {{kNaN, kNaN}, {0.0259, 0.0213}, {0.821, 0.789}, {45.379, 50.997}, {2.419, 2.225}, {0, 0}, 3};
+    return true;
+  }
+  if (world == "forest") {
+    *t = {{kNaN, kNaN}, {0.0172, 0.0128}, {0.810, 0.710}, {45.469, 54.846}, {2.392, 2.259}, {0, 0}, 3};
+    return true;
+  }
+  return false;
+}
+
+std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vector<std::string>& figures) {
+  std::ostringstream md;
+  if (results.empty()) return "# Simulation report\n\nNo results.\n";
+  const SimOptions& o = results.front().options;
+  md << "# Simulation report: " << o.world << "\n\n";
+  md << "Closed-loop runs of `" << o.world << "` with " << o.runs << " run(s) per planner, seed " << o.seed
+     << ", exposure " << Fmt(o.features.camera.exposure_s * 1e3, 3) << " ms, σ_n " << Fmt(o.features.camera.sigma_px, 1)
+     << " px. VIO camera " << o.features.camera.width << "×" << o.features.camera.height << " (f = "
+     << Fmt(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
+     << " at " << Fmt(o.depth.rate_hz, 0) << " Hz; true radius " << Fmt(o.radius_true_m, 2)
+     << " m. The metrics are defined in docs/simulator.md; the means leave out the runs whose VIO failed, as the "
+        "paper's do.\n\n";
+
+  md << "## Summary\n\n";
+  md << "| planner | k_perc | goal reached | collisions | VIO failures | final pos. error [m] | pos. std [m] | "
+        "angular velocity [rad/s] | features in FOV | speed [m/s] |\n";
+  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const SimResult& r : results) {
+    const SimSummary& s = r.summary;
+    md << "| " << r.options.planner << " | " << r.options.k_perc << " | " << s.goal_reached << " / " << s.runs << " | "
+       << s.collisions << " / " << s.runs << " | " << s.vio_failures << " / " << s.runs << " | "
+       << Fmt(s.mean_final_pos_error_m, 3) << " | " << Fmt(s.mean_pos_std_m, 4) << " | "
+       << Fmt(s.mean_angular_velocity_rad_s, 3) << " | " << Fmt(s.mean_features_in_fov, 1) << " | "
+       << Fmt(s.mean_speed_m_s, 3) << " |\n";
+  }
+
+  const SimResult *orig = nullptr, *prop = nullptr;
+  if (FindPair(results, &orig, &prop)) {
+    PaperTable paper;
+    const bool has_paper = PaperResults(o.world, &paper);
+    const SimSummary &a = orig->summary, &b = prop->summary;
+    md << "\n## Comparison (paper style)\n\n";
+    md << "original = `" << orig->options.planner << "` (k_perc 0, perception-agnostic), proposed = `"
+       << prop->options.planner << "` (k_perc " << prop->options.k_perc << ").\n\n";
+    md << "| | original | proposed | difference |" << (has_paper ? " paper: original | paper: proposed | paper: difference |" : "")
+       << "\n| --- | --- | --- | --- |" << (has_paper ? " --- | --- | --- |" : "") << "\n";
+    auto row = [&](const char* name, double x, double y, int digits, const double* p) {
+      md << "| " << name << " | " << Fmt(x, digits) << " | " << Fmt(y, digits) << " | " << Percent(PercentDifference(x, y))
+         << " |";
+      if (has_paper) md << " " << Fmt(p[0], digits) << " | " << Fmt(p[1], digits) << " | " << Percent(PercentDifference(p[0], p[1])) << " |";
+      md << "\n";
+    };
+    row("mean final pos. est. error [m]", a.mean_final_pos_error_m, b.mean_final_pos_error_m, 3, paper.final_pos_error_m);
+    row("mean pos. est. std [m]", a.mean_pos_std_m, b.mean_pos_std_m, 4, paper.pos_std_m);
+    row("mean angular velocity [rad/s]", a.mean_angular_velocity_rad_s, b.mean_angular_velocity_rad_s, 3,
+        paper.angular_velocity_rad_s);
+    row("mean feature number in FOV", a.mean_features_in_fov, b.mean_features_in_fov, 1, paper.features_in_fov);
+    row("mean speed [m/s]", a.mean_speed_m_s, b.mean_speed_m_s, 3, paper.speed_m_s);
+    md << "| VIO failures | " << a.vio_failures << " / " << a.runs << " | " << b.vio_failures << " / " << b.runs << " | |";
+    if (has_paper)
+      md << " " << paper.vio_failures[0] << " / " << paper.runs << " | " << paper.vio_failures[1] << " / " << paper.runs
+         << " | |";
+    md << "\n| collisions | " << a.collisions << " / " << a.runs << " | " << b.collisions << " / " << b.runs << " | |"
+       << (has_paper ? " | | |" : "") << "\n";
+    md << "| goal reached | " << a.goal_reached << " / " << a.runs << " | " << b.goal_reached << " / " << b.runs << " | |"
+       << (has_paper ? " | | |" : "") << "\n";
+  }
+
+  if (!figures.empty()) {
+    md << "\n## Figures\n\n";
+    for (const std::string& f : figures) md << "![" << f << "](" << f << ")\n\n";
+  }
+
+  md << "## Runs\n\n";
+  md << "| planner | run | end | flight time [s] | path [m] | final error [m] | max error [m] | pos. std [m] | "
+        "angular velocity [rad/s] | features | speed [m/s] | min clearance [m] | lost frames | no-solution frames |\n";
+  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const SimResult& r : results)
+    for (const RunResult& run : r.runs) {
+      const RunMetrics& m = run.metrics;
+      md << "| " << r.options.planner << " | " << m.run << " | " << ToString(m.end_reason) << " | "
+         << Fmt(m.flight_time_s, 2) << " | " << Fmt(m.path_length_m, 2) << " | " << Fmt(m.final_pos_error_m, 3) << " | "
+         << Fmt(m.max_pos_error_m, 3) << " | " << Fmt(m.mean_pos_std_m, 4) << " | "
+         << Fmt(m.mean_angular_velocity_rad_s, 3) << " | " << Fmt(m.mean_features_in_fov, 1) << " | "
+         << Fmt(m.mean_speed_m_s, 3) << " | " << Fmt(m.min_clearance_m, 2) << " | " << m.lost_frames << " | "
+         << m.plans_failed << " |\n";
+    }
+  return md.str();
+}
+
+Status WriteFigures(const std::string& dir, const World& world, const std::vector<SimResult>& results,
+                    std::vector<std::string>* written) {
+  namespace fs = std::filesystem;
+  std::vector<Series> paths, features, pos_std, angular;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const SimResult& r = results[i];
+    const cv::Scalar color = PlannerColor(r, i);
+    for (std::size_t k = 0; k < r.runs.size(); ++k) {
+      const std::string label = k == 0 ? PlannerLabel(r) : "";
+      Series path{label, color, {}, {}}, feat{label, color, {}, {}}, sd{label, color, {}, {}}, w{label, color, {}, {}};
+      for (const FrameRecord& f : r.runs[k].frames) {
+        path.x.push_back(f.p_true.x());
+        path.y.push_back(f.p_true.y());
+        feat.x.push_back(f.t);
+        feat.y.push_back(f.features_in_fov);
+        sd.x.push_back(f.t);
+        sd.y.push_back(f.has_pos_std ? f.pos_std_m : kNaN);
+        w.x.push_back(f.t);
+        w.y.push_back(f.angular_velocity);
+      }
+      paths.push_back(path);
+      features.push_back(feat);
+      pos_std.push_back(sd);
+      angular.push_back(w);
+    }
+  }
+  const std::string name = world.name();
+  struct Figure {
+    const char* file;
+    Status status;
+  };
+  const Figure figs[] = {
+      {"top_down.png", PlotTopDown((fs::path(dir) / "top_down.png").string(), world,
+                                   name + ": true paths seen from above", paths)},
+      {"features_in_view.png", PlotTimeSeries((fs::path(dir) / "features_in_view.png").string(),
+                                              name + ": features in the field of view", "time [s]", "features", features)},
+      {"pos_std.png", PlotTimeSeries((fs::path(dir) / "pos_std.png").string(),
+                                     name + ": VIO position standard deviation", "time [s]", "pos. std [m]", pos_std)},
+      {"angular_velocity.png", PlotTimeSeries((fs::path(dir) / "angular_velocity.png").string(),
+                                              name + ": angular velocity |w|", "time [s]", "angular velocity [rad/s]",
+                                              angular)},
+  };
+  for (const Figure& f : figs) {
+    if (!f.status.ok()) return f.status;
+    if (written) written->push_back(f.file);
+  }
+  return Status::Ok();
+}
+
+Status WriteSimOutputs(const std::string& dir, const World& world, const std::vector<SimResult>& results) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return Status::InvalidArgument("out: cannot create directory " + dir + ": " + ec.message());
+  std::vector<std::string> figures;
+  Status s = WriteFigures(dir, world, results, &figures);
+  if (!s.ok()) return s;
+  {
+    std::ofstream f(fs::path(dir) / "metrics.json");
+    f << MetricsDocument(results).dump(2) << "\n";
+    if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "metrics.json").string());
+  }
+  std::ofstream f(fs::path(dir) / "report.md");
+  f << ReportMarkdown(results, figures);
+  if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "report.md").string());
+  return Status::Ok();
+}
+
+}  // namespace paplan::sim

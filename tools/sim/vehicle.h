@@ -1,0 +1,84 @@
+// The simulated vehicle (issue 5, "The vehicle"): it tracks the planned trajectory, perfectly
+// by default or through a first-order lag.
+//
+// The planner plans in the VIO's frame: from the ESTIMATED state, towards the goal, with the
+// yaw facing the goal (SPEC §3). The flight controller makes the vehicle execute that motion
+// from where it truly is, so the vehicle's reference is the plan moved rigidly into the true
+// world: r(t) = R_δ (Γ(t − t0) − Γ(0)) + r⁻(t0), where t0 is the planning time, r⁻(t0) is
+// where the previous reference was at t0 (the reference stays continuous) and R_δ is the yaw
+// rotation by ψ_true − ψ_est at t0. (Roll and pitch are observable through gravity, so the yaw
+// is the VIO's only rotation error that matters here.) The reference yaw is the plan's yaw plus
+// the same offset. A VIO error thus moves the vehicle off its plan, towards obstacles too.
+// Before the first plan, and after the end of a plan (at rest), the reference holds.
+// Tracking: lag_s = 0 gives p = r exactly. lag_s = τ > 0 gives ṗ = (r − p)/τ, integrated by RK4
+// in steps of at most integration_step_s; then v = (r − p)/τ, a = (ṙ − v)/τ, j = (r̈ − a)/τ
+// exactly, and the attitude and body rates follow from (a, j, ψ, ψ̇) by flatness (SPEC §3).
+// Units: SI, world frame W.
+#pragma once
+
+#include <optional>
+
+#include "paplan/core/flatness.h"
+#include "paplan/core/status.h"
+#include "paplan/core/trajectory.h"
+
+namespace paplan::sim {
+
+struct VehicleOptions {
+  double lag_s = 0.0;                // 0: perfect tracking
+  double integration_step_s = 1e-3;  // RK4 step for the lag
+
+  core::Status Validate() const;
+};
+
+class Vehicle {
+ public:
+  Vehicle(const VehicleOptions& options, const core::Vec3& start, double start_yaw);
+
+  // A plan made at the current time from the estimate (its position is Γ(0), its yaw
+  // yaw_est): traj and goal are in the estimate's frame; the yaw follows YawProfile(traj, goal,
+  // yaw_est, yaw_hold_radius).
+  void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius, double yaw_est);
+  // Moves time forward to t (>= time()).
+  void AdvanceTo(double t);
+
+  double time() const { return t_; }
+  // The true state at time(): position, derivatives, yaw, R_WB and body rates.
+  const core::FlatState& state() const { return state_; }
+  bool has_plan() const { return has_plan_; }
+  // Seconds left on the current plan (0 without one).
+  double PlanTimeLeft() const;
+  // The rest of the current plan as the planner sees it from an estimate (p, v, a, yaw): the
+  // min-jerk trajectory from that state to the plan's end point moved into the estimate's
+  // frame, over the time left. With perfect tracking and a consistent estimate it is the
+  // remainder of the plan itself (a min-jerk trajectory's tail is the min-jerk trajectory of
+  // its own boundary conditions). False without a plan or when less than 1 ms is left.
+  bool Incumbent(const core::Vec3& p_est, const core::Vec3& v_est, const core::Vec3& a_est, double yaw_est,
+                 core::Trajectory* out) const;
+
+ private:
+  struct Reference {
+    core::Vec3 p, v, a, j;
+    double yaw, yaw_rate;
+  };
+  Reference ReferenceAt(double t) const;
+  void UpdateState();
+
+  VehicleOptions options_;
+  double t_ = 0.0;
+  core::FlatState state_;
+  core::Vec3 lag_p_;  // the lagged position
+  // The current plan.
+  bool has_plan_ = false;
+  core::Trajectory traj_;
+  std::optional<core::YawProfile> yaw_profile_;
+  double t0_ = 0.0;
+  core::Mat3 R_delta_ = core::Mat3::Identity();
+  double yaw_delta_ = 0.0;
+  core::Vec3 anchor_ = core::Vec3::Zero();  // r(t0) − R_δ Γ(0)
+  // Before the first plan.
+  core::Vec3 hold_p_;
+  double hold_yaw_;
+};
+
+}  // namespace paplan::sim

@@ -1,0 +1,181 @@
+#include "sim/worlds.h"
+
+#include <cmath>
+
+#include "sim/random.h"
+
+namespace paplan::sim {
+
+namespace {
+
+// Feature densities, landmarks per m². They are tuned so that the 640×480 VIO camera sees
+// about as many features as the paper reports (≈100 indoors, ≈45–55 outdoors).
+constexpr double kGroundHalf = 60.0;
+
+struct TreeField {
+  Vec2 min, max;        // x-y rectangle of the trunk centres
+  double spacing;       // minimum centre distance, m
+  double r_min, r_max;  // trunk radius range, m
+  double height;        // m
+  double density;       // landmarks per m² of bark
+  int attempts;         // rejection-sampling draws
+};
+
+// Trunks placed by rejection sampling (a Poisson-disc-like pattern) around the given fixed
+// trunk centres, keeping clear of the keep_clear points by keep_clear_radius.
+void AddTrees(World* w, const TreeField& f, std::vector<Vec2> placed, const std::vector<Vec3>& keep_clear,
+              double keep_clear_radius, std::uint64_t seed) {
+  Rng rng(seed);
+  for (int i = 0; i < f.attempts; ++i) {
+    const Vec2 c(Uniform(rng, f.min.x(), f.max.x()), Uniform(rng, f.min.y(), f.max.y()));
+    const double r = Uniform(rng, f.r_min, f.r_max);
+    bool ok = true;
+    for (const Vec2& q : placed) ok = ok && (q - c).norm() >= f.spacing;
+    for (const Vec3& k : keep_clear) ok = ok && (k.head<2>() - c).norm() >= keep_clear_radius;
+    if (!ok) continue;
+    placed.push_back(c);
+    Cylinder cyl;
+    cyl.base = Vec3(c.x(), c.y(), 0.0);
+    cyl.radius = r;
+    cyl.height = f.height;
+    w->AddCylinder(cyl, f.density, "tree");
+  }
+}
+
+World Indoor(std::uint64_t) {
+  World w("indoor");
+  const double x0 = -1.5, x1 = 6.5, y_half = 2.5, h = 3.0;
+  const double xc = 0.5 * (x0 + x1), xh = 0.5 * (x1 - x0);
+  w.AddPlane(HorizontalPlane(Vec3(xc, 0.0, 0.0), xh, y_half, true), 1.5, "floor", false);
+  w.AddPlane(HorizontalPlane(Vec3(xc, 0.0, h), xh, y_half, false), 0.5, "ceiling", false);
+  // Textured walls: posters on the left, plainer on the right.
+  w.AddPlane(VerticalPlane(Vec3(xc, y_half, 0.5 * h), -Vec3::UnitY(), xh, 0.5 * h), 7.0, "wall");
+  w.AddPlane(VerticalPlane(Vec3(xc, -y_half, 0.5 * h), Vec3::UnitY(), xh, 0.5 * h), 2.5, "wall");
+  w.AddPlane(VerticalPlane(Vec3(x1, 0.0, 0.5 * h), -Vec3::UnitX(), y_half, 0.5 * h), 5.0, "wall");
+  w.AddPlane(VerticalPlane(Vec3(x0, 0.0, 0.5 * h), Vec3::UnitX(), y_half, 0.5 * h), 5.0, "wall");
+  // The obstacles: a tall box across the straight line and two pillars beyond it.
+  Box blocker;
+  blocker.center = Vec3(1.9, -0.1, 1.1);
+  blocker.half = Vec3(0.3, 0.55, 1.1);
+  w.AddBox(blocker, 6.0, "box");
+  Cylinder pillar;
+  pillar.base = Vec3(3.1, 1.1, 0.0);
+  pillar.radius = 0.2;
+  pillar.height = h;
+  w.AddCylinder(pillar, 6.0, "pillar");
+  pillar.base = Vec3(3.0, -1.3, 0.0);
+  w.AddCylinder(pillar, 6.0, "pillar");
+  w.start = Vec3(0.0, 0.0, 1.2);
+  w.goal = Vec3(4.0, 0.0, 1.2);
+  w.default_exposure_s = 8e-3;
+  w.plot_min = Vec2(x0 - 0.2, -y_half - 0.2);
+  w.plot_max = Vec2(x1 + 0.2, y_half + 0.2);
+  return w;
+}
+
+World Road(std::uint64_t seed) {
+  World w("road");
+  const double road_half = 3.0;
+  // The road, grass on the right, the forest floor on the left: three strips of ground.
+  w.AddPlane(HorizontalPlane(Vec3(10.0, 0.0, 0.0), kGroundHalf, road_half, true), 0.02, "road", false);
+  const double side = 0.5 * (kGroundHalf - road_half);
+  w.AddPlane(HorizontalPlane(Vec3(10.0, -road_half - side, 0.0), kGroundHalf, side, true), 0.08, "grass", false);
+  w.AddPlane(HorizontalPlane(Vec3(10.0, road_half + side, 0.0), kGroundHalf, side, true), 0.15, "forest floor",
+             false);
+  TreeField trees{Vec2(-6.0, road_half + 1.5), Vec2(32.0, road_half + 12.0), 2.6, 0.12, 0.3, 9.0, 0.35, 600};
+  AddTrees(&w, trees, {}, {}, 0.0, DeriveSeed(seed, 101));
+  w.start = Vec3(0.0, 0.0, 2.0);
+  w.goal = Vec3(20.0, 0.0, 2.0);
+  w.default_exposure_s = 0.05e-3;
+  w.plot_min = Vec2(-2.0, -6.0);
+  w.plot_max = Vec2(24.0, 16.0);
+  return w;
+}
+
+World Forest(std::uint64_t seed) {
+  World w("forest");
+  const double forest_end = 33.0;
+  const double forest_half = 0.5 * (forest_end + kGroundHalf);
+  w.AddPlane(HorizontalPlane(Vec3(0.5 * (forest_end - kGroundHalf), 0.0, 0.0), forest_half, kGroundHalf, true), 0.3,
+             "forest floor", false);
+  w.AddPlane(HorizontalPlane(Vec3(forest_end + 0.5 * kGroundHalf, 0.0, 0.0), 0.5 * kGroundHalf, kGroundHalf, true), 0.05,
+             "grass", false);
+  TreeField trees{Vec2(2.0, -9.0), Vec2(29.0, 9.0), 2.3, 0.1, 0.25, 10.0, 0.25, 2000};
+  w.start = Vec3(0.0, 0.0, 1.5);
+  w.goal = Vec3(30.0, 0.0, 1.5);
+  // Two trunks on the straight line, so that no run can fly it blind.
+  std::vector<Vec2> fixed{Vec2(9.0, 0.1), Vec2(19.0, -0.15)};
+  for (const Vec2& c : fixed) {
+    Cylinder cyl;
+    cyl.base = Vec3(c.x(), c.y(), 0.0);
+    cyl.radius = 0.2;
+    cyl.height = trees.height;
+    w.AddCylinder(cyl, trees.density, "tree");
+  }
+  AddTrees(&w, trees, fixed, {w.start, w.goal}, 2.0, DeriveSeed(seed, 102));
+  w.default_exposure_s = 0.5e-3;
+  w.plot_min = Vec2(-2.0, -10.0);
+  w.plot_max = Vec2(32.0, 10.0);
+  return w;
+}
+
+World OpenPlane(std::uint64_t) {
+  World w("plane");
+  w.AddPlane(HorizontalPlane(Vec3(10.0, 0.0, 0.0), kGroundHalf, kGroundHalf, true), 1.0, "ground", false);
+  w.start = Vec3(0.0, 0.0, 1.2);
+  w.goal = Vec3(6.0, 0.0, 1.2);
+  w.plot_min = Vec2(-1.0, -3.0);
+  w.plot_max = Vec2(7.0, 3.0);
+  return w;
+}
+
+World BoxWorld(std::uint64_t) {
+  World w("box");
+  w.AddPlane(HorizontalPlane(Vec3(10.0, 0.0, 0.0), kGroundHalf, kGroundHalf, true), 1.0, "ground", false);
+  Box b;
+  b.center = Vec3(3.0, 0.0, 1.0);
+  b.half = Vec3(0.4, 0.6, 1.0);
+  w.AddBox(b, 10.0, "box");
+  w.start = Vec3(0.0, 0.0, 1.2);
+  w.goal = Vec3(6.0, 0.0, 1.2);
+  w.plot_min = Vec2(-1.0, -3.0);
+  w.plot_max = Vec2(7.0, 3.0);
+  return w;
+}
+
+World BlankWall(std::uint64_t) {
+  World w("blank_wall");
+  w.AddPlane(HorizontalPlane(Vec3(0.0, 0.0, 0.0), 10.0, 10.0, true), 0.0, "floor", false);
+  w.AddPlane(VerticalPlane(Vec3(-3.0, 0.0, 2.0), Vec3::UnitX(), 5.0, 2.0), 20.0, "textured wall");
+  w.AddPlane(VerticalPlane(Vec3(3.0, 0.0, 2.0), -Vec3::UnitX(), 5.0, 2.0), 0.0, "blank wall");
+  w.start = Vec3(0.0, 0.0, 1.2);
+  w.start_yaw = M_PI;  // facing the textured wall
+  w.goal = Vec3(2.0, 0.0, 1.2);
+  w.plot_min = Vec2(-3.5, -3.0);
+  w.plot_max = Vec2(3.5, 3.0);
+  return w;
+}
+
+}  // namespace
+
+std::vector<std::string> WorldNames() { return {"indoor", "road", "forest", "plane", "box", "blank_wall"}; }
+
+Expected<World> MakeWorld(const std::string& name, std::uint64_t seed) {
+  World w;
+  if (name == "indoor") w = Indoor(seed);
+  else if (name == "road") w = Road(seed);
+  else if (name == "forest") w = Forest(seed);
+  else if (name == "plane") w = OpenPlane(seed);
+  else if (name == "box") w = BoxWorld(seed);
+  else if (name == "blank_wall") w = BlankWall(seed);
+  else {
+    std::string names;
+    for (const std::string& n : WorldNames()) names += (names.empty() ? "" : "|") + n;
+    return Status::InvalidArgument("world: must be one of " + names + ", got \"" + name + "\"");
+  }
+  Status s = w.Build(seed);
+  if (!s.ok()) return s;
+  return w;
+}
+
+}  // namespace paplan::sim
