@@ -2,12 +2,15 @@ add_library(paplan_core
   camera.cc
   candidate_batch.cc
   candidate_sampler.cc
+  collision_checker.cc
   config.cc
   depth_image.cc
   feasibility.cc
   flatness.cc
+  frame.cc
   json_reader.cc
   polynomial.cc
+  pyramid_builder.cc
   trajectory.cc
 )
 add_library(paplan::core ALIAS paplan_core)

@@ -1,4 +1,5 @@
 add_library(paplan_kernels
+  depth_mesh.cc
   embree_device.cc
   perception_reference.cc
   perception_engine.cc
@@ -15,6 +16,9 @@ target_link_libraries(paplan_kernels PRIVATE hwy::hwy)
 target_include_directories(paplan_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Batched SPEC §4 checks (issue 6), also Highway.
 target_sources(paplan_kernels PRIVATE batch_feasibility.cc)
+
+# Embree depth-mesh verifier (issue 3): its scene commit runs under an isolated TBB context.
+target_link_libraries(paplan_kernels PRIVATE TBB::tbb)
 
 # CUDA backend of the perception engine (issue 6). PAPLAN_WITH_CUDA: AUTO builds it when nvcc is
 # found (also at /usr/local/cuda/bin), ON requires it, OFF skips it. The device code is an object

@@ -1,0 +1,99 @@
+#include "paplan/core/frame.h"
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "paplan/core/flatness.h"
+#include "paplan/core/json_reader.h"
+
+namespace paplan::core {
+
+namespace {
+
+// Prefixes a message from a library call (which names its own field) unless it already starts
+// with the field's name.
+Status Named(const Status& s, const std::string& field) {
+  if (s.ok() || s.message().rfind(field, 0) == 0) return s;
+  return Status(s.code(), field + ": " + s.message());
+}
+
+VehicleState ReadState(const JsonObject& o, double* yaw) {
+  o.RejectUnknown({"p", "v", "a", "R_WB", "yaw"});
+  VehicleState st;
+  st.p = o.Vector3("p");
+  st.v = o.Vector3("v");
+  st.a = o.Vector3("a");
+  if (o.Has("R_WB")) {
+    st.R_WB = o.Matrix3("R_WB", Mat3::Identity());
+    if (!(st.R_WB.transpose() * st.R_WB - Mat3::Identity()).isZero(1e-6) ||
+        std::fabs(st.R_WB.determinant() - 1.0) > 1e-6)
+      o.Fail("R_WB", "must be a rotation matrix (orthonormal, det +1)");
+    *yaw = o.Has("yaw") ? o.Number("yaw") : std::atan2(st.R_WB(1, 0), st.R_WB(0, 0));
+  } else {
+    if (!o.Has("yaw")) o.Fail("R_WB", "missing: give state.R_WB, or state.yaw to derive it from state.a");
+    *yaw = o.Number("yaw");
+    if (!((st.a + Vec3(0.0, 0.0, kGravity)).norm() > 1e-6))
+      o.Fail("a", "the thrust a + g e_z is zero, so the attitude is undefined: give state.R_WB");
+    st.R_WB = AttitudeFromAcceleration(st.a, *yaw);
+  }
+  return st;
+}
+
+}  // namespace
+
+Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir) {
+  Frame f;
+  std::string depth_path;
+  double scale_m = 1e-3;
+  try {
+    const JsonObject o(j, "");
+    o.RejectUnknown({"depth", "camera", "state", "goal", "features", "planner"});
+    if (o.Has("planner")) {
+      auto planner = ParsePlannerConfig(o.Raw("planner"), "planner");
+      if (!planner.ok()) return planner.status();
+      f.planner = std::move(planner).value();
+    }
+    auto camera = ParseCamera(o.Raw("camera"), "camera");
+    if (!camera.ok()) return camera.status();
+    f.camera = std::move(camera).value();
+    f.state = ReadState(o.Object("state"), &f.yaw);
+    f.goal = o.Vector3("goal");
+    auto features = ParseFeatures(o.Raw("features"), "features");
+    if (!features.ok()) return features.status();
+    f.features = std::move(features).value();
+    const JsonObject d = o.Object("depth");
+    d.RejectUnknown({"path", "scale_m"});
+    if (!d.Has("path")) d.Fail("path", "missing required field");
+    depth_path = d.String("path", "");
+    if (depth_path.empty()) d.Fail("path", "must not be empty");
+    scale_m = d.PositiveNumber("scale_m", scale_m);
+  } catch (const FieldError& e) {
+    return Status::InvalidArgument(e.what());
+  } catch (const nlohmann::json::exception& e) {
+    return Status::InvalidArgument(e.what());
+  }
+
+  std::filesystem::path p(depth_path);
+  if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
+  auto depth = DepthImage::Load(p.string(), scale_m, f.planner.depth);
+  if (!depth.ok()) return Named(depth.status(), "depth");
+  f.depth = std::move(depth).value();
+  if (f.depth.width() != f.camera.width)
+    return Status::InvalidArgument("camera.width: " + std::to_string(f.camera.width) +
+                                   " does not match the depth image width " + std::to_string(f.depth.width()) +
+                                   " (" + p.string() + ")");
+  if (f.depth.height() != f.camera.height)
+    return Status::InvalidArgument("camera.height: " + std::to_string(f.camera.height) +
+                                   " does not match the depth image height " + std::to_string(f.depth.height()) +
+                                   " (" + p.string() + ")");
+  return f;
+}
+
+Expected<Frame> LoadFrame(const std::string& json_path) {
+  auto doc = ReadJsonFile(json_path);
+  if (!doc.ok()) return doc.status();
+  return ParseFrame(doc.value(), std::filesystem::path(json_path).parent_path().string());
+}
+
+}  // namespace paplan::core

@@ -1,0 +1,58 @@
+// One planning frame: the FRAME.json of SPEC §9, shared by `paplan verify` and `paplan plan`.
+//
+// {
+//   "depth":   {"path": "frame.depth.png", "scale_m": 0.001},
+//   "camera":  {"fx": ..., "fy": ..., "cx": ..., "cy": ..., "width": ..., "height": ..., ...},
+//   "state":   {"p": [3], "v": [3], "a": [3], "R_WB": [[3],[3],[3]]  or  "yaw": rad},
+//   "goal":    [3],
+//   "features": [[3], ...],
+//   "planner": {...}        (optional, every field with the SPEC §10 default; config.h)
+// }
+// Units SI, world frame W (z up) for the state, goal and features; matrices row-major.
+// - depth.path is absolute or relative to the directory of the JSON file. The image is 16UC1
+//   (times depth.scale_m, default 0.001: millimetres) or 32FC1 (metres), and the planner's
+//   invalid-depth policy (planner.invalid_depth, invalid_depth_m, max_range_m) is applied as it
+//   is read (depth_image.h). It is taken by `camera` at the current pose, so its size must be
+//   camera.width × camera.height.
+// - state.R_WB is the body attitude. Without it, the attitude follows from state.a and
+//   state.yaw by differential flatness (SPEC §3, AttitudeFromAcceleration). `yaw` is the
+//   vehicle's current yaw: state.yaw when given, else the heading of R_WB's x axis.
+// Errors name the field: "depth.path: no such file: ...", "camera.width: 640 does not match the
+// depth image width 160", "state.v: missing required field", ... (kInvalidArgument or
+// kNotFound; the CLI turns both into exit code 2). Unknown fields are errors.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "paplan/core/camera.h"
+#include "paplan/core/candidate_sampler.h"
+#include "paplan/core/config.h"
+#include "paplan/core/depth_image.h"
+#include "paplan/core/status.h"
+#include "paplan/core/types.h"
+
+namespace paplan::core {
+
+struct Frame {
+  DepthImage depth;
+  Camera camera;
+  VehicleState state;  // world frame
+  double yaw = 0.0;    // rad, the current yaw
+  Vec3 goal = Vec3::Zero();
+  std::vector<Vec3> features;  // world frame
+  PlannerConfig planner;
+
+  // The camera pose at capture (the current pose): x_W = R_WC x_C + t_WC.
+  Mat3 R_WC() const { return state.R_WB * camera.R_BC; }
+  Vec3 t_WC() const { return state.p + state.R_WB * camera.t_BC; }
+};
+
+// Reads FRAME.json and the depth image it names.
+Expected<Frame> LoadFrame(const std::string& json_path);
+// The same from parsed JSON; base_dir resolves a relative depth.path ("" = working directory).
+Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir);
+
+}  // namespace paplan::core

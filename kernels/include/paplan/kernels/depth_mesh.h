@@ -1,0 +1,111 @@
+// The Embree verifier of the pyramid collision check (SPEC §5, "Embree verification").
+//
+// Frame and units: the camera frame C of the depth image (x right, y down, z forward), metres.
+// Pixels as in core/pyramid.h: pixel (i, j) is centred on the image point (i, j).
+//
+// The scene, one per depth image:
+//   - The depth mesh. Every pixel with a finite depth after the invalid-depth policy (so
+//     `occupied` and `max_range` pixels are obstacles, `free` ones are holes) is a vertex at
+//     its deprojected centre. Each 2×2 block of such neighbours gives two triangles; a block
+//     with three gives the one triangle they span. Blocks are never cut at depth jumps: the
+//     triangles across a jump close off the volume the near surface hides.
+//   - The field-of-view walls: the four side planes of the view frustum through the outer
+//     pixel edges (u = −½, u = W − ½, v = −½, v = H − ½), from depth min_check_depth l to
+//     `far`. With them the point query sees the occupied space outside the view.
+// A point p with Z ≥ l is verified free with radius r when it is inside the field of view, the
+// segment from the camera centre to p hits nothing (rtcOccluded1), and no scene point lies
+// within r of p (rtcPointQuery, closest point on each candidate triangle).
+//
+// Clearance(p, r) folds this into one signed number in [−r, r]: the distance to the nearest
+// scene point (capped at r) when p is visible, and minus that distance (capped at r) when p is
+// hidden behind the mesh or outside the view. The violation of p is r − Clearance(p, r), in
+// [0, 2r]; p is free iff it is 0, and a hidden or out-of-view p always violates by ≥ r.
+//
+// Thread safety: after Build, every query is const and may run on many threads at once.
+// Build must not run inside a cancellable TBB context: Embree builds with TBB, and a cancelled
+// parent would abandon the BVH half-way. Build commits the scene under its own isolated TBB
+// task_group_context, so a caller's cancellation cannot reach it.
+#pragma once
+
+#include <embree3/rtcore.h>
+
+#include <memory>
+#include <vector>
+
+#include "paplan/core/camera.h"
+#include "paplan/core/depth_image.h"
+#include "paplan/core/status.h"
+#include "paplan/core/trajectory.h"
+
+namespace paplan::kernels {
+
+struct DepthMeshParams {
+  double min_check_depth = 1.0;  // l, m: where the walls start and checking begins
+  RTCBuildQuality quality = RTC_BUILD_QUALITY_MEDIUM;
+};
+
+// max(1 cm, Z/f): one pixel's footprint at depth Z, with f the smaller focal length (SPEC §5).
+double VerificationTolerance(double depth, const core::Camera& camera);
+
+// kFull measures every sample's violation (for trajectories the pyramids accepted: the
+// soundness check needs the largest one); kVerdict only decides free or not, and stops at the
+// first sample that is not free, with point queries that stop at the first triangle in range.
+enum class CheckMode { kFull, kVerdict };
+
+// Embree's verdict on one trajectory, sampled at spacing ≤ `spacing` along the path. In
+// kVerdict mode the two violation fields are 0 for a free trajectory and NaN otherwise.
+struct TrajectoryCheck {
+  int samples = 0;                // samples at depth ≥ l
+  bool free = true;               // every sample verified free (violation 0)
+  double max_violation_m = 0.0;   // largest violation over the samples, ≥ 0
+  double max_excess_m = -1e300;   // largest violation − VerificationTolerance(Z)
+  // Free within the soundness tolerance: every sample violates by at most max(1 cm, Z/f).
+  bool free_within_tolerance() const { return max_excess_m <= 0.0; }
+};
+
+class DepthMesh {
+ public:
+  // camera must match the image size. Embree errors are returned as kInternal.
+  static core::Expected<std::unique_ptr<DepthMesh>> Build(const core::DepthImage& depth, const core::Camera& camera,
+                                                          const DepthMeshParams& params);
+  ~DepthMesh();
+  DepthMesh(const DepthMesh&) = delete;
+  DepthMesh& operator=(const DepthMesh&) = delete;
+
+  // The signed clearance of p (header), in [−radius, radius].
+  double Clearance(const core::Vec3& p_C, double radius) const;
+  // Unsigned distance from p to the nearest scene point within radius (radius if none).
+  double NearestDistance(const core::Vec3& p_C, double radius) const;
+  // Whether some scene point lies within radius of p (stops at the first one found).
+  bool AnyWithin(const core::Vec3& p_C, double radius) const;
+  // Verified free: in view, not hidden, nothing within radius.
+  bool IsFree(const core::Vec3& p_C, double radius) const;
+  bool InView(const core::Vec3& p_C) const;
+  bool Occluded(const core::Vec3& p_C) const;  // the segment from the camera centre to p hits
+
+  // Samples traj_C (camera frame) at times uniform in [0, T] whose spacing along the path is at
+  // most `spacing` (from a bound on the speed: the hull of the velocity's Bézier points), and
+  // checks every sample at depth ≥ l with radius r.
+  TrajectoryCheck CheckTrajectory(const core::Trajectory& traj_C, double radius, double spacing,
+                                  CheckMode mode = CheckMode::kFull) const;
+
+  int mesh_triangles() const { return static_cast<int>(mesh_index_.size() / 3); }
+  const core::Camera& camera() const { return camera_; }
+  double min_check_depth() const { return params_.min_check_depth; }
+
+ private:
+  DepthMesh() = default;
+  friend struct DepthMeshAccess;
+  double Query(const core::Vec3& p_C, double radius, bool any) const;
+
+  core::Camera camera_;
+  DepthMeshParams params_;
+  RTCScene scene_ = nullptr;
+  // Copies of the geometry, read by the point-query callback (index: geometry id).
+  std::vector<float> mesh_vertex_, wall_vertex_;       // xyz
+  std::vector<unsigned> mesh_index_, wall_index_;      // triangles
+  unsigned mesh_geom_ = RTC_INVALID_GEOMETRY_ID, wall_geom_ = RTC_INVALID_GEOMETRY_ID;
+  double far_depth_ = 0.0;
+};
+
+}  // namespace paplan::kernels
