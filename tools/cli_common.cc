@@ -11,6 +11,20 @@ void ThrowIfError(const core::Status& s) {
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+kernels::Backend ResolveBackend(const std::string& flag) {
+  kernels::Backend backend = kernels::FastestBackend();
+  if (!flag.empty()) {
+    const auto parsed = kernels::ParseBackend(flag);
+    if (!parsed.ok()) throw UsageError("--backend: \"" + flag + "\" is not one of scalar, simd, cuda");
+    backend = *parsed;
+  }
+  const core::Status available = kernels::CheckBackend(backend);
+  if (!available.ok())
+    throw UsageError(std::string("--backend ") + kernels::ToString(backend) + ": not available (" +
+                     available.message() + ")");
+  return backend;
+}
+
 void PrintJson(const nlohmann::json& j) {
   const std::string text = j.dump(2) + "\n";
   std::cout.write(text.data(), static_cast<std::streamsize>(text.size()));

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "paplan/core/status.h"
+#include "paplan/kernels/perception_engine.h"
 
 namespace paplan::tools {
 
@@ -30,6 +31,10 @@ T ValueOrThrow(core::Expected<T> e) {
 
 // A double, or null for a non-finite value (null means +∞ in the output contract).
 nlohmann::json NumberOrNull(double v);
+
+// The --backend flag: "" picks the fastest available (SPEC §9); a name that is not one of
+// scalar/simd/cuda, or a backend that is not available here, is a UsageError naming --backend.
+kernels::Backend ResolveBackend(const std::string& flag);
 
 // Writes the document to stdout in one go, with a trailing newline.
 void PrintJson(const nlohmann::json& j);

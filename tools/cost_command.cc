@@ -12,12 +12,7 @@ namespace paplan::tools {
 
 int RunCost(const CostOptions& opt) {
   // The backend is picked once, before any input is read (SPEC §9: default = fastest available).
-  kernels::Backend backend = kernels::FastestBackend();
-  if (!opt.backend.empty()) {
-    const auto parsed = kernels::ParseBackend(opt.backend);
-    if (!parsed.ok()) throw UsageError("--backend: \"" + opt.backend + "\" is not one of scalar, simd, cuda");
-    backend = *parsed;
-  }
+  const kernels::Backend backend = ResolveBackend(opt.backend);
   auto engine = kernels::MakePerceptionEngine(backend);
   if (!engine.ok())
     throw UsageError(std::string("--backend ") + kernels::ToString(backend) + ": not available (" +
