@@ -81,6 +81,11 @@ void RunEngine(benchmark::State& state, kernels::Backend backend) {
     items += s.visible;
   }
   state.SetItemsProcessed(items);
+  long long visible = 0;
+  for (const Scene& s : scenes) visible += s.visible;
+  // Share of feature × sample pairs that are visible: the work the compaction skips is the rest.
+  state.counters["visible_fraction"] = static_cast<double>(visible) /
+      (static_cast<double>(scenes.size()) * kCandidates * static_cast<double>(state.range(1) * state.range(0)));
   state.SetLabel((*engine)->description());
 }
 
