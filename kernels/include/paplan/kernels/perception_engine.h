@@ -12,6 +12,7 @@
 // counts and degenerate flags, except for features within float rounding of a visibility
 // boundary (the image border, z_min, z_max), which float32 and float64 may classify differently.
 //
+// Units: c_perc and pos_std in metres, sample times in seconds, features in the world frame.
 // An engine is not thread-safe (it owns its scratch buffers): use one per thread.
 #pragma once
 
