@@ -60,12 +60,15 @@ struct ImuMeasurement {
   Vec3 omega_B = Vec3::Zero();         // gyro, rad/s
 };
 
-// Per-frame white noise on each quantity (standard deviations).
+// Per-frame white noise on each quantity (standard deviations). The velocity and acceleration
+// estimates are noiseless by default: the planner starts every trajectory from them, so white
+// noise there would be injected into the flown motion at every frame (a real flight
+// controller's feedback smooths that out; our vehicle tracks perfectly).
 struct ImuNoise {
   double rotation_rad = 5e-4;
   double translation_m = 2e-3;
-  double velocity_m_s = 0.01;
-  double acceleration_m_s2 = 0.05;
+  double velocity_m_s = 0.0;
+  double acceleration_m_s2 = 0.0;
   double omega_rad_s = 0.005;
 };
 

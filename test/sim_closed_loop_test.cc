@@ -1,0 +1,217 @@
+// Tests of tools/sim/closed_loop.cc: short deterministic closed-loop flights with the test
+// planner of test/testing/sim_test_planner.h and with scripted planners.
+#include "sim/closed_loop.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "sim/worlds.h"
+#include "testing/sim_test_planner.h"
+
+namespace paplan::sim {
+namespace {
+
+PlanResult TestPlanner(const PlanRequest& req) { return testing::StraightLinePlanner(req); }
+
+// A planner that ignores obstacles: straight to the goal at about 1 m/s.
+PlanResult Blind(const PlanRequest& req) {
+  PlanResult r;
+  r.ok = true;
+  const double T = std::max(1.0, 1.875 * (req.goal - req.estimated_state.p).norm() / 1.0);
+  r.trajectory = core::Trajectory::MinJerk(req.estimated_state.p, req.estimated_state.v, req.estimated_state.a,
+                                           req.goal, T);
+  return r;
+}
+
+SimOptions ShortOptions(const World& w) {
+  SimOptions o = DefaultSimOptions(w);
+  o.max_duration_s = 15.0;
+  return o;
+}
+
+TEST(SimClosedLoop, AShortRunWithTheTestPlannerReachesTheGoalWithoutCollision) {
+  const World w = MakeWorld("box").value();
+  const SimOptions o = ShortOptions(w);
+  Expected<RunResult> r = RunOnce(w, o, TestPlanner, 0);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const RunMetrics& m = r->metrics;
+  EXPECT_TRUE(m.goal_reached) << ToString(m.end_reason) << " after " << m.flight_time_s << " s";
+  EXPECT_FALSE(m.collision);
+  EXPECT_FALSE(m.vio_failure);
+  EXPECT_GT(m.min_clearance_m, o.radius_true_m);
+  ASSERT_TRUE(std::isfinite(m.final_pos_error_m));
+  EXPECT_LT(m.final_pos_error_m, 0.2);
+  EXPECT_GT(m.final_pos_error_m, 0.0);
+  EXPECT_LE((r->frames.back().p_est - w.goal).norm(), o.goal_tolerance_m);
+  EXPECT_GT(m.path_length_m, (w.goal - w.start).norm()) << "it went round the box";
+  EXPECT_GT(m.mean_features_in_fov, 20.0);
+  EXPECT_TRUE(std::isfinite(m.mean_pos_std_m));
+  EXPECT_GT(m.mean_angular_velocity_rad_s, 0.0);
+  EXPECT_NEAR(m.mean_speed_m_s, m.path_length_m / m.flight_time_s, 1e-12);
+  EXPECT_EQ(m.frames, static_cast<int>(r->frames.size()));
+  EXPECT_GT(m.plans_ok, 0);
+}
+
+TEST(SimClosedLoop, TheSameSeedGivesTheSameMetricsAndAnotherSeedOthers) {
+  const World w = MakeWorld("box").value();
+  SimOptions o = ShortOptions(w);
+  o.runs = 1;
+  const SimResult a = RunSimulation(w, o, TestPlanner).value();
+  const SimResult b = RunSimulation(w, o, TestPlanner).value();
+  o.seed = 2;
+  const SimResult c = RunSimulation(w, o, TestPlanner).value();
+  const RunMetrics &ma = a.runs[0].metrics, &mb = b.runs[0].metrics, &mc = c.runs[0].metrics;
+  EXPECT_EQ(ma.final_pos_error_m, mb.final_pos_error_m);
+  EXPECT_EQ(ma.mean_pos_std_m, mb.mean_pos_std_m);
+  EXPECT_EQ(ma.mean_angular_velocity_rad_s, mb.mean_angular_velocity_rad_s);
+  EXPECT_EQ(ma.mean_features_in_fov, mb.mean_features_in_fov);
+  EXPECT_EQ(ma.mean_speed_m_s, mb.mean_speed_m_s);
+  EXPECT_EQ(ma.frames, mb.frames);
+  ASSERT_EQ(a.runs[0].frames.size(), b.runs[0].frames.size());
+  for (std::size_t k = 0; k < a.runs[0].frames.size(); ++k) {
+    EXPECT_EQ(a.runs[0].frames[k].p_true, b.runs[0].frames[k].p_true) << k;
+    EXPECT_EQ(a.runs[0].frames[k].p_est, b.runs[0].frames[k].p_est) << k;
+  }
+  EXPECT_NE(ma.final_pos_error_m, mc.final_pos_error_m);
+  EXPECT_EQ(a.summary.mean_final_pos_error_m, b.summary.mean_final_pos_error_m);
+}
+
+TEST(SimClosedLoop, ACollisionIsCheckedAgainstTheTrueGeometryAndEndsTheRun) {
+  const World w = MakeWorld("box").value();
+  SimOptions o = ShortOptions(w);
+  o.vio.max_lost_frames = 1000;  // the box fills the view before the crash: keep the VIO going
+  const RunResult r = RunOnce(w, o, Blind, 0).value();
+  EXPECT_TRUE(r.metrics.collision);
+  EXPECT_EQ(r.metrics.end_reason, EndReason::kCollision);
+  EXPECT_FALSE(r.metrics.goal_reached);
+  EXPECT_LE(r.metrics.min_clearance_m, o.radius_true_m);
+  // The box's front face is at x = 2.6: the collision happens a radius before it.
+  EXPECT_NEAR(r.frames.back().p_true.x(), 2.6 - o.radius_true_m, 0.15);
+}
+
+TEST(SimClosedLoop, TheVioFailsWhenItTurnsToABlankWall) {
+  const World w = MakeWorld("blank_wall").value();
+  const SimOptions o = ShortOptions(w);
+  const RunResult r = RunOnce(w, o, Blind, 0).value();  // turns to face the goal at once
+  EXPECT_TRUE(r.metrics.vio_failure);
+  EXPECT_EQ(r.metrics.end_reason, EndReason::kVioFailure);
+  EXPECT_FALSE(r.metrics.goal_reached);
+  EXPECT_LE(r.metrics.frames, o.vio.max_lost_frames + 3);
+  EXPECT_EQ(r.frames.back().vio, VioStatus::kFailed);
+}
+
+TEST(SimClosedLoop, ThePlannerSeesTheEstimateAndTheVioMapButNotTheTruth) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  std::vector<PlanRequest> seen;
+  auto recording = [&](const PlanRequest& req) {
+    seen.push_back(req);
+    return TestPlanner(req);
+  };
+  const RunResult r = RunOnce(w, o, recording, 0).value();
+  ASSERT_TRUE(r.metrics.goal_reached);
+  ASSERT_EQ(seen.size() + 1, r.frames.size()) << "one request per frame but the last";
+  double largest_offset = 0.0;
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    const PlanRequest& q = seen[k];
+    EXPECT_EQ(q.frame, static_cast<int>(k));
+    EXPECT_EQ(q.estimated_state.p, r.frames[k].p_est);
+    largest_offset = std::max(largest_offset, (q.estimated_state.p - r.frames[k].p_true).norm());
+    EXPECT_EQ(q.depth.width(), o.depth.camera.width);
+    EXPECT_EQ(q.k_perc, o.k_perc);
+    EXPECT_EQ(q.vio_camera.exposure_s, o.features.camera.exposure_s);
+    EXPECT_EQ(q.has_incumbent, k > 0) << "after the first plan there is always a trajectory being flown";
+    if (q.has_incumbent) {
+      EXPECT_LT((q.incumbent.Position(0.0) - q.estimated_state.p).norm(), 1e-9);
+    }
+  }
+  EXPECT_GT(largest_offset, 0.0) << "the estimate differs from the truth";
+  // The landmarks are the VIO's triangulations, never the world's points.
+  ASSERT_FALSE(seen.back().vio_landmarks.empty());
+  const std::vector<Vec3> truth = w.LandmarkPositions();
+  for (const Vec3& l : seen.back().vio_landmarks)
+    for (const Vec3& t : truth) ASSERT_NE(l, t);
+}
+
+TEST(SimClosedLoop, WithoutAPlanTheVehicleHoversUntilTheTimeout) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  o.max_duration_s = 1.0;
+  const RunResult r = RunOnce(w, o, [](const PlanRequest&) { return PlanResult(); }, 0).value();
+  EXPECT_EQ(r.metrics.end_reason, EndReason::kTimeout);
+  EXPECT_EQ(r.metrics.plans_failed, r.metrics.frames - 1);
+  EXPECT_EQ(r.metrics.path_length_m, 0.0);
+  EXPECT_EQ(r.frames.back().plan_status, "");
+  EXPECT_EQ(r.frames.front().plan_status, "no_solution");
+}
+
+TEST(SimClosedLoop, PlannerErrorsAndBadOptionsAreReportedNotThrown) {
+  const World w = MakeWorld("plane").value();
+  const SimOptions o = ShortOptions(w);
+  Expected<RunResult> thrown = RunOnce(w, o, [](const PlanRequest&) -> PlanResult { throw std::runtime_error("boom"); }, 0);
+  ASSERT_FALSE(thrown.ok());
+  EXPECT_EQ(thrown.status().code(), core::StatusCode::kInternal);
+  EXPECT_NE(thrown.status().message().find("boom"), std::string::npos);
+  Expected<RunResult> elsewhere = RunOnce(w, o, [](const PlanRequest& q) {
+    PlanResult r;
+    r.ok = true;
+    r.trajectory = core::Trajectory::MinJerk(q.estimated_state.p + Vec3(1.0, 0.0, 0.0), Vec3::Zero(), Vec3::Zero(), q.goal, 2.0);
+    return r;
+  }, 0);
+  ASSERT_FALSE(elsewhere.ok());
+  EXPECT_NE(elsewhere.status().message().find("estimated_state"), std::string::npos);
+  SimOptions bad = o;
+  bad.runs = 0;
+  Expected<SimResult> none = RunSimulation(w, bad, TestPlanner);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.status().code(), core::StatusCode::kInvalidArgument);
+  EXPECT_NE(none.status().message().find("runs"), std::string::npos);
+  bad = o;
+  bad.world = "moon";
+  EXPECT_FALSE(RunSimulation(bad, TestPlanner).ok());
+}
+
+TEST(SimClosedLoop, TheSummaryAveragesOnlyTheRunsWhoseVioDidNotFail) {
+  std::vector<RunResult> runs(3);
+  const double err[3] = {0.1, 0.3, 5.0}, speed[3] = {1.0, 2.0, 9.0};
+  for (int i = 0; i < 3; ++i) {
+    RunMetrics& m = runs[static_cast<std::size_t>(i)].metrics;
+    m.final_pos_error_m = err[i];
+    m.mean_speed_m_s = speed[i];
+    m.mean_pos_std_m = 0.01 * (i + 1);
+    m.mean_angular_velocity_rad_s = 1.0;
+    m.mean_features_in_fov = 50.0;
+    m.goal_reached = i == 0;
+    m.collision = i == 1;
+    m.vio_failure = i == 2;
+  }
+  const SimSummary s = Summarize(runs);
+  EXPECT_EQ(s.runs, 3);
+  EXPECT_EQ(s.runs_in_means, 2);
+  EXPECT_DOUBLE_EQ(s.mean_final_pos_error_m, 0.2);
+  EXPECT_DOUBLE_EQ(s.mean_speed_m_s, 1.5);
+  EXPECT_DOUBLE_EQ(s.mean_pos_std_m, 0.015);
+  EXPECT_EQ(s.vio_failures, 1);
+  EXPECT_EQ(s.collisions, 1);
+  EXPECT_EQ(s.goal_reached, 1);
+  runs.resize(1);
+  runs[0].metrics.vio_failure = true;
+  EXPECT_TRUE(std::isnan(Summarize(runs).mean_final_pos_error_m));
+}
+
+TEST(SimClosedLoop, RunSimulationReportsEachRunAsItFinishes) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  o.runs = 2;
+  std::vector<std::string> lines;
+  const SimResult r = RunSimulation(w, o, TestPlanner, [&](const std::string& l) { lines.push_back(l); }).value();
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_NE(lines[1].find("run 2/2"), std::string::npos) << lines[1];
+  EXPECT_NE(r.runs[0].metrics.seed, r.runs[1].metrics.seed);
+  EXPECT_EQ(r.summary.runs, 2);
+}
+
+}  // namespace
+}  // namespace paplan::sim

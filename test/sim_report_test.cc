@@ -1,0 +1,123 @@
+// Tests of tools/sim/report.cc: metrics.json, report.md and the figures.
+#include "sim/report.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "sim/worlds.h"
+
+namespace paplan::sim {
+namespace {
+
+// A synthetic result: n runs with given summary values and a short straight trace.
+SimResult Result(const std::string& world, const std::string& planner, double k_perc, double error, double std_m,
+                 double w, double features, double speed, int failures) {
+  SimResult r;
+  r.options.world = world;
+  r.options.planner = planner;
+  r.options.k_perc = k_perc;
+  r.options.runs = 4;
+  for (int i = 0; i < 4; ++i) {
+    RunResult run;
+    RunMetrics& m = run.metrics;
+    m.run = i;
+    m.final_pos_error_m = error;
+    m.mean_pos_std_m = std_m;
+    m.mean_angular_velocity_rad_s = w;
+    m.mean_features_in_fov = features;
+    m.mean_speed_m_s = speed;
+    m.vio_failure = i < failures;
+    m.goal_reached = !m.vio_failure;
+    m.end_reason = m.vio_failure ? EndReason::kVioFailure : EndReason::kGoal;
+    for (int k = 0; k < 10; ++k) {
+      FrameRecord f;
+      f.t = k / 15.0;
+      f.p_true = Vec3(0.4 * k, 0.1 * i, 1.2);
+      f.features_in_fov = 100 + k;
+      f.has_pos_std = k > 0;
+      f.pos_std_m = 0.01;
+      f.angular_velocity = 0.1 * k;
+      run.frames.push_back(f);
+    }
+    r.runs.push_back(run);
+  }
+  r.summary = Summarize(r.runs);
+  return r;
+}
+
+TEST(SimReport, PercentDifferenceIsRelativeToTheOriginal) {
+  EXPECT_NEAR(PercentDifference(0.141, 0.114), -19.1, 0.05);  // the paper's indoor error row
+  EXPECT_NEAR(PercentDifference(97.892, 103.806), 6.0, 0.05);
+  EXPECT_TRUE(std::isnan(PercentDifference(0.0, 1.0)));
+  EXPECT_TRUE(std::isnan(PercentDifference(std::nan(""), 1.0)));
+}
+
+TEST(SimReport, MetricsJsonHoldsTheRunsAndTheIssuesSummaryFields) {
+  SimResult r = Result("indoor", "aware", 100.0, 0.1, 0.02, 1.0, 100.0, 1.3, 1);
+  r.runs[1].metrics.mean_pos_std_m = std::nan("");
+  const nlohmann::json j = MetricsDocument({r});
+  ASSERT_TRUE(j.contains("runs"));
+  ASSERT_EQ(j["runs"].size(), 4u);
+  EXPECT_TRUE(j["runs"][1]["mean_pos_std_m"].is_null()) << "NaN is written as null";
+  EXPECT_EQ(j["runs"][0]["vio_failure"], true);
+  EXPECT_EQ(j["runs"][0]["end"], "vio_failure");
+  const nlohmann::json& s = j["summary"];
+  for (const char* key : {"mean_final_pos_error_m", "mean_pos_std_m", "mean_angular_velocity_rad_s",
+                          "mean_features_in_fov", "mean_speed_m_s", "vio_failures", "collisions", "goal_reached"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  EXPECT_EQ(s["vio_failures"], 1);
+  EXPECT_EQ(s["goal_reached"], 3);
+  EXPECT_DOUBLE_EQ(s["mean_final_pos_error_m"].get<double>(), 0.1);
+  EXPECT_EQ(j["planner"], "aware");
+}
+
+TEST(SimReport, AComparisonDocumentTagsEachRunWithItsPlanner) {
+  const nlohmann::json j = MetricsDocument({Result("road", "agnostic", 0.0, 0.2, 0.03, 0.8, 45.0, 2.4, 0),
+                                            Result("road", "aware", 100.0, 0.15, 0.02, 0.7, 50.0, 2.2, 0)});
+  ASSERT_EQ(j["runs"].size(), 8u);
+  EXPECT_EQ(j["runs"][0]["planner"], "agnostic");
+  EXPECT_EQ(j["runs"][7]["planner"], "aware");
+  EXPECT_DOUBLE_EQ(j["summary"]["aware"]["mean_features_in_fov"].get<double>(), 50.0);
+  EXPECT_EQ(j["planners"].size(), 2u);
+}
+
+TEST(SimReport, TheReportHasThePaperStyleTableBesideThePapersNumbers) {
+  const std::string md = ReportMarkdown({Result("indoor", "agnostic", 0.0, 0.2, 0.04, 1.6, 90.0, 1.4, 1),
+                                         Result("indoor", "aware", 100.0, 0.15, 0.03, 1.2, 99.0, 1.33, 0)},
+                                        {"top_down.png"});
+  EXPECT_NE(md.find("| mean final pos. est. error [m] | 0.200 | 0.150 | -25.0 % | 0.141 | 0.114 | -19.1 % |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| mean angular velocity [rad/s] | 1.600 | 1.200 | -25.0 % | 1.390 | 1.052 | -24.3 % |"),
+            std::string::npos);
+  EXPECT_NE(md.find("| mean feature number in FOV | 90.0 | 99.0 | +10.0 % | 97.9 | 103.8 | +6.0 % |"), std::string::npos);
+  EXPECT_NE(md.find("| VIO failures | 1 / 4 | 0 / 4 | | 2 / 12 | 0 / 12 | |"), std::string::npos);
+  EXPECT_NE(md.find("![top_down.png](top_down.png)"), std::string::npos);
+  // One planner: no comparison.
+  const std::string one = ReportMarkdown({Result("box", "aware", 100.0, 0.1, 0.02, 1.0, 100.0, 1.0, 0)}, {});
+  EXPECT_EQ(one.find("Comparison"), std::string::npos);
+  EXPECT_NE(one.find("| aware | 100 | 4 / 4 |"), std::string::npos) << one;
+}
+
+TEST(SimReport, WritesMetricsReportAndFourFigures) {
+  const World w = MakeWorld("box").value();
+  const std::string dir = (std::filesystem::temp_directory_path() / "paplan_sim_report_test").string();
+  std::filesystem::remove_all(dir);
+  const std::vector<SimResult> results{Result("box", "agnostic", 0.0, 0.2, 0.03, 0.8, 45.0, 2.4, 0),
+                                       Result("box", "aware", 100.0, 0.15, 0.02, 0.7, 50.0, 2.2, 0)};
+  ASSERT_TRUE(WriteSimOutputs(dir, w, results).ok());
+  std::ifstream f(std::filesystem::path(dir) / "metrics.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["runs"].size(), 8u);
+  EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::path(dir) / "report.md"));
+  for (const char* png : {"top_down.png", "features_in_view.png", "pos_std.png", "angular_velocity.png"})
+    EXPECT_FALSE(cv::imread((std::filesystem::path(dir) / png).string()).empty()) << png;
+  EXPECT_EQ(WriteSimOutputs("/proc/forbidden/x", w, results).code(), core::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace paplan::sim
