@@ -1,5 +1,6 @@
 add_library(paplan_scheduler
   cost_evaluation.cc
+  frame_collision.cc
   frame_planner.cc
   planner.cc
 )

@@ -25,6 +25,8 @@ paplan_test(candidate_sampler_test)
 paplan_test(perception_reference_test)
 paplan_test(frame_planner_test)
 paplan_test(planner_test)
+paplan_test(plan_command_test opencv_core opencv_imgcodecs)
+add_dependencies(plan_command_test paplan)
 paplan_test(paplan_cli_test)
 add_dependencies(paplan_cli_test paplan)
 # Perception engine and kernels (issue 6).

@@ -2,6 +2,7 @@ add_executable(paplan
   paplan_main.cc
   cli_common.cc
   cost_command.cc
+  plan_command.cc
   demo_command.cc
 )
 target_link_libraries(paplan PRIVATE paplan::scheduler CLI11::CLI11 paplan_warnings)

@@ -12,6 +12,13 @@ struct CostOptions {
 };
 int RunCost(const CostOptions& opt);
 
+struct PlanOptions {
+  std::string frame_path;
+  int threads = -1;     // -1: planner.threads from the file
+  std::string backend;  // "" = fastest available
+};
+int RunPlan(const PlanOptions& opt);
+
 struct DemoOptions {
   unsigned long long seed = 1;
 };

@@ -17,6 +17,13 @@ int main(int argc, char** argv) {
   cost_cmd->add_option("scenario", cost.scenario_path, "SCENARIO.json")->required();
   cost_cmd->add_option("--backend", cost.backend, "scalar|simd|cuda (default: the fastest available)");
 
+  PlanOptions plan;
+  auto* plan_cmd = app.add_subcommand("plan", "Run one planning frame and print the choice and the counters");
+  plan_cmd->add_option("frame", plan.frame_path, "FRAME.json")->required();
+  plan_cmd->add_option("--threads", plan.threads, "Worker threads (default: planner.threads, 0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  plan_cmd->add_option("--backend", plan.backend, "scalar|simd|cuda (default: the fastest available)");
+
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Evaluate the built-in scene and print a table");
   demo_cmd->add_option("--seed", demo.seed, "Seed of the built-in scene");
@@ -34,6 +41,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*cost_cmd) return RunCost(cost);
+    if (*plan_cmd) return RunPlan(plan);
     if (*demo_cmd) return RunDemo(demo);
   } catch (const UsageError& e) {
     std::fprintf(stderr, "paplan: %s\n", e.what());

@@ -59,6 +59,7 @@ struct Choice {
 
 struct StageTimes {
   // Summed over worker threads (CPU time per stage), except total_ms.
+  double setup_ms = 0;  // depth mesh and pyramid-set creation, before the search (wall time)
   double generate_ms = 0, prune_ms = 0, feasibility_ms = 0, collision_ms = 0, perception_ms = 0, select_ms = 0,
          verify_ms = 0;
   double total_ms = 0;  // wall time of the frame

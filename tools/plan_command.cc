@@ -1,0 +1,79 @@
+// `paplan plan FRAME.json [--threads N] [--backend B]`: one planning frame (SPEC §9).
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "paplan/core/frame.h"
+#include "paplan/scheduler/frame_collision.h"
+#include "paplan/scheduler/frame_planner.h"
+
+namespace paplan::tools {
+
+namespace {
+
+nlohmann::json Vec(const core::Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+}  // namespace
+
+static nlohmann::json ChoiceJson(const scheduler::Choice& c) {
+  return nlohmann::json{{"p0", Vec(c.p0)},          {"v0", Vec(c.v0)},        {"a0", Vec(c.a0)},
+                        {"pf", Vec(c.pf)},          {"T", c.T},               {"c_perc", NumberOrNull(c.c_perc)},
+                        {"c_speed", c.c_speed},     {"c_tot", NumberOrNull(c.c_tot)}};
+}
+
+static nlohmann::json CountersJson(const scheduler::Counters& c) {
+  const scheduler::StageTimes& t = c.stage_ms;
+  return nlohmann::json{
+      {"generated", c.generated},
+      {"pruned", c.pruned},
+      {"infeasible", c.infeasible},
+      {"colliding", c.colliding},
+      {"perception_degenerate", c.perception_degenerate},
+      {"evaluated", c.evaluated},
+      {"pyramids", c.pyramids},
+      {"batches", c.batches},
+      {"safety_net_rejections", c.safety_net_rejections},
+      {"deadline_hit", c.deadline_hit},
+      {"stage_ms",
+       {{"setup", t.setup_ms},
+        {"generate", t.generate_ms},
+        {"prune", t.prune_ms},
+        {"feasibility", t.feasibility_ms},
+        {"collision", t.collision_ms},
+        {"perception", t.perception_ms},
+        {"select", t.select_ms},
+        {"verify", t.verify_ms},
+        {"total", t.total_ms}}},
+      {"overrun_ms", c.overrun_ms}};
+}
+
+int RunPlan(const PlanOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  const kernels::Backend backend = ResolveBackend(opt.backend);
+  core::Frame frame = ValueOrThrow(core::LoadFrame(opt.frame_path));
+  if (opt.threads >= 0) frame.planner.threads = opt.threads;
+  scheduler::FrameInput in;
+  in.camera = frame.camera;
+  in.state = frame.state;
+  in.yaw = frame.yaw;
+  in.goal = frame.goal;
+  in.features = frame.features;
+  in.config = frame.planner;
+  const auto setup_start = std::chrono::steady_clock::now();
+  auto collision = ValueOrThrow(scheduler::FrameCollisionStage::Create(frame.depth, frame.camera, frame.state,
+                                                                       frame.planner, frame.planner.candidates > 0));
+  const double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - setup_start).count();
+  scheduler::FrameResult r = ValueOrThrow(scheduler::PlanFrame(in, *collision, backend, start));
+  r.counters.stage_ms.setup_ms = setup_ms;
+
+  nlohmann::json out;
+  out["status"] = r.best ? "ok" : "no_solution";
+  out["best"] = r.best ? ChoiceJson(*r.best) : nlohmann::json(nullptr);
+  out["counters"] = CountersJson(r.counters);
+  out["backend"] = kernels::ToString(backend);
+  PrintJson(out);
+  return 0;
+}
+
+}  // namespace paplan::tools
