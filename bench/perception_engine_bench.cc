@@ -108,48 +108,31 @@ void RunAxis(benchmark::State& state, kernels::SimdAxis axis) {
   const kernels::SimdKernels k = kernels::SelectSimdKernels();
   std::vector<Scene> scenes = MakeScenes(n_features, n_samples);
   struct Prepared {
-    hwy::AlignedFreeUniquePtr<float[]> features;  // the kernels load them 64-byte aligned
+    kernels::FeatureBuffer features;
     std::vector<float> poses;
     std::vector<double> t;
-    kernels::FeatureTable table;
     kernels::PoseTable pose_table;
     kernels::KernelCamera camera;
     int total;
     long long visible;
   };
   std::vector<Prepared> prepared(scenes.size());
-  const std::size_t cap = static_cast<std::size_t>((n_features + 15) / 16 * 16 + 16);
   for (std::size_t i = 0; i < scenes.size(); ++i) {
     Scene& s = scenes[i];
     Prepared& p = prepared[i];
     const Vec3 o = s.batch.p0(0);
-    p.features = hwy::AllocateAligned<float>(3 * cap);
-    std::fill(p.features.get(), p.features.get() + 3 * cap, 0.0f);
-    for (int f = 0; f < n_features; ++f)
-      for (int a = 0; a < 3; ++a)
-        p.features[static_cast<std::size_t>(a) * cap + static_cast<std::size_t>(f)] =
-            static_cast<float>(s.features[static_cast<std::size_t>(f)][a] - o[a]);
-    p.table = {p.features.get(), p.features.get() + cap, p.features.get() + 2 * cap, n_features};
+    p.features.Assign(s.features, o);
     p.total = kCandidates * n_samples;
-    const std::size_t stride = static_cast<std::size_t>(p.total) + 16;
+    const std::size_t stride = static_cast<std::size_t>(p.total) + kernels::kFeaturePad;
     p.poses.assign(stride * kernels::kPoseFields, 0.0f);
     p.t.assign(stride, 0.0);
     p.pose_table = {p.poses.data(), stride};
     std::vector<int> lanes(kCandidates), first(kCandidates + 1);
     for (int c = 0; c <= kCandidates; ++c) first[static_cast<std::size_t>(c)] = c * n_samples;
     for (int c = 0; c < kCandidates; ++c) lanes[static_cast<std::size_t>(c)] = c;
-    kernels::SamplingParams sp{};
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) sp.R_BC[3 * r + c] = s.camera.R_BC(r, c);
-      sp.t_BC[r] = s.camera.t_BC[r];
-      sp.origin[r] = o[r];
-    }
-    k.sample_poses(s.batch, lanes.data(), first.data(), kCandidates, sp, p.pose_table, p.t.data());
-    const core::Camera& c = s.camera;
-    p.camera = {static_cast<float>(c.fx),    static_cast<float>(c.fy),     static_cast<float>(c.cx),
-                static_cast<float>(c.cy),    static_cast<float>(c.width),  static_cast<float>(c.height),
-                static_cast<float>(c.z_min), static_cast<float>(c.z_max),
-                static_cast<float>(c.exposure_s * c.exposure_s / 12.0), static_cast<float>(c.sigma_px * c.sigma_px)};
+    k.sample_poses(s.batch, lanes.data(), first.data(), kCandidates, kernels::MakeSamplingParams(s.camera, o),
+                   p.pose_table, p.t.data());
+    p.camera = kernels::MakeKernelCamera(s.camera);
     p.visible = s.visible;
   }
   const int max_total = kCandidates * n_samples;
@@ -164,7 +147,7 @@ void RunAxis(benchmark::State& state, kernels::SimdAxis axis) {
   for (auto _ : state) {
     const Prepared& p = prepared[i];
     i = (i + 1) % prepared.size();
-    fn(p.camera, p.table, p.pose_table, 0, p.total, aligned, info.data(), info_stride, visible.data());
+    fn(p.camera, p.features.table(), p.pose_table, 0, p.total, aligned, info.data(), info_stride, visible.data());
     benchmark::DoNotOptimize(info.data());
     benchmark::ClobberMemory();
     items += p.visible;

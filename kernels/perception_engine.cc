@@ -79,26 +79,54 @@ void SetResult(CandidateBatch* batch, int lane, bool degenerate, double c_perc) 
 }
 
 // ------------------------------------------------------------------------------------------
-// kScalar: the float64 reference, candidate by candidate.
-class ScalarEngine final : public PerceptionEngine {
+// What every backend keeps of the scene, and the checks every Evaluate starts with.
+class EngineBase : public PerceptionEngine {
  public:
-  Backend backend() const override { return Backend::kScalar; }
-  std::string description() const override { return "scalar (float64 reference)"; }
-
   Status SetScene(const core::Camera& camera, const core::PerceptionConfig& perception,
-                  const std::vector<core::Vec3>& features) override {
+                  const std::vector<core::Vec3>& features) final {
     if (Status s = camera.Validate(); !s.ok()) return s;
+    if (!(perception.sample_dt > 0.0)) return Status::InvalidArgument("perception.sample_dt: must be > 0");
     camera_ = camera;
     perception_ = perception;
     features_ = features;
     has_scene_ = true;
+    SceneChanged();
     return Status::Ok();
   }
 
-  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
+  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) final {
     if (!has_scene_) return Status::Internal("PerceptionEngine::Evaluate: SetScene was not called");
     PAPLAN_DCHECK(Ascending(lanes, count, batch->size()));
     StartDetail(*batch, detail);
+    if (count == 0) {
+      CloseDetailLane(-1, batch->size(), detail);
+      return Status::Ok();
+    }
+    return EvaluateLanes(batch, lanes, count, detail);
+  }
+
+ protected:
+  virtual void SceneChanged() {}
+  // lanes: ascending real lanes, count > 0; detail already started.
+  virtual Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) = 0;
+
+  core::Camera camera_;
+  core::PerceptionConfig perception_;
+  std::vector<core::Vec3> features_;
+
+ private:
+  bool has_scene_ = false;
+};
+
+// ------------------------------------------------------------------------------------------
+// kScalar: the float64 reference, candidate by candidate.
+class ScalarEngine final : public EngineBase {
+ public:
+  Backend backend() const override { return Backend::kScalar; }
+  std::string description() const override { return "scalar (float64 reference)"; }
+
+ protected:
+  Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
     for (int li = 0; li < count; ++li) {
       const int lane = lanes[li];
       const core::Trajectory traj = batch->trajectory(lane);
@@ -110,56 +138,29 @@ class ScalarEngine final : public PerceptionEngine {
     }
     return Status::Ok();
   }
-
- private:
-  core::Camera camera_;
-  core::PerceptionConfig perception_;
-  std::vector<core::Vec3> features_;
-  bool has_scene_ = false;
 };
 
 // ------------------------------------------------------------------------------------------
 // The float32 backends share sampling (the SIMD sampler) and the per-candidate reduction; they
 // differ in how the poses become (visible, pos_std, ok).
-class FloatEngine : public PerceptionEngine {
+class FloatEngine : public EngineBase {
  public:
   FloatEngine() : kernels_(SelectSimdKernels()) {}
 
-  Status SetScene(const core::Camera& camera, const core::PerceptionConfig& perception,
-                  const std::vector<core::Vec3>& features) override {
-    if (Status s = camera.Validate(); !s.ok()) return s;
-    if (!(perception.sample_dt > 0.0)) return Status::InvalidArgument("perception.sample_dt: must be > 0");
-    camera_ = camera;
-    perception_ = perception;
-    features_ = features;
-    kcam_ = KernelCamera{static_cast<float>(camera.fx),     static_cast<float>(camera.fy),
-                         static_cast<float>(camera.cx),     static_cast<float>(camera.cy),
-                         static_cast<float>(camera.width),  static_cast<float>(camera.height),
-                         static_cast<float>(camera.z_min),  static_cast<float>(camera.z_max),
-                         static_cast<float>(camera.exposure_s * camera.exposure_s / 12.0),
-                         static_cast<float>(camera.sigma_px * camera.sigma_px)};
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) sampling_.R_BC[3 * r + c] = camera.R_BC(r, c);
-    for (int i = 0; i < 3; ++i) sampling_.t_BC[i] = camera.t_BC[i];
-    has_scene_ = true;
+ protected:
+  void SceneChanged() override {
+    kcam_ = MakeKernelCamera(camera_);
     features_dirty_ = true;
-    return Status::Ok();
   }
 
-  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
-    if (!has_scene_) return Status::Internal("PerceptionEngine::Evaluate: SetScene was not called");
-    PAPLAN_DCHECK(Ascending(lanes, count, batch->size()));
-    StartDetail(*batch, detail);
-    if (count == 0) {
-      CloseDetailLane(-1, batch->size(), detail);
-      return Status::Ok();
-    }
+  Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
     // The first candidate's start is the float origin O (perception_kernels.h).
     const core::Vec3 origin = batch->p0(lanes[0]);
     if (features_dirty_ || origin != origin_) {
       origin_ = origin;
-      for (int i = 0; i < 3; ++i) sampling_.origin[i] = origin[i];
-      if (Status s = ConvertFeatures(); !s.ok()) return s;
+      sampling_ = MakeSamplingParams(camera_, origin_);
+      features_f_.Assign(features_, origin_);
+      if (Status s = FeaturesChanged(); !s.ok()) return s;
       features_dirty_ = false;
     }
     first_pose_.assign(static_cast<std::size_t>(count) + 1, 0);
@@ -201,21 +202,14 @@ class FloatEngine : public PerceptionEngine {
     return Status::Ok();
   }
 
- protected:
   // Writes visible_, pos_std_ and ok_ for poses [0, total) of poses_.
   virtual Status EvaluatePoses(int total) = 0;
   // Called after features_f_ was rebuilt (e.g. to upload it).
   virtual Status FeaturesChanged() { return Status::Ok(); }
 
-  FeatureTable feature_table() const {
-    const std::size_t cap = FeatureCapacity();
-    return {features_f_.get(), features_f_.get() + cap, features_f_.get() + 2 * cap,
-            static_cast<int>(features_.size())};
-  }
+  FeatureTable feature_table() const { return features_f_.table(); }
 
   SimdKernels kernels_;
-  core::Camera camera_;
-  core::PerceptionConfig perception_;
   KernelCamera kcam_{};
   PoseTable poses_;
   std::vector<int> first_pose_;
@@ -224,21 +218,6 @@ class FloatEngine : public PerceptionEngine {
   std::vector<unsigned char> ok_;
 
  private:
-  std::size_t FeatureCapacity() const {
-    const std::size_t n = features_.size();
-    return (n + kFeaturePad - 1) / kFeaturePad * kFeaturePad + kFeaturePad;
-  }
-
-  Status ConvertFeatures() {
-    const std::size_t cap = FeatureCapacity();
-    features_f_ = hwy::AllocateAligned<float>(3 * cap);
-    std::fill(features_f_.get(), features_f_.get() + 3 * cap, 0.0f);
-    for (std::size_t k = 0; k < features_.size(); ++k)
-      for (int a = 0; a < 3; ++a)
-        features_f_[static_cast<std::size_t>(a) * cap + k] = static_cast<float>(features_[k][a] - origin_[a]);
-    return FeaturesChanged();
-  }
-
   void EnsurePoseCapacity(int total) {
     const std::size_t need = static_cast<std::size_t>(total) + kFeaturePad;
     if (need <= poses_.stride && t_) return;
@@ -249,13 +228,11 @@ class FloatEngine : public PerceptionEngine {
     t_ = hwy::AllocateAligned<double>(stride);
   }
 
-  std::vector<core::Vec3> features_;
-  hwy::AlignedFreeUniquePtr<float[]> features_f_;
+  FeatureBuffer features_f_;
   hwy::AlignedFreeUniquePtr<float[]> pose_storage_;
   hwy::AlignedFreeUniquePtr<double[]> t_;
   SamplingParams sampling_{};
   core::Vec3 origin_ = core::Vec3::Zero();
-  bool has_scene_ = false;
   bool features_dirty_ = true;
 };
 

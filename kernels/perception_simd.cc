@@ -8,6 +8,8 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "paplan/core/check.h"
@@ -249,6 +251,22 @@ HWY_INLINE void StoreSums(D d, const V* acc, double* out, std::size_t stride) {
     out[static_cast<std::size_t>(e) * stride] = static_cast<double>(hn::GetLane(hn::SumOfLanes(d, acc[e])));
 }
 
+// The per-pose frame of the lanes = features kernels: pose constants, 21 accumulators, the
+// horizontal sums. body(R, no, m6, acc) accumulates one pose and returns its visible count.
+template <class D, class Body>
+HWY_INLINE void ForEachPose(D d, const PoseTable& poses, int first, int count, double* info_out,
+                            std::size_t info_stride, int* visible_out, const Body& body) {
+  using V = hn::Vec<D>;
+  for (int q = 0; q < count; ++q) {
+    V R[9], no[3], m6[6];
+    PoseVectors(d, poses, static_cast<std::size_t>(first + q), R, no, m6);
+    V acc[kInfoEntries];
+    for (V& a : acc) a = hn::Zero(d);
+    visible_out[q] = body(R, no, m6, acc);
+    StoreSums(d, acc, info_out + static_cast<std::size_t>(q), info_stride);
+  }
+}
+
 // Lanes = features, in two passes per pose: (1) project every feature and compact the visible
 // ones (x̄, ȳ, ι) into scratch, (2) accumulate over the dense visible lanes only.
 void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
@@ -262,14 +280,11 @@ void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, con
   float* HWY_RESTRICT sx = scratch;
   float* HWY_RESTRICT sy = scratch + cap;
   float* HWY_RESTRICT sz = scratch + 2 * cap;
-  for (int q = 0; q < count; ++q) {
-    const std::size_t p = static_cast<std::size_t>(first + q);
-    V R[9], o[3], m6[6];
-    PoseVectors(d, poses, p, R, o, m6);
+  ForEachPose(d, poses, first, count, info_out, info_stride, visible_out, [&](const V* R, const V* no, const V* m6, V* acc) {
     int nv = 0;
     for (int i = 0; i < f.count; i += N) {
       V xb, yb, iz;
-      auto vis = Project(d, cc, R, o, hn::Load(d, f.x + i), hn::Load(d, f.y + i), hn::Load(d, f.z + i), &xb, &yb, &iz);
+      auto vis = Project(d, cc, R, no, hn::Load(d, f.x + i), hn::Load(d, f.y + i), hn::Load(d, f.z + i), &xb, &yb, &iz);
       if (i + N > f.count) vis = hn::And(vis, hn::FirstN(d, static_cast<std::size_t>(f.count - i)));
       hn::StoreU(hn::Compress(xb, vis), d, sx + nv);
       hn::StoreU(hn::Compress(yb, vis), d, sy + nv);
@@ -280,8 +295,6 @@ void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, con
     hn::StoreU(cc.zero, d, sx + nv);
     hn::StoreU(cc.zero, d, sy + nv);
     hn::StoreU(cc.zero, d, sz + nv);
-    V acc[kInfoEntries];
-    for (V& a : acc) a = cc.zero;
     const auto all = hn::FirstN(d, static_cast<std::size_t>(N));
     int i = 0;
     for (; i + N <= nv; i += N)
@@ -289,9 +302,8 @@ void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, con
     if (i < nv)
       Accumulate<true>(d, cc, m6, hn::LoadU(d, sx + i), hn::LoadU(d, sy + i), hn::LoadU(d, sz + i),
                        hn::FirstN(d, static_cast<std::size_t>(nv - i)), acc);
-    StoreSums(d, acc, info_out + static_cast<std::size_t>(q), info_stride);
-    visible_out[q] = nv;
-  }
+    return nv;
+  });
 }
 
 // Lanes = features in one pass, invisible lanes masked (the alternative to compaction).
@@ -302,31 +314,25 @@ void InformationMasked(const KernelCamera& camera, const FeatureTable& f, const 
   using V = hn::Vec<decltype(d)>;
   const int N = static_cast<int>(hn::Lanes(d));
   const CameraConsts<V> cc = MakeCameraConsts(d, camera);
-  for (int q = 0; q < count; ++q) {
-    const std::size_t p = static_cast<std::size_t>(first + q);
-    V R[9], o[3], m6[6];
-    PoseVectors(d, poses, p, R, o, m6);
-    V acc[kInfoEntries];
-    for (V& a : acc) a = cc.zero;
+  ForEachPose(d, poses, first, count, info_out, info_stride, visible_out, [&](const V* R, const V* no, const V* m6, V* acc) {
     int nv = 0;
     for (int i = 0; i < f.count; i += N) {
       V xb, yb, iz;
-      auto vis = Project(d, cc, R, o, hn::Load(d, f.x + i), hn::Load(d, f.y + i), hn::Load(d, f.z + i), &xb, &yb, &iz);
+      auto vis = Project(d, cc, R, no, hn::Load(d, f.x + i), hn::Load(d, f.y + i), hn::Load(d, f.z + i), &xb, &yb, &iz);
       if (i + N > f.count) vis = hn::And(vis, hn::FirstN(d, static_cast<std::size_t>(f.count - i)));
       nv += static_cast<int>(hn::CountTrue(d, vis));
-      Accumulate<true>(d, cc, m6, hn::IfThenElseZero(vis, xb), hn::IfThenElseZero(vis, yb), hn::IfThenElseZero(vis, iz),
-                       vis, acc);
+      Accumulate<true>(d, cc, m6, hn::IfThenElseZero(vis, xb), hn::IfThenElseZero(vis, yb),
+                       hn::IfThenElseZero(vis, iz), vis, acc);
     }
-    StoreSums(d, acc, info_out + static_cast<std::size_t>(q), info_stride);
-    visible_out[q] = nv;
-  }
+    return nv;
+  });
 }
 
 // Lanes = poses (flattened over samples and candidates), features broadcast, invisible lanes
 // masked. Needs no horizontal sums, but cannot skip invisible feature-poses.
 void InformationAcrossPoses(const KernelCamera& camera, const FeatureTable& f, const PoseTable& poses, int first,
                             int count, float* /*scratch*/, double* info_out, std::size_t info_stride,
-                       int* visible_out) {
+                            int* visible_out) {
   const hn::ScalableTag<float> d;
   using V = hn::Vec<decltype(d)>;
   const int N = static_cast<int>(hn::Lanes(d));
@@ -445,6 +451,37 @@ HWY_EXPORT(InformationAcrossPoses);
 HWY_EXPORT(FinishPoses);
 HWY_EXPORT(TargetName);
 HWY_EXPORT(FloatLanes);
+
+KernelCamera MakeKernelCamera(const core::Camera& c) {
+  return {static_cast<float>(c.fx),    static_cast<float>(c.fy),     static_cast<float>(c.cx),
+          static_cast<float>(c.cy),    static_cast<float>(c.width),  static_cast<float>(c.height),
+          static_cast<float>(c.z_min), static_cast<float>(c.z_max),
+          static_cast<float>(c.exposure_s * c.exposure_s / 12.0), static_cast<float>(c.sigma_px * c.sigma_px)};
+}
+
+SamplingParams MakeSamplingParams(const core::Camera& c, const core::Vec3& origin) {
+  SamplingParams p{};
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) p.R_BC[3 * r + k] = c.R_BC(r, k);
+    p.t_BC[r] = c.t_BC[r];
+    p.origin[r] = origin[r];
+  }
+  return p;
+}
+
+void FeatureBuffer::Assign(const std::vector<core::Vec3>& features, const core::Vec3& origin) {
+  const std::size_t n = features.size();
+  stride_ = (n + kFeaturePad - 1) / kFeaturePad * kFeaturePad + kFeaturePad;
+  data_ = hwy::AllocateAligned<float>(3 * stride_);
+  std::fill(data_.get(), data_.get() + 3 * stride_, 0.0f);
+  for (std::size_t k = 0; k < n; ++k)
+    for (int a = 0; a < 3; ++a) data_[static_cast<std::size_t>(a) * stride_ + k] = static_cast<float>(features[k][a] - origin[a]);
+  count_ = static_cast<int>(n);
+}
+
+FeatureTable FeatureBuffer::table() const {
+  return {data_.get(), data_.get() + stride_, data_.get() + 2 * stride_, count_};
+}
 
 SimdKernels SelectSimdKernels() {
   // Resolve the dispatch tables now, so that the pointers below are the chosen target's own

@@ -16,21 +16,32 @@ constexpr int W = CandidateBatch::kLaneMultiple;
 
 bool Aligned(const void* p) { return reinterpret_cast<std::uintptr_t>(p) % CandidateBatch::kAlignment == 0; }
 
-void AddRandom(CandidateBatch* b, std::mt19937_64& rng, int n) {
+// One candidate's inputs, drawn one value per statement (the order of draws inside one
+// expression is unspecified, and the replay below must repeat it).
+struct Draw {
+  Vec3 p0, v0, a0, pf;
+  double T, yaw0;
+};
+Draw NextDraw(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  // One draw per statement: the order of draws inside one expression is unspecified.
   auto v3 = [&] {
     const double x = u(rng), y = u(rng);
     return Vec3(x, y, u(rng));
   };
+  Draw d;
+  d.p0 = v3() + Vec3(0, 0, 1);
+  d.v0 = 2.0 * v3();
+  d.a0 = 3.0 * v3();
+  d.pf = d.p0 + 3.0 * v3();
+  d.T = 2.5 + 1.5 * u(rng);
+  d.yaw0 = u(rng);
+  return d;
+}
+
+void AddRandom(CandidateBatch* b, std::mt19937_64& rng, int n) {
   for (int i = 0; i < n; ++i) {
-    const Vec3 p0 = v3() + Vec3(0, 0, 1);
-    const Vec3 v0 = 2.0 * v3();
-    const Vec3 a0 = 3.0 * v3();
-    const Vec3 pf = p0 + 3.0 * v3();
-    const double T = 2.5 + 1.5 * u(rng);
-    const double yaw0 = u(rng);
-    b->Add(p0, v0, a0, pf, T, yaw0, static_cast<std::uint64_t>(100 + i));
+    const Draw d = NextDraw(rng);
+    b->Add(d.p0, d.v0, d.a0, d.pf, d.T, d.yaw0, static_cast<std::uint64_t>(100 + i));
   }
 }
 
@@ -86,18 +97,10 @@ TEST(CandidateBatch, RebuildsEachLanesTrajectoryBitForBit) {
   CandidateBatch b(Vec3(4, -1, 1));
   AddRandom(&b, rng, 3 * W + 5);  // grows past the initial capacity twice
   std::mt19937_64 replay(3);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  auto v3 = [&] {
-    const double x = u(replay), y = u(replay);
-    return Vec3(x, y, u(replay));
-  };
   for (int i = 0; i < b.size(); ++i) {
-    const Vec3 p0 = v3() + Vec3(0, 0, 1);
-    const Vec3 v0 = 2.0 * v3();
-    const Vec3 a0 = 3.0 * v3();
-    const Vec3 pf = p0 + 3.0 * v3();
-    const double T = 2.5 + 1.5 * u(replay);
-    const double yaw0 = u(replay);
+    const Draw dr = NextDraw(replay);
+    const Vec3 &p0 = dr.p0, &v0 = dr.v0, &a0 = dr.a0, &pf = dr.pf;
+    const double T = dr.T, yaw0 = dr.yaw0;
     const Trajectory want = Trajectory::MinJerk(p0, v0, a0, pf, T);
     const Trajectory got = b.trajectory(i);
     for (int a = 0; a < 3; ++a)

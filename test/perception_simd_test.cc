@@ -40,14 +40,8 @@ Sampled Sample(const SimdKernels& k, const testing::PerceptionScene& s) {
   out.table = {out.storage.get(), stride};
   out.t.assign(stride, 0.0);
   out.origin = s.batch.p0(0);
-  SamplingParams sp{};
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) sp.R_BC[3 * r + c] = s.camera.R_BC(r, c);
-    sp.t_BC[r] = s.camera.t_BC[r];
-    sp.origin[r] = out.origin[r];
-  }
-  k.sample_poses(s.batch, out.lanes.data(), out.first.data(), static_cast<int>(out.lanes.size()), sp, out.table,
-                 out.t.data());
+  k.sample_poses(s.batch, out.lanes.data(), out.first.data(), static_cast<int>(out.lanes.size()),
+                 MakeSamplingParams(s.camera, out.origin), out.table, out.t.data());
   return out;
 }
 
@@ -105,20 +99,11 @@ TEST(SimdInformation, EveryAxisMatchesTheFloat64InformationMatrix) {
     const testing::PerceptionScene s = testing::MakePerceptionScene(31 + static_cast<std::uint64_t>(nf), spec);
     const Sampled sampled = Sample(k, s);
     const int total = sampled.first.back();
-    const std::size_t cap = static_cast<std::size_t>((nf + kFeaturePad - 1) / kFeaturePad * kFeaturePad + kFeaturePad);
-    auto f = hwy::AllocateAligned<float>(3 * cap);
-    std::fill(f.get(), f.get() + 3 * cap, 0.0f);
-    for (int i = 0; i < nf; ++i)
-      for (int a = 0; a < 3; ++a)
-        f[static_cast<std::size_t>(a) * cap + static_cast<std::size_t>(i)] =
-            static_cast<float>(s.features[static_cast<std::size_t>(i)][a] - sampled.origin[a]);
-    const FeatureTable table{f.get(), f.get() + cap, f.get() + 2 * cap, nf};
+    FeatureBuffer features;
+    features.Assign(s.features, sampled.origin);
+    const FeatureTable table = features.table();
     const core::Camera& c = s.camera;
-    const KernelCamera kc{static_cast<float>(c.fx),    static_cast<float>(c.fy),     static_cast<float>(c.cx),
-                          static_cast<float>(c.cy),    static_cast<float>(c.width),  static_cast<float>(c.height),
-                          static_cast<float>(c.z_min), static_cast<float>(c.z_max),
-                          static_cast<float>(c.exposure_s * c.exposure_s / 12.0),
-                          static_cast<float>(c.sigma_px * c.sigma_px)};
+    const KernelCamera kc = MakeKernelCamera(c);
     auto scratch = hwy::AllocateAligned<float>(3 * (static_cast<std::size_t>(nf) + 2 * kFeaturePad));
     const std::size_t stride = static_cast<std::size_t>(total) + kFeaturePad;
     for (int axis = 0; axis < 3; ++axis) {

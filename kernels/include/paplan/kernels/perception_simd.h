@@ -9,7 +9,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
+#include <hwy/aligned_allocator.h>
+
+#include "paplan/core/camera.h"
 #include "paplan/core/candidate_batch.h"
 #include "paplan/kernels/perception_kernels.h"
 
@@ -61,5 +65,22 @@ struct SimdKernels {
 
 // The kernels of the best target this CPU supports (hwy::SupportedTargets()).
 SimdKernels SelectSimdKernels();
+
+// The kernels' float32 camera (t_exp²/12 and σ_n² precomputed) and the sampler's mount and origin.
+KernelCamera MakeKernelCamera(const core::Camera& camera);
+SamplingParams MakeSamplingParams(const core::Camera& camera, const core::Vec3& origin);
+
+// Features as the kernels' FeatureTable: float32 SoA relative to an origin, each column padded
+// with zeros to a multiple of kFeaturePad and 64-byte aligned. Owns its storage.
+class FeatureBuffer {
+ public:
+  void Assign(const std::vector<core::Vec3>& features, const core::Vec3& origin);
+  FeatureTable table() const;
+
+ private:
+  hwy::AlignedFreeUniquePtr<float[]> data_;
+  std::size_t stride_ = 0;
+  int count_ = 0;
+};
 
 }  // namespace paplan::kernels
