@@ -3,8 +3,9 @@
 //
 // The best target the CPU supports (AVX-512, AVX2+FMA, SSE4, or portable scalar code) is chosen
 // once, by SelectSimdKernels(); a PerceptionEngine stores the returned table and never
-// dispatches per call. Every kernel is noexcept, allocates nothing and writes only the output
-// ranges it is given.
+// dispatches per call. Every kernel allocates nothing, throws nothing and writes only the output
+// ranges it is given. They are not declared noexcept only because Highway 1.0.3's HWY_EXPORT
+// tables cannot hold pointers to noexcept functions.
 #pragma once
 
 #include <cstddef>
