@@ -52,6 +52,8 @@ void SamplePoses(const core::CandidateBatch& batch, const int* lanes, const int*
   for (int li = 0; li < num_lanes; ++li) {
     const int lane = lanes[li];
     const int n = first_pose[li + 1] - first_pose[li];
+    PAPLAN_DCHECK(batch.IsReal(lane) && n >= 1);
+    PAPLAN_DCHECK(static_cast<std::size_t>(first_pose[li + 1]) + kFeaturePad <= poses.stride);
     const int base = first_pose[li];
     const double T = batch.T()[lane];
     // Per axis: position, velocity, acceleration and jerk coefficients (ascending).
@@ -277,6 +279,8 @@ void InformationCompacted(const KernelCamera& camera, const FeatureTable& f, con
   const int N = static_cast<int>(hn::Lanes(d));
   const CameraConsts<V> cc = MakeCameraConsts(d, camera);
   const std::size_t cap = static_cast<std::size_t>(f.count + 2 * kFeaturePad);
+  PAPLAN_DCHECK(reinterpret_cast<std::uintptr_t>(scratch) % 64 == 0 && count >= 0);
+  PAPLAN_DCHECK(info_stride >= static_cast<std::size_t>(count) + kFeaturePad);
   float* HWY_RESTRICT sx = scratch;
   float* HWY_RESTRICT sy = scratch + cap;
   float* HWY_RESTRICT sz = scratch + 2 * cap;
@@ -386,6 +390,7 @@ void FinishPoses(const double* info, std::size_t stride, const int* visible, int
   constexpr int kMaxLanes = HWY_MAX_BYTES / sizeof(double);
   const int perm[6] = {3, 4, 5, 0, 1, 2};
   const V vscale = hn::Set(d, scale), zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  PAPLAN_DCHECK(stride >= static_cast<std::size_t>(count) + kFeaturePad);
   for (int q0 = 0; q0 < count; q0 += N) {
     const std::size_t p = static_cast<std::size_t>(q0);
     V L[6][6];
