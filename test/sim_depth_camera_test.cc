@@ -7,10 +7,11 @@
 #include <limits>
 #include <opencv2/core.hpp>
 
+#include "testing/sim_geometry_oracles.h"
+
 namespace paplan::sim {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 DepthCameraOptions Noiseless() {
   DepthCameraOptions o;
@@ -29,34 +30,6 @@ World WallAt(double x) {
   w.AddPlane(VerticalPlane(Vec3(x, 0.0, 0.0), -Vec3::UnitX(), 100.0, 100.0), 0.0, "wall");
   EXPECT_TRUE(w.Build(1).ok());
   return w;
-}
-
-// Independent oracles: the ray parameter of o + t d at a rectangle and at a box (slab method).
-double RayRectangle(const Plane& p, const Vec3& o, const Vec3& d) {
-  const Vec3 n = p.Normal();
-  const double den = n.dot(d);
-  if (std::abs(den) < 1e-12) return kInf;
-  const double t = n.dot(p.center - o) / den;
-  if (t <= 0.0) return kInf;
-  const Vec3 q = o + t * d - p.center;
-  const bool inside = std::abs(q.dot(p.u)) <= p.u.squaredNorm() && std::abs(q.dot(p.v)) <= p.v.squaredNorm();
-  return inside ? t : kInf;
-}
-
-double RayBox(const Box& b, const Vec3& o, const Vec3& d) {
-  double t0 = 0.0, t1 = kInf;
-  for (int i = 0; i < 3; ++i) {
-    const double lo = b.center[i] - b.half[i], hi = b.center[i] + b.half[i];
-    if (std::abs(d[i]) < 1e-15) {
-      if (o[i] < lo || o[i] > hi) return kInf;
-      continue;
-    }
-    double a = (lo - o[i]) / d[i], c = (hi - o[i]) / d[i];
-    if (a > c) std::swap(a, c);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, c);
-  }
-  return t0 <= t1 ? t0 : kInf;
 }
 
 TEST(SimDepthCamera, RenderOfAFrontoParallelWallIsItsDistanceEverywhere) {
@@ -98,7 +71,7 @@ TEST(SimDepthCamera, RenderMatchesTheAnalyticDepthOfATiltedPlaneAndABox) {
   for (int v = 0; v < cam.height; ++v)
     for (int u = 0; u < cam.width; ++u) {
       const Vec3 d = R_WC * Vec3((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-      const double tp = RayRectangle(tilted, c, d), tb = RayBox(box, c, d);
+      const double tp = testing::RayRectangle(tilted, c, d), tb = testing::RayBoxEntry(box, c, d);
       const std::size_t i = static_cast<std::size_t>(v * cam.width + u);
       depth[i] = std::min(tp, tb);
       label[i] = std::isinf(depth[i]) ? 0 : (tb < tp ? 2 : 1);

@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "testing/sim_geometry_oracles.h"
+
 namespace paplan::sim {
 namespace {
 
@@ -28,24 +30,6 @@ kernels::PoseSample PoseAt(const Vec3& p, double yaw) {
   return s;
 }
 
-// Slab test: does the segment a → b cross the box?
-bool SegmentHitsBox(const Box& box, const Vec3& a, const Vec3& b) {
-  const Vec3 d = b - a;
-  double t0 = 0.0, t1 = 1.0;
-  for (int i = 0; i < 3; ++i) {
-    const double lo = box.center[i] - box.half[i], hi = box.center[i] + box.half[i];
-    if (std::abs(d[i]) < 1e-15) {
-      if (a[i] < lo || a[i] > hi) return false;
-      continue;
-    }
-    double s = (lo - a[i]) / d[i], e = (hi - a[i]) / d[i];
-    if (s > e) std::swap(s, e);
-    t0 = std::max(t0, s);
-    t1 = std::min(t1, e);
-  }
-  return t0 <= t1;
-}
-
 TEST(SimFeatureSensor, ObservesExactlyTheLandmarksInViewThatNothingOccludes) {
   const World w = TexturedWall(4.0, 8.0, true);
   FeatureSensorOptions o;
@@ -61,7 +45,8 @@ TEST(SimFeatureSensor, ObservesExactlyTheLandmarksInViewThatNothingOccludes) {
     const Vec3 P = kernels::FeatureInCamera(pose, o.camera, w.landmarks()[k].position);
     const Vec2 uv = o.camera.Project(P);
     const bool in_fov = P.z() > o.camera.z_min && P.z() < o.camera.z_max && o.camera.InImage(uv.x(), uv.y());
-    const bool hidden = SegmentHitsBox(box, pose.t_WB, w.landmarks()[k].position);
+    const Vec3 X = w.landmarks()[k].position;
+    const bool hidden = std::isfinite(testing::RayBoxEntry(box, pose.t_WB, X - pose.t_WB, 1.0));
     in_view += in_fov ? 1 : 0;
     occluded += in_fov && hidden ? 1 : 0;
     mismatches += (in_fov && !hidden) != static_cast<bool>(seen[k]) ? 1 : 0;

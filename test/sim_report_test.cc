@@ -100,7 +100,7 @@ TEST(SimReport, TheReportHasThePaperStyleTableBesideThePapersNumbers) {
   // One planner: no comparison.
   const std::string one = ReportMarkdown({Result("box", "aware", 100.0, 0.1, 0.02, 1.0, 100.0, 1.0, 0)}, {});
   EXPECT_EQ(one.find("Comparison"), std::string::npos);
-  EXPECT_NE(one.find("| aware | 100 | 4 / 4 |"), std::string::npos) << one;
+  EXPECT_NE(one.find("| aware | 100 | 1 | 4 / 4 |"), std::string::npos) << one;
 }
 
 TEST(SimReport, WritesMetricsReportAndFourFigures) {

@@ -214,13 +214,7 @@ Flight Fly(const World& w, const FeatureSensorOptions& fo, const VioOptions& vo,
   for (int k = 0; k * (1.0 / 15.0) <= T + 1e-9; ++k) {
     const double t = k / 15.0;
     const core::FlatState s = motion(t);
-    kernels::PoseSample p;
-    p.t = t;
-    p.R_WB = s.R_WB;
-    p.t_WB = s.position;
-    p.v_W = s.velocity;
-    p.omega_B = s.omega;
-    const FeatureFrame ff = ObserveFeatures(w, fo, p, sensor);
+    const FeatureFrame ff = ObserveFeatures(w, fo, PoseSampleOf(s, t), sensor);
     f.est.push_back(vio.Process(ff, k == 0 ? ImuMeasurement() : SimulateImu(prev, s, vo.imu, imu)));
     f.truth.push_back(s);
     f.observed.push_back(static_cast<int>(ff.observations.size()));

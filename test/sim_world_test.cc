@@ -115,7 +115,7 @@ TEST(SimWorld, SameSeedGivesTheSameLandmarksAndAnotherSeedOthers) {
   EXPECT_NE(a.landmarks()[0].position, c.landmarks()[0].position);
 }
 
-TEST(SimWorld, EmbreeRayHitsLieOnTheAnalyticSurfaces) {
+TEST(SimWorld, EmbreeRayHitsLieOnTheAnalyticSurfacesAndOcclusionSeesThem) {
   World w = ThreePrimitives();
   ASSERT_TRUE(w.Build(1).ok());
   Rng rng(5);
@@ -125,25 +125,10 @@ TEST(SimWorld, EmbreeRayHitsLieOnTheAnalyticSurfaces) {
     const Vec3 o(Uniform(rng, -0.5, 0.5), Uniform(rng, -0.5, 0.5), Uniform(rng, 0.5, 2.5));
     const Vec3 target = w.landmarks()[static_cast<std::size_t>(rng() % w.landmarks().size())].position;
     const Vec3 d = target - o;
-    RTCRayHit rh;
-    rh.ray.org_x = static_cast<float>(o.x());
-    rh.ray.org_y = static_cast<float>(o.y());
-    rh.ray.org_z = static_cast<float>(o.z());
-    rh.ray.dir_x = static_cast<float>(d.x());
-    rh.ray.dir_y = static_cast<float>(d.y());
-    rh.ray.dir_z = static_cast<float>(d.z());
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = 10.0f;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.flags = 0;
-    rh.ray.time = 0.0f;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    rtcIntersect1(w.scene(), &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+    double t;
+    if (!w.Intersect(o, d, &t)) continue;
     ++hits;
-    const Vec3 p = o + static_cast<double>(rh.ray.tfar) * d;
+    const Vec3 p = o + t * d;
     worst = std::max(worst, w.Distance(p));
   }
   // Every ray aims at a point on a surface, so it hits something (that point or an occluder);
@@ -152,6 +137,11 @@ TEST(SimWorld, EmbreeRayHitsLieOnTheAnalyticSurfaces) {
   // Boxes and planes are exact; the 32-gon trunk lies within r(1 − cos(π/32)) = 1.2 mm of the circle.
   EXPECT_LT(worst, 0.25 * (1.0 - std::cos(M_PI / kCylinderSegments)) + 1e-4);
   std::printf("max distance of a hit from the analytic surface: %.2e m\n", worst);
+  // Through the middle of the box: occluded; beside it: not.
+  EXPECT_TRUE(w.Occluded(Vec3(0.0, 0.5, 1.0), Vec3(4.0, 0.5, 1.0), 0.01));
+  EXPECT_FALSE(w.Occluded(Vec3(0.0, 0.5, 2.5), Vec3(4.0, 0.5, 2.5), 0.01));
+  // A landmark on the near face is not occluded by its own face thanks to the margin.
+  EXPECT_FALSE(w.Occluded(Vec3(0.0, 0.5, 1.0), Vec3(1.7, 0.5, 1.0), 0.01));
 }
 
 TEST(SimWorld, BuildRejectsADegeneratePrimitiveNamingIt) {

@@ -15,16 +15,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-kernels::PoseSample PoseOf(const core::FlatState& s, double t) {
-  kernels::PoseSample p;
-  p.t = t;
-  p.R_WB = s.R_WB;
-  p.t_WB = s.position;
-  p.v_W = s.velocity;
-  p.omega_B = s.omega;
-  return p;
-}
-
 // Random streams of one run.
 enum Stream : std::uint64_t { kSensorStream = 1, kImuStream = 2, kDepthStream = 3, kPlannerStream = 4 };
 
@@ -86,7 +76,7 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
     const double t = k * dt;
     const core::FlatState& state = vehicle.state();
     // 1. Sensing and estimation.
-    const FeatureFrame features = ObserveFeatures(world, o.features, PoseOf(state, t), sensor_rng);
+    const FeatureFrame features = ObserveFeatures(world, o.features, PoseSampleOf(state, t), sensor_rng);
     const ImuMeasurement imu = k == 0 ? ImuMeasurement() : SimulateImu(previous, state, o.vio.imu, imu_rng);
     previous = state;
     const VioEstimate est = vio.Process(features, imu);

@@ -54,35 +54,17 @@ DepthFrame RenderDepth(const World& world, const DepthCameraOptions& o, const Ma
   f.width = cam.width;
   f.height = cam.height;
   f.metres.assign(static_cast<std::size_t>(cam.width) * cam.height, 0.0f);
-  RTCScene scene = world.scene();
-  if (scene == nullptr) return f;
+  if (!world.built()) return f;
   tbb::parallel_for(tbb::blocked_range<int>(0, cam.height), [&](const tbb::blocked_range<int>& rows) {
-    RTCIntersectContext ctx;
     for (int v = rows.begin(); v < rows.end(); ++v) {
       for (int u = 0; u < cam.width; ++u) {
         // Direction with unit z in the camera frame: the hit distance t is the depth Z.
         const Vec3 d = R_WC * Vec3((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-        RTCRayHit rh;
-        rh.ray.org_x = static_cast<float>(t_WC.x());
-        rh.ray.org_y = static_cast<float>(t_WC.y());
-        rh.ray.org_z = static_cast<float>(t_WC.z());
-        rh.ray.dir_x = static_cast<float>(d.x());
-        rh.ray.dir_y = static_cast<float>(d.y());
-        rh.ray.dir_z = static_cast<float>(d.z());
-        rh.ray.tnear = 0.0f;
-        rh.ray.tfar = std::numeric_limits<float>::infinity();
-        rh.ray.mask = 0xFFFFFFFFu;
-        rh.ray.flags = 0;
-        rh.ray.time = 0.0f;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcInitIntersectContext(&ctx);
-        rtcIntersect1(scene, &ctx, &rh);
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        double z;
+        if (!world.Intersect(t_WC, d, &z)) continue;
         const std::size_t i = static_cast<std::size_t>(v) * cam.width + u;
         const std::uint64_t key = DeriveSeed(noise_seed, i);
         if (HashUniform(key, 0) < o.dropout_rate) continue;
-        const double z = rh.ray.tfar;
         const double n = NormalFromUniforms(HashUniform(key, 1), HashUniform(key, 2));
         const double measured = z + o.noise_coeff_per_m * z * z * n;
         if (measured < o.min_range_m || measured > o.max_range_m) continue;

@@ -18,28 +18,6 @@ Status FeatureSensorOptions::Validate() const {
 
 namespace {
 
-bool Occluded(RTCScene scene, const Vec3& from, const Vec3& to, double margin) {
-  const Vec3 d = to - from;
-  const double len = d.norm();
-  if (len <= margin) return false;
-  RTCRay ray;
-  ray.org_x = static_cast<float>(from.x());
-  ray.org_y = static_cast<float>(from.y());
-  ray.org_z = static_cast<float>(from.z());
-  ray.dir_x = static_cast<float>(d.x());
-  ray.dir_y = static_cast<float>(d.y());
-  ray.dir_z = static_cast<float>(d.z());
-  ray.tnear = 0.0f;
-  ray.tfar = static_cast<float>(1.0 - margin / len);
-  ray.mask = 0xFFFFFFFFu;
-  ray.flags = 0;
-  ray.time = 0.0f;
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  rtcOccluded1(scene, &ctx, &ray);
-  return ray.tfar < 0.0f;  // Embree sets tfar to −∞ on a hit
-}
-
 // A square root of a 2×2 covariance that also works for a singular one (σ_n = 0 at rest).
 Eigen::Matrix2d CovarianceSqrt(const Eigen::Matrix2d& cov) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
@@ -47,6 +25,16 @@ Eigen::Matrix2d CovarianceSqrt(const Eigen::Matrix2d& cov) {
 }
 
 }  // namespace
+
+kernels::PoseSample PoseSampleOf(const core::FlatState& s, double t) {
+  kernels::PoseSample p;
+  p.t = t;
+  p.R_WB = s.R_WB;
+  p.t_WB = s.position;
+  p.v_W = s.velocity;
+  p.omega_B = s.omega;
+  return p;
+}
 
 FeatureFrame ObserveFeatures(const World& world, const FeatureSensorOptions& o, const kernels::PoseSample& pose,
                              Rng& rng) {
@@ -62,7 +50,7 @@ FeatureFrame ObserveFeatures(const World& world, const FeatureSensorOptions& o, 
     const Vec2 uv = cam.Project(P);
     if (!cam.InImage(uv.x(), uv.y())) continue;
     if (l.normal.dot(c_W - l.position) <= 0.0) continue;  // seen from behind its surface
-    if (Occluded(world.scene(), c_W, l.position, o.occlusion_margin_m)) continue;
+    if (world.Occluded(c_W, l.position, o.occlusion_margin_m)) continue;
 
     const Vec2 bdot = kernels::ImageVelocity(cam, P, kernels::FeatureCameraVelocity(pose, cam, P));
     FeatureObservation obs;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "paplan/core/camera.h"
+#include "paplan/core/flatness.h"
 #include "paplan/kernels/perception_reference.h"
 #include "sim/random.h"
 #include "sim/world.h"
@@ -49,6 +50,9 @@ struct FeatureFrame {
   std::vector<FeatureObservation> observations;  // in landmark order
   int lost_to_blur = 0;                          // visible but smeared beyond max_blur_px
 };
+
+// The pose sample (attitude, position, world velocity, body rates) of a flat state at time t.
+kernels::PoseSample PoseSampleOf(const core::FlatState& s, double t);
 
 // The observations at one true pose (R_WB, t_WB, world velocity, body rates).
 FeatureFrame ObserveFeatures(const World& world, const FeatureSensorOptions& options,

@@ -236,8 +236,12 @@ core::Status PlotTopDown(const std::string& path, const World& world, const std:
   const int height = std::clamp(static_cast<int>(106 + (width - 110) * aspect), 420, 1100);
   PlotCanvas c(width, height, axes);
   std::vector<core::Vec2> landmarks;
-  for (const Landmark& l : world.landmarks()) landmarks.push_back(l.position.head<2>());
-  c.Dots(landmarks, cv::Scalar(215, 160, 90), 0);
+  for (const Landmark& l : world.landmarks()) {
+    const core::Vec2 p = l.position.head<2>();
+    if ((p.array() >= world.plot_min.array()).all() && (p.array() <= world.plot_max.array()).all()) landmarks.push_back(p);
+  }
+  // Sparse landmarks as visible dots, dense ones as single pixels (so that density shows).
+  c.Dots(landmarks, cv::Scalar(215, 160, 90), landmarks.size() < 3000 ? 1 : 0);
   const cv::Scalar obstacle(140, 140, 140);
   for (const Primitive& p : world.primitives()) {
     if (!p.obstacle) continue;

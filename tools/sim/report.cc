@@ -146,8 +146,7 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
   if (results.empty()) return "# Simulation report\n\nNo results.\n";
   const SimOptions& o = results.front().options;
   md << "# Simulation report: " << o.world << "\n\n";
-  md << "Closed-loop runs of `" << o.world << "` with " << o.runs << " run(s) per planner, seed " << o.seed
-     << ", exposure " << Fmt(o.features.camera.exposure_s * 1e3, 3) << " ms, σ_n " << Fmt(o.features.camera.sigma_px, 1)
+  md << "Closed-loop runs of `" << o.world << "` with " << o.runs << " run(s) per planner, exposure " << Fmt(o.features.camera.exposure_s * 1e3, 3) << " ms, σ_n " << Fmt(o.features.camera.sigma_px, 1)
      << " px. VIO camera " << o.features.camera.width << "×" << o.features.camera.height << " (f = "
      << Fmt(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
      << " at " << Fmt(o.depth.rate_hz, 0) << " Hz; true radius " << Fmt(o.radius_true_m, 2)
@@ -155,12 +154,12 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
         "paper's do.\n\n";
 
   md << "## Summary\n\n";
-  md << "| planner | k_perc | goal reached | collisions | VIO failures | final pos. error [m] | pos. std [m] | "
+  md << "| planner | k_perc | seed | goal reached | collisions | VIO failures | final pos. error [m] | pos. std [m] | "
         "angular velocity [rad/s] | features in FOV | speed [m/s] |\n";
-  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const SimResult& r : results) {
     const SimSummary& s = r.summary;
-    md << "| " << r.options.planner << " | " << r.options.k_perc << " | " << s.goal_reached << " / " << s.runs << " | "
+    md << "| " << r.options.planner << " | " << r.options.k_perc << " | " << r.options.seed << " | " << s.goal_reached << " / " << s.runs << " | "
        << s.collisions << " / " << s.runs << " | " << s.vio_failures << " / " << s.runs << " | "
        << Fmt(s.mean_final_pos_error_m, 3) << " | " << Fmt(s.mean_pos_std_m, 4) << " | "
        << Fmt(s.mean_angular_velocity_rad_s, 3) << " | " << Fmt(s.mean_features_in_fov, 1) << " | "

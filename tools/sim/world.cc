@@ -197,7 +197,11 @@ World::SceneHolder::~SceneHolder() {
   if (scene != nullptr) rtcReleaseScene(scene);
 }
 
-int World::Add(Primitive p) {
+int World::Add(PrimitiveKind kind, double density, std::string label, bool obstacle, Primitive p) {
+  p.kind = kind;
+  p.feature_density = density;
+  p.label = std::move(label);
+  p.obstacle = obstacle;
   primitives_.push_back(std::move(p));
   scene_.reset();  // the geometry changed: Build() again
   return static_cast<int>(primitives_.size()) - 1;
@@ -205,32 +209,20 @@ int World::Add(Primitive p) {
 
 int World::AddBox(const Box& b, double density, std::string label, bool obstacle) {
   Primitive p;
-  p.kind = PrimitiveKind::kBox;
   p.box = b;
-  p.feature_density = density;
-  p.label = std::move(label);
-  p.obstacle = obstacle;
-  return Add(std::move(p));
+  return Add(PrimitiveKind::kBox, density, std::move(label), obstacle, std::move(p));
 }
 
 int World::AddCylinder(const Cylinder& c, double density, std::string label, bool obstacle) {
   Primitive p;
-  p.kind = PrimitiveKind::kCylinder;
   p.cylinder = c;
-  p.feature_density = density;
-  p.label = std::move(label);
-  p.obstacle = obstacle;
-  return Add(std::move(p));
+  return Add(PrimitiveKind::kCylinder, density, std::move(label), obstacle, std::move(p));
 }
 
 int World::AddPlane(const Plane& pl, double density, std::string label, bool obstacle) {
   Primitive p;
-  p.kind = PrimitiveKind::kPlane;
   p.plane = pl;
-  p.feature_density = density;
-  p.label = std::move(label);
-  p.obstacle = obstacle;
-  return Add(std::move(p));
+  return Add(PrimitiveKind::kPlane, density, std::move(label), obstacle, std::move(p));
 }
 
 Status World::Build(std::uint64_t seed) {
@@ -290,6 +282,51 @@ std::vector<Vec3> World::LandmarkPositions() const {
   out.reserve(landmarks_.size());
   for (const Landmark& l : landmarks_) out.push_back(l.position);
   return out;
+}
+
+namespace {
+
+RTCRay MakeRay(const Vec3& origin, const Vec3& dir, double tfar) {
+  RTCRay ray;
+  ray.org_x = static_cast<float>(origin.x());
+  ray.org_y = static_cast<float>(origin.y());
+  ray.org_z = static_cast<float>(origin.z());
+  ray.dir_x = static_cast<float>(dir.x());
+  ray.dir_y = static_cast<float>(dir.y());
+  ray.dir_z = static_cast<float>(dir.z());
+  ray.tnear = 0.0f;
+  ray.tfar = static_cast<float>(tfar);
+  ray.mask = 0xFFFFFFFFu;
+  ray.flags = 0;
+  ray.time = 0.0f;
+  return ray;
+}
+
+}  // namespace
+
+bool World::Intersect(const Vec3& origin, const Vec3& dir, double* t) const {
+  if (scene_ == nullptr) return false;
+  RTCRayHit rh;
+  rh.ray = MakeRay(origin, dir, std::numeric_limits<double>::infinity());
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcIntersect1(scene_->scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  *t = rh.ray.tfar;
+  return true;
+}
+
+bool World::Occluded(const Vec3& from, const Vec3& to, double margin) const {
+  const Vec3 d = to - from;
+  const double len = d.norm();
+  if (scene_ == nullptr || len <= margin) return false;
+  RTCRay ray = MakeRay(from, d, 1.0 - margin / len);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcOccluded1(scene_->scene, &ctx, &ray);
+  return ray.tfar < 0.0f;  // Embree sets tfar to −∞ on a hit
 }
 
 double World::Distance(const Vec3& p) const {

@@ -105,6 +105,11 @@ class World {
   RTCScene scene() const { return scene_ ? scene_->scene : nullptr; }
   int triangle_count() const { return triangle_count_; }
 
+  // Embree queries (thread-safe). Intersect: the first hit of origin + t dir, t > 0, in units of
+  // |dir| (false for none). Occluded: whether anything lies between from and margin short of to.
+  bool Intersect(const Vec3& origin, const Vec3& dir, double* t) const;
+  bool Occluded(const Vec3& from, const Vec3& to, double margin) const;
+
   // The distance from p to the nearest solid, m: the truth for collision checks
   // (a collision is Distance(p) <= radius_true).
   double Distance(const Vec3& p) const;
@@ -122,7 +127,7 @@ class World {
     RTCScene scene = nullptr;
     ~SceneHolder();
   };
-  int Add(Primitive p);
+  int Add(PrimitiveKind kind, double density, std::string label, bool obstacle, Primitive p);
 
   std::string name_;
   std::vector<Primitive> primitives_;

@@ -119,8 +119,9 @@ World Forest(std::uint64_t seed) {
   return w;
 }
 
-World OpenPlane(std::uint64_t) {
-  World w("plane");
+// A textured ground plane with the goal 6 m ahead.
+World GroundPlane(const std::string& name) {
+  World w(name);
   w.AddPlane(HorizontalPlane(Vec3(10.0, 0.0, 0.0), kGroundHalf, kGroundHalf, true), 1.0, "ground", false);
   w.start = Vec3(0.0, 0.0, 1.2);
   w.goal = Vec3(6.0, 0.0, 1.2);
@@ -129,17 +130,12 @@ World OpenPlane(std::uint64_t) {
   return w;
 }
 
-World BoxWorld(std::uint64_t) {
-  World w("box");
-  w.AddPlane(HorizontalPlane(Vec3(10.0, 0.0, 0.0), kGroundHalf, kGroundHalf, true), 1.0, "ground", false);
+World BoxWorld() {
+  World w = GroundPlane("box");
   Box b;
   b.center = Vec3(3.0, 0.0, 1.0);
   b.half = Vec3(0.4, 0.6, 1.0);
   w.AddBox(b, 10.0, "box");
-  w.start = Vec3(0.0, 0.0, 1.2);
-  w.goal = Vec3(6.0, 0.0, 1.2);
-  w.plot_min = Vec2(-1.0, -3.0);
-  w.plot_max = Vec2(7.0, 3.0);
   return w;
 }
 
@@ -165,8 +161,8 @@ Expected<World> MakeWorld(const std::string& name, std::uint64_t seed) {
   if (name == "indoor") w = Indoor(seed);
   else if (name == "road") w = Road(seed);
   else if (name == "forest") w = Forest(seed);
-  else if (name == "plane") w = OpenPlane(seed);
-  else if (name == "box") w = BoxWorld(seed);
+  else if (name == "plane") w = GroundPlane("plane");
+  else if (name == "box") w = BoxWorld();
   else if (name == "blank_wall") w = BlankWall(seed);
   else {
     std::string names;
