@@ -120,6 +120,7 @@ TEST(SimClosedLoop, ThePlannerSeesTheEstimateAndTheVioMapButNotTheTruth) {
     EXPECT_EQ(q.estimated_state.p, r.frames[k].p_est);
     largest_offset = std::max(largest_offset, (q.estimated_state.p - r.frames[k].p_true).norm());
     EXPECT_EQ(q.depth.width(), o.depth.camera.width);
+    EXPECT_EQ(q.depth.policy().invalid, core::InvalidDepthPolicy::kMaxRange) << "sky is far, not a wall at 0.5 m";
     EXPECT_EQ(q.k_perc, o.k_perc);
     EXPECT_EQ(q.vio_camera.exposure_s, o.features.camera.exposure_s);
     EXPECT_EQ(q.has_incumbent, k > 0) << "after the first plan there is always a trajectory being flown";

@@ -82,7 +82,10 @@ struct SimOptions {
   double radius_true_m = 0.26;    // SPEC §10
   double yaw_hold_radius_m = 0.3;
   DepthCameraOptions depth;       // its rate_hz is the frame rate of the loop
-  core::DepthPolicy depth_policy;
+  // Invalid pixels (sky, range limits, drop-outs) read as obstacles at max_range_m (SPEC §5's
+  // `max_range`, "for sky and long range"). The SPEC default `occupied` would put a wall at
+  // 0.5 m on every sky pixel and every drop-out, and no candidate would ever be free.
+  core::DepthPolicy depth_policy = {core::InvalidDepthPolicy::kMaxRange, 0.5, 20.0};
   FeatureSensorOptions features;  // features.camera.exposure_s is the light level
   VioOptions vio;                 // vio.imu is also the noise SimulateImu draws
   VehicleOptions vehicle;
