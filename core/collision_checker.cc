@@ -71,10 +71,13 @@ int SectionsFromBreaks(const Trajectory& traj, double l, const double* breaks, i
   return n;
 }
 
-// Appends the roots in (0, T) to breaks (ascending, without repeats).
+// Appends the roots in (0, T) to breaks (ascending). A root within 1e-9 s of the previous break
+// or of T (a min-jerk Ż touches zero at T) merges with it: the piece in between is too short to
+// change depth.
 void AddBreaks(const double* roots, int nr, double T, double* breaks, int* nb) {
+  const double eps = 1e-9 * std::max(1.0, T);
   for (int i = 0; i < nr && *nb < kMaxSections; ++i)
-    if (roots[i] > breaks[*nb - 1] && roots[i] < T) breaks[(*nb)++] = roots[i];
+    if (roots[i] > breaks[*nb - 1] + eps && roots[i] < T - eps) breaks[(*nb)++] = roots[i];
 }
 
 }  // namespace

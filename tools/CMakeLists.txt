@@ -4,6 +4,7 @@ add_executable(paplan
   cost_command.cc
   plan_command.cc
   demo_command.cc
+  verify_command.cc
 )
 target_link_libraries(paplan PRIVATE paplan::scheduler CLI11::CLI11 paplan_warnings)
 

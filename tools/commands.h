@@ -24,4 +24,13 @@ struct DemoOptions {
 };
 int RunDemo(const DemoOptions& opt);
 
+// `paplan verify FRAME.json --candidates N --seed S` (issue 3): pyramid verdicts against Embree.
+struct VerifyOptions {
+  std::string frame_path;
+  long long candidates = 1000;
+  unsigned long long seed = 0;
+  std::string backend;  // scalar|simd|cuda: accepted (SPEC §9); collision has one implementation
+};
+int RunVerify(const VerifyOptions& opt);
+
 }  // namespace paplan::tools

@@ -28,6 +28,13 @@ int main(int argc, char** argv) {
   auto* demo_cmd = app.add_subcommand("demo", "Evaluate the built-in scene and print a table");
   demo_cmd->add_option("--seed", demo.seed, "Seed of the built-in scene");
 
+  VerifyOptions verify;
+  auto* verify_cmd = app.add_subcommand("verify", "Compare pyramid collision verdicts with Embree on sampled candidates");
+  verify_cmd->add_option("frame", verify.frame_path, "FRAME.json")->required();
+  verify_cmd->add_option("--candidates", verify.candidates, "Number of candidates (SPEC §2 sampling)");
+  verify_cmd->add_option("--seed", verify.seed, "Seed of the candidate sampler");
+  verify_cmd->add_option("--backend", verify.backend, "scalar|simd|cuda (accepted; collision checking has one implementation)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -43,6 +50,7 @@ int main(int argc, char** argv) {
     if (*cost_cmd) return RunCost(cost);
     if (*plan_cmd) return RunPlan(plan);
     if (*demo_cmd) return RunDemo(demo);
+    if (*verify_cmd) return RunVerify(verify);
   } catch (const UsageError& e) {
     std::fprintf(stderr, "paplan: %s\n", e.what());
     return kExitBadInput;

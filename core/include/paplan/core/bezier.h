@@ -69,6 +69,7 @@ namespace bernstein_detail {
 
 // Splits the coefficients on [0, 1] at τ into those on [0, τ] (left) and [τ, 1] (right).
 inline void Split(const double* B, int n, double tau, double* left, double* right) {
+  if (n < 0 || n > 5) return;  // degree ≤ 5 (also tells the compiler the bounds)
   double w[6];
   for (int i = 0; i <= n; ++i) w[i] = B[i];
   left[0] = w[0];
@@ -82,6 +83,11 @@ inline void Split(const double* B, int n, double tau, double* left, double* righ
 
 // p(τ) and p'(τ) (per unit τ) by de Casteljau.
 inline void Evaluate(const double* B, int n, double tau, double* p, double* dp) {
+  if (n < 1 || n > 5) {
+    *p = n == 0 ? B[0] : 0.0;
+    *dp = 0.0;
+    return;
+  }
   double w[6];
   for (int i = 0; i <= n; ++i) w[i] = B[i];
   for (int r = 1; r < n; ++r)

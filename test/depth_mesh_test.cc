@@ -1,0 +1,231 @@
+// The Embree verifier (kernels/depth_mesh.h) against analytic geometry and a brute-force
+// re-implementation of the mesh.
+#include "paplan/kernels/depth_mesh.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_group.h>
+
+#include <array>
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "paplan/core/geometry.h"
+#include "testing/rappids_scenes.h"
+
+namespace paplan::kernels {
+namespace {
+
+using core::Camera;
+using core::DepthImage;
+using core::Vec3;
+
+Camera RappidsCamera() { return testing::RappidsSceneGenerator(0).Next().camera; }
+
+DepthImage Scene(const Camera& cam, const std::function<float(int, int)>& depth,
+                 core::InvalidDepthPolicy policy = core::InvalidDepthPolicy::kMaxRange) {
+  std::vector<float> raw(static_cast<std::size_t>(cam.width) * cam.height);
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) raw[static_cast<std::size_t>(v) * cam.width + u] = depth(u, v);
+  core::DepthPolicy p;
+  p.invalid = policy;
+  return DepthImage::FromMetres(cam.width, cam.height, raw, p);
+}
+
+std::unique_ptr<DepthMesh> Mesh(const DepthImage& depth, const Camera& cam, double l = 1.0) {
+  DepthMeshParams p;
+  p.min_check_depth = l;
+  auto m = DepthMesh::Build(depth, cam, p);
+  EXPECT_TRUE(m.ok()) << m.status().message();
+  return std::move(m).value();
+}
+
+TEST(DepthMesh, FlatWallGivesTheDistanceToItsPlaneAndHidesWhatIsBehind) {
+  const Camera cam = RappidsCamera();
+  const auto mesh = Mesh(Scene(cam, [](int, int) { return 3.0f; }), cam);
+  EXPECT_EQ(mesh->mesh_triangles(), 2 * 159 * 119);
+  for (double z : {2.2, 2.6, 2.9}) {  // the view's walls are farther than the wall ahead
+    const Vec3 p = cam.Deproject(80.0, 60.0, z);
+    EXPECT_FALSE(mesh->Occluded(p));
+    EXPECT_NEAR(mesh->NearestDistance(p, 10.0), 3.0 - z, 1e-5);
+    EXPECT_NEAR(mesh->Clearance(p, 0.3), std::min(0.3, 3.0 - z), 1e-5);
+    EXPECT_EQ(mesh->IsFree(p, 0.3), 3.0 - z > 0.3);
+  }
+  const Vec3 behind = cam.Deproject(70.0, 55.0, 3.4);
+  EXPECT_TRUE(mesh->Occluded(behind));
+  EXPECT_FALSE(mesh->IsFree(behind, 0.3));
+  EXPECT_NEAR(mesh->Clearance(behind, 0.3), -0.3, 1e-5);  // hidden: minus the capped distance
+}
+
+TEST(DepthMesh, WallsMakeTheSpaceOutsideTheViewOccupied) {
+  const Camera cam = RappidsCamera();
+  const auto mesh = Mesh(Scene(cam, [](int, int) { return 20.0f; }), cam, 1.0);
+  // Near the left edge of the view the nearest occupied point is on the left wall: its plane
+  // u = −½ is at distance Z (u + ½)/√(f² + (cx + ½)²) when the foot lies beyond depth l.
+  const double n = std::sqrt(cam.fx * cam.fx + (cam.cx + 0.5) * (cam.cx + 0.5));
+  for (double u : {5.0, 10.0, 20.0}) {
+    const Vec3 p = cam.Deproject(u, 60.0, 3.0);
+    EXPECT_NEAR(mesh->NearestDistance(p, 2.0), 3.0 * (u + 0.5) / n, 1e-5) << u;
+    EXPECT_TRUE(mesh->InView(p));
+  }
+  const Vec3 outside = cam.Deproject(-3.0, 60.0, 3.0);
+  EXPECT_FALSE(mesh->InView(outside));
+  EXPECT_FALSE(mesh->IsFree(outside, 0.1));
+  EXPECT_LT(mesh->Clearance(outside, 0.1), 0.0);
+  // In the middle of the view nothing is near.
+  EXPECT_TRUE(mesh->IsFree(cam.Deproject(80.0, 60.0, 3.0), 0.46));
+}
+
+TEST(DepthMesh, TrianglesAcrossADepthJumpCloseTheHiddenVolume) {
+  const Camera cam = RappidsCamera();
+  // Near surface at 1.5 m left of column 80, far surface at 6 m from column 80 on.
+  const auto mesh = Mesh(Scene(cam, [](int u, int) { return u < 80 ? 1.5f : 6.0f; }), cam);
+  // The triangles between pixel 79 (1.5 m) and pixel 80 (6 m) cross the ray of u = 79.7 at
+  // about 3.16 m: a point behind that is hidden, one in front of it is not. A mesh cut at the
+  // jump would leave both visible.
+  EXPECT_TRUE(mesh->Occluded(cam.Deproject(79.7, 60.0, 4.0)));
+  EXPECT_FALSE(mesh->Occluded(cam.Deproject(79.7, 60.0, 3.0)));
+  EXPECT_FALSE(mesh->Occluded(cam.Deproject(85.0, 60.0, 5.0)));
+}
+
+TEST(DepthMesh, InvalidPixelsFollowThePolicy) {
+  const Camera cam = RappidsCamera();
+  auto raw = [](int u, int v) { return (u >= 60 && u <= 100 && v >= 40 && v <= 80) ? 0.0f : 2.0f; };
+  const Vec3 through_hole = cam.Deproject(80.0, 60.0, 3.0);
+  const auto free = Mesh(Scene(cam, raw, core::InvalidDepthPolicy::kFree), cam);
+  EXPECT_FALSE(free->Occluded(through_hole));  // a hole in the mesh
+  const auto far = Mesh(Scene(cam, raw, core::InvalidDepthPolicy::kMaxRange), cam);
+  EXPECT_FALSE(far->Occluded(through_hole));  // at 20 m, behind the point
+  EXPECT_TRUE(far->Occluded(cam.Deproject(80.0, 60.0, 21.0)));
+  const auto occupied = Mesh(Scene(cam, raw, core::InvalidDepthPolicy::kOccupied), cam);
+  EXPECT_TRUE(occupied->Occluded(through_hole));  // an obstacle at 0.5 m
+  // With every pixel invalid: occupied is a wall at 0.5 m, free is empty space.
+  const auto all_occupied = Mesh(Scene(cam, [](int, int) { return 0.0f; }, core::InvalidDepthPolicy::kOccupied), cam);
+  EXPECT_FALSE(all_occupied->IsFree(cam.Deproject(80, 60, 2.0), 0.46));
+  const auto all_free = Mesh(Scene(cam, [](int, int) { return 0.0f; }, core::InvalidDepthPolicy::kFree), cam);
+  EXPECT_EQ(all_free->mesh_triangles(), 0);
+  EXPECT_TRUE(all_free->IsFree(cam.Deproject(80, 60, 2.0), 0.46));
+}
+
+TEST(DepthMesh, ThreeValidPixelsOfABlockGiveOneTriangle) {
+  const Camera cam = RappidsCamera();
+  // One free (invalid) pixel: the four blocks around it keep one triangle each.
+  const auto mesh = Mesh(Scene(cam, [](int u, int v) { return (u == 80 && v == 60) ? 0.0f : 3.0f; },
+                               core::InvalidDepthPolicy::kFree),
+                         cam);
+  EXPECT_EQ(mesh->mesh_triangles(), 2 * 159 * 119 - 4);
+}
+
+// The mesh rebuilt here from the SPEC §5 rule, for a brute-force nearest distance.
+std::vector<std::array<Vec3, 3>> BruteForceTriangles(const DepthImage& d, const Camera& cam, double l, double far) {
+  std::vector<std::array<Vec3, 3>> tris;
+  auto P = [&](int u, int v) { return cam.Deproject(u, v, d.at(u, v)); };
+  auto ok = [&](int u, int v) { return std::isfinite(d.at(u, v)); };
+  for (int v = 0; v + 1 < d.height(); ++v)
+    for (int u = 0; u + 1 < d.width(); ++u) {
+      const bool a = ok(u, v), b = ok(u + 1, v), c = ok(u, v + 1), e = ok(u + 1, v + 1);
+      if (a && b && c) tris.push_back({P(u, v), P(u + 1, v), P(u, v + 1)});
+      if (b && e && c) tris.push_back({P(u + 1, v), P(u + 1, v + 1), P(u, v + 1)});
+      if (!a && b && c && e) continue;
+      if (a && !b && c && e) tris.push_back({P(u, v), P(u + 1, v + 1), P(u, v + 1)});
+      if (a && b && !c && e) tris.push_back({P(u, v), P(u + 1, v), P(u + 1, v + 1)});
+    }
+  const double us[4] = {-0.5, d.width() - 0.5, d.width() - 0.5, -0.5}, vs[4] = {-0.5, -0.5, d.height() - 0.5, d.height() - 0.5};
+  for (int i = 0; i < 4; ++i) {
+    const int j = (i + 1) % 4;
+    const Vec3 a = cam.Deproject(us[i], vs[i], l), b = cam.Deproject(us[j], vs[j], l);
+    const Vec3 c = cam.Deproject(us[j], vs[j], far), e = cam.Deproject(us[i], vs[i], far);
+    tris.push_back({a, b, c});
+    tris.push_back({a, c, e});
+  }
+  return tris;
+}
+
+TEST(DepthMesh, NearestDistanceMatchesABruteForceSearchOverTheMesh) {
+  testing::RappidsSceneGenerator gen(61);
+  std::mt19937_64 rng(62);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (int s = 0; s < 3; ++s) {
+    testing::RappidsScene scene = gen.Next();
+    // A few invalid pixels, to exercise the three-pixel blocks under the free policy.
+    for (int k = 0; k < 200; ++k) scene.raw[static_cast<std::size_t>(u01(rng) * scene.raw.size())] = 0;
+    core::DepthPolicy policy;
+    policy.invalid = core::InvalidDepthPolicy::kFree;
+    std::vector<float> metres(scene.raw.size());
+    for (std::size_t i = 0; i < metres.size(); ++i)
+      metres[i] = scene.raw[i] == 0 || scene.raw[i] == 0xFFFF ? (scene.raw[i] == 0 ? 0.0f : 20.0f) : scene.raw[i] * 1e-3f;
+    const DepthImage depth = DepthImage::FromMetres(160, 120, metres, policy);
+    const auto mesh = Mesh(depth, scene.camera);
+    const auto tris = BruteForceTriangles(depth, scene.camera, 1.0, 2.0 * 20.0 + 10.0);
+    for (int q = 0; q < 60; ++q) {
+      const Vec3 p = scene.camera.Deproject(160.0 * u01(rng), 120.0 * u01(rng), 1.0 + 3.0 * u01(rng));
+      double best = 1e300;
+      for (const auto& t : tris) best = std::min(best, core::PointTriangleDistance2(p, t[0], t[1], t[2]));
+      best = std::sqrt(best);
+      const double r = 0.6;
+      EXPECT_NEAR(mesh->NearestDistance(p, r), std::min(best, r), 2e-5) << p.transpose();
+      EXPECT_EQ(mesh->AnyWithin(p, r), best < r);
+    }
+  }
+}
+
+TEST(DepthMesh, TrajectorySamplesAreAtMostAQuarterRadiusApart) {
+  const Camera cam = RappidsCamera();
+  const auto mesh = Mesh(Scene(cam, [](int, int) { return 20.0f; }), cam);
+  std::mt19937_64 rng(63);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 50; ++i) {
+    const core::Trajectory traj =
+        core::Trajectory::MinJerk(Vec3::Zero(), Vec3(u(rng), u(rng), 2.0 + 2.0 * u(rng)), Vec3::Zero(),
+                                  cam.Deproject(80 + 20 * u(rng), 60 + 10 * u(rng), 3.0 + u(rng)), 2.0 + u(rng));
+    double length = 0.0;  // path length at depth ≥ l, densely
+    Vec3 prev = traj.Position(0.0);
+    for (int k = 1; k <= 20000; ++k) {
+      const Vec3 p = traj.Position(traj.duration() * k / 20000);
+      if (p.z() >= 1.0 && prev.z() >= 1.0) length += (p - prev).norm();
+      prev = p;
+    }
+    const double r = 0.46;
+    const TrajectoryCheck c = mesh->CheckTrajectory(traj, r, r / 4.0);
+    EXPECT_GE(c.samples, static_cast<int>(length / (r / 4.0)));
+  }
+}
+
+TEST(DepthMesh, BuildingInsideACancelledTaskGroupStillCompletes) {
+  const Camera cam = RappidsCamera();
+  const DepthImage wall = Scene(cam, [](int, int) { return 3.0f; });
+  tbb::task_group group;
+  bool built = false, correct = false;
+  group.run([&] {
+    group.cancel();  // the caller's work is being cancelled while the frame's mesh is built
+    auto m = DepthMesh::Build(wall, cam, {});
+    built = m.ok();
+    if (built) correct = std::fabs(m.value()->NearestDistance(cam.Deproject(80, 60, 2.0), 5.0) - 1.0) < 1e-5;
+  });
+  group.wait();
+  EXPECT_TRUE(built);
+  EXPECT_TRUE(correct);
+}
+
+TEST(DepthMesh, RejectsAnEmptyImageAndAMismatchedCamera) {
+  const Camera cam = RappidsCamera();
+  auto empty = DepthMesh::Build(DepthImage(), cam, {});
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.status().message().find("depth"), std::string::npos);
+  Camera other = cam;
+  other.width = 640;
+  auto mismatch = DepthMesh::Build(Scene(cam, [](int, int) { return 3.0f; }), other, {});
+  ASSERT_FALSE(mismatch.ok());
+  EXPECT_NE(mismatch.status().message().find("camera.width"), std::string::npos);
+}
+
+TEST(DepthMesh, ToleranceIsOnePixelFootprintAndAtLeastOneCentimetre) {
+  Camera cam = RappidsCamera();
+  EXPECT_DOUBLE_EQ(VerificationTolerance(0.5, cam), 0.01);
+  EXPECT_NEAR(VerificationTolerance(3.0, cam), 3.0 / cam.fx, 1e-15);
+  cam.fy = 50.0;
+  EXPECT_NEAR(VerificationTolerance(3.0, cam), 3.0 / 50.0, 1e-15);
+}
+
+}  // namespace
+}  // namespace paplan::kernels
