@@ -129,7 +129,7 @@ using EnginePtr = std::unique_ptr<kernels::PerceptionEngine>;
 EnginePtr MakeEngine(const FrameInput& in, kernels::Backend backend) {
   auto engine = kernels::MakePerceptionEngine(backend);
   if (!engine.ok()) return nullptr;
-  if (!(*engine)->SetScene(in.camera, in.config.perception, in.features).ok()) return nullptr;
+  if (!(*engine)->SetScene(in.perception_camera(), in.config.perception, in.features).ok()) return nullptr;
   return std::move(engine).value();
 }
 
@@ -355,7 +355,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
     const core::Trajectory traj = result.best->trajectory();
     const core::YawProfile yaw(traj, in.goal, result.best->yaw0, cfg.yaw_hold_radius);
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
-                                                           in.camera, in.features, cfg.perception.min_visible_features)
+                                                           in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;
   }
   result.counters.stage_ms.verify_ms = MsSince(t0);

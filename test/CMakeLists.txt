@@ -27,6 +27,8 @@ paplan_test(frame_planner_test)
 paplan_test(planner_test)
 paplan_test(plan_command_test opencv_core opencv_imgcodecs)
 add_dependencies(plan_command_test paplan)
+paplan_test(sim_command_test)
+add_dependencies(sim_command_test paplan)
 paplan_test(paplan_cli_test)
 add_dependencies(paplan_cli_test paplan)
 # Perception engine and kernels (issue 6).

@@ -19,6 +19,23 @@ struct PlanOptions {
 };
 int RunPlan(const PlanOptions& opt);
 
+struct SimCommandOptions {
+  std::string world = "indoor";
+  std::string planner = "aware";  // aware (k_perc 100) | agnostic (k_perc 0)
+  bool compare = false;           // run both and write the comparison table
+  double exposure_ms = -1.0;      // < 0: the world's default light level
+  int runs = 1;
+  unsigned long long seed = 1;
+  unsigned long long world_seed = 1;
+  std::string out;
+  long long candidates = 600;     // per frame, deterministic mode
+  int threads = 0;                // 0: all cores
+  double max_duration_s = 0.0;    // 0: the simulator's default
+  bool verbose = false;           // per-frame planner counters on stderr
+  std::string backend;
+};
+int RunSim(const SimCommandOptions& opt);
+
 struct DemoOptions {
   unsigned long long seed = 1;
 };

@@ -24,6 +24,22 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   plan_cmd->add_option("--backend", plan.backend, "scalar|simd|cuda (default: the fastest available)");
 
+  SimCommandOptions simo;
+  auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
+  sim_cmd->add_option("--world", simo.world, "indoor|road|forest (or a test world)");
+  sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
+  sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
+  sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)");
+  sim_cmd->add_option("--runs", simo.runs, "Flights per planner");
+  sim_cmd->add_option("--seed", simo.seed, "Seed of the runs");
+  sim_cmd->add_option("--world-seed", simo.world_seed, "Seed of the world's landmarks and trees");
+  sim_cmd->add_option("--out", simo.out, "Output directory")->required();
+  sim_cmd->add_option("--candidates", simo.candidates, "Candidates per frame (deterministic mode)");
+  sim_cmd->add_option("--threads", simo.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  sim_cmd->add_option("--max-duration-s", simo.max_duration_s, "Flight time limit per run");
+  sim_cmd->add_flag("--verbose", simo.verbose, "Print the planner's counters for every frame");
+  sim_cmd->add_option("--backend", simo.backend, "scalar|simd|cuda (default: the fastest available)");
+
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Evaluate the built-in scene and print a table");
   demo_cmd->add_option("--seed", demo.seed, "Seed of the built-in scene");
@@ -49,6 +65,7 @@ int main(int argc, char** argv) {
   try {
     if (*cost_cmd) return RunCost(cost);
     if (*plan_cmd) return RunPlan(plan);
+    if (*sim_cmd) return RunSim(simo);
     if (*demo_cmd) return RunDemo(demo);
     if (*verify_cmd) return RunVerify(verify);
   } catch (const UsageError& e) {

@@ -39,7 +39,11 @@ inline constexpr double kDefaultMarginMs = 5.0;
 
 // What one frame is planned from. All vectors in the world frame.
 struct FrameInput {
-  core::Camera camera;
+  core::Camera camera;  // the depth camera: candidates are sampled in its image (SPEC §2)
+  // The camera the VIO tracks features with, when it is not the depth camera (perception
+  // cost, SPEC §6: its exposure and σ_n set the blur).
+  std::optional<core::Camera> vio_camera;
+  const core::Camera& perception_camera() const { return vio_camera ? *vio_camera : camera; }
   core::VehicleState state;  // p, v, a, R_WB at the frame's capture time
   double yaw = 0.0;          // the current yaw (held if a candidate starts inside the hold radius)
   core::Vec3 goal = core::Vec3::Zero();

@@ -46,6 +46,8 @@ class RecedingHorizonPlanner {
 
   const std::optional<Incumbent>& incumbent() const { return incumbent_; }
   void Reset() { incumbent_.reset(); }
+  // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
+  void SetIncumbent(const Incumbent& incumbent) { incumbent_ = incumbent; }
   // The budget-mode margin in use: measured, not assumed. It starts at kDefaultMarginMs and
   // follows 1.5 × the largest finalize time of the last kMarginWindow frames, plus 0.5 ms.
   double margin_ms() const { return margin_ms_; }

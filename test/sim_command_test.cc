@@ -1,0 +1,68 @@
+// `paplan sim` with the project's planner: a short deterministic flight, its outputs, the
+// same seed giving the same metrics, and bad options.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "testing/run_command.h"
+
+namespace paplan {
+namespace {
+
+using nlohmann::json;
+
+class SimCommand : public ::testing::Test {
+ protected:
+  testing::CommandResult Sim(const std::string& args) {
+    return testing::RunCommand(std::string(PAPLAN_BINARY) + " sim " + args, dir_.path());
+  }
+  testing::TempDir dir_;
+};
+
+TEST_F(SimCommand, FliesTheOpenWorldToTheGoalAndWritesTheReport) {
+  const auto out = dir_.path() / "plane";
+  const auto r = Sim("--world plane --compare --runs 1 --seed 3 --candidates 200 --max-duration-s 15 --out '" +
+                     out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("sim:"), std::string::npos);  // progress on stderr
+  const json metrics = json::parse(testing::ReadFile(out / "metrics.json"));
+  for (const char* planner : {"aware", "agnostic"}) {
+    const json& s = metrics["summary"][planner];
+    EXPECT_EQ(s["goal_reached"], 1) << planner;
+    EXPECT_EQ(s["collisions"], 0) << planner;
+    EXPECT_EQ(s["vio_failures"], 0) << planner;
+    EXPECT_TRUE(s["mean_final_pos_error_m"].is_number());
+    EXPECT_LT(s["mean_final_pos_error_m"].get<double>(), 0.5);
+  }
+  const std::string report = testing::ReadFile(out / "report.md");
+  EXPECT_NE(report.find("original"), std::string::npos);
+  EXPECT_NE(report.find("proposed"), std::string::npos);
+  for (const char* png : {"top_down.png", "features_in_view.png", "pos_std.png", "angular_velocity.png"})
+    EXPECT_TRUE(std::filesystem::exists(out / png)) << png;
+}
+
+TEST_F(SimCommand, TheSameSeedGivesTheSameMetrics) {
+  const auto a = dir_.path() / "a", b = dir_.path() / "b";
+  const std::string args = "--world plane --runs 1 --seed 5 --candidates 150 --max-duration-s 6 --threads ";
+  ASSERT_EQ(Sim(args + "1 --out '" + a.string() + "'").exit_code, 0);
+  ASSERT_EQ(Sim(args + "2 --out '" + b.string() + "'").exit_code, 0);
+  EXPECT_EQ(testing::ReadFile(a / "metrics.json"), testing::ReadFile(b / "metrics.json"));
+}
+
+TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
+  const std::string out = " --out '" + (dir_.path() / "x").string() + "'";
+  for (const auto& [args, field] : std::vector<std::pair<std::string, std::string>>{
+           {"--world mars" + out, "world"},
+           {"--planner clever" + out, "--planner"},
+           {"--runs 0" + out, "--runs"},
+           {"--world plane", "--out"},
+           {"--backend gpu" + out, "--backend"}}) {
+    const auto r = Sim(args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << args;
+    EXPECT_NE(r.err.find(field), std::string::npos) << args << ": " << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace paplan
