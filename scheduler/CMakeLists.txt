@@ -8,3 +8,8 @@ add_library(paplan::scheduler ALIAS paplan_scheduler)
 target_include_directories(paplan_scheduler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(paplan_scheduler PUBLIC paplan::kernels TBB::tbb PRIVATE paplan_warnings)
 set_target_properties(paplan_scheduler PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# GCC 12 reports std::optional<Choice> inside StepResult as maybe-uninitialized when the result
+# is moved into an Expected (a known false positive of its optional/variant analysis).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(planner.cc PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()

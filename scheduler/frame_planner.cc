@@ -101,7 +101,8 @@ Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
 }
 
 // Final costs, counts and the offer to the top list for lanes [0, n).
-void Finish(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int n, Counters* cnt, TopK* top) {
+void Finish(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int n, Counters* cnt, TopK* top,
+            std::vector<CandidateRecord>* records) {
   for (int lane = 0; lane < n; ++lane) {
     Stage& st = batch.stage()[lane];
     if (st == Stage::kPending) {
@@ -110,6 +111,9 @@ void Finish(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int n, 
       top->Offer(MakeChoice(batch, lane));
     }
     ++cnt->generated;
+    if (records)
+      records->push_back({batch.id()[lane], core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]),
+                          batch.T()[lane], st});
     switch (st) {
       case Stage::kPruned: ++cnt->pruned; break;
       case Stage::kInfeasibleInput:
@@ -141,7 +145,7 @@ void EvaluatePerception(kernels::PerceptionEngine* engine, core::CandidateBatch&
 
 // Deterministic mode: batches in order, parallel lanes inside each.
 void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                      tbb::task_arena& arena, Counters* total, TopK* top) {
+                      tbb::task_arena& arena, Counters* total, TopK* top, std::vector<CandidateRecord>* records) {
   const core::PlannerConfig& cfg = in.config;
   const bool use_perception = cfg.k_perc != 0.0;
   tbb::enumerable_thread_specific<EnginePtr> engines([&] { return MakeEngine(in, backend); });
@@ -208,7 +212,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
     }
 
     t0 = Clock::now();
-    Finish(cfg, batch, n, &cnt, top);
+    Finish(cfg, batch, n, &cnt, top, records);
     cnt.stage_ms.select_ms += MsSince(t0);
     Accumulate(total, cnt);
   }
@@ -218,7 +222,8 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
 
 // Budget mode: workers take batches until the deadline, lane by lane through every stage.
 void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-               tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top) {
+               tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top,
+               std::vector<CandidateRecord>* records) {
   const core::PlannerConfig& cfg = in.config;
   const bool use_perception = cfg.k_perc != 0.0;
   std::atomic<std::uint64_t> next_batch{0};
@@ -231,6 +236,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       core::CandidateBatch batch;
       Counters cnt;
       TopK local;
+      std::vector<CandidateRecord> local_records;
       while (!stop.load(std::memory_order_relaxed)) {
         ++cnt.deadline_checks;
         if (Clock::now() >= deadline) {
@@ -269,7 +275,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
         }
         // Only the lanes that finished count; a lane cut by the deadline was never decided.
         const auto t = Clock::now();
-        Finish(cfg, batch, done, &cnt, &local);
+        Finish(cfg, batch, done, &cnt, &local, records ? &local_records : nullptr);
         cnt.stage_ms.select_ms += MsSince(t);
         double cur = shared_bound.load();
         while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
@@ -278,6 +284,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       std::lock_guard<std::mutex> lock(merge_mutex);
       Accumulate(total, cnt);
       top->Merge(local);
+      if (records) records->insert(records->end(), local_records.begin(), local_records.end());
     });
   });
   total->deadline_hit = true;
@@ -335,9 +342,13 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
                                                  std::chrono::duration<double, std::milli>(BudgetMs(cfg, margin_ms)));
   if (cfg.candidates > 0) {
-    RunDeterministic(in, collision, backend, arena, &result.counters, &top);
+    RunDeterministic(in, collision, backend, arena, &result.counters, &top,
+                     in.record_candidates ? &result.candidates : nullptr);
   } else {
-    RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top);
+    RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top,
+              in.record_candidates ? &result.candidates : nullptr);
+    std::sort(result.candidates.begin(), result.candidates.end(),
+              [](const CandidateRecord& a, const CandidateRecord& b) { return a.id < b.id; });
   }
 
   // Safety net: the chosen trajectory must pass the independent verification.

@@ -58,7 +58,7 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
 
   auto frame = PlanFrame(in, collision, backend, start, margin_ms_);
   if (!frame.ok()) return frame.status();
-  r.frame = std::move(frame).value();
+  r.frame = std::move(*frame);
   if (in.config.candidates <= 0) UpdateMargin(r.frame.counters.finalize_ms);
   const bool have_candidate = r.frame.best.has_value();
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {

@@ -138,11 +138,15 @@ TEST_F(PaplanCli, CostRejectsAnUnknownFieldSoTyposAreNotSilentlyIgnored) {
   ExpectBadInput(Cost(sc.dump()), "camera.exposure_ms");
 }
 
-TEST_F(PaplanCli, DemoRunsTheBuiltInScene) {
-  const auto r = Run("demo");
+TEST_F(PaplanCli, DemoPlansTheBuiltInSceneAndDrawsTheOverlay) {
+  const auto png = dir_.path() / "demo.png";
+  const auto r = Run("demo --candidates 500 --png '" + png.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("sunny"), std::string::npos);
-  EXPECT_NE(r.out.find("dark"), std::string::npos);
+  for (const char* row : {"aware    sunny", "agnostic sunny", "aware    dark"}) EXPECT_NE(r.out.find(row), std::string::npos) << row;
+  EXPECT_EQ(r.out.find("no solution"), std::string::npos) << r.out;
+  const std::string bytes = testing::ReadFile(png);
+  ASSERT_GT(bytes.size(), 1000u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
 }
 
 TEST_F(PaplanCli, UnknownSubcommandIsBadInput) {

@@ -38,6 +38,9 @@ int RunSim(const SimCommandOptions& opt);
 
 struct DemoOptions {
   unsigned long long seed = 1;
+  long long candidates = 2000;
+  std::string png = "paplan_demo.png";  // "" = no picture
+  std::string backend;
 };
 int RunDemo(const DemoOptions& opt);
 

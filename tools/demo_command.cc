@@ -1,17 +1,21 @@
-// `paplan demo`: the built-in scene. For now it evaluates one seeded candidate set in a
-// textured corridor at four light levels and prints the one the perception-aware cost prefers
-// at each; the scheduler issue widens it to the full planner.
+// `paplan demo`: the full planner on a built-in scene. A vehicle flies at 1 m/s through a
+// textured yard with a box and a pillar; the depth image is ray-cast with Embree (tools/sim),
+// the features are the scene's landmarks. It plans one frame with the perception-aware and
+// the perception-agnostic costs at three light levels, prints the choices and the counters,
+// and draws the aware choice at indoor light over the depth image (PNG).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <random>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "cli_common.h"
 #include "commands.h"
-#include "paplan/core/candidate_sampler.h"
-#include "paplan/core/config.h"
-#include "paplan/core/feasibility.h"
 #include "paplan/core/flatness.h"
-#include "paplan/scheduler/cost_evaluation.h"
+#include "paplan/scheduler/frame_collision.h"
+#include "paplan/scheduler/frame_planner.h"
+#include "sim/depth_camera.h"
+#include "sim/world.h"
 
 namespace paplan::tools {
 
@@ -19,83 +23,161 @@ namespace {
 
 using core::Vec3;
 
-// Features on the walls, floor and end of a corridor 12 m long and 4 m wide, seeded.
-std::vector<Vec3> CorridorFeatures(unsigned long long seed) {
-  std::mt19937_64 rng(seed);
-  auto u = [&](double lo, double hi) { return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53); };
-  std::vector<Vec3> f;
-  for (int i = 0; i < 120; ++i) f.emplace_back(u(0.5, 12.0), (i % 2 ? 2.0 : -2.0), u(0.0, 3.0));  // walls
-  for (int i = 0; i < 30; ++i) f.emplace_back(u(0.5, 12.0), u(-2.0, 2.0), 0.0);                 // floor
-  for (int i = 0; i < 30; ++i) f.emplace_back(12.0, u(-2.0, 2.0), u(0.0, 3.0));                 // end wall
-  return f;
+sim::World DemoWorld() {
+  sim::World w("demo");
+  w.AddPlane(sim::HorizontalPlane(Vec3(6.0, 0.0, 0.0), 8.0, 6.0, true), 1.0, "ground", false);
+  w.AddPlane(sim::VerticalPlane(Vec3(10.0, 0.0, 2.0), -Vec3::UnitX(), 6.0, 2.0), 4.0, "far wall");
+  sim::Box box;
+  box.center = Vec3(3.2, 0.9, 1.0);
+  box.half = Vec3(0.35, 0.45, 1.0);
+  w.AddBox(box, 8.0, "box");
+  sim::Cylinder pillar;
+  pillar.base = Vec3(5.0, -1.3, 0.0);
+  pillar.radius = 0.25;
+  pillar.height = 3.0;
+  w.AddCylinder(pillar, 8.0, "pillar");
+  w.start = Vec3(0.0, 0.0, 1.2);
+  w.goal = Vec3(9.0, 0.0, 1.2);
+  return w;
+}
+
+double MeanBodyRate(const scheduler::Choice& c, const Vec3& goal, double hold_radius) {
+  const core::Trajectory tr = c.trajectory();
+  const core::YawProfile yaw(tr, goal, c.yaw0, hold_radius);
+  double sum = 0.0;
+  for (int i = 0; i <= 100; ++i) sum += core::EvaluateFlat(tr, yaw, c.T * i / 100.0).omega.norm();
+  return sum / 101.0;
+}
+
+cv::Scalar StageColour(core::Stage s) {  // BGR
+  switch (s) {
+    case core::Stage::kEvaluated: return {80, 220, 80};
+    case core::Stage::kCollision: return {60, 60, 230};
+    case core::Stage::kPruned: return {160, 160, 160};
+    case core::Stage::kPerceptionDegenerate: return {220, 80, 200};
+    default: return {40, 160, 250};  // infeasible: input, speed, floor
+  }
+}
+
+// The depth image (scale 4) with pyramids, candidate end points by reason, features and the
+// chosen trajectory.
+void DrawOverlay(const std::string& path, const core::DepthImage& depth, const scheduler::FrameCollisionStage& stage,
+                 const scheduler::FrameInput& in, const scheduler::FrameResult& r) {
+  constexpr int kScale = 4;
+  const int W = depth.width(), H = depth.height();
+  cv::Mat grey(H, W, CV_8UC1);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const float d = depth.valid(u, v) ? depth.at(u, v) : 12.0f;
+      grey.at<unsigned char>(v, u) = static_cast<unsigned char>(std::clamp(255.0 - d * 20.0, 20.0, 255.0));
+    }
+  cv::Mat img;
+  cv::resize(grey, img, cv::Size(W * kScale, H * kScale), 0, 0, cv::INTER_NEAREST);
+  cv::cvtColor(img, img, cv::COLOR_GRAY2BGR);
+  const core::Mat3 R_CW = stage.R_WC().transpose();
+  auto project = [&](const Vec3& p_W, cv::Point* px) {
+    const Vec3 c = R_CW * (p_W - stage.t_WC());
+    if (c.z() <= 0.05) return false;
+    const core::Vec2 uv = in.camera.Project(c);
+    *px = cv::Point(static_cast<int>(uv.x() * kScale), static_cast<int>(uv.y() * kScale));
+    return uv.x() >= 0 && uv.x() < W && uv.y() >= 0 && uv.y() < H;
+  };
+  const core::PyramidSet& set = stage.pyramid_set();
+  for (int i = 0; i < set.size(); ++i) {
+    const core::Pyramid& p = set.pyramid(i);
+    cv::rectangle(img, cv::Point(p.x0 * kScale, p.y0 * kScale), cv::Point((p.x1 + 1) * kScale - 1, (p.y1 + 1) * kScale - 1),
+                  cv::Scalar(255, 255, 255), 2);
+  }
+  for (const Vec3& f : in.features) {
+    cv::Point px;
+    if (project(f, &px)) cv::drawMarker(img, px, cv::Scalar(230, 200, 40), cv::MARKER_CROSS, 5, 1);
+  }
+  for (const scheduler::CandidateRecord& c : r.candidates) {
+    cv::Point px;
+    if (project(c.pf, &px)) cv::circle(img, px, 2, StageColour(c.stage), cv::FILLED);
+  }
+  if (r.best) {
+    const core::Trajectory tr = r.best->trajectory();
+    std::vector<cv::Point> line;
+    for (int i = 0; i <= 60; ++i) {
+      cv::Point px;
+      if (project(tr.Position(r.best->T * i / 60.0), &px)) line.push_back(px);
+    }
+    cv::polylines(img, line, false, cv::Scalar(0, 230, 255), 2);
+  }
+  const std::pair<const char*, cv::Scalar> legend[] = {{"evaluated", StageColour(core::Stage::kEvaluated)},
+                                                       {"colliding", StageColour(core::Stage::kCollision)},
+                                                       {"infeasible", StageColour(core::Stage::kInfeasibleInput)},
+                                                       {"pruned", StageColour(core::Stage::kPruned)},
+                                                       {"pyramid", cv::Scalar(255, 255, 255)},
+                                                       {"feature", cv::Scalar(230, 200, 40)},
+                                                       {"chosen", cv::Scalar(0, 230, 255)}};
+  int y = 16;
+  for (const auto& [name, colour] : legend) {
+    cv::rectangle(img, cv::Point(6, y - 9), cv::Point(16, y + 1), colour, cv::FILLED);
+    cv::putText(img, name, cv::Point(22, y), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+    y += 16;
+  }
+  if (!cv::imwrite(path, img)) throw UsageError("--png: cannot write " + path);
 }
 
 }  // namespace
 
 int RunDemo(const DemoOptions& opt) {
-  core::CostScenario sc;
-  sc.goal = Vec3(10.0, 0.0, 1.2);
-  sc.features = CorridorFeatures(opt.seed);
-  core::VehicleState state;
-  state.p = Vec3(0.0, 0.0, 1.2);
-  state.v = Vec3(1.0, 0.0, 0.0);
-  state.R_WB = core::AttitudeFromAcceleration(state.a, 0.0);
-  // The same seeded candidate set at every light level (SPEC §2 sampling, §10 ranges).
-  core::CandidateSampler sampler(sc.camera, state, core::SamplingRange{}, opt.seed);
-  constexpr int kCandidates = 400;
-  const core::PlannerConfig limits;  // SPEC §10 thrust, body-rate and speed limits
-  int rejected = 0;
-  while (static_cast<int>(sc.candidates.size()) < kCandidates) {
-    const core::CandidateSample s = sampler.Next();
-    const core::Trajectory traj = sampler.Build(s);
-    if (core::CheckInputFeasibility(traj, limits.limits) != core::InputFeasibility::kFeasible ||
-        core::MaxSpeed(traj) > limits.v_max) {
-      ++rejected;
-      continue;
-    }
-    core::CandidateSpec c;
-    c.p0 = state.p;
-    c.v0 = state.v;
-    c.pf = s.pf_W;
-    c.T = s.T;
-    sc.candidates.push_back(c);
-  }
+  const kernels::Backend backend = ResolveBackend(opt.backend);
+  sim::World world = DemoWorld();
+  ThrowIfError(world.Build(opt.seed));
 
-  const double k_perc = 100.0;
-  std::printf("paplan demo: %d sampled candidates from (0, 0, 1.2) m at 1 m/s towards the goal (10, 0, 1.2) m,\n",
-              kCandidates);
-  std::printf("%zu features in a 12 m x 4 m corridor, camera 640x480 f=386 px, sigma_n = 3 px, k_perc = %.0f.\n",
-              sc.features.size(), k_perc);
-  std::printf("%d more were rejected by the input-feasibility and speed-limit checks. No collision check\n"
-              "yet: this evaluates the perception and speed costs only.\n\n", rejected);
-  std::printf("%-18s | %7s %7s %6s | %9s %9s | %10s %8s %8s\n", "light (exposure)", "end x", "end y", "T [s]",
-              "speed m/s", "max |w|", "c_perc [m]", "c_speed", "c_tot");
-  for (const auto& [name, exposure] : {std::pair<const char*, double>{"sunny (0.05 ms)", 0.05e-3},
-                                       {"cloudy (0.5 ms)", 0.5e-3},
-                                       {"indoor (8 ms)", 8e-3},
-                                       {"dark (20 ms)", 20e-3}}) {
-    sc.camera.exposure_s = exposure;
-    const auto costs = scheduler::EvaluateCostScenario(sc);
-    std::size_t best = 0;
-    double best_tot = kernels::kInfiniteCost;
-    for (std::size_t i = 0; i < costs.size(); ++i) {
-      const double tot = kernels::TotalCost(k_perc, costs[i].c_perc, costs[i].c_speed);
-      if (tot < best_tot) {
-        best_tot = tot;
-        best = i;
+  scheduler::FrameInput in;
+  in.camera = sim::DefaultDepthCamera();  // 160×120, f = 96.66 (RAPPIDS's planning camera)
+  in.vio_camera = core::Camera();         // 640×480, f = 386: the VIO's camera (SPEC §10)
+  in.state.p = world.start;
+  in.state.v = Vec3(1.0, 0.0, 0.0);
+  in.state.R_WB = core::AttitudeFromAcceleration(in.state.a, 0.0);
+  in.goal = world.goal;
+  in.features = world.LandmarkPositions();
+  in.config.candidates = opt.candidates;
+  in.config.seed = opt.seed;
+  in.config.depth.invalid = core::InvalidDepthPolicy::kMaxRange;  // the sky is far, not a wall
+  in.record_candidates = true;
+
+  sim::DepthCameraOptions depth_options;
+  depth_options.camera = in.camera;
+  const core::Mat3 R_WC = in.state.R_WB * in.camera.R_BC;
+  const core::DepthImage depth =
+      sim::RenderDepth(world, depth_options, R_WC, in.state.p + in.state.R_WB * in.camera.t_BC, opt.seed)
+          .ToDepthImage(in.config.depth);
+
+  std::printf("paplan demo: one planning frame, vehicle at (0, 0, 1.2) m flying 1 m/s towards the goal (9, 0, 1.2) m\n");
+  std::printf("past a box and a pillar; depth %dx%d ray-cast, %zu landmark features, %lld candidates, %s backend.\n\n",
+              depth.width(), depth.height(), in.features.size(), opt.candidates, kernels::ToString(backend));
+  std::printf("%-8s %-14s | %6s %6s %5s | %5s %6s | %8s %7s %7s | %5s %5s %5s %5s %4s | %6s\n", "planner", "light",
+              "end x", "end y", "T", "m/s", "rad/s", "c_perc", "c_speed", "c_tot", "prune", "infea", "coll", "eval",
+              "pyr", "ms");
+  for (const auto& [light, exposure] : {std::pair<const char*, double>{"sunny 0.05 ms", 0.05e-3},
+                                        {"indoor 8 ms", 8e-3},
+                                        {"dark 20 ms", 20e-3}}) {
+    for (const double k_perc : {100.0, 0.0}) {
+      in.config.k_perc = k_perc;
+      in.vio_camera->exposure_s = exposure;
+      auto stage = ValueOrThrow(scheduler::FrameCollisionStage::Create(depth, in.camera, in.state, in.config, true));
+      const scheduler::FrameResult r = ValueOrThrow(scheduler::PlanFrame(in, *stage, backend));
+      const scheduler::Counters& c = r.counters;
+      if (!r.best) {
+        std::printf("%-8s %-14s | no solution\n", k_perc > 0 ? "aware" : "agnostic", light);
+        continue;
       }
+      const scheduler::Choice& b = *r.best;
+      std::printf("%-8s %-14s | %6.2f %6.2f %5.2f | %5.2f %6.2f | %8.5f %+7.3f %+7.3f | %5lld %5lld %5lld %5lld %4lld | %6.1f\n",
+                  k_perc > 0 ? "aware" : "agnostic", light, b.pf.x(), b.pf.y(), b.T, (b.pf - b.p0).norm() / b.T,
+                  MeanBodyRate(b, in.goal, in.config.yaw_hold_radius), b.c_perc, b.c_speed, b.c_tot, c.pruned,
+                  c.infeasible, c.colliding, c.evaluated, c.pyramids, c.stage_ms.total_ms);
+      if (k_perc > 0 && exposure == 8e-3 && !opt.png.empty()) DrawOverlay(opt.png, depth, *stage, in, r);
     }
-    const auto& c = sc.candidates[best];
-    const core::Trajectory traj = scheduler::BuildTrajectory(c);
-    const core::YawProfile yaw = scheduler::BuildYaw(c, traj, sc.goal, sc.yaw_hold_radius);
-    double max_rate = 0.0;
-    for (int k = 0; k <= 100; ++k)
-      max_rate = std::max(max_rate, core::EvaluateFlat(traj, yaw, c.T * k / 100.0).omega.norm());
-    std::printf("%-18s | %7.2f %7.2f %6.2f | %9.2f %9.2f | %10.5f %+8.3f %+8.3f\n", name, c.pf.x(), c.pf.y(), c.T,
-                (c.pf - c.p0).norm() / c.T, max_rate, costs[best].c_perc, costs[best].c_speed, best_tot);
   }
-  std::printf("\nLonger exposures blur fast image motion, which raises the predicted VIO position\n"
-              "uncertainty (paper Section III): the choice trades speed for a lower c_perc.\n");
+  std::printf("\nColumns: chosen end point and duration, its mean speed and body rate, its costs, and the frame's\n"
+              "counters (pruned by the exact speed-cost bound, infeasible, colliding, fully evaluated, pyramids).\n");
+  if (!opt.png.empty()) std::printf("Overlay of the aware choice at indoor light: %s\n", opt.png.c_str());
   return 0;
 }
 

@@ -41,8 +41,11 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--backend", simo.backend, "scalar|simd|cuda (default: the fastest available)");
 
   DemoOptions demo;
-  auto* demo_cmd = app.add_subcommand("demo", "Evaluate the built-in scene and print a table");
-  demo_cmd->add_option("--seed", demo.seed, "Seed of the built-in scene");
+  auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");
+  demo_cmd->add_option("--seed", demo.seed, "Seed of the scene's landmarks, depth noise and candidates");
+  demo_cmd->add_option("--candidates", demo.candidates, "Candidates per plan")->check(CLI::PositiveNumber);
+  demo_cmd->add_option("--png", demo.png, "Where to write the overlay (\"\" for none)");
+  demo_cmd->add_option("--backend", demo.backend, "scalar|simd|cuda (default: the fastest available)");
 
   VerifyOptions verify;
   auto* verify_cmd = app.add_subcommand("verify", "Compare pyramid collision verdicts with Embree on sampled candidates");

@@ -49,6 +49,15 @@ struct FrameInput {
   core::Vec3 goal = core::Vec3::Zero();
   std::vector<core::Vec3> features;
   core::PlannerConfig config;
+  bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
+};
+
+// Where one candidate ended (FrameInput::record_candidates).
+struct CandidateRecord {
+  std::uint64_t id = 0;
+  core::Vec3 pf = core::Vec3::Zero();  // world frame
+  double T = 0.0;
+  core::Stage stage = core::Stage::kPending;
 };
 
 // A candidate with its costs.
@@ -84,6 +93,7 @@ struct Counters {
 struct FrameResult {
   std::optional<Choice> best;  // empty: no feasible, collision-free, non-degenerate candidate
   Counters counters;
+  std::vector<CandidateRecord> candidates;  // by id, when FrameInput::record_candidates
 };
 
 // Plans one frame with the given perception backend (one engine per worker thread; with
