@@ -6,3 +6,7 @@ target_link_libraries(paplan_bench PRIVATE paplan::scheduler benchmark::benchmar
 target_sources(paplan_bench PRIVATE perception_engine_bench.cc fma_peak_bench.cc batch_feasibility_bench.cc)
 target_link_libraries(paplan_bench PRIVATE hwy::hwy)
 target_include_directories(paplan_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Collision checking (issue 3): the RAPPIDS scene generator is shared with the tests.
+target_sources(paplan_bench PRIVATE collision_bench.cc ${PROJECT_SOURCE_DIR}/test/testing/rappids_scenes.cc)
+target_include_directories(paplan_bench PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_compile_definitions(paplan_bench PRIVATE PAPLAN_DATA_DIR="${PAPLAN_DATA_DIR}")

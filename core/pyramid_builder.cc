@@ -58,31 +58,62 @@ PyramidBuilder::PyramidBuilder(const DepthImage& depth, const Camera& camera, co
   ky_num_ = r * ny;
 }
 
-bool PyramidBuilder::Clear(const Rect& rect, double base, const Vec3& q) const {
-  const double r = params_.radius;
-  if (q.z() - base >= r) return true;
-  Pyramid P;
-  P.x0 = rect.x0;
-  P.x1 = rect.x1;
-  P.y0 = rect.y0;
-  P.y1 = rect.y1;
-  P.base = base;
-  P.SetFaces(camera_.fx, camera_.fy, camera_.cx, camera_.cy, 0.5);
-  // A plane that q is r outside of bounds the distance from below: cheaper than the triangles.
-  for (int k = 0; k < 4; ++k) {
-    const Vec3 n = P.FaceNormal(k);
-    if (-P.Face(k, q) >= r * n.norm()) return true;
-  }
-  return P.Distance(q) >= r;
+PyramidBuilder::Shape PyramidBuilder::MakeShape(const Rect& rect, double base) const {
+  Shape sh;
+  sh.rect = rect;
+  sh.P.x0 = rect.x0;
+  sh.P.x1 = rect.x1;
+  sh.P.y0 = rect.y0;
+  sh.P.y1 = rect.y1;
+  sh.P.base = base;
+  sh.P.SetFaces(camera_.fx, camera_.fy, camera_.cx, camera_.cy, 0.5);
+  for (int k = 0; k < 4; ++k) sh.n[k] = sh.P.FaceNormal(k).normalized();
+  sh.n[4] = Vec3(0.0, 0.0, -1.0);  // the base, Z ≤ base
+  for (int a = 0; a < 5; ++a)
+    for (int b = 0; b < 5; ++b) sh.cos[a][b] = sh.n[a].dot(sh.n[b]);
+  return sh;
 }
 
-bool PyramidBuilder::Separate(int xq, int yq, double d, double base, const Core& core, Rect* r) const {
+namespace {
+
+// Distance from a point to the wedge {s_a ≥ 0} ∩ {s_b ≥ 0}, given its signed distances s_a,
+// s_b < 0 to the two planes and the cosine c of their unit normals: the foot on one plane if it
+// satisfies the other, else the line where the planes meet.
+double WedgeDistance(double a, double b, double c) {
+  if (b - a * c >= 0.0) return -a;
+  if (a - b * c >= 0.0) return -b;
+  return std::sqrt(std::max(0.0, (a * a + b * b - 2.0 * a * b * c) / std::max(1e-300, 1.0 - c * c)));
+}
+
+}  // namespace
+
+bool PyramidBuilder::Clear(const Shape& sh, const Vec3& q) const {
+  const double r = params_.radius;
+  // Signed distances to the four face planes and the base plane (positive inside). Each plane,
+  // and each wedge of two planes, contains the pyramid, so the distance to any of them bounds
+  // the distance to the pyramid from below; the exact one is needed only when none reaches r.
+  double s[5];
+  int out[5], n_out = 0;
+  for (int k = 0; k < 4; ++k) s[k] = sh.n[k].dot(q);
+  s[4] = sh.P.base - q.z();
+  for (int k = 0; k < 5; ++k) {
+    if (-s[k] >= r) return true;
+    if (s[k] < 0.0) out[n_out++] = k;
+  }
+  for (int x = 0; x < n_out; ++x)
+    for (int y = x + 1; y < n_out; ++y)
+      if (WedgeDistance(s[out[x]], s[out[y]], sh.cos[out[x]][out[y]]) >= r) return true;
+  return sh.P.Distance(q) >= r;
+}
+
+bool PyramidBuilder::Separate(int xq, int yq, double d, double base, const Core& core, Rect* r,
+                              Shape* current) const {
   const double kx = kx_num_ / d, ky = ky_num_ / d;
   if (xq - (r->x1 + 0.5) >= kx || (r->x0 - 0.5) - xq >= kx || yq - (r->y1 + 0.5) >= ky ||
       (r->y0 - 0.5) - yq >= ky)
     return true;
   const Vec3 q = camera_.Deproject(xq, yq, d);
-  if (Clear(*r, base, q)) return true;
+  if (Clear(*current, q)) return true;
   // Candidate moves: for each face, the k(d) clearance always separates q (it puts q r outside
   // that face's plane); a binary search finds the least move that clears q exactly.
   long long best = -1;
@@ -101,7 +132,7 @@ bool PyramidBuilder::Separate(int xq, int yq, double d, double base, const Core&
     while (hi - lo > 1) {
       const int mid = lo + (hi - lo) / 2;
       t.*field = mid;
-      if (Clear(t, base, q)) hi = mid;
+      if (Clear(MakeShape(t, base), q)) hi = mid;
       else lo = mid;
     }
     t.*field = hi;
@@ -114,7 +145,7 @@ bool PyramidBuilder::Separate(int xq, int yq, double d, double base, const Core&
     while (hi - lo > 1) {
       const int mid = lo + (hi - lo) / 2;
       t.*field = mid;
-      if (Clear(t, base, q)) lo = mid;
+      if (Clear(MakeShape(t, base), q)) lo = mid;
       else hi = mid;
     }
     t.*field = lo;
@@ -130,11 +161,12 @@ bool PyramidBuilder::Separate(int xq, int yq, double d, double base, const Core&
   if (ny0 <= core.y0_max) search_up(&Rect::y0, static_cast<int>(ny0));
   if (best < 0) return false;
   *r = chosen;
+  *current = MakeShape(chosen, base);
   return true;
 }
 
 bool PyramidBuilder::ShrinkRegion(int x0, int x1, int y0, int y1, int dx, int dy, float below, double base,
-                                  const Core& core, Rect* r) const {
+                                  const Core& core, Rect* r, Shape* current) const {
   x0 = std::max(x0, 0);
   y0 = std::max(y0, 0);
   x1 = std::min(x1, w_ - 1);
@@ -162,7 +194,7 @@ bool PyramidBuilder::ShrinkRegion(int x0, int x1, int y0, int y1, int dx, int dy
         for (int b = 0; b < ny; ++b) {
           const int y = dy > 0 ? py0 + b : py1 - b;
           const float d = depth_[static_cast<std::size_t>(y) * w_ + x];
-          if (d < below && !Separate(x, y, d, base, core, r)) return false;
+          if (d < below && !Separate(x, y, d, base, core, r, current)) return false;
         }
       }
     }
@@ -180,14 +212,15 @@ bool PyramidBuilder::Shrink(const Rect& grown, double base, const Core& core, Re
   const int kx = static_cast<int>(std::ceil(kx_num_ / image_min_)) + 1;
   const int ky = static_cast<int>(std::ceil(ky_num_ / image_min_)) + 1;
   const int gx0 = grown.x0, gx1 = grown.x1, gy0 = grown.y0, gy1 = grown.y1;
-  return ShrinkRegion(gx1 + 1, gx1 + kx, gy0, gy1, +1, +1, below, base, core, rc) &&  // right band
-         ShrinkRegion(gx0 - kx, gx0 - 1, gy0, gy1, -1, +1, below, base, core, rc) &&  // left band
-         ShrinkRegion(gx0, gx1, gy0 - ky, gy0 - 1, +1, -1, below, base, core, rc) &&  // top band
-         ShrinkRegion(gx0, gx1, gy1 + 1, gy1 + ky, +1, +1, below, base, core, rc) &&  // bottom band
-         ShrinkRegion(gx1 + 1, gx1 + kx, gy0 - ky, gy0 - 1, +1, -1, below, base, core, rc) &&  // corners
-         ShrinkRegion(gx1 + 1, gx1 + kx, gy1 + 1, gy1 + ky, +1, +1, below, base, core, rc) &&
-         ShrinkRegion(gx0 - kx, gx0 - 1, gy0 - ky, gy0 - 1, -1, -1, below, base, core, rc) &&
-         ShrinkRegion(gx0 - kx, gx0 - 1, gy1 + 1, gy1 + ky, -1, +1, below, base, core, rc);
+  Shape current = MakeShape(grown, base);
+  return ShrinkRegion(gx1 + 1, gx1 + kx, gy0, gy1, +1, +1, below, base, core, rc, &current) &&  // right band
+         ShrinkRegion(gx0 - kx, gx0 - 1, gy0, gy1, -1, +1, below, base, core, rc, &current) &&  // left band
+         ShrinkRegion(gx0, gx1, gy0 - ky, gy0 - 1, +1, -1, below, base, core, rc, &current) &&  // top band
+         ShrinkRegion(gx0, gx1, gy1 + 1, gy1 + ky, +1, +1, below, base, core, rc, &current) &&  // bottom band
+         ShrinkRegion(gx1 + 1, gx1 + kx, gy0 - ky, gy0 - 1, +1, -1, below, base, core, rc, &current) &&  // corners
+         ShrinkRegion(gx1 + 1, gx1 + kx, gy1 + 1, gy1 + ky, +1, +1, below, base, core, rc, &current) &&
+         ShrinkRegion(gx0 - kx, gx0 - 1, gy0 - ky, gy0 - 1, -1, -1, below, base, core, rc, &current) &&
+         ShrinkRegion(gx0 - kx, gx0 - 1, gy1 + 1, gy1 + ky, -1, +1, below, base, core, rc, &current);
 }
 
 bool PyramidBuilder::MayContain(const Vec3& p) const {

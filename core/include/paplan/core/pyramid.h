@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "paplan/core/geometry.h"
 #include "paplan/core/types.h"
@@ -67,17 +68,22 @@ struct Pyramid {
     return p.z() <= base && p.x() >= left * p.z() && p.x() <= right * p.z() && p.y() >= top * p.z() &&
            p.y() <= bottom * p.z();
   }
-  // Euclidean distance from q to the closed pyramid (0 inside): the least distance to its four
-  // lateral triangles and its base. An infinite base is cut at cap_depth.
+  // Euclidean distance from q to the closed pyramid (0 inside): the least distance to its
+  // lateral triangles and its base. Only facets whose plane q lies outside of can hold the
+  // nearest point of a convex solid, so the others are skipped. An infinite base is cut at
+  // cap_depth.
   double Distance(const Vec3& q, double cap_depth = 1e4) const {
     if (Contains(q)) return 0.0;
     const double B = std::min(base, cap_depth);
     const Vec3 o = Vec3::Zero();
     const Vec3 c0(left * B, top * B, B), c1(right * B, top * B, B), c2(right * B, bottom * B, B),
         c3(left * B, bottom * B, B);
-    const double d2 = std::min({PointTriangleDistance2(q, o, c0, c1), PointTriangleDistance2(q, o, c1, c2),
-                                PointTriangleDistance2(q, o, c2, c3), PointTriangleDistance2(q, o, c3, c0),
-                                PointTriangleDistance2(q, c0, c1, c2), PointTriangleDistance2(q, c0, c2, c3)});
+    double d2 = std::numeric_limits<double>::infinity();
+    if (Face(2, q) < 0.0) d2 = std::min(d2, PointTriangleDistance2(q, o, c0, c1));  // top
+    if (Face(1, q) < 0.0) d2 = std::min(d2, PointTriangleDistance2(q, o, c1, c2));  // right
+    if (Face(3, q) < 0.0) d2 = std::min(d2, PointTriangleDistance2(q, o, c2, c3));  // bottom
+    if (Face(0, q) < 0.0) d2 = std::min(d2, PointTriangleDistance2(q, o, c3, c0));  // left
+    if (q.z() > B) d2 = std::min({d2, PointTriangleDistance2(q, c0, c1, c2), PointTriangleDistance2(q, c0, c2, c3)});
     return std::sqrt(d2);
   }
 

@@ -94,16 +94,25 @@ class PyramidBuilder {
   struct Core {
     int x0_max, x1_min, y0_max, y1_min;  // x0 <= x0_max, x1 >= x1_min, ...
   };
+  // The pyramid of a rectangle and base, with what the exact clearance test needs.
+  struct Shape {
+    Rect rect;
+    Pyramid P;
+    Vec3 n[5];          // unit inward normals: left, right, top, bottom, base
+    double cos[5][5];   // their dot products
+  };
+  Shape MakeShape(const Rect& rect, double base) const;
   // The shrink step for one base: pixels shallower than base + r must end up r away.
   bool Shrink(const Rect& grown, double base, const Core& core, Rect* r) const;
-  // Separates one pixel from the pyramid (rect, base) by moving a face; false if none can move.
-  bool Separate(int xq, int yq, double d, double base, const Core& core, Rect* r) const;
-  // Exact distance from the deprojected pixel q to the pyramid over rect with this base ≥ r.
-  bool Clear(const Rect& rect, double base, const Vec3& q) const;
+  // Separates one pixel from the pyramid by moving a face of *r (and *current, its shape);
+  // false if no face can move.
+  bool Separate(int xq, int yq, double d, double base, const Core& core, Rect* r, Shape* current) const;
+  // Exact: the deprojected pixel q is at least r from the shape's pyramid.
+  bool Clear(const Shape& shape, const Vec3& q) const;
   // Applies Separate to every pixel of [x0, x1] × [y0, y1] shallower than `below`, in the given
   // scan direction (dx, dy = ±1), skipping blocks that are all at least that deep.
   bool ShrinkRegion(int x0, int x1, int y0, int y1, int dx, int dy, float below, double base,
-                    const Core& core, Rect* r) const;
+                    const Core& core, Rect* r, Shape* current) const;
   float BlockMin(int bx, int by) const { return block_min_[static_cast<std::size_t>(by) * bw_ + bx]; }
 
   Camera camera_;
