@@ -55,6 +55,32 @@ const std::vector<BenchScene>& RappidsScenes() {
   return scenes;
 }
 
+// The same scenes with every end point in the part of the view where r = 0.46 m leaves free
+// space (the field-of-view window, pyramid_builder.h): here far more candidates reach the exact
+// check, which shows its cost when few are rejected at the first lookup.
+const std::vector<BenchScene>& RappidsWindowScenes() {
+  static const std::vector<BenchScene> scenes = [] {
+    std::vector<BenchScene> out;
+    testing::RappidsSceneGenerator gen(1);
+    std::mt19937_64 rng(2);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    for (int s = 0; s < 16; ++s) {
+      const testing::RappidsScene scene = gen.Next();
+      BenchScene b{scene.Depth(testing::RappidsPolicy()), scene.camera, {}};
+      const core::PyramidBuilder builder(b.depth, b.camera, core::PyramidParams{});
+      for (int i = 0; i < kCandidates; ++i) {
+        const Vec3 pf = scene.camera.Deproject(builder.window_x0() + u01(rng) * (builder.window_x1() - builder.window_x0()),
+                                               builder.window_y0() + u01(rng) * (builder.window_y1() - builder.window_y0()),
+                                               1.5 + 1.5 * u01(rng));
+        b.candidates.push_back(core::Trajectory::MinJerk(Vec3::Zero(), scene.state.v, scene.state.a, pf, 2.0 + u01(rng)));
+      }
+      out.push_back(std::move(b));
+    }
+    return out;
+  }();
+  return scenes;
+}
+
 // The real 640×480 frames (fx = fy = 585), no-return pixels as max_range, camera = world frame.
 // With r = 0.46 m and l = 1 m this view has no free space at all (pyramid_builder.h), so the
 // real-frame benchmarks use the true radius 0.26 m, as the soundness test does.
@@ -169,6 +195,9 @@ void CollisionCheck(benchmark::State& state, const std::vector<BenchScene>& scen
 
 void BM_CollisionCheck_RappidsScenes(benchmark::State& state) { CollisionCheck(state, RappidsScenes(), 0.46); }
 BENCHMARK(BM_CollisionCheck_RappidsScenes)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+void BM_CollisionCheck_RappidsScenesWindow(benchmark::State& state) { CollisionCheck(state, RappidsWindowScenes(), 0.46); }
+BENCHMARK(BM_CollisionCheck_RappidsScenesWindow)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 void BM_CollisionCheck_RealFrames(benchmark::State& state) { CollisionCheck(state, RealFrames(), kRealRadius); }
 BENCHMARK(BM_CollisionCheck_RealFrames)->UseManualTime()->Unit(benchmark::kMillisecond);

@@ -29,7 +29,10 @@ inline void DepthAndRate(const Trajectory& traj, double t, double* z, double* dz
 // section never misses a point at depth >= l.
 double ClipTime(const Trajectory& traj, double t_shallow, double t_deep, double l) {
   double s = t_shallow, d = t_deep;  // Z(s) < l <= Z(d)
-  double t = 0.5 * (s + d);
+  double zs, zd, dz;
+  DepthAndRate(traj, s, &zs, &dz);
+  DepthAndRate(traj, d, &zd, &dz);
+  double t = zd > zs ? s + (d - s) * std::clamp((l - zs) / (zd - zs), 0.05, 0.95) : 0.5 * (s + d);  // secant start
   for (int it = 0; it < 100; ++it) {
     double z, dz;
     DepthAndRate(traj, t, &z, &dz);
@@ -38,7 +41,7 @@ double ClipTime(const Trajectory& traj, double t_shallow, double t_deep, double 
     const double lo = std::min(s, d), hi = std::max(s, d);
     double next = (dz != 0.0) ? t - (z - l) / dz : 0.5 * (s + d);
     if (!(next > lo && next < hi)) next = 0.5 * (s + d);
-    const double tol = 1e-11 * std::max(1.0, std::fabs(t));
+    const double tol = 1e-10 * std::max(1.0, std::fabs(t));
     if (std::fabs(next - t) <= tol || hi - lo <= tol) {
       t = next;
       break;
@@ -80,6 +83,43 @@ void AddBreaks(const double* roots, int nr, double T, double* breaks, int* nb) {
     if (roots[i] > breaks[*nb - 1] + eps && roots[i] < T - eps) breaks[(*nb)++] = roots[i];
 }
 
+// A trajectory that ends at rest (every min-jerk candidate) has Ż(T) = Z̈(T) = 0, so
+// Ż(t) = (t − T)² q(t) with q quadratic: its roots in (0, T), ascending, in closed form. −1 when
+// T is not a double root of Ż to rounding (then the caller isolates the quartic's roots).
+int RestQuadraticRoots(const Trajectory& traj, double* out) {
+  const double T = traj.duration();
+  const double d[5] = {traj.c(2, 1), 2.0 * traj.c(2, 2), 3.0 * traj.c(2, 3), 4.0 * traj.c(2, 4), 5.0 * traj.c(2, 5)};
+  double scale = 0.0, tk = 1.0;
+  for (int k = 0; k < 5; ++k, tk *= T) scale += std::fabs(d[k]) * tk;
+  // Two synthetic divisions by (t − T); their remainders are Ż(T) and Z̈(T).
+  double a[4], b[3];
+  a[3] = d[4];
+  for (int k = 2; k >= 0; --k) a[k] = d[k + 1] + T * a[k + 1];
+  const double rem1 = d[0] + T * a[0];
+  b[2] = a[3];
+  for (int k = 1; k >= 0; --k) b[k] = a[k + 1] + T * b[k + 1];
+  const double rem2 = a[0] + T * b[0];
+  if (!(std::fabs(rem1) <= 1e-9 * scale && std::fabs(rem2) * T <= 1e-9 * scale)) return -1;
+  // q(t) = b0 + b1 t + b2 t².
+  int n = 0;
+  auto keep = [&](double r) {
+    if (r > 0.0 && r < T) out[n++] = r;
+  };
+  if (std::fabs(b[2]) <= 1e-14 * (std::fabs(b[0]) + std::fabs(b[1]) * T)) {
+    if (b[1] != 0.0) keep(-b[0] / b[1]);
+    return n;
+  }
+  const double disc = b[1] * b[1] - 4.0 * b[2] * b[0];
+  if (disc < 0.0) return 0;
+  // The stable pair: no cancellation between −b1 and ±√disc.
+  const double qq = -0.5 * (b[1] + std::copysign(std::sqrt(disc), b[1]));
+  double r1 = qq / b[2], r2 = qq != 0.0 ? b[0] / qq : r1;
+  if (r1 > r2) std::swap(r1, r2);
+  keep(r1);
+  if (r2 != r1) keep(r2);
+  return n;
+}
+
 }  // namespace
 
 int DepthSections(const Trajectory& traj, double l, Section* out) {
@@ -99,7 +139,8 @@ int DepthSections(const Trajectory& traj, double l, Section* out) {
   }
   if (!up && !down) {
     double roots[8];
-    const int nr = BernsteinRoots(dZ, 4, 0.0, T, roots, 8);
+    int nr = RestQuadraticRoots(traj, roots);
+    if (nr < 0) nr = BernsteinRoots(dZ, 4, 0.0, T, roots, 8);
     AddBreaks(roots, nr, T, breaks, &nb);
   }
   breaks[nb++] = T;
@@ -136,8 +177,18 @@ bool NearestCrossing(const Trajectory& traj, const Pyramid& P, const Section& s,
       inside = inside && G[i] >= 0.0;
     }
     if (inside) continue;  // hull: this face is never crossed
+    // Only crossings nearer to the deep end than the best so far matter: cut the face's
+    // Bernstein form down to that part of the section first.
+    double a = lo, b = hi;
+    if (found) {
+      double L[6], R[6];
+      const double tau = (best - lo) / (hi - lo);
+      bernstein_detail::Split(G, 5, tau, L, R);
+      for (int i = 0; i < 6; ++i) G[i] = increasing ? R[i] : L[i];
+      (increasing ? a : b) = best;
+    }
     double r;
-    if (!BernsteinNearestRoot(G, 5, lo, hi, increasing, &r)) continue;
+    if (!BernsteinNearestRoot(G, 5, a, b, increasing, &r)) continue;
     if (increasing ? (r < s.t_deep && r >= best) : (r > s.t_deep && r <= best)) {
       best = r;
       found = true;
@@ -225,6 +276,15 @@ bool RunCheck(const Trajectory& traj, double l, int max_steps, Source& source) {
   }
   Section stack[kMaxSections];
   int n = kReference ? DepthSectionsReference(traj, l, stack) : DepthSections(traj, l, stack);
+  // A few more points that every accepted trajectory must have in some pyramid: each section's
+  // shallow end (usually where the trajectory reaches depth l) and its middle. Rejecting here
+  // skips the roots for most trajectories that leave the field-of-view window, and again
+  // changes no verdict.
+  for (int i = 0; i < n; ++i) {
+    if (!source.MayContain(traj.Position(stack[i].t_shallow)) ||
+        !source.MayContain(traj.Position(0.5 * (stack[i].t_shallow + stack[i].t_deep))))
+      return false;
+  }
   int steps = 0;
   while (n > 0) {
     const Section s = stack[--n];

@@ -110,7 +110,8 @@ inline int SignChanges(const double* B, int n, double tol) {
 }
 
 // The root of a piece with one sign change and B_0 B_n < 0, as a τ in [0, 1]: Newton from the
-// secant point, kept inside the shrinking bracket, to 1e-12 in τ.
+// secant point, kept inside the shrinking bracket, to 1e-10 of the piece (far below a
+// pixel: the check only needs crossings to land inside the next pyramid's 1-pixel buffer).
 inline double Refine(const double* B, int n) {
   double lo = 0.0, hi = 1.0;
   const bool neg_lo = B[0] < 0.0;
@@ -123,7 +124,7 @@ inline double Refine(const double* B, int n) {
     else hi = t;
     double next = dp != 0.0 ? t - p / dp : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    if (std::fabs(next - t) <= 1e-12 || hi - lo <= 1e-12) return next;
+    if (std::fabs(next - t) <= 1e-10 || hi - lo <= 1e-10) return next;
     t = next;
   }
   return t;
