@@ -10,3 +10,5 @@ target_include_directories(paplan_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_sources(paplan_bench PRIVATE collision_bench.cc ${PROJECT_SOURCE_DIR}/test/testing/rappids_scenes.cc)
 target_include_directories(paplan_bench PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_compile_definitions(paplan_bench PRIVATE PAPLAN_DATA_DIR="${PAPLAN_DATA_DIR}")
+# End-to-end planning frames (issue 4).
+target_sources(paplan_bench PRIVATE frame_planner_bench.cc)

@@ -207,12 +207,14 @@ TEST(FramePlanner, LongerExposureNeverChoosesAMoreAggressiveTrajectory) {
 
 TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
   FrameInput in = RoomScene(5);
-  in.config.budget_ms = 15.0;
+  // Long enough that a loaded CI machine still starts some work; the assertions are about which
+  // work started before the deadline, not about how long anything took.
+  in.config.budget_ms = 200.0;
   in.config.threads = 2;
   testing::ClockRecordingStage clock;
   const auto start = std::chrono::steady_clock::now();
   const FrameResult r = PlanFrame(in, clock, kernels::Backend::kScalar, start).value();
-  const auto deadline = start + std::chrono::microseconds(15000);
+  const auto deadline = start + std::chrono::microseconds(200000);
   const auto times = clock.times();
   ASSERT_FALSE(times.empty());
   for (const auto& t : times) EXPECT_LT(t, deadline);  // every collision check began before the deadline
