@@ -62,19 +62,9 @@ const std::vector<BenchScene>& RappidsWindowScenes() {
   static const std::vector<BenchScene> scenes = [] {
     std::vector<BenchScene> out;
     testing::RappidsSceneGenerator gen(1);
-    std::mt19937_64 rng(2);
-    std::uniform_real_distribution<double> u01(0.0, 1.0);
     for (int s = 0; s < 16; ++s) {
       const testing::RappidsScene scene = gen.Next();
-      BenchScene b{scene.Depth(testing::RappidsPolicy()), scene.camera, {}};
-      const core::PyramidBuilder builder(b.depth, b.camera, core::PyramidParams{});
-      for (int i = 0; i < kCandidates; ++i) {
-        const Vec3 pf = scene.camera.Deproject(builder.window_x0() + u01(rng) * (builder.window_x1() - builder.window_x0()),
-                                               builder.window_y0() + u01(rng) * (builder.window_y1() - builder.window_y0()),
-                                               1.5 + 1.5 * u01(rng));
-        b.candidates.push_back(core::Trajectory::MinJerk(Vec3::Zero(), scene.state.v, scene.state.a, pf, 2.0 + u01(rng)));
-      }
-      out.push_back(std::move(b));
+      out.push_back({scene.Depth(testing::RappidsPolicy()), scene.camera, scene.WindowCandidates(kCandidates, 2000 + s)});
     }
     return out;
   }();
@@ -286,20 +276,12 @@ const std::vector<Truth>& ConservativenessSet() {
   static const std::vector<Truth> set = [] {
     std::vector<Truth> out;
     testing::RappidsSceneGenerator gen(9);
-    std::mt19937_64 rng(10);
-    std::uniform_real_distribution<double> u01(0.0, 1.0);
     for (int s = 0; s < 100; ++s) {
       const testing::RappidsScene scene = gen.Next();
       Truth t{{scene.Depth(testing::RappidsPolicy()), scene.camera,
                scene.Candidates(100, 500 + s, testing::RappidsSceneSpec{}.candidates)},
               {}};
-      const core::PyramidBuilder b(t.scene.depth, scene.camera, core::PyramidParams{});
-      while (t.scene.candidates.size() < 200) {
-        const Vec3 pf = scene.camera.Deproject(b.window_x0() + u01(rng) * (b.window_x1() - b.window_x0()),
-                                               b.window_y0() + u01(rng) * (b.window_y1() - b.window_y0()),
-                                               1.5 + 1.5 * u01(rng));
-        t.scene.candidates.push_back(core::Trajectory::MinJerk(Vec3::Zero(), scene.state.v, scene.state.a, pf, 2.0 + u01(rng)));
-      }
+      for (const core::Trajectory& w : scene.WindowCandidates(100, 700 + s)) t.scene.candidates.push_back(w);
       auto mesh = kernels::DepthMesh::Build(t.scene.depth, t.scene.camera, {});
       for (const core::Trajectory& traj : t.scene.candidates)
         t.embree_free.push_back(mesh.value()->CheckTrajectory(traj, 0.46, 0.46 / 4, kernels::CheckMode::kVerdict).free);

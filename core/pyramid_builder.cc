@@ -125,40 +125,36 @@ bool PyramidBuilder::Separate(int xq, int yq, double d, double base, const Core&
       chosen = t;
     }
   };
-  // Bounds that move towards larger values (left, top): the smallest clear value in (now, target].
-  auto search_up = [&](int Rect::*field, int target) {
+  // The least move of one bound that clears q, by bisection between its position now (not
+  // clear) and the k(d) target (clear). Left and top bounds move up, right and bottom down.
+  auto search = [&](int Rect::*field, int target) {
     Rect t = *r;
-    int lo = t.*field, hi = target;  // lo not clear, hi clear
-    while (hi - lo > 1) {
-      const int mid = lo + (hi - lo) / 2;
+    int stuck = t.*field, clear = target;
+    while (std::abs(clear - stuck) > 1) {
+      const int mid = stuck + (clear - stuck) / 2;
       t.*field = mid;
-      if (Clear(MakeShape(t, base), q)) hi = mid;
-      else lo = mid;
+      (Clear(MakeShape(t, base), q) ? clear : stuck) = mid;
     }
-    t.*field = hi;
+    t.*field = clear;
     consider(t);
   };
-  // Bounds that move towards smaller values (right, bottom): the largest clear value in [target, now).
-  auto search_down = [&](int Rect::*field, int target) {
-    Rect t = *r;
-    int lo = target, hi = t.*field;  // lo clear, hi not clear
-    while (hi - lo > 1) {
-      const int mid = lo + (hi - lo) / 2;
-      t.*field = mid;
-      if (Clear(MakeShape(t, base), q)) lo = mid;
-      else hi = mid;
+  // The k(d) target may pass the core (N_max over-estimates the face's N); then the furthest
+  // move the core allows is tried, and used if it clears q exactly.
+  auto candidate = [&](int Rect::*field, double target, int limit, bool up) {
+    const int now = (*r).*field;
+    int t = static_cast<int>(up ? std::min(target, static_cast<double>(limit)) : std::max(target, static_cast<double>(limit)));
+    if (up ? t <= now : t >= now) return;  // the core allows no move towards q
+    if (up ? target > limit : target < limit) {
+      Rect at = *r;
+      at.*field = t;
+      if (!Clear(MakeShape(at, base), q)) return;
     }
-    t.*field = lo;
-    consider(t);
+    search(field, t);
   };
-  const double nx1 = std::floor(xq - kx - 0.5);
-  if (nx1 >= core.x1_min) search_down(&Rect::x1, static_cast<int>(nx1));
-  const double nx0 = std::ceil(xq + kx + 0.5);
-  if (nx0 <= core.x0_max) search_up(&Rect::x0, static_cast<int>(nx0));
-  const double ny1 = std::floor(yq - ky - 0.5);
-  if (ny1 >= core.y1_min) search_down(&Rect::y1, static_cast<int>(ny1));
-  const double ny0 = std::ceil(yq + ky + 0.5);
-  if (ny0 <= core.y0_max) search_up(&Rect::y0, static_cast<int>(ny0));
+  candidate(&Rect::x1, std::floor(xq - kx - 0.5), core.x1_min, false);
+  candidate(&Rect::x0, std::ceil(xq + kx + 0.5), core.x0_max, true);
+  candidate(&Rect::y1, std::floor(yq - ky - 0.5), core.y1_min, false);
+  candidate(&Rect::y0, std::ceil(yq + ky + 0.5), core.y0_max, true);
   if (best < 0) return false;
   *r = chosen;
   *current = MakeShape(chosen, base);

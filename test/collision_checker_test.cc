@@ -16,6 +16,7 @@
 
 #include "paplan/core/candidate_sampler.h"
 #include "paplan/kernels/depth_mesh.h"
+#include "testing/depth_scenes.h"
 #include "testing/random_trajectories.h"
 #include "testing/rappids_scenes.h"
 
@@ -24,15 +25,10 @@ namespace {
 
 using collision_detail::Section;
 
-Camera RappidsCamera() { return testing::RappidsSceneGenerator(0).Next().camera; }
+using testing::RappidsCamera;
 
 DepthImage Scene(const Camera& cam, const std::function<float(int, int)>& depth) {
-  std::vector<float> raw(static_cast<std::size_t>(cam.width) * cam.height);
-  for (int v = 0; v < cam.height; ++v)
-    for (int u = 0; u < cam.width; ++u) raw[static_cast<std::size_t>(v) * cam.width + u] = depth(u, v);
-  DepthPolicy policy;
-  policy.invalid = InvalidDepthPolicy::kMaxRange;
-  return DepthImage::FromMetres(cam.width, cam.height, raw, policy);
+  return testing::SceneFromFunction(cam, depth);
 }
 
 CollisionConfig Config(double r = 0.46, double l = 1.0) {
@@ -42,16 +38,7 @@ CollisionConfig Config(double r = 0.46, double l = 1.0) {
   return c;
 }
 
-Pyramid MakePyramid(const Camera& cam, int x0, int x1, int y0, int y1, double base) {
-  Pyramid P;
-  P.x0 = x0;
-  P.x1 = x1;
-  P.y0 = y0;
-  P.y1 = y1;
-  P.base = base;
-  P.SetFaces(cam.fx, cam.fy, cam.cx, cam.cy, 1.0);
-  return P;
-}
+using testing::MakePyramid;
 
 // A trajectory from the camera centre, with the given start velocity, to rest at pf (camera frame).
 Trajectory FromCamera(const Vec3& v0, const Vec3& pf, double T, const Vec3& a0 = Vec3::Zero()) {
@@ -274,39 +261,33 @@ Verdicts Judge(const DepthImage& depth, const Camera& cam, const Trajectory& tra
   return {pyramids, e.free};
 }
 
+// The pyramids and Embree both find this trajectory free (or both find it colliding).
+void ExpectBoth(bool free, const DepthImage& depth, const Camera& cam, const Trajectory& traj, const char* what,
+                double r = 0.46) {
+  const Verdicts v = Judge(depth, cam, traj, r, 1.0);
+  EXPECT_EQ(v.pyramids, free) << what << ": pyramids";
+  EXPECT_EQ(v.embree, free) << what << ": Embree";
+}
+
 TEST(PyramidCheck, RejectsTrajectoryThroughWall) {
   const Camera cam = RappidsCamera();
   const DepthImage wall = Scene(cam, [](int, int) { return 2.5f; });
-  const Verdicts through = Judge(wall, cam, Radial(cam, 80, 60, 3.2));
-  EXPECT_FALSE(through.pyramids);
-  EXPECT_FALSE(through.embree);
-  const Verdicts before = Judge(wall, cam, Radial(cam, 80, 60, 1.8));
-  EXPECT_TRUE(before.pyramids);
-  EXPECT_TRUE(before.embree);
+  ExpectBoth(false, wall, cam, Radial(cam, 80, 60, 3.2), "through");
+  ExpectBoth(true, wall, cam, Radial(cam, 80, 60, 1.8), "before");
   // Grazing: stopping 0.44 m before the wall is inside the 0.46 m radius, 0.6 m is not.
-  const Verdicts graze = Judge(wall, cam, Radial(cam, 80, 60, 2.06));
-  EXPECT_FALSE(graze.embree);
-  EXPECT_FALSE(graze.pyramids);
-  const Verdicts clear = Judge(wall, cam, Radial(cam, 80, 60, 1.9));
-  EXPECT_TRUE(clear.embree);
-  EXPECT_TRUE(clear.pyramids);
+  ExpectBoth(false, wall, cam, Radial(cam, 80, 60, 2.06), "graze");
+  ExpectBoth(true, wall, cam, Radial(cam, 80, 60, 1.9), "clear");
 }
 
 TEST(PyramidCheck, RejectsTrajectoryThroughPoleAndAcceptsOneAroundIt) {
   const Camera cam = RappidsCamera();
   // A pole 0.2 m wide (11 px at 2 m) straight ahead at 2 m, background far.
   const DepthImage pole = Scene(cam, [](int u, int) { return (u >= 75 && u <= 85) ? 2.0f : 0.0f; });
-  const Verdicts through = Judge(pole, cam, Radial(cam, 80, 60, 3.0));
-  EXPECT_FALSE(through.pyramids);
-  EXPECT_FALSE(through.embree);
+  ExpectBoth(false, pole, cam, Radial(cam, 80, 60, 3.0), "through");
   // Around: past the pole 0.5 m right of its edge (more than r), then on to 2.8 m.
-  const Verdicts around = Judge(pole, cam, Radial(cam, 110, 60, 2.8));
-  EXPECT_TRUE(around.embree);
-  EXPECT_TRUE(around.pyramids);
+  ExpectBoth(true, pole, cam, Radial(cam, 110, 60, 2.8), "around");
   // Grazing: beside the pole at its depth, 0.2 m from its edge (less than r): both reject.
-  const Verdicts graze = Judge(pole, cam, Radial(cam, 95, 60, 2.0));
-  EXPECT_FALSE(graze.embree);
-  EXPECT_FALSE(graze.pyramids);
+  ExpectBoth(false, pole, cam, Radial(cam, 95, 60, 2.0), "graze");
   // Curving around it from the left of the view to the right behind it: the pyramids need
   // several of their kind, and Embree agrees that nothing comes within r.
   const Trajectory curve = FromCamera(Vec3(-0.3, 0.0, 1.5), cam.Deproject(110, 60, 2.9), 2.5);
@@ -321,18 +302,10 @@ TEST(PyramidCheck, BoxIsAvoidedOnlyWithItsRadius) {
   // A box 0.4 m × 0.4 m at 1.8 m, left of centre, a far background.
   const DepthImage box =
       Scene(cam, [](int u, int v) { return (u >= 50 && u <= 71 && v >= 49 && v <= 70) ? 1.8f : 0.0f; });
-  const Verdicts into = Judge(box, cam, Radial(cam, 60, 60, 3.0));
-  EXPECT_FALSE(into.pyramids);
-  EXPECT_FALSE(into.embree);
-  const Verdicts clear = Judge(box, cam, Radial(cam, 105, 60, 2.5));
-  EXPECT_TRUE(clear.embree);
-  EXPECT_TRUE(clear.pyramids);
-  const Verdicts front = Judge(box, cam, Radial(cam, 62, 60, 1.2));  // stops 0.6 m before it
-  EXPECT_TRUE(front.embree);
-  EXPECT_TRUE(front.pyramids);
-  const Verdicts beside = Judge(box, cam, Radial(cam, 80, 60, 2.2));  // 0.16 m beside its edge
-  EXPECT_FALSE(beside.embree);
-  EXPECT_FALSE(beside.pyramids);
+  ExpectBoth(false, box, cam, Radial(cam, 60, 60, 3.0), "into");
+  ExpectBoth(true, box, cam, Radial(cam, 105, 60, 2.5), "clear");
+  ExpectBoth(true, box, cam, Radial(cam, 62, 60, 1.2), "front");  // stops 0.6 m before it
+  ExpectBoth(false, box, cam, Radial(cam, 80, 60, 2.2), "beside");  // 0.16 m beside its edge
 }
 
 TEST(PyramidCheck, GapJustWiderThanTheVehiclePassesAndJustNarrowerDoesNot) {
@@ -348,14 +321,11 @@ TEST(PyramidCheck, GapJustWiderThanTheVehiclePassesAndJustNarrowerDoesNot) {
     });
   };
   const Trajectory through = Radial(cam, cam.cx, cam.cy, 4.5, 3.0);
-  // Narrower than the vehicle (2r = 0.52 m): no free path, neither verdict accepts.
-  const Verdicts narrow = Judge(gap_scene(0.45), cam, through, r, 1.0);
-  EXPECT_FALSE(narrow.pyramids);
-  EXPECT_FALSE(narrow.embree);
-  // Comfortably wider (2r plus a few pixel footprints on each side): both accept.
-  const Verdicts wide = Judge(gap_scene(0.52 + 0.35), cam, through, r, 1.0);
-  EXPECT_TRUE(wide.embree);
-  EXPECT_TRUE(wide.pyramids);
+  // 2r = 0.52 m. Just narrower: the nearest wall pixels are 0.25 m from the path, inside r.
+  ExpectBoth(false, gap_scene(0.50), cam, through, "narrow", r);
+  // Just wider: 0.62 m leaves the wall pixels 0.33 m away (a pixel is 4.2 cm here); the
+  // pyramid then needs the path's pixel and a pixel of buffer on each side, and gets them.
+  ExpectBoth(true, gap_scene(0.62), cam, through, "wide", r);
 }
 
 // ---------------------------------------------------------------- the shared set
@@ -476,18 +446,11 @@ TEST(PyramidSet, ImmediatePublishingFromManyThreadsStaysSound) {
 
 // ---------------------------------------------------------------- soundness against Embree
 
-// Endpoints inside the field-of-view window, where the pyramids can accept: half of a scene's
-// candidates; the other half as RAPPIDS draws them.
-std::vector<Trajectory> SoundnessCandidates(const testing::RappidsScene& scene, const PyramidBuilder& b, int n,
-                                            std::mt19937_64& rng) {
+// Half of a scene's candidates as RAPPIDS draws them, half with end points in the window where
+// the pyramids can accept.
+std::vector<Trajectory> SoundnessCandidates(const testing::RappidsScene& scene, int n, std::mt19937_64& rng) {
   std::vector<Trajectory> out = RappidsCandidates(scene, n / 2, rng());
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  while (static_cast<int>(out.size()) < n) {
-    const Vec3 pf = scene.camera.Deproject(b.window_x0() - 0.5 + u01(rng) * (b.window_x1() - b.window_x0() + 1),
-                                           b.window_y0() - 0.5 + u01(rng) * (b.window_y1() - b.window_y0() + 1),
-                                           1.5 + 1.5 * u01(rng));
-    out.push_back(Trajectory::MinJerk(Vec3::Zero(), scene.state.v, scene.state.a, pf, 2.0 + u01(rng)));
-  }
+  for (const Trajectory& t : scene.WindowCandidates(n - n / 2, rng())) out.push_back(t);
   return out;
 }
 
@@ -506,7 +469,7 @@ TEST(PyramidSoundness, NoFalseAcceptOnTenThousandRappidsScenes) {
     const DepthImage depth = scene.Depth(testing::RappidsPolicy());
     PyramidSet set(depth, scene.camera, Config());
     std::mt19937_64 rng(kSeed * 7 + static_cast<std::uint64_t>(s));
-    const std::vector<Trajectory> cands = SoundnessCandidates(scene, set.builder(), kPerScene, rng);
+    const std::vector<Trajectory> cands = SoundnessCandidates(scene, kPerScene, rng);
     std::vector<char> free(cands.size());
     bool any = false;
     for (std::size_t i = 0; i < cands.size(); ++i) any = (free[i] = set.Check(cands[i]).free) || any;
@@ -554,7 +517,7 @@ TEST(PyramidSoundness, ConservativenessOnRappidsScenesIsLogged) {
     const DepthImage depth = scene.Depth(testing::RappidsPolicy());
     PyramidSet set(depth, scene.camera, Config());
     auto mesh = kernels::DepthMesh::Build(depth, scene.camera, {});
-    for (const Trajectory& traj : SoundnessCandidates(scene, set.builder(), 20, rng)) {
+    for (const Trajectory& traj : SoundnessCandidates(scene, 20, rng)) {
       const bool p = set.Check(traj).free;
       const kernels::TrajectoryCheck e = mesh.value()->CheckTrajectory(traj, 0.46, 0.46 / 4);
       if (p) (e.free_within_tolerance() ? both_free : false_accept) += 1;

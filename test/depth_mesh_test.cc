@@ -11,6 +11,7 @@
 #include <random>
 
 #include "paplan/core/geometry.h"
+#include "testing/depth_scenes.h"
 #include "testing/rappids_scenes.h"
 
 namespace paplan::kernels {
@@ -20,16 +21,11 @@ using core::Camera;
 using core::DepthImage;
 using core::Vec3;
 
-Camera RappidsCamera() { return testing::RappidsSceneGenerator(0).Next().camera; }
+using testing::RappidsCamera;
 
 DepthImage Scene(const Camera& cam, const std::function<float(int, int)>& depth,
                  core::InvalidDepthPolicy policy = core::InvalidDepthPolicy::kMaxRange) {
-  std::vector<float> raw(static_cast<std::size_t>(cam.width) * cam.height);
-  for (int v = 0; v < cam.height; ++v)
-    for (int u = 0; u < cam.width; ++u) raw[static_cast<std::size_t>(v) * cam.width + u] = depth(u, v);
-  core::DepthPolicy p;
-  p.invalid = policy;
-  return DepthImage::FromMetres(cam.width, cam.height, raw, p);
+  return testing::SceneFromFunction(cam, depth, policy);
 }
 
 std::unique_ptr<DepthMesh> Mesh(const DepthImage& depth, const Camera& cam, double l = 1.0) {

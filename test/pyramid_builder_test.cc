@@ -9,35 +9,18 @@
 #include <functional>
 #include <random>
 
+#include "testing/depth_scenes.h"
 #include "testing/rappids_scenes.h"
 
 namespace paplan::core {
 namespace {
 
-Camera RappidsCamera() {
-  Camera c;
-  c.fx = c.fy = 386.643 / 4.0;
-  c.cx = 80.0;
-  c.cy = 60.0;
-  c.width = 160;
-  c.height = 120;
-  c.R_BC = Mat3::Identity();
-  return c;
-}
+using testing::RappidsCamera;
+using testing::SceneFromFunction;
 
-DepthPolicy Policy(InvalidDepthPolicy p) {
-  DepthPolicy d;
-  d.invalid = p;
-  return d;
-}
-
-// A depth image from a function of the pixel (metres; 0 = invalid).
 DepthImage Scene(const Camera& cam, const std::function<float(int, int)>& depth,
-                 const DepthPolicy& policy = Policy(InvalidDepthPolicy::kMaxRange)) {
-  std::vector<float> raw(static_cast<std::size_t>(cam.width) * cam.height);
-  for (int v = 0; v < cam.height; ++v)
-    for (int u = 0; u < cam.width; ++u) raw[static_cast<std::size_t>(v) * cam.width + u] = depth(u, v);
-  return DepthImage::FromMetres(cam.width, cam.height, raw, policy);
+                 InvalidDepthPolicy policy = InvalidDepthPolicy::kMaxRange) {
+  return SceneFromFunction(cam, depth, policy);
 }
 
 PyramidParams Params(double r = 0.46, double l = 1.0) {
@@ -212,20 +195,20 @@ TEST(PyramidBuilder, EachInvalidDepthPolicyIsHonoured) {
   const Vec3 q = cam.Deproject(80.0, 60.0, 2.0);
   Pyramid P;
   {
-    const DepthImage d = Scene(cam, raw, Policy(InvalidDepthPolicy::kOccupied));  // hole = obstacle at 0.5 m
+    const DepthImage d = Scene(cam, raw, InvalidDepthPolicy::kOccupied);  // hole = obstacle at 0.5 m
     const PyramidBuilder b(d, cam, Params());
     EXPECT_FALSE(b.Build(q, &P));
     EXPECT_FALSE(b.MayContain(q));
   }
   {
-    const DepthImage d = Scene(cam, raw, Policy(InvalidDepthPolicy::kMaxRange));  // hole = 20 m
+    const DepthImage d = Scene(cam, raw, InvalidDepthPolicy::kMaxRange);  // hole = 20 m
     const PyramidBuilder b(d, cam, Params());
     ASSERT_TRUE(b.Build(q, &P));
     ExpectValid(b, d, P, q);
     EXPECT_NEAR(P.base, 6.0 - 0.46, 1e-6);
   }
   {
-    const DepthImage d = Scene(cam, raw, Policy(InvalidDepthPolicy::kFree));  // hole = +inf, no obstacle
+    const DepthImage d = Scene(cam, raw, InvalidDepthPolicy::kFree);  // hole = +inf, no obstacle
     const PyramidBuilder b(d, cam, Params());
     ASSERT_TRUE(b.Build(q, &P));
     ExpectValid(b, d, P, q);
@@ -239,9 +222,9 @@ TEST(PyramidBuilder, AllPixelsInvalidFollowThePolicy) {
   const Camera cam = RappidsCamera();
   const Vec3 q = cam.Deproject(80.0, 60.0, 2.0);
   Pyramid P;
-  const DepthImage occupied = Scene(cam, [](int, int) { return 0.0f; }, Policy(InvalidDepthPolicy::kOccupied));
+  const DepthImage occupied = Scene(cam, [](int, int) { return 0.0f; }, InvalidDepthPolicy::kOccupied);
   EXPECT_FALSE(PyramidBuilder(occupied, cam, Params()).Build(q, &P));
-  const DepthImage free = Scene(cam, [](int, int) { return 0.0f; }, Policy(InvalidDepthPolicy::kFree));
+  const DepthImage free = Scene(cam, [](int, int) { return 0.0f; }, InvalidDepthPolicy::kFree);
   const PyramidBuilder b(free, cam, Params());
   ASSERT_TRUE(b.Build(q, &P));
   EXPECT_TRUE(std::isinf(P.base));

@@ -6,20 +6,18 @@
 
 #include <random>
 
+#include "testing/depth_scenes.h"
+
 namespace paplan::core {
 namespace {
 
 constexpr double kF = 100.0, kC = 80.0;
 
-Pyramid MakePyramid(int x0, int x1, int y0, int y1, double base, double buffer = 1.0) {
-  Pyramid P;
-  P.x0 = x0;
-  P.x1 = x1;
-  P.y0 = y0;
-  P.y1 = y1;
-  P.base = base;
-  P.SetFaces(kF, kF, kC, kC, buffer);
-  return P;
+Pyramid MakePyramid(int x0, int x1, int y0, int y1, double base) {
+  Camera cam;
+  cam.fx = cam.fy = kF;
+  cam.cx = cam.cy = kC;
+  return testing::MakePyramid(cam, x0, x1, y0, y1, base);
 }
 
 // The pixel-space definition: inside when u, v lie within the pixel edges and Z ≤ base.

@@ -2,12 +2,26 @@
 
 #include <cmath>
 
+#include "paplan/core/pyramid_builder.h"
+
 namespace paplan::testing {
 
 core::DepthPolicy RappidsPolicy() {
   core::DepthPolicy p;
   p.invalid = core::InvalidDepthPolicy::kMaxRange;
   return p;
+}
+
+core::Camera RappidsCamera(const RappidsSceneSpec& spec) {
+  core::Camera c;
+  c.fx = c.fy = spec.f;
+  c.cx = spec.cx;
+  c.cy = spec.cy;
+  c.width = spec.width;
+  c.height = spec.height;
+  c.R_BC = core::Mat3::Identity();
+  c.t_BC = core::Vec3::Zero();
+  return c;
 }
 
 RappidsSceneGenerator::RappidsSceneGenerator(std::uint64_t seed, const RappidsSceneSpec& spec)
@@ -39,13 +53,7 @@ RappidsScene RappidsSceneGenerator::Next() {
         if (std::fabs((u - centre_x) * nx + (v - centre_y) * ny) <= 0.5 * thickness)
           scene.raw[static_cast<std::size_t>(v) * s.width + u] = value;
   }
-  scene.camera.fx = scene.camera.fy = s.f;
-  scene.camera.cx = s.cx;
-  scene.camera.cy = s.cy;
-  scene.camera.width = s.width;
-  scene.camera.height = s.height;
-  scene.camera.R_BC = core::Mat3::Identity();
-  scene.camera.t_BC = core::Vec3::Zero();
+  scene.camera = RappidsCamera(s);
   scene.state.p = core::Vec3::Zero();
   scene.state.v = core::Vec3(Uniform(-s.v_xy, s.v_xy), Uniform(-s.v_xy, s.v_xy), Uniform(s.vz_min, s.vz_max));
   scene.state.a = core::Vec3(0.0, -Uniform(-s.a_y, s.a_y), 0.0);
@@ -66,6 +74,24 @@ std::vector<core::Trajectory> RappidsScene::Candidates(int n, std::uint64_t seed
   std::vector<core::Trajectory> out;
   out.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) out.push_back(sampler.Build(sampler.Next()));
+  return out;
+}
+
+std::vector<core::Trajectory> RappidsScene::WindowCandidates(int n, std::uint64_t seed, double r, double l) const {
+  core::PyramidParams params;
+  params.radius = r;
+  params.min_check_depth = l;
+  const core::PyramidBuilder window(Depth(RappidsPolicy()), camera, params);
+  std::mt19937_64 rng(seed);
+  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53); };
+  std::vector<core::Trajectory> out;
+  out.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const double u = uniform(window.window_x0() - 0.5, window.window_x1() + 0.5);
+    const double v = uniform(window.window_y0() - 0.5, window.window_y1() + 0.5);
+    const core::Vec3 pf = camera.Deproject(u, v, uniform(1.5, 3.0));
+    out.push_back(core::Trajectory::MinJerk(state.p, state.v, state.a, pf, uniform(2.0, 3.0)));
+  }
   return out;
 }
 

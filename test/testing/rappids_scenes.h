@@ -50,7 +50,14 @@ struct RappidsScene {
   core::DepthImage Depth(const core::DepthPolicy& policy) const;
   // n candidates drawn as RAPPIDS does (spec.candidates), camera frame.
   std::vector<core::Trajectory> Candidates(int n, std::uint64_t seed, const core::SamplingRange& range) const;
+  // n candidates whose end points (depth 1.5–3 m, T 2–3 s) lie in the field-of-view window
+  // that the planning radius r leaves free at min_check_depth l (pyramid_builder.h): there
+  // the pyramids can accept, so far more of them need the exact check.
+  std::vector<core::Trajectory> WindowCandidates(int n, std::uint64_t seed, double r = 0.46, double l = 1.0) const;
 };
+
+// The benchmark camera: 160×120, f = 96.66, principal point at the centre, R_BC = I, t_BC = 0.
+core::Camera RappidsCamera(const RappidsSceneSpec& spec = {});
 
 class RappidsSceneGenerator {
  public:
