@@ -10,7 +10,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "paplan/core/feasibility.h"
+#include "paplan/kernels/batch_feasibility.h"
 #include "paplan/kernels/perception_reference.h"
 
 namespace paplan::scheduler {
@@ -73,16 +73,15 @@ void FillBatch(const FrameInput& in, std::uint64_t b, int count, core::Candidate
   }
 }
 
-// Speed limit, input feasibility and the optional floor (SPEC §4) for one lane.
-void CheckFeasibility(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int lane) {
-  const core::Trajectory traj = batch.trajectory(lane);
-  if (core::MaxSpeed(traj) > cfg.v_max) {
-    batch.stage()[lane] = Stage::kSpeedLimit;
-  } else if (core::CheckInputFeasibility(traj, cfg.limits) != core::InputFeasibility::kFeasible) {
-    batch.stage()[lane] = Stage::kInfeasibleInput;
-  } else if (cfg.has_floor && core::MinHeight(traj) < cfg.z_floor) {
-    batch.stage()[lane] = Stage::kFloor;
-  }
+// Speed limit, input feasibility and the optional floor (SPEC §4) for every pending lane of the
+// batch: vectorised across lanes, with the scalar checks' exact verdicts (batch_feasibility.h).
+void CheckFeasibility(const core::PlannerConfig& cfg, core::CandidateBatch& batch) {
+  kernels::FeasibilityLimits limits;
+  limits.input = cfg.limits;
+  limits.v_max = cfg.v_max;
+  limits.has_floor = cfg.has_floor;
+  limits.z_floor = cfg.z_floor;
+  kernels::CheckFeasibilityBatch(&batch, limits);
 }
 
 Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
@@ -149,7 +148,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
   const core::PlannerConfig& cfg = in.config;
   const bool use_perception = cfg.k_perc != 0.0;
   tbb::enumerable_thread_specific<EnginePtr> engines([&] { return MakeEngine(in, backend); });
-  tbb::enumerable_thread_specific<double> feas_ms(0.0), perc_ms(0.0);
+  tbb::enumerable_thread_specific<double> perc_ms(0.0);
   core::CandidateBatch batch;
   std::vector<int> pending;
   const long long n_total = cfg.candidates;
@@ -168,14 +167,9 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
         if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
     cnt.stage_ms.prune_ms += MsSince(t0);
 
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
-        const auto t = Clock::now();
-        for (int lane = r.begin(); lane < r.end(); ++lane)
-          if (batch.stage()[lane] == Stage::kPending) CheckFeasibility(cfg, batch, lane);
-        feas_ms.local() += MsSince(t);
-      });
-    });
+    t0 = Clock::now();
+    CheckFeasibility(cfg, batch);  // vectorised across the batch's lanes
+    cnt.stage_ms.feasibility_ms += MsSince(t0);
 
     // Collision: in parallel when the stage keeps new pyramids private until EndBatch, else in
     // candidate order on this thread. Either way the pyramid set grows deterministically.
@@ -216,7 +210,6 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
     cnt.stage_ms.select_ms += MsSince(t0);
     Accumulate(total, cnt);
   }
-  total->stage_ms.feasibility_ms += feas_ms.combine(std::plus<double>());
   total->stage_ms.perception_ms += perc_ms.combine(std::plus<double>());
 }
 
@@ -249,6 +242,14 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
         cnt.stage_ms.generate_ms += MsSince(t0);
         ++cnt.batches;
         const double bound = std::min(local.bound(), shared_bound.load(std::memory_order_relaxed));
+        t0 = Clock::now();
+        if (cfg.prune)
+          for (int lane = 0; lane < kBatchSize; ++lane)
+            if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
+        cnt.stage_ms.prune_ms += MsSince(t0);
+        t0 = Clock::now();
+        CheckFeasibility(cfg, batch);
+        cnt.stage_ms.feasibility_ms += MsSince(t0);
         int done = 0;
         for (int lane = 0; lane < kBatchSize; ++lane, ++done) {
           ++cnt.deadline_checks;
@@ -257,15 +258,8 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
             break;
           }
           Stage& st = batch.stage()[lane];
+          if (st != Stage::kPending) continue;
           auto t = Clock::now();
-          if (cfg.prune && batch.c_speed()[lane] >= bound) st = Stage::kPruned;
-          cnt.stage_ms.prune_ms += MsSince(t);
-          if (st != Stage::kPending) continue;
-          t = Clock::now();
-          CheckFeasibility(cfg, batch, lane);
-          cnt.stage_ms.feasibility_ms += MsSince(t);
-          if (st != Stage::kPending) continue;
-          t = Clock::now();
           if (!collision.IsFree(batch.trajectory(lane), batch.id()[lane])) st = Stage::kCollision;
           cnt.stage_ms.collision_ms += MsSince(t);
           if (st != Stage::kPending || !use_perception) continue;
@@ -298,7 +292,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
   core::CandidateBatch batch(in.goal, cfg.yaw_hold_radius);
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
-  CheckFeasibility(cfg, batch, 0);
+  CheckFeasibility(cfg, batch);
   Stage& st = batch.stage()[0];
   if (st == Stage::kPending && !collision.IsFree(batch.trajectory(0), spec.id)) st = Stage::kCollision;
   if (st == Stage::kPending && cfg.k_perc != 0.0) {
@@ -322,9 +316,12 @@ std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
   return z ^ (z >> 31);
 }
 
+double FrameBudgetMs(const core::PlannerConfig& config) {
+  return config.budget_ms > 0.0 ? config.budget_ms : 1000.0 / core::kFrameRateHz;
+}
+
 double BudgetMs(const core::PlannerConfig& config, double margin_ms) {
-  if (config.budget_ms > 0.0) return config.budget_ms;
-  return std::max(1.0, 1000.0 / core::kFrameRateHz - margin_ms);
+  return std::max(1.0, FrameBudgetMs(config) - margin_ms);
 }
 
 core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
@@ -375,8 +372,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   result.counters.stage_ms.total_ms = std::chrono::duration<double, std::milli>(end - start).count();
   result.counters.finalize_ms = std::chrono::duration<double, std::milli>(end - search_end).count();
   if (cfg.candidates <= 0) {
-    const double frame_ms = BudgetMs(cfg, margin_ms) + (cfg.budget_ms > 0.0 ? 0.0 : margin_ms);
-    result.counters.overrun_ms = std::max(0.0, result.counters.stage_ms.total_ms - frame_ms);
+    result.counters.overrun_ms = std::max(0.0, result.counters.stage_ms.total_ms - FrameBudgetMs(cfg));
   }
   return result;
 }

@@ -214,7 +214,7 @@ TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
   testing::ClockRecordingStage clock;
   const auto start = std::chrono::steady_clock::now();
   const FrameResult r = PlanFrame(in, clock, kernels::Backend::kScalar, start).value();
-  const auto deadline = start + std::chrono::microseconds(200000);
+  const auto deadline = start + std::chrono::microseconds(static_cast<long long>(1000.0 * BudgetMs(in.config)));
   const auto times = clock.times();
   ASSERT_FALSE(times.empty());
   for (const auto& t : times) EXPECT_LT(t, deadline);  // every collision check began before the deadline

@@ -15,8 +15,8 @@
 //   on the calling thread (a lazily built pyramid set then grows identically). Selection
 //   breaks ties by candidate index. The choice, its costs and every count are bit-identical
 //   for any thread count; the stage times are measurements and are not.
-// - Budget (otherwise): batches run in parallel until the deadline (budget_ms, default the
-//   frame period minus a margin); every worker checks the clock before each candidate, so a
+// - Budget (otherwise): batches run in parallel until the deadline: the frame budget
+//   (budget_ms, default the frame period) minus a measured margin for what follows the search; every worker checks the clock before each candidate, so a
 //   stop is noticed within one candidate's work (well under 1 ms), and between batches.
 #pragma once
 
@@ -86,7 +86,7 @@ struct Counters {
   long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
   bool deadline_hit = false;            // budget mode stopped at the deadline
   StageTimes stage_ms;
-  double overrun_ms = 0.0;   // how far past the frame's end (deadline + margin) it returned, ≥ 0
+  double overrun_ms = 0.0;   // how far past the frame budget (FrameBudgetMs) it returned, ≥ 0
   double finalize_ms = 0.0;  // from the end of the search to the return (what the margin covers)
 };
 
@@ -113,8 +113,9 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
 core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                                         const Choice& spec, Choice* out);
 
-// The deadline budget for budget mode: config.budget_ms if set, else the frame period minus
-// the margin.
+// The frame's whole budget: config.budget_ms if set, else the frame period (1000/15 ms).
+double FrameBudgetMs(const core::PlannerConfig& config);
+// When budget mode stops searching: the frame budget minus the margin (at least 1 ms).
 double BudgetMs(const core::PlannerConfig& config, double margin_ms = kDefaultMarginMs);
 
 // SplitMix64 of (seed, stream): the per-batch seeds.
