@@ -25,8 +25,8 @@ std::vector<CandidateCost> EvaluateCostScenario(const core::CostScenario& scenar
 core::Expected<std::vector<CandidateCost>> EvaluateCostScenario(const core::CostScenario& scenario,
                                                                 kernels::PerceptionEngine& engine);
 
-// The trajectory and yaw of one candidate spec (yaw0 defaults to facing the goal from p0,
-// or 0 when p0 is on the goal's vertical).
+// The trajectory and yaw of one candidate spec. yaw0, the vehicle's current yaw, matters only
+// when the trajectory starts inside the hold radius; without it it is 0 (docs/input_formats.md).
 core::Trajectory BuildTrajectory(const core::CandidateSpec& spec);
 core::YawProfile BuildYaw(const core::CandidateSpec& spec, const core::Trajectory& traj,
                           const core::Vec3& goal, double hold_radius);
