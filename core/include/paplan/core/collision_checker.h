@@ -18,9 +18,15 @@
 //      the rest of the section, with deep end t_c, goes back to step 2.
 //   Roots come from Bernstein subdivision (bezier.h): a face whose Bernstein coefficients on the
 //   section are all ≥ 0 is never crossed (convex hull), so a section well inside its pyramid
-//   costs no root at all; the others are searched from the deep end. The float64 reference
+//   costs no root at all; the others are searched from the deep end, each face only beyond
+//   the nearest crossing found so far. A trajectory that ends at rest has Ż = (t − T)² q(t),
+//   so the depth turns are the roots of a quadratic. The float64 reference
 //   (Polynomial::RealRootsIn) stays beside it for the tests.
-//
+//   Early rejections that change no verdict: a point at depth ≥ l that no pyramid can hold
+//   (outside the field-of-view window, or on pixels shallower than its depth + r:
+//   PyramidBuilder::MayContain) rejects at once. The end point, every section's shallow end
+//   and its middle are screened so, before any root is computed.
+
 // Concurrency design (docs/collision.md). One PyramidSet per depth frame, shared by every thread
 // that checks that frame's candidates. The pyramids live in a fixed-capacity array that is only
 // ever appended to; `count_` (atomic, release/acquire) says how many are published. Readers

@@ -21,8 +21,9 @@
 //      lateral triangles and its base), which also clears pixels beside a corner or just
 //      below the base. An unseparated pixel moves one face (of at most four candidates) by the
 //      least amount that separates it (a binary search between the face's position and the
-//      k(d) clearance, which always separates), choosing the move that keeps the core inside
-//      and keeps the largest area; if none can, this attempt fails. Faces only move inwards,
+//      k(d) clearance, which always separates, or the furthest position the core allows when
+//      k(d) would pass it and that position clears the pixel exactly), choosing the move that
+//      keeps the core inside and keeps the largest area; if none can, this attempt fails. Faces only move inwards,
 //      so a pixel once separated stays separated and one pass is enough. The side bands are
 //      scanned before the corners, outwards from the rectangle. (RAPPIDS assigns
 //      `rightEdgeShrunk = bottomShrinkTemp` in one branch of this step; here every move
