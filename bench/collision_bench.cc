@@ -41,17 +41,22 @@ core::CollisionConfig Config(double r, double budget_s) {
   return c;
 }
 
+// 16 RAPPIDS scenes (generator seed 1) with kCandidates candidates each, drawn by `draw`.
+template <typename Draw>
+std::vector<BenchScene> MakeRappidsScenes(Draw draw) {
+  std::vector<BenchScene> out;
+  testing::RappidsSceneGenerator gen(1);
+  for (int s = 0; s < 16; ++s) {
+    const testing::RappidsScene scene = gen.Next();
+    out.push_back({scene.Depth(testing::RappidsPolicy()), scene.camera, draw(scene, s)});
+  }
+  return out;
+}
+
 const std::vector<BenchScene>& RappidsScenes() {
-  static const std::vector<BenchScene> scenes = [] {
-    std::vector<BenchScene> out;
-    testing::RappidsSceneGenerator gen(1);
-    for (int s = 0; s < 16; ++s) {
-      const testing::RappidsScene scene = gen.Next();
-      out.push_back({scene.Depth(testing::RappidsPolicy()), scene.camera,
-                     scene.Candidates(kCandidates, 1000 + s, testing::RappidsSceneSpec{}.candidates)});
-    }
-    return out;
-  }();
+  static const std::vector<BenchScene> scenes = MakeRappidsScenes([](const testing::RappidsScene& scene, int s) {
+    return scene.Candidates(kCandidates, 1000 + s, testing::RappidsSceneSpec{}.candidates);
+  });
   return scenes;
 }
 
@@ -59,15 +64,8 @@ const std::vector<BenchScene>& RappidsScenes() {
 // space (the field-of-view window, pyramid_builder.h): here far more candidates reach the exact
 // check, which shows its cost when few are rejected at the first lookup.
 const std::vector<BenchScene>& RappidsWindowScenes() {
-  static const std::vector<BenchScene> scenes = [] {
-    std::vector<BenchScene> out;
-    testing::RappidsSceneGenerator gen(1);
-    for (int s = 0; s < 16; ++s) {
-      const testing::RappidsScene scene = gen.Next();
-      out.push_back({scene.Depth(testing::RappidsPolicy()), scene.camera, scene.WindowCandidates(kCandidates, 2000 + s)});
-    }
-    return out;
-  }();
+  static const std::vector<BenchScene> scenes = MakeRappidsScenes(
+      [](const testing::RappidsScene& scene, int s) { return scene.WindowCandidates(kCandidates, 2000 + s); });
   return scenes;
 }
 
