@@ -1,4 +1,3 @@
-# NOTE to every engineer editing this tree concurrently: read docs/WORKING_AGREEMENT.md first (own build dir, commit only your own paths).
 cmake_minimum_required(VERSION 3.20)
 project(paplan VERSION 0.1.0 LANGUAGES CXX)
 

@@ -7,10 +7,7 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
                                                                                  const core::VehicleState& capture,
                                                                                  const core::PlannerConfig& config,
                                                                                  bool deterministic) {
-  if (depth.width() != camera.width || depth.height() != camera.height)
-    return core::Status::InvalidArgument("camera.width/height: " + std::to_string(camera.width) + "x" +
-                                         std::to_string(camera.height) + " does not match the depth image " +
-                                         std::to_string(depth.width()) + "x" + std::to_string(depth.height()));
+  // DepthMesh::Build checks that the camera matches the image, before the pyramid set needs it.
   std::unique_ptr<FrameCollisionStage> s(new FrameCollisionStage());
   s->deterministic_ = deterministic;
   s->radius_plan_ = config.radius_plan;

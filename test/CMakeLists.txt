@@ -1,4 +1,3 @@
-# NOTE to every engineer editing this tree concurrently: read docs/WORKING_AGREEMENT.md first (own build dir, commit only your own paths).
 include(GoogleTest)
 
 add_library(paplan_testing INTERFACE)
