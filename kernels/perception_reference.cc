@@ -12,6 +12,16 @@ int PerceptionSampleCount(double T, double sample_dt) {
   return n < 1.0 ? 1 : static_cast<int>(n);
 }
 
+PoseSample PoseSampleOf(const core::FlatState& s, double t) {
+  PoseSample p;
+  p.t = t;
+  p.R_WB = s.R_WB;
+  p.t_WB = s.position;
+  p.v_W = s.velocity;
+  p.omega_B = s.omega;
+  return p;
+}
+
 std::vector<PoseSample> SamplePoses(const core::Trajectory& traj, const core::YawProfile& yaw,
                                     double sample_dt) {
   const double T = traj.duration();
@@ -19,13 +29,7 @@ std::vector<PoseSample> SamplePoses(const core::Trajectory& traj, const core::Ya
   std::vector<PoseSample> poses(static_cast<std::size_t>(n));
   for (int j = 1; j <= n; ++j) {
     const double t = j * T / n;
-    const core::FlatState s = core::EvaluateFlat(traj, yaw, t);
-    PoseSample& p = poses[static_cast<std::size_t>(j - 1)];
-    p.t = t;
-    p.R_WB = s.R_WB;
-    p.t_WB = s.position;
-    p.v_W = s.velocity;
-    p.omega_B = s.omega;
+    poses[static_cast<std::size_t>(j - 1)] = PoseSampleOf(core::EvaluateFlat(traj, yaw, t), t);
   }
   return poses;
 }

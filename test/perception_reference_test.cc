@@ -25,14 +25,7 @@ Camera TiltedCameraWithLeverArm() {
 }
 
 PoseSample PoseAt(const Trajectory& tr, const YawProfile& yaw, double t) {
-  const core::FlatState s = core::EvaluateFlat(tr, yaw, t);
-  PoseSample p;
-  p.t = t;
-  p.R_WB = s.R_WB;
-  p.t_WB = s.position;
-  p.v_W = s.velocity;
-  p.omega_B = s.omega;
-  return p;
+  return PoseSampleOf(core::EvaluateFlat(tr, yaw, t), t);
 }
 
 TEST(FeatureVelocity, MatchesFiniteDifferencesAlongATrajectoryWithALeverArm) {

@@ -26,16 +26,6 @@ Eigen::Matrix2d CovarianceSqrt(const Eigen::Matrix2d& cov) {
 
 }  // namespace
 
-kernels::PoseSample PoseSampleOf(const core::FlatState& s, double t) {
-  kernels::PoseSample p;
-  p.t = t;
-  p.R_WB = s.R_WB;
-  p.t_WB = s.position;
-  p.v_W = s.velocity;
-  p.omega_B = s.omega;
-  return p;
-}
-
 FeatureFrame ObserveFeatures(const World& world, const FeatureSensorOptions& o, const kernels::PoseSample& pose,
                              Rng& rng) {
   const core::Camera& cam = o.camera;

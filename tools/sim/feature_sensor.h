@@ -51,8 +51,8 @@ struct FeatureFrame {
   int lost_to_blur = 0;                          // visible but smeared beyond max_blur_px
 };
 
-// The pose sample (attitude, position, world velocity, body rates) of a flat state at time t.
-kernels::PoseSample PoseSampleOf(const core::FlatState& s, double t);
+// The pose sample of a flat state at time t (kernels/perception_reference.h).
+using kernels::PoseSampleOf;
 
 // The observations at one true pose (R_WB, t_WB, world velocity, body rates).
 FeatureFrame ObserveFeatures(const World& world, const FeatureSensorOptions& options,

@@ -42,6 +42,8 @@ struct PoseSample {
   Vec3 omega_B = Vec3::Zero();  // body rates
 };
 
+// The pose sample (attitude, position, world velocity, body rates) of a flat state at time t.
+PoseSample PoseSampleOf(const core::FlatState& s, double t);
 // N = max(1, ceil(T/Δt − 1e-9)).
 int PerceptionSampleCount(double T, double sample_dt);
 // The N poses at t_j = jT/N, j = 1..N.
