@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "paplan/core/bezier.h"
+
 namespace paplan::core {
 
 namespace {
@@ -18,6 +20,19 @@ YawProfile::YawProfile(const Trajectory& traj, const Vec3& goal, double current_
     : goal_(goal) {
   const double T = traj.duration();
   if (!(hold_radius > 0.0)) return;
+  // Cheap exact exclusion: the horizontal path lies in the bounding box of its Bézier control
+  // points (bezier.h), so when that box is farther from the goal than the radius (plus 1 µm for
+  // rounding), q(t) > 0 throughout and there is no hold; the root search would find none. Most
+  // candidates far from the goal end here.
+  double gap2 = 0.0;
+  for (int axis = 0; axis < 2; ++axis) {
+    double P[6];
+    AxisBezier(traj, axis, 0.0, T, P);
+    const double lo = *std::min_element(P, P + 6), hi = *std::max_element(P, P + 6);
+    const double g = goal[axis], gap = g < lo ? lo - g : (g > hi ? g - hi : 0.0);
+    gap2 += gap * gap;
+  }
+  if (std::sqrt(gap2) > hold_radius + 1e-6) return;
   // q(t) = (g_x − x)² + (g_y − y)² − r²: negative inside the hold radius.
   const Polynomial dx = Polynomial{goal.x()} - traj.Axis(0);
   const Polynomial dy = Polynomial{goal.y()} - traj.Axis(1);

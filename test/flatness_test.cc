@@ -126,6 +126,42 @@ TEST(YawHold, StartingInsideTheRadiusKeepsTheCurrentYaw) {
   }
 }
 
+// Oracle: dense sampling of the horizontal distance to the goal. Goals are drawn on the path
+// (holds certain), near it and far from it (where the Bézier-box exclusion skips the root
+// search), so both ways of deciding "no hold" are checked against the samples.
+TEST(YawHold, HoldIntervalsMatchDenseSamplingOfTheDistanceToTheGoal) {
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> u(0.0, 1.0), ang(-M_PI, M_PI);
+  int with_holds = 0, without = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const double T = tr.duration();
+    const double offset = (trial % 3 == 0) ? 0.0 : (trial % 3 == 1 ? 0.5 * u(rng) : 5.0 * u(rng));
+    const double phi = ang(rng);
+    const Vec3 goal = tr.Position(T * u(rng)) + offset * Vec3(std::cos(phi), std::sin(phi), 0.0);
+    const double radius = kDefaultYawHoldRadius;
+    const YawProfile yaw(tr, goal, 0.0, radius);
+    auto held = [&](double t) {
+      for (const auto& h : yaw.holds())
+        if (t >= h.begin && t <= h.end) return true;
+      return false;
+    };
+    (yaw.holds().empty() ? without : with_holds) += 1;
+    for (int i = 0; i <= 2000; ++i) {
+      const double t = T * i / 2000.0;
+      const Vec3 d = goal - tr.Position(t);
+      const double dist = std::hypot(d.x(), d.y());
+      if (dist < radius - 1e-6) {
+        EXPECT_TRUE(held(t)) << "trial " << trial << " t " << t;
+      } else if (dist > radius + 1e-6) {
+        EXPECT_FALSE(held(t)) << "trial " << trial << " t " << t;
+      }
+    }
+  }
+  EXPECT_GT(with_holds, 150);
+  EXPECT_GT(without, 150);
+}
+
 TEST(YawHold, ZeroRadiusNeverHolds) {
   const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(4, 0, 1), 3.0);
   const YawProfile yaw(tr, Vec3(2, 0.05, 1), 0.0, 0.0);
