@@ -45,7 +45,8 @@ TEST(SimClosedLoop, AShortRunWithTheTestPlannerReachesTheGoalWithoutCollision) {
   EXPECT_LT(m.final_pos_error_m, 0.2);
   EXPECT_GT(m.final_pos_error_m, 0.0);
   EXPECT_LE((r->frames.back().p_est - w.goal).norm(), o.goal_tolerance_m);
-  EXPECT_GT(m.path_length_m, (w.goal - w.start).norm()) << "it went round the box";
+  // The straight line to the goal's tolerance circle is the shortest flight; round the box is longer.
+  EXPECT_GT(m.path_length_m, (w.goal - w.start).norm() - o.goal_tolerance_m + 0.2) << "it went round the box";
   EXPECT_GT(m.mean_features_in_fov, 20.0);
   EXPECT_TRUE(std::isfinite(m.mean_pos_std_m));
   EXPECT_GT(m.mean_angular_velocity_rad_s, 0.0);
@@ -148,6 +149,44 @@ TEST(SimClosedLoop, WithoutAPlanTheVehicleHoversUntilTheTimeout) {
   EXPECT_EQ(r.frames.front().plan_status, "no_solution");
 }
 
+TEST(SimClosedLoop, AVehicleThatComesToRestAndStaysEndsStalledWithTheRestLeftOut) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  o.stall_s = 1.0;
+  // One 1 m trajectory in 2 s, then nothing: the vehicle stops 5 m short of the goal.
+  const RunResult r = RunOnce(w, o, [](const PlanRequest& q) {
+    PlanResult p;
+    if (q.frame != 0) return p;
+    p.ok = true;
+    p.trajectory = core::Trajectory::MinJerk(q.estimated_state.p, Vec3::Zero(), Vec3::Zero(),
+                                             q.estimated_state.p + Vec3(1.0, 0.0, 0.0), 2.0);
+    return p;
+  }, 0).value();
+  const RunMetrics& m = r.metrics;
+  EXPECT_EQ(m.end_reason, EndReason::kStalled);
+  EXPECT_FALSE(m.goal_reached);
+  EXPECT_NEAR(m.path_length_m, 1.0, 0.01);
+  EXPECT_NEAR(m.final_goal_distance_m, 5.0, 0.01);
+  // The flight ends where the speed fell under stall_speed_m_s, just before 2 s, not 1 s later.
+  EXPECT_GT(m.flight_time_s, 1.7);
+  EXPECT_LE(m.flight_time_s, 2.0 + 1e-9);
+  EXPECT_NEAR(r.frames.back().t, m.flight_time_s + o.stall_s, 1.0 / 15 + 1e-9);
+  EXPECT_NEAR(m.mean_speed_m_s, m.path_length_m / m.flight_time_s, 1e-12);
+  // stall_s = 0 turns the rule off: the same flight hovers to the timeout.
+  o.stall_s = 0.0;
+  o.max_duration_s = 4.0;
+  const RunResult hover = RunOnce(w, o, [](const PlanRequest& q) {
+    PlanResult p;
+    if (q.frame != 0) return p;
+    p.ok = true;
+    p.trajectory = core::Trajectory::MinJerk(q.estimated_state.p, Vec3::Zero(), Vec3::Zero(),
+                                             q.estimated_state.p + Vec3(1.0, 0.0, 0.0), 2.0);
+    return p;
+  }, 0).value();
+  EXPECT_EQ(hover.metrics.end_reason, EndReason::kTimeout);
+  EXPECT_GT(hover.metrics.flight_time_s, 3.9);
+}
+
 TEST(SimClosedLoop, PlannerErrorsAndBadOptionsAreReportedNotThrown) {
   const World w = MakeWorld("plane").value();
   const SimOptions o = ShortOptions(w);
@@ -169,6 +208,11 @@ TEST(SimClosedLoop, PlannerErrorsAndBadOptionsAreReportedNotThrown) {
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().code(), core::StatusCode::kInvalidArgument);
   EXPECT_NE(none.status().message().find("runs"), std::string::npos);
+  bad = o;
+  bad.stall_s = -1.0;
+  Expected<SimResult> negative = RunSimulation(w, bad, TestPlanner);
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.status().message().find("stall_s"), std::string::npos);
   bad = o;
   bad.world = "moon";
   EXPECT_FALSE(RunSimulation(bad, TestPlanner).ok());

@@ -25,6 +25,8 @@ Status SimOptions::Validate() const {
   if (!(max_duration_s > 0.0)) return Status::InvalidArgument("max_duration_s: must be > 0");
   if (substeps < 1) return Status::InvalidArgument("substeps: must be >= 1");
   if (!(goal_tolerance_m > 0.0)) return Status::InvalidArgument("goal_tolerance_m: must be > 0");
+  if (!(stall_s >= 0.0)) return Status::InvalidArgument("stall_s: must be >= 0");
+  if (!(stall_speed_m_s >= 0.0)) return Status::InvalidArgument("stall_speed_m_s: must be >= 0");
   if (!(radius_true_m >= 0.0)) return Status::InvalidArgument("radius_true_m: must be >= 0");
   if (!(k_perc >= 0.0 && std::isfinite(k_perc))) return Status::InvalidArgument("k_perc: must be finite and >= 0");
   if (!(features.camera.exposure_s >= 0.0))
@@ -46,6 +48,7 @@ const char* ToString(EndReason r) {
     case EndReason::kGoal: return "goal";
     case EndReason::kCollision: return "collision";
     case EndReason::kVioFailure: return "vio_failure";
+    case EndReason::kStalled: return "stalled";
     case EndReason::kTimeout: return "timeout";
   }
   return "?";
@@ -71,6 +74,9 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
   int pos_std_frames = 0;
   m.min_clearance_m = world.Distance(vehicle.state().position);
   bool ended = false;
+  // The rest that may become a stall: when it began and the flight metrics at that moment.
+  double rest_since = 0.0, rest_path = 0.0, rest_angular = 0.0;
+  bool resting = true;
 
   for (int k = 0; !ended; ++k) {
     const double t = k * dt;
@@ -106,6 +112,15 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
     m.final_pos_error_m = error;
     m.max_pos_error_m = std::max(m.max_pos_error_m, error);
     m.flight_time_s = t;
+    m.final_goal_distance_m = (state.position - world.goal).norm();
+    if (state.velocity.norm() >= o.stall_speed_m_s) {
+      resting = false;
+    } else if (!resting) {
+      resting = true;
+      rest_since = t;
+      rest_path = m.path_length_m;
+      rest_angular = angular_integral;
+    }
 
     // 2. The end of the run.
     if (est.status == VioStatus::kFailed) {
@@ -115,6 +130,12 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
     } else if ((est.p_WB - world.goal).norm() <= o.goal_tolerance_m) {
       m.goal_reached = true;
       m.end_reason = EndReason::kGoal;
+      ended = true;
+    } else if (o.stall_s > 0.0 && resting && t - rest_since >= o.stall_s - 1e-9) {
+      m.end_reason = EndReason::kStalled;
+      m.flight_time_s = rest_since;
+      m.path_length_m = rest_path;
+      angular_integral = rest_angular;
       ended = true;
     } else if (t >= o.max_duration_s) {
       m.end_reason = EndReason::kTimeout;
@@ -193,19 +214,21 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
 SimSummary Summarize(const std::vector<RunResult>& runs) {
   SimSummary s;
   s.runs = static_cast<int>(runs.size());
-  double e = 0.0, sd = 0.0, w = 0.0, f = 0.0, v = 0.0;
+  double e = 0.0, sd = 0.0, w = 0.0, f = 0.0, v = 0.0, g = 0.0;
   int sd_runs = 0;
   for (const RunResult& r : runs) {
     const RunMetrics& m = r.metrics;
     s.vio_failures += m.vio_failure ? 1 : 0;
     s.collisions += m.collision ? 1 : 0;
     s.goal_reached += m.goal_reached ? 1 : 0;
+    s.stalled += m.end_reason == EndReason::kStalled ? 1 : 0;
     if (m.vio_failure) continue;
     ++s.runs_in_means;
     e += m.final_pos_error_m;
     w += m.mean_angular_velocity_rad_s;
     f += m.mean_features_in_fov;
     v += m.mean_speed_m_s;
+    g += m.final_goal_distance_m;
     if (std::isfinite(m.mean_pos_std_m)) {
       sd += m.mean_pos_std_m;
       ++sd_runs;
@@ -216,6 +239,7 @@ SimSummary Summarize(const std::vector<RunResult>& runs) {
   s.mean_angular_velocity_rad_s = n > 0 ? w / n : kNaN;
   s.mean_features_in_fov = n > 0 ? f / n : kNaN;
   s.mean_speed_m_s = n > 0 ? v / n : kNaN;
+  s.mean_final_goal_distance_m = n > 0 ? g / n : kNaN;
   s.mean_pos_std_m = sd_runs > 0 ? sd / sd_runs : kNaN;
   return s;
 }
@@ -233,9 +257,11 @@ Expected<SimResult> RunSimulation(const World& world, const SimOptions& options,
       const RunMetrics& m = r->metrics;
       char line[256];
       std::snprintf(line, sizeof line,
-                    "sim %s/%s: run %d/%d %s after %.1f s, %.1f m; final error %.3f m, %.0f features, %.2f m/s",
+                    "sim %s/%s: run %d/%d %s after %.1f s, %.1f m, %.2f m from the goal; final error %.3f m, %.0f "
+                    "features, %.2f m/s, %.2f rad/s",
                     options.world.c_str(), options.planner.c_str(), i + 1, options.runs, ToString(m.end_reason),
-                    m.flight_time_s, m.path_length_m, m.final_pos_error_m, m.mean_features_in_fov, m.mean_speed_m_s);
+                    m.flight_time_s, m.path_length_m, m.final_goal_distance_m, m.final_pos_error_m,
+                    m.mean_features_in_fov, m.mean_speed_m_s, m.mean_angular_velocity_rad_s);
       progress(line);
     }
     out.runs.push_back(std::move(r).value());

@@ -70,6 +70,7 @@ nlohmann::json ToJson(const RunMetrics& m) {
           {"end", ToString(m.end_reason)},
           {"flight_time_s", Num(m.flight_time_s)},
           {"path_length_m", Num(m.path_length_m)},
+          {"final_goal_distance_m", Num(m.final_goal_distance_m)},
           {"min_clearance_m", Num(m.min_clearance_m)},
           {"max_pos_error_m", Num(m.max_pos_error_m)},
           {"frames", m.frames},
@@ -87,6 +88,8 @@ nlohmann::json ToJson(const SimSummary& s) {
           {"vio_failures", s.vio_failures},
           {"collisions", s.collisions},
           {"goal_reached", s.goal_reached},
+          {"stalled", s.stalled},
+          {"mean_final_goal_distance_m", Num(s.mean_final_goal_distance_m)},
           {"runs", s.runs},
           {"runs_in_means", s.runs_in_means}};
 }
@@ -154,14 +157,14 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
         "paper's do.\n\n";
 
   md << "## Summary\n\n";
-  md << "| planner | k_perc | seed | goal reached | collisions | VIO failures | final pos. error [m] | pos. std [m] | "
-        "angular velocity [rad/s] | features in FOV | speed [m/s] |\n";
-  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md << "| planner | k_perc | seed | goal reached | stalled | collisions | VIO failures | final distance to goal [m] | "
+        "final pos. error [m] | pos. std [m] | angular velocity [rad/s] | features in FOV | speed [m/s] |\n";
+  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const SimResult& r : results) {
     const SimSummary& s = r.summary;
     md << "| " << r.options.planner << " | " << r.options.k_perc << " | " << r.options.seed << " | " << s.goal_reached << " / " << s.runs << " | "
-       << s.collisions << " / " << s.runs << " | " << s.vio_failures << " / " << s.runs << " | "
-       << Fmt(s.mean_final_pos_error_m, 3) << " | " << Fmt(s.mean_pos_std_m, 4) << " | "
+       << s.stalled << " / " << s.runs << " | " << s.collisions << " / " << s.runs << " | " << s.vio_failures << " / "
+       << s.runs << " | " << Fmt(s.mean_final_goal_distance_m, 2) << " | " << Fmt(s.mean_final_pos_error_m, 3) << " | " << Fmt(s.mean_pos_std_m, 4) << " | "
        << Fmt(s.mean_angular_velocity_rad_s, 3) << " | " << Fmt(s.mean_features_in_fov, 1) << " | "
        << Fmt(s.mean_speed_m_s, 3) << " |\n";
   }
@@ -196,6 +199,8 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
        << (has_paper ? " | | |" : "") << "\n";
     md << "| goal reached | " << a.goal_reached << " / " << a.runs << " | " << b.goal_reached << " / " << b.runs << " | |"
        << (has_paper ? " | | |" : "") << "\n";
+    md << "| stalled | " << a.stalled << " / " << a.runs << " | " << b.stalled << " / " << b.runs << " | |"
+       << (has_paper ? " | | |" : "") << "\n";
   }
 
   if (!figures.empty()) {
@@ -204,14 +209,15 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
   }
 
   md << "## Runs\n\n";
-  md << "| planner | run | end | flight time [s] | path [m] | final error [m] | max error [m] | pos. std [m] | "
+  md << "| planner | run | end | flight time [s] | path [m] | to goal [m] | final error [m] | max error [m] | pos. std [m] | "
         "angular velocity [rad/s] | features | speed [m/s] | min clearance [m] | lost frames | no-solution frames |\n";
-  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const SimResult& r : results)
     for (const RunResult& run : r.runs) {
       const RunMetrics& m = run.metrics;
       md << "| " << r.options.planner << " | " << m.run << " | " << ToString(m.end_reason) << " | "
-         << Fmt(m.flight_time_s, 2) << " | " << Fmt(m.path_length_m, 2) << " | " << Fmt(m.final_pos_error_m, 3) << " | "
+         << Fmt(m.flight_time_s, 2) << " | " << Fmt(m.path_length_m, 2) << " | " << Fmt(m.final_goal_distance_m, 2) << " | "
+         << Fmt(m.final_pos_error_m, 3) << " | "
          << Fmt(m.max_pos_error_m, 3) << " | " << Fmt(m.mean_pos_std_m, 4) << " | "
          << Fmt(m.mean_angular_velocity_rad_s, 3) << " | " << Fmt(m.mean_features_in_fov, 1) << " | "
          << Fmt(m.mean_speed_m_s, 3) << " | " << Fmt(m.min_clearance_m, 2) << " | " << m.lost_frames << " | "
