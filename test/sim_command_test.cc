@@ -41,6 +41,27 @@ TEST_F(SimCommand, FliesTheOpenWorldToTheGoalAndWritesTheReport) {
     EXPECT_TRUE(std::filesystem::exists(out / png)) << png;
 }
 
+// The indoor room of issue 5 with the real planner: the box blocks the straight line, and both
+// planners fly round it to the goal (within the mission's 1 m) without touching anything. The
+// myopic planner may still stop in front of the box now and then (docs/simulator.md, Results):
+// 2 of 3 runs per planner must arrive.
+TEST_F(SimCommand, BothPlannersFlyTheIndoorRoomRoundTheBoxToTheGoal) {
+  const auto out = dir_.path() / "indoor";
+  const auto r = Sim("--world indoor --compare --runs 3 --seed 1 --candidates 3000 --max-duration-s 10 --out '" +
+                     out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json metrics = json::parse(testing::ReadFile(out / "metrics.json"));
+  for (const char* planner : {"aware", "agnostic"}) {
+    EXPECT_GE(metrics["summary"][planner]["goal_reached"].get<int>(), 2) << planner;
+    EXPECT_EQ(metrics["summary"][planner]["collisions"], 0) << planner;
+  }
+  for (const json& run : metrics["runs"]) {
+    if (run["end"] != "goal") continue;
+    // Round the box: the straight line is 3 m to the 1 m goal circle; the way round is longer.
+    EXPECT_GT(run["path_length_m"].get<double>(), 3.1) << run["planner"] << " run " << run["run"];
+  }
+}
+
 TEST_F(SimCommand, TheSameSeedGivesTheSameMetrics) {
   const auto a = dir_.path() / "a", b = dir_.path() / "b";
   const std::string args = "--world plane --runs 1 --seed 5 --candidates 150 --max-duration-s 6 --threads ";

@@ -3,7 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
+
+#include "sim/depth_camera.h"
 
 namespace paplan::sim {
 namespace {
@@ -59,6 +62,39 @@ TEST(SimWorlds, MissionsMatchThePaper) {
 TEST(SimWorlds, IndoorObstaclesBlockTheStraightLine) {
   const World w = MakeWorld("indoor").value();
   EXPECT_LE(SegmentClearance(w, w.start, w.goal), kRadiusTrue);
+}
+
+TEST(SimWorlds, IndoorLeavesAWayRoundTheBoxWideEnoughForThePlanningRadius) {
+  constexpr double kRadiusPlan = 0.46;  // SPEC §10
+  const World w = MakeWorld("indoor").value();
+  const Vec3 beside(2.5, 0.5, 1.2);  // left of the box, at the middle of its depth
+  EXPECT_GT(SegmentClearance(w, w.start, beside), kRadiusPlan);
+  EXPECT_GT(SegmentClearance(w, beside, w.goal), kRadiusPlan);
+}
+
+// The planner's pyramids keep r_plan = 0.46 m from the field of view's walls beyond 1 m, so with
+// the SPEC's 160×120 camera they only reach about ±18° sideways of the optical axis: the way
+// round must be visible inside that cone from the start, and the box must be in it too.
+TEST(SimWorlds, IndoorStartSeesTheBoxAndFreeSpaceBesideItInThePlannersCone) {
+  const World w = MakeWorld("indoor").value();
+  DepthCameraOptions o;
+  o.noise_coeff_per_m = 0.0;
+  o.dropout_rate = 0.0;
+  const Mat3 R_WB = Mat3::Identity();  // the start faces the goal along +x
+  ASSERT_NEAR(std::cos(w.start_yaw), 1.0, 1e-12);
+  const DepthFrame d = RenderDepth(w, o, R_WB * o.camera.R_BC, w.start, 1);
+  const int v = static_cast<int>(std::lround(o.camera.cy));
+  auto column = [&](double degrees_left) {  // camera x is right: left of the axis is u < cx
+    return static_cast<int>(std::lround(o.camera.cx - o.camera.fx * std::tan(degrees_left * M_PI / 180.0)));
+  };
+  double nearest_right = 1e9, nearest_left = 1e9;
+  for (double a = 7.0; a <= 16.0; a += 1.0) {
+    nearest_left = std::min(nearest_left, static_cast<double>(d.at(column(a), v)));
+    nearest_right = std::min(nearest_right, static_cast<double>(d.at(column(-a), v)));
+  }
+  EXPECT_GT(nearest_left, 4.0) << "free beside the box, on the left, to beyond the goal";
+  EXPECT_LT(nearest_right, 2.5) << "the box fills the right of the cone";
+  EXPECT_GT(nearest_right, 2.0) << "more than the 1.5 m minimum sample depth away, with room to stop";
 }
 
 TEST(SimWorlds, RoadFeaturesAreDenseOnTreesAndSparseOnTheRoad) {

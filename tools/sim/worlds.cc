@@ -53,17 +53,18 @@ World Indoor(std::uint64_t) {
   w.AddPlane(VerticalPlane(Vec3(xc, -y_half, 0.5 * h), Vec3::UnitY(), xh, 0.5 * h), 2.5, "wall");
   w.AddPlane(VerticalPlane(Vec3(x1, 0.0, 0.5 * h), -Vec3::UnitX(), y_half, 0.5 * h), 5.0, "wall");
   w.AddPlane(VerticalPlane(Vec3(x0, 0.0, 0.5 * h), Vec3::UnitX(), y_half, 0.5 * h), 5.0, "wall");
-  // The obstacles: a tall box across the straight line and two pillars beyond it.
+  // The obstacles: a tall box off-centre, across the straight line but leaving a way round
+  // on its left, and two pillars off the line.
   Box blocker;
-  blocker.center = Vec3(1.9, -0.1, 1.1);
-  blocker.half = Vec3(0.3, 0.55, 1.1);
+  blocker.center = Vec3(2.5, -0.825, 1.1);
+  blocker.half = Vec3(0.3, 0.625, 1.1);
   w.AddBox(blocker, 6.0, "box");
   Cylinder pillar;
-  pillar.base = Vec3(3.1, 1.1, 0.0);
+  pillar.base = Vec3(1.0, 1.9, 0.0);
   pillar.radius = 0.2;
   pillar.height = h;
   w.AddCylinder(pillar, 6.0, "pillar");
-  pillar.base = Vec3(3.0, -1.3, 0.0);
+  pillar.base = Vec3(3.6, -1.7, 0.0);
   w.AddCylinder(pillar, 6.0, "pillar");
   w.start = Vec3(0.0, 0.0, 1.2);
   w.goal = Vec3(4.0, 0.0, 1.2);
