@@ -2,6 +2,8 @@
 
 #include <tbb/task_group.h>
 
+#include <mutex>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -16,8 +18,10 @@ using core::Vec3;
 
 namespace {
 
-RTCGeometry NewTriangles(RTCDevice device, std::vector<float>& vertex, std::vector<unsigned>& index) {
+RTCGeometry NewTriangles(RTCDevice device, std::vector<float>& vertex, std::vector<unsigned>& index,
+                         RTCBuildQuality quality) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetGeometryBuildQuality(g, quality);
   // Embree reads the last vertex with a 16-byte load: the vector carries one float of padding.
   rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertex.data(), 0, 3 * sizeof(float),
                              (vertex.size() - 1) / 3);
@@ -63,94 +67,175 @@ struct DepthMeshAccess {
   }
 };
 
-core::Expected<std::unique_ptr<DepthMesh>> DepthMesh::Build(const core::DepthImage& depth, const core::Camera& camera,
-                                                            const DepthMeshParams& params) {
+core::Status DepthMesh::CheckInput(const core::DepthImage& depth, const core::Camera& camera) {
   if (depth.empty()) return core::Status::InvalidArgument("depth: the image is empty");
   if (depth.width() != camera.width || depth.height() != camera.height)
     return core::Status::InvalidArgument("camera.width/height: " + std::to_string(camera.width) + "x" +
                                          std::to_string(camera.height) + " does not match the depth image " +
                                          std::to_string(depth.width()) + "x" + std::to_string(depth.height()));
+  return core::Status::Ok();
+}
+
+core::Expected<std::unique_ptr<DepthMesh>> DepthMesh::Build(const core::DepthImage& depth, const core::Camera& camera,
+                                                            const DepthMeshParams& params) {
+  if (const core::Status s = CheckInput(depth, camera); !s.ok()) return s;
   std::unique_ptr<DepthMesh> m(new DepthMesh());
   m->camera_ = camera;
   m->params_ = params;
-  const int W = depth.width(), H = depth.height();
+  if (const core::Status s = m->Fill(depth); !s.ok()) return s;
+  return m;
+}
 
-  // Vertices: the deprojected centre of every pixel with a finite depth.
-  std::vector<int> vid(static_cast<std::size_t>(W) * H, -1);
-  double max_depth = params.min_check_depth;
-  int nv = 0;
-  m->mesh_vertex_.reserve(static_cast<std::size_t>(W) * H * 3 + 1);
+bool DepthMesh::Reusable(const core::Camera& camera, const DepthMeshParams& params) const {
+  return scene_ != nullptr && camera.width == camera_.width && camera.height == camera_.height &&
+         params.min_check_depth == params_.min_check_depth && params.quality == params_.quality;
+}
+
+core::Status DepthMesh::Rebuild(const core::DepthImage& depth, const core::Camera& camera) {
+  if (const core::Status s = CheckInput(depth, camera); !s.ok()) return s;
+  if (!Reusable(camera, params_)) return core::Status::InvalidArgument("depth mesh: rebuild needs the same image size");
+  camera_ = camera;
+  return Fill(depth);
+}
+
+// Fixed topology: one vertex per pixel (NaN where the depth is not finite) plus a NaN vertex,
+// and two triangle slots per 2×2 block; a slot with no triangle points at the NaN vertex, which
+// Embree leaves out of the BVH. So every image of a size has the same buffers, and a rebuild
+// updates them in place: Embree then reuses its BVH memory (3× faster at 640×480).
+core::Status DepthMesh::Fill(const core::DepthImage& depth) {
+  const int W = depth.width(), H = depth.height();
+  const core::Camera& camera = camera_;
+  const float kNaN = std::numeric_limits<float>::quiet_NaN();
+  const auto nan_vertex = static_cast<unsigned>(W * H);
+  // Embree reads the last vertex with a 16-byte load: one float of padding after the NaN vertex.
+  mesh_vertex_.resize(3 * (static_cast<std::size_t>(W) * H + 1) + 1);
+  mesh_index_.resize(6 * static_cast<std::size_t>(std::max(W - 1, 0)) * std::max(H - 1, 0));
+  double max_depth = params_.min_check_depth;
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
+      float* out = &mesh_vertex_[3 * (static_cast<std::size_t>(v) * W + u)];
       const float d = depth.at(u, v);
-      if (!std::isfinite(d)) continue;
+      if (!std::isfinite(d)) {
+        out[0] = out[1] = out[2] = kNaN;
+        continue;
+      }
       const Vec3 p = camera.Deproject(u, v, d);
-      m->mesh_vertex_.insert(m->mesh_vertex_.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                                     static_cast<float>(p.z())});
-      vid[static_cast<std::size_t>(v) * W + u] = nv++;
+      out[0] = static_cast<float>(p.x());
+      out[1] = static_cast<float>(p.y());
+      out[2] = static_cast<float>(p.z());
       max_depth = std::max(max_depth, static_cast<double>(d));
     }
   }
-  m->mesh_vertex_.push_back(0.0f);
+  float* nan_out = &mesh_vertex_[3 * static_cast<std::size_t>(nan_vertex)];
+  nan_out[0] = nan_out[1] = nan_out[2] = kNaN;
+  mesh_vertex_.back() = 0.0f;
   // Triangles: two per 2×2 block of meshed pixels, or the one spanned by three of them.
+  triangles_ = 0;
+  unsigned* slot = mesh_index_.data();
+  auto tri = [&](unsigned i, unsigned j, unsigned k) {
+    slot[0] = i;
+    slot[1] = j;
+    slot[2] = k;
+    slot += 3;
+    if (i != nan_vertex) ++triangles_;
+  };
+  auto valid = [&](unsigned id) { return !std::isnan(mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]); };
   for (int v = 0; v + 1 < H; ++v) {
     for (int u = 0; u + 1 < W; ++u) {
-      const int a = vid[static_cast<std::size_t>(v) * W + u], b = vid[static_cast<std::size_t>(v) * W + u + 1];
-      const int c = vid[static_cast<std::size_t>(v + 1) * W + u], d = vid[static_cast<std::size_t>(v + 1) * W + u + 1];
-      const int valid = (a >= 0) + (b >= 0) + (c >= 0) + (d >= 0);
-      auto tri = [&](int i, int j, int k) {
-        m->mesh_index_.insert(m->mesh_index_.end(), {static_cast<unsigned>(i), static_cast<unsigned>(j),
-                                                     static_cast<unsigned>(k)});
-      };
-      if (valid == 4) {
+      const auto a = static_cast<unsigned>(v * W + u), b = a + 1, c = a + static_cast<unsigned>(W), d = c + 1;
+      const bool va = valid(a), vb = valid(b), vc = valid(c), vd = valid(d);
+      const int n = va + vb + vc + vd;
+      if (n == 4) {
         tri(a, b, c);
         tri(b, d, c);
-      } else if (valid == 3) {
-        if (a < 0) tri(b, d, c);
-        else if (b < 0) tri(a, d, c);
-        else if (c < 0) tri(a, b, d);
-        else tri(a, b, c);
+        continue;
       }
+      if (n == 3) {
+        if (!va) tri(b, d, c);
+        else if (!vb) tri(a, d, c);
+        else if (!vc) tri(a, b, d);
+        else tri(a, b, c);
+      } else {
+        tri(nan_vertex, nan_vertex, nan_vertex);
+      }
+      tri(nan_vertex, nan_vertex, nan_vertex);
     }
   }
 
   // The walls: frustum side planes through the outer pixel edges, from l to far.
-  const double l = params.min_check_depth;
-  m->far_depth_ = 2.0 * max_depth + 10.0;
+  const double l = params_.min_check_depth;
+  far_depth_ = 2.0 * max_depth + 10.0;
   const double us[4] = {-0.5, W - 0.5, W - 0.5, -0.5}, vs[4] = {-0.5, -0.5, H - 0.5, H - 0.5};
-  for (double z : {l, m->far_depth_}) {
-    for (int i = 0; i < 4; ++i) {
-      const Vec3 p = camera.Deproject(us[i], vs[i], z);
-      m->wall_vertex_.insert(m->wall_vertex_.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                                     static_cast<float>(p.z())});
+  wall_vertex_.clear();
+  for (double z : {l, far_depth_}) {
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 p = camera.Deproject(us[k], vs[k], z);
+      wall_vertex_.insert(wall_vertex_.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                               static_cast<float>(p.z())});
     }
   }
-  m->wall_vertex_.push_back(0.0f);
-  for (unsigned i = 0; i < 4; ++i) {  // corners i, i+1 at depth l (0..3) and far (4..7)
-    const unsigned j = (i + 1) % 4;
-    m->wall_index_.insert(m->wall_index_.end(), {i, j, j + 4, i, j + 4, i + 4});
+  wall_vertex_.push_back(0.0f);
+  if (wall_index_.empty()) {
+    for (unsigned k = 0; k < 4; ++k) {  // corners k, k+1 at depth l (0..3) and far (4..7)
+      const unsigned j = (k + 1) % 4;
+      wall_index_.insert(wall_index_.end(), {k, j, j + 4, k, j + 4, k + 4});
+    }
   }
 
   RTCDevice device = SharedEmbreeDevice();
-  m->scene_ = rtcNewScene(device);
-  rtcSetSceneFlags(m->scene_, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(m->scene_, params.quality);
-  if (!m->mesh_index_.empty()) {
-    RTCGeometry g = NewTriangles(device, m->mesh_vertex_, m->mesh_index_);
-    m->mesh_geom_ = rtcAttachGeometry(m->scene_, g);
-    rtcReleaseGeometry(g);
+  if (scene_ == nullptr) {
+    scene_ = rtcNewScene(device);
+    // DYNAMIC: the scene is rebuilt in place frame after frame (and LOW quality needs it).
+    rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC);
+    rtcSetSceneBuildQuality(scene_, params_.quality);
+    if (!mesh_index_.empty()) {
+      RTCGeometry g = NewTriangles(device, mesh_vertex_, mesh_index_, params_.quality);
+      mesh_geom_ = rtcAttachGeometry(scene_, g);
+      rtcReleaseGeometry(g);
+    }
+    RTCGeometry walls = NewTriangles(device, wall_vertex_, wall_index_, params_.quality);
+    wall_geom_ = rtcAttachGeometry(scene_, walls);
+    rtcReleaseGeometry(walls);
+  } else {
+    if (mesh_geom_ != RTC_INVALID_GEOMETRY_ID) {
+      RTCGeometry g = rtcGetGeometry(scene_, mesh_geom_);
+      rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0);
+      rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0);
+      rtcCommitGeometry(g);
+    }
+    RTCGeometry walls = rtcGetGeometry(scene_, wall_geom_);
+    rtcUpdateGeometryBuffer(walls, RTC_BUFFER_TYPE_VERTEX, 0);
+    rtcCommitGeometry(walls);
   }
-  RTCGeometry walls = NewTriangles(device, m->wall_vertex_, m->wall_index_);
-  m->wall_geom_ = rtcAttachGeometry(m->scene_, walls);
-  rtcReleaseGeometry(walls);
   // An isolated context: cancelling a task group the caller runs in cannot reach this build.
   tbb::task_group_context isolated(tbb::task_group_context::isolated);
   tbb::task_group group(isolated);
-  group.run_and_wait([&] { rtcCommitScene(m->scene_); });
+  group.run_and_wait([&] { rtcCommitScene(scene_); });
   const RTCError err = rtcGetDeviceError(device);
   if (err != RTC_ERROR_NONE)
     return core::Status::Internal("embree: building the depth mesh failed (error " + std::to_string(err) + ")");
-  return m;
+  return core::Status::Ok();
+}
+
+std::unique_ptr<DepthMesh> DepthMeshCache::Take() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return std::move(spare_);
+}
+
+void DepthMeshCache::Give(std::unique_ptr<DepthMesh> mesh) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  spare_ = std::move(mesh);
+}
+
+core::Expected<std::unique_ptr<DepthMesh>> DepthMeshCache::Build(const core::DepthImage& depth,
+                                                                 const core::Camera& camera,
+                                                                 const DepthMeshParams& params) {
+  std::unique_ptr<DepthMesh> mesh = Take();
+  if (mesh && mesh->Reusable(camera, params) && depth.width() == camera.width && depth.height() == camera.height) {
+    if (const core::Status s = mesh->Rebuild(depth, camera); !s.ok()) return s;
+    return mesh;
+  }
+  return DepthMesh::Build(depth, camera, params);
 }
 
 DepthMesh::~DepthMesh() {

@@ -165,6 +165,45 @@ TEST(DepthMesh, NearestDistanceMatchesABruteForceSearchOverTheMesh) {
   }
 }
 
+// A mesh rebuilt in place (DepthMeshCache, as a planner reuses it frame after frame) answers
+// exactly as a fresh build of the same image, also when the set of invalid pixels changes; an
+// image of another size gets a new mesh.
+TEST(DepthMesh, RebuildingInPlaceAnswersAsAFreshBuild) {
+  testing::RappidsSceneGenerator gen(64);
+  std::mt19937_64 rng(65);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  DepthMeshCache cache;
+  DepthMeshParams params;
+  const DepthMesh* first = nullptr;
+  for (int s = 0; s < 4; ++s) {
+    testing::RappidsScene scene = gen.Next();
+    for (int k = 0; k < 100 * s; ++k) scene.raw[static_cast<std::size_t>(u01(rng) * scene.raw.size())] = 0;
+    core::DepthPolicy policy;
+    policy.invalid = core::InvalidDepthPolicy::kFree;
+    std::vector<float> metres(scene.raw.size());
+    for (std::size_t i = 0; i < metres.size(); ++i) metres[i] = scene.raw[i] == 0 ? 0.0f : scene.raw[i] * 1e-3f;
+    const DepthImage depth = DepthImage::FromMetres(160, 120, metres, policy);
+    auto reused = cache.Build(depth, scene.camera, params);
+    ASSERT_TRUE(reused.ok()) << reused.status().message();
+    if (s == 0) first = reused.value().get();
+    EXPECT_EQ(reused.value().get(), first) << "frame " << s << " did not reuse the mesh";
+    const auto fresh = Mesh(depth, scene.camera);
+    EXPECT_EQ(reused.value()->mesh_triangles(), fresh->mesh_triangles());
+    for (int q = 0; q < 200; ++q) {
+      const Vec3 p = scene.camera.Deproject(160.0 * u01(rng), 120.0 * u01(rng), 1.0 + 4.0 * u01(rng));
+      EXPECT_EQ(reused.value()->Occluded(p), fresh->Occluded(p));
+      EXPECT_EQ(reused.value()->NearestDistance(p, 0.6), fresh->NearestDistance(p, 0.6));
+    }
+    cache.Give(std::move(reused).value());
+  }
+  const Camera big;  // 640×480: another size, so a new mesh
+  const DepthImage wall = Scene(big, [](int, int) { return 3.0f; });
+  auto other = cache.Build(wall, big, params);
+  ASSERT_TRUE(other.ok());
+  EXPECT_EQ(other.value()->mesh_triangles(), 2 * 639 * 479);
+  EXPECT_NEAR(other.value()->NearestDistance(big.Deproject(320, 240, 2.0), 5.0), 1.0, 1e-5);
+}
+
 TEST(DepthMesh, TrajectorySamplesAreAtMostAQuarterRadiusApart) {
   const Camera cam = RappidsCamera();
   const auto mesh = Mesh(Scene(cam, [](int, int) { return 20.0f; }), cam);

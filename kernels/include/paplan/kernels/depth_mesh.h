@@ -30,6 +30,7 @@
 #include <embree3/rtcore.h>
 
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "paplan/core/camera.h"
@@ -41,7 +42,10 @@ namespace paplan::kernels {
 
 struct DepthMeshParams {
   double min_check_depth = 1.0;  // l, m: where the walls start and checking begins
-  RTCBuildQuality quality = RTC_BUILD_QUALITY_MEDIUM;
+  // LOW (Embree's Morton builder, for dynamic scenes) builds a 640×480 mesh about 3× faster
+  // than MEDIUM for about 1.5× slower queries; a frame builds one mesh and verifies a handful
+  // of trajectories, so the build is what counts (docs/collision.md).
+  RTCBuildQuality quality = RTC_BUILD_QUALITY_LOW;
 };
 
 // max(1 cm, Z/f): one pixel's footprint at depth Z, with f the smaller focal length (SPEC §5).
@@ -65,6 +69,8 @@ struct TrajectoryCheck {
 
 class DepthMesh {
  public:
+  // What Build checks before it builds: a non-empty image whose size matches the camera.
+  static core::Status CheckInput(const core::DepthImage& depth, const core::Camera& camera);
   // camera must match the image size. Embree errors are returned as kInternal.
   static core::Expected<std::unique_ptr<DepthMesh>> Build(const core::DepthImage& depth, const core::Camera& camera,
                                                           const DepthMeshParams& params);
@@ -89,7 +95,13 @@ class DepthMesh {
   TrajectoryCheck CheckTrajectory(const core::Trajectory& traj_C, double radius, double spacing,
                                   CheckMode mode = CheckMode::kFull) const;
 
-  int mesh_triangles() const { return static_cast<int>(mesh_index_.size() / 3); }
+  // Rebuilds this mesh in place for a new image of the same size (and camera size); Embree
+  // reuses its memory. Fails (InvalidArgument) on a size change: then Build a new one.
+  core::Status Rebuild(const core::DepthImage& depth, const core::Camera& camera);
+  // Whether Rebuild can take an image of this camera with these params.
+  bool Reusable(const core::Camera& camera, const DepthMeshParams& params) const;
+
+  int mesh_triangles() const { return triangles_; }
   const core::Camera& camera() const { return camera_; }
   double min_check_depth() const { return params_.min_check_depth; }
 
@@ -97,15 +109,34 @@ class DepthMesh {
   DepthMesh() = default;
   friend struct DepthMeshAccess;
   double Query(const core::Vec3& p_C, double radius, bool any) const;
+  core::Status Fill(const core::DepthImage& depth);  // the buffers, then the Embree build
 
   core::Camera camera_;
   DepthMeshParams params_;
   RTCScene scene_ = nullptr;
   // Copies of the geometry, read by the point-query callback (index: geometry id).
   std::vector<float> mesh_vertex_, wall_vertex_;       // xyz
-  std::vector<unsigned> mesh_index_, wall_index_;      // triangles
+  std::vector<unsigned> mesh_index_, wall_index_;      // triangles; unused mesh slots are NaN
+  int triangles_ = 0;                                  // mesh triangles in use
   unsigned mesh_geom_ = RTC_INVALID_GEOMETRY_ID, wall_geom_ = RTC_INVALID_GEOMETRY_ID;
   double far_depth_ = 0.0;
+};
+
+// Keeps the last frame's mesh so that the next frame of the same size rebuilds it in place
+// instead of allocating a new BVH (at 640×480 the allocation is most of a fresh build).
+// A planner that runs frame after frame keeps one; thread-safe.
+class DepthMeshCache {
+ public:
+  // The mesh of depth: the kept one rebuilt when it fits, else a new one.
+  core::Expected<std::unique_ptr<DepthMesh>> Build(const core::DepthImage& depth, const core::Camera& camera,
+                                                   const DepthMeshParams& params);
+  // Keeps mesh for the next Build (the previous spare, if any, is released).
+  void Give(std::unique_ptr<DepthMesh> mesh);
+
+ private:
+  std::unique_ptr<DepthMesh> Take();
+  std::mutex mutex_;
+  std::unique_ptr<DepthMesh> spare_;
 };
 
 }  // namespace paplan::kernels
