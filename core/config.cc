@@ -87,7 +87,7 @@ Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::st
 Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::string& path) {
   return Guard<PlannerConfig>([&] {
     const JsonObject o(j, path);
-    o.RejectUnknown({"k_perc", "seed", "threads", "candidates", "budget_ms", "prune", "radius_true",
+    o.RejectUnknown({"k_perc", "seed", "threads", "candidates", "budget_ms", "prune", "safety_net", "radius_true",
                      "radius_plan", "min_check_depth", "invalid_depth", "invalid_depth_m", "max_range_m",
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "goal_tolerance", "edge_margin_px"});
@@ -101,6 +101,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     if (o.Has("candidates") && o.Has("budget_ms"))
       o.Fail("budget_ms", "give either planner.candidates (deterministic mode) or planner.budget_ms, not both");
     c.prune = o.Bool("prune", c.prune);
+    c.safety_net = o.Bool("safety_net", c.safety_net);
     c.radius_true = o.PositiveNumber("radius_true", c.radius_true);
     c.radius_plan = o.PositiveNumber("radius_plan", c.radius_plan);
     if (c.radius_plan < c.radius_true) o.Fail("radius_plan", "must be >= planner.radius_true");

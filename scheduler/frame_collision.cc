@@ -1,21 +1,23 @@
 #include "paplan/scheduler/frame_collision.h"
 
+#include <chrono>
+
 namespace paplan::scheduler {
 
 core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create(const core::DepthImage& depth,
                                                                                  const core::Camera& camera,
                                                                                  const core::VehicleState& capture,
                                                                                  const core::PlannerConfig& config,
-                                                                                 bool deterministic) {
-  // DepthMesh::Build checks that the camera matches the image, before the pyramid set needs it.
+                                                                                 bool deterministic,
+                                                                                 kernels::DepthMeshCache* mesh_cache) {
+  if (const core::Status st = kernels::DepthMesh::CheckInput(depth, camera); !st.ok()) return st;
   std::unique_ptr<FrameCollisionStage> s(new FrameCollisionStage());
   s->deterministic_ = deterministic;
   s->radius_plan_ = config.radius_plan;
-  kernels::DepthMeshParams mesh_params;
-  mesh_params.min_check_depth = config.min_check_depth;
-  auto mesh = kernels::DepthMesh::Build(depth, camera, mesh_params);
-  if (!mesh.ok()) return mesh.status();
-  s->mesh_ = std::move(mesh).value();
+  s->depth_ = depth;
+  s->camera_ = camera;
+  s->min_check_depth_ = config.min_check_depth;
+  s->mesh_cache_ = mesh_cache;
   core::CollisionConfig cc;
   cc.pyramid.radius = config.radius_plan;
   cc.pyramid.min_check_depth = config.min_check_depth;
@@ -27,11 +29,34 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
   return s;
 }
 
+FrameCollisionStage::~FrameCollisionStage() {
+  if (mesh_cache_ && mesh_) mesh_cache_->Give(std::move(mesh_));
+}
+
 bool FrameCollisionStage::IsFree(const core::Trajectory& traj, std::uint64_t tag) {
   return set_->CheckWorld(traj, tag).free;
 }
 
+double FrameCollisionStage::PrepareVerifier() {
+  double ms = 0.0;
+  std::call_once(mesh_once_, [&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    kernels::DepthMeshParams params;
+    params.min_check_depth = min_check_depth_;
+    auto mesh = mesh_cache_ ? mesh_cache_->Build(depth_, camera_, params) : kernels::DepthMesh::Build(depth_, camera_, params);
+    if (mesh.ok()) {
+      mesh_ = std::move(mesh).value();
+    } else {
+      mesh_status_ = mesh.status();
+    }
+    ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  });
+  return ms;
+}
+
 bool FrameCollisionStage::Verify(const core::Trajectory& traj) {
+  PrepareVerifier();
+  if (!mesh_) return false;
   const core::Trajectory traj_C = traj.Transformed(R_WC_.transpose(), t_WC_);
   return mesh_->CheckTrajectory(traj_C, radius_plan_, radius_plan_ / 4.0).free_within_tolerance();
 }

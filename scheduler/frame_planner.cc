@@ -8,6 +8,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 #include <tbb/task_arena.h>
 
 #include "paplan/kernels/batch_feasibility.h"
@@ -223,65 +224,77 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
   std::atomic<bool> stop{false};
   std::mutex merge_mutex;
   std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
-  arena.execute([&] {
-    tbb::parallel_for(0, workers, [&](int) {
-      const EnginePtr engine = use_perception ? MakeEngine(in, backend) : nullptr;
-      core::CandidateBatch batch;
-      Counters cnt;
-      TopK local;
-      std::vector<CandidateRecord> local_records;
-      while (!stop.load(std::memory_order_relaxed)) {
+  auto search = [&] {
+    const EnginePtr engine = use_perception ? MakeEngine(in, backend) : nullptr;
+    core::CandidateBatch batch;
+    Counters cnt;
+    TopK local;
+    std::vector<CandidateRecord> local_records;
+    while (!stop.load(std::memory_order_relaxed)) {
+      ++cnt.deadline_checks;
+      if (Clock::now() >= deadline) {
+        stop = true;
+        break;
+      }
+      const std::uint64_t b = next_batch.fetch_add(1);
+      auto t0 = Clock::now();
+      FillBatch(in, b, kBatchSize, &batch);
+      cnt.stage_ms.generate_ms += MsSince(t0);
+      ++cnt.batches;
+      const double bound = std::min(local.bound(), shared_bound.load(std::memory_order_relaxed));
+      t0 = Clock::now();
+      if (cfg.prune)
+        for (int lane = 0; lane < kBatchSize; ++lane)
+          if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
+      cnt.stage_ms.prune_ms += MsSince(t0);
+      t0 = Clock::now();
+      CheckFeasibility(cfg, batch);
+      cnt.stage_ms.feasibility_ms += MsSince(t0);
+      int done = 0;
+      for (int lane = 0; lane < kBatchSize; ++lane, ++done) {
         ++cnt.deadline_checks;
         if (Clock::now() >= deadline) {
           stop = true;
           break;
         }
-        const std::uint64_t b = next_batch.fetch_add(1);
-        auto t0 = Clock::now();
-        FillBatch(in, b, kBatchSize, &batch);
-        cnt.stage_ms.generate_ms += MsSince(t0);
-        ++cnt.batches;
-        const double bound = std::min(local.bound(), shared_bound.load(std::memory_order_relaxed));
-        t0 = Clock::now();
-        if (cfg.prune)
-          for (int lane = 0; lane < kBatchSize; ++lane)
-            if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
-        cnt.stage_ms.prune_ms += MsSince(t0);
-        t0 = Clock::now();
-        CheckFeasibility(cfg, batch);
-        cnt.stage_ms.feasibility_ms += MsSince(t0);
-        int done = 0;
-        for (int lane = 0; lane < kBatchSize; ++lane, ++done) {
-          ++cnt.deadline_checks;
-          if (Clock::now() >= deadline) {
-            stop = true;
-            break;
-          }
-          Stage& st = batch.stage()[lane];
-          if (st != Stage::kPending) continue;
-          auto t = Clock::now();
-          if (!collision.IsFree(batch.trajectory(lane), batch.id()[lane])) st = Stage::kCollision;
-          cnt.stage_ms.collision_ms += MsSince(t);
-          if (st != Stage::kPending || !use_perception) continue;
-          t = Clock::now();
-          EvaluatePerception(engine.get(), batch, &lane, 1);
-          cnt.stage_ms.perception_ms += MsSince(t);
-        }
-        // Only the lanes that finished count; a lane cut by the deadline was never decided.
-        const auto t = Clock::now();
-        Finish(cfg, batch, done, &cnt, &local, records ? &local_records : nullptr);
-        cnt.stage_ms.select_ms += MsSince(t);
-        double cur = shared_bound.load();
-        while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
-        }
+        Stage& st = batch.stage()[lane];
+        if (st != Stage::kPending) continue;
+        auto t = Clock::now();
+        if (!collision.IsFree(batch.trajectory(lane), batch.id()[lane])) st = Stage::kCollision;
+        cnt.stage_ms.collision_ms += MsSince(t);
+        if (st != Stage::kPending || !use_perception) continue;
+        t = Clock::now();
+        EvaluatePerception(engine.get(), batch, &lane, 1);
+        cnt.stage_ms.perception_ms += MsSince(t);
       }
-      std::lock_guard<std::mutex> lock(merge_mutex);
-      Accumulate(total, cnt);
-      top->Merge(local);
-      if (records) records->insert(records->end(), local_records.begin(), local_records.end());
-    });
+      // Only the lanes that finished count; a lane cut by the deadline was never decided.
+      const auto t = Clock::now();
+      Finish(cfg, batch, done, &cnt, &local, records ? &local_records : nullptr);
+      cnt.stage_ms.select_ms += MsSince(t);
+      double cur = shared_bound.load();
+      while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
+      }
+    }
+    std::lock_guard<std::mutex> lock(merge_mutex);
+    Accumulate(total, cnt);
+    top->Merge(local);
+    if (records) records->insert(records->end(), local_records.begin(), local_records.end());
+  };
+  double verifier_ms = 0.0;
+  arena.execute([&] {
+    // workers − 1 searches start first; this thread builds what the safety net needs (the
+    // Embree mesh), so that the build is paid inside the frame while the others search, and
+    // then joins the search. Isolated: while it waits inside the build (Embree uses TBB) it
+    // must not pick up a queued search, which would run until the deadline before the build
+    // could finish.
+    tbb::task_group group;
+    for (int w = 1; w < workers; ++w) group.run(search);
+    if (cfg.safety_net) tbb::this_task_arena::isolate([&] { verifier_ms = collision.PrepareVerifier(); });
+    search();
+    group.wait();
   });
   total->deadline_hit = true;
+  total->stage_ms.verifier_build_ms += verifier_ms;
 }
 
 }  // namespace
@@ -349,10 +362,11 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   }
 
   // Safety net: the chosen trajectory must pass the independent verification.
+  const auto search_end = Clock::now();
+  if (cfg.safety_net) result.counters.stage_ms.verifier_build_ms += collision.PrepareVerifier();  // 0 if built
   const auto t0 = Clock::now();
-  const auto search_end = t0;
   for (const Choice& c : top.items) {
-    if (collision.Verify(c.trajectory())) {
+    if (!cfg.safety_net || collision.Verify(c.trajectory())) {
       result.best = c;
       break;
     }

@@ -44,6 +44,7 @@ TEST(PlannerConfig, DefaultsAreTheSpecTable) {
   EXPECT_EQ(c->sampling.T_max, 4.0);
   EXPECT_EQ(c->goal_tolerance, 0.3);
   EXPECT_TRUE(c->prune);
+  EXPECT_TRUE(c->safety_net);
   EXPECT_FALSE(c->has_floor);
   EXPECT_DOUBLE_EQ(c->perception.sample_dt, 1.0 / 15.0);
   EXPECT_EQ(c->perception.min_visible_features, 6);
@@ -51,13 +52,14 @@ TEST(PlannerConfig, DefaultsAreTheSpecTable) {
 
 TEST(PlannerConfig, ReadsEveryOverride) {
   const auto c = ParsePlannerConfig(Parse(R"({"k_perc": 0, "seed": 42, "threads": 2, "candidates": 500,
-      "prune": false, "invalid_depth": "max_range", "v_max": 3.5, "z_floor": 0.2,
+      "prune": false, "safety_net": false, "invalid_depth": "max_range", "v_max": 3.5, "z_floor": 0.2,
       "depth_range": [1, 3], "T_range": [0.5, 2], "sample_dt": 0.1, "min_visible_features": 8})"));
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(c->k_perc, 0.0);
   EXPECT_EQ(c->seed, 42u);
   EXPECT_EQ(c->candidates, 500);
   EXPECT_FALSE(c->prune);
+  EXPECT_FALSE(c->safety_net);
   EXPECT_EQ(c->depth.invalid, InvalidDepthPolicy::kMaxRange);
   EXPECT_EQ(c->v_max, 3.5);
   EXPECT_TRUE(c->has_floor);
@@ -70,6 +72,7 @@ TEST(PlannerConfig, ReadsEveryOverride) {
 TEST(PlannerConfig, ErrorsNameTheField) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"v_max": -1})")).status(), "planner.v_max");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"k_perc": "high"})")).status(), "planner.k_perc");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"safety_net": 1})")).status(), "planner.safety_net");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"invalid_depth": "maybe"})")).status(), "planner.invalid_depth");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"depth_range": [3]})")).status(), "planner.depth_range");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"T_range": [4, 1]})")).status(), "planner.T_range");

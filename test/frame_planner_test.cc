@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstring>
+#include <mutex>
+#include <vector>
 
 #include "paplan/core/feasibility.h"
 #include "paplan/kernels/perception_reference.h"
@@ -256,6 +260,83 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
   EXPECT_EQ(netted.counters.safety_net_rejections, 1);
   EXPECT_NE(netted.best->id, plain.best->id);
   EXPECT_GE(netted.best->c_tot, plain.best->c_tot);
+}
+
+// A verifier whose preparation takes a while (as the 640×480 Embree mesh does): records when
+// it ran and when the search checked collisions, and whether Verify ever ran unprepared.
+// prepared_ counts the calls; only the first one works.
+class SlowVerifierStage final : public CollisionStage {
+ public:
+  using Clock = std::chrono::steady_clock;
+  bool IsFree(const core::Trajectory&, std::uint64_t) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    checks_.push_back(Clock::now());
+    return true;
+  }
+  double PrepareVerifier() override {  // once, as the interface asks; later calls return 0
+    if (prepared_++ > 0) return 0.0;
+    begin_ = Clock::now();
+    while (Clock::now() - begin_ < std::chrono::milliseconds(60)) {
+    }
+    end_ = Clock::now();
+    return 60.0;
+  }
+  bool Verify(const core::Trajectory&) override {
+    if (prepared_ == 0) unprepared_verify_ = true;
+    return true;
+  }
+  long long pyramids() const override { return 0; }
+  int checks_during_preparation() const {
+    int n = 0;
+    for (const auto& t : checks_) n += (t > begin_ && t < end_) ? 1 : 0;
+    return n;
+  }
+  std::atomic<int> prepared_{0};
+  bool unprepared_verify_ = false;
+
+ private:
+  std::mutex mutex_;
+  std::vector<Clock::time_point> checks_;
+  Clock::time_point begin_, end_;
+};
+
+TEST(FramePlanner, BudgetModeBuildsTheVerifierOnOneWorkerWhileTheOthersSearch) {
+  FrameInput in = RoomScene(6);
+  in.config.budget_ms = 150.0;
+  in.config.threads = 2;
+  SlowVerifierStage stage;
+  const FrameResult r = PlanFrame(in, stage).value();
+  EXPECT_GE(stage.prepared_, 1);
+  EXPECT_FALSE(stage.unprepared_verify_);
+  EXPECT_GT(stage.checks_during_preparation(), 0);  // the other worker searched meanwhile
+  EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 60.0);
+  ASSERT_TRUE(r.best);
+}
+
+TEST(FramePlanner, DeterministicModePreparesTheVerifierOnceBeforeTheSafetyNet) {
+  FrameInput in = RoomScene(6);
+  in.config.candidates = 128;
+  SlowVerifierStage stage;
+  const FrameResult r = PlanFrame(in, stage).value();
+  EXPECT_GE(stage.prepared_, 1);
+  EXPECT_FALSE(stage.unprepared_verify_);
+  EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 60.0);
+  ASSERT_TRUE(r.best);
+}
+
+TEST(FramePlanner, WithoutTheSafetyNetTheVerifierIsNeverBuiltNorAsked) {
+  FrameInput in = RoomScene(6);
+  in.config.candidates = 128;
+  in.config.safety_net = false;
+  SlowVerifierStage stage;
+  RejectFirstVerification rejecting;
+  const FrameResult r = PlanFrame(in, stage).value();
+  const FrameResult unverified = PlanFrame(in, rejecting).value();
+  EXPECT_EQ(stage.prepared_, 0);
+  EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 0.0);
+  ASSERT_TRUE(r.best && unverified.best);
+  EXPECT_EQ(unverified.counters.safety_net_rejections, 0);
+  EXPECT_EQ(unverified.best->id, r.best->id);
 }
 
 }  // namespace

@@ -43,6 +43,7 @@ static nlohmann::json CountersJson(const scheduler::Counters& c) {
         {"collision", t.collision_ms},
         {"perception", t.perception_ms},
         {"select", t.select_ms},
+        {"verifier_build", t.verifier_build_ms},
         {"verify", t.verify_ms},
         {"total", t.total_ms}}},
       {"overrun_ms", c.overrun_ms}};

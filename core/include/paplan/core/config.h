@@ -34,6 +34,7 @@ struct PlannerConfig {
   long long candidates = 0;   // > 0: deterministic mode with this many candidates
   double budget_ms = 0.0;     // > 0: budget mode; 0 with candidates == 0: the frame default
   bool prune = true;          // the exact §7 speed-cost bound
+  bool safety_net = true;     // verify the choice with Embree before returning it (issue: scheduler)
   double radius_true = 0.26, radius_plan = 0.46;  // m
   double min_check_depth = 1.0;                   // m
   DepthPolicy depth;

@@ -1,5 +1,8 @@
 // The collision stage of one depth frame: the RAPPIDS pyramid set (core/collision_checker.h)
-// for the check, and the Embree depth mesh (kernels/depth_mesh.h) for the safety net.
+// for the check, and the Embree depth mesh (kernels/depth_mesh.h) for the safety net. The
+// mesh is built by PrepareVerifier (or on the first Verify), not by Create, so that PlanFrame
+// can build it on one worker while the others search: at 640×480 it is a large part of a
+// frame (docs/scheduler.md).
 //
 // Frames: the depth image was captured by `camera` at the vehicle state `capture` (world
 // frame); candidates arrive in the world frame and are mapped into that camera frame. The
@@ -8,6 +11,7 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 
 #include "paplan/core/candidate_sampler.h"
 #include "paplan/core/collision_checker.h"
@@ -20,22 +24,30 @@ namespace paplan::scheduler {
 class FrameCollisionStage final : public CollisionStage {
  public:
   // deterministic: new pyramids are published between batches (PublishMode::kDeferred), so
-  // that verdicts do not depend on the thread count. Builds the Embree mesh now: call it
-  // outside any cancellable TBB context.
+  // that verdicts do not depend on the thread count. Checks the image against the camera;
+  // copies the image for the mesh that PrepareVerifier builds later. mesh_cache (optional,
+  // must outlive the stage): a planner running frame after frame passes the same cache, and
+  // the mesh is rebuilt in place and given back when the stage is destroyed.
   static core::Expected<std::unique_ptr<FrameCollisionStage>> Create(const core::DepthImage& depth,
                                                                      const core::Camera& camera,
                                                                      const core::VehicleState& capture,
                                                                      const core::PlannerConfig& config,
-                                                                     bool deterministic);
+                                                                     bool deterministic,
+                                                                     kernels::DepthMeshCache* mesh_cache = nullptr);
+  ~FrameCollisionStage() override;
 
   bool IsFree(const core::Trajectory& traj, std::uint64_t tag) override;
   bool DeterministicInParallel() const override { return deterministic_; }
   void EndBatch() override { set_->Publish(); }
   bool Verify(const core::Trajectory& traj) override;
+  // Builds the Embree mesh once (thread-safe; later calls wait for the first). An Embree
+  // failure makes every Verify fail (so the frame has no verified choice) and is kept in
+  // verifier_status(). Runs the build under an isolated TBB context (kernels/depth_mesh.h).
+  double PrepareVerifier() override;
   long long pyramids() const override { return set_->size(); }
 
   const core::PyramidSet& pyramid_set() const { return *set_; }
-  const kernels::DepthMesh& mesh() const { return *mesh_; }
+  const core::Status& verifier_status() const { return mesh_status_; }
   // The camera pose at capture, world frame.
   const core::Mat3& R_WC() const { return R_WC_; }
   const core::Vec3& t_WC() const { return t_WC_; }
@@ -43,7 +55,13 @@ class FrameCollisionStage final : public CollisionStage {
  private:
   FrameCollisionStage() = default;
   std::unique_ptr<core::PyramidSet> set_;
+  core::DepthImage depth_;
+  core::Camera camera_;
+  double min_check_depth_ = 1.0;
+  std::once_flag mesh_once_;
   std::unique_ptr<kernels::DepthMesh> mesh_;
+  core::Status mesh_status_;
+  kernels::DepthMeshCache* mesh_cache_ = nullptr;
   core::Mat3 R_WC_;
   core::Vec3 t_WC_;
   double radius_plan_ = 0.46;

@@ -72,9 +72,12 @@ struct Choice {
 
 struct StageTimes {
   // Summed over worker threads (CPU time per stage), except total_ms.
-  double setup_ms = 0;  // depth mesh and pyramid-set creation, before the search (wall time)
+  double setup_ms = 0;  // the collision stage's creation, before PlanFrame (wall time; filled by the caller)
   double generate_ms = 0, prune_ms = 0, feasibility_ms = 0, collision_ms = 0, perception_ms = 0, select_ms = 0,
          verify_ms = 0;
+  // CollisionStage::PrepareVerifier (the Embree mesh), wall time on the worker that ran it: in
+  // budget mode concurrently with the search on the other workers.
+  double verifier_build_ms = 0;
   double total_ms = 0;  // wall time of the frame
 };
 

@@ -27,6 +27,11 @@ class CollisionStage {
   virtual void EndBatch() {}
   // The independent verification of a chosen trajectory (Embree); true when verified free.
   virtual bool Verify(const core::Trajectory& traj) = 0;
+  // Work that Verify needs and the search does not (building the Embree mesh). PlanFrame calls
+  // it once per frame inside the frame's time: in budget mode on one worker while the others
+  // search, in deterministic mode before the safety net. Verify prepares on first use if it
+  // was not called. Returns the wall time it took in ms (0 when already prepared).
+  virtual double PrepareVerifier() { return 0.0; }
   // Pyramids built so far for this frame.
   virtual long long pyramids() const = 0;
 };
