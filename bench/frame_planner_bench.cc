@@ -1,13 +1,20 @@
-// End-to-end planning frames (issue: scheduler): a 640×480 depth image of an open scene (a
-// ground plane and a far wall, analytic), 150 features, FrameCollisionStage + PlanFrame.
-// Each benchmark prints one JSON line with the per-frame counters and the p50/p99 frame time;
-// the frame's clock starts after the depth mesh and pyramid set are built (their time is
-// reported separately as setup_ms).
+// End-to-end planning frames (issue: scheduler), 640×480 depth, 150 features, 2 threads, a
+// 60 ms budget, FrameCollisionStage + PlanFrame:
+//   - OpenScene: an analytic open scene (a ground plane 1.5 m below and a wall 25 m ahead),
+//     the SPEC §10 camera (f = 386);
+//   - RealFrames: the real RGB-D frames of ../shared/data (f = 585), features on their surfaces,
+//     radius_plan = 0.26 m (with 0.46 m this camera's view has no free space at l = 1 m:
+//     pyramid_builder.h), no-return pixels as max_range.
+// The frame's clock starts before the collision stage is created, so the frame time and the
+// overrun include everything: the stage's set-up, the search, the Embree mesh that one worker
+// builds during the search, and the safety net. Each benchmark prints one JSON line with the
+// per-frame counters, p50/p99 frame time and overrun, and per-stage CPU ms.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 #include <vector>
 
@@ -20,6 +27,11 @@ namespace {
 using paplan::core::Vec3;
 namespace core = paplan::core;
 namespace scheduler = paplan::scheduler;
+
+struct FrameScene {
+  core::DepthImage depth;
+  scheduler::FrameInput input;  // camera, state, goal, features, config (seed set per frame)
+};
 
 // Depth along the optical axis of the ground z = 0 and a wall x = 25 m, seen from (0, 0, 1.5)
 // looking along +x (the default forward mount).
@@ -37,67 +49,172 @@ core::DepthImage OpenSceneDepth(const core::Camera& cam) {
   return core::DepthImage::FromMetres(cam.width, cam.height, d, core::DepthPolicy{});
 }
 
-scheduler::FrameInput OpenScene(std::uint64_t seed) {
-  scheduler::FrameInput in;
-  in.state.p = Vec3(0.0, 0.0, 1.5);
-  in.state.v = Vec3(1.0, 0.0, 0.0);
-  in.state.R_WB = core::AttitudeFromAcceleration(in.state.a, 0.0);
-  in.goal = Vec3(30.0, 0.0, 1.5);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (int i = 0; i < 150; ++i)
-    in.features.emplace_back(i % 2 ? 25.0 : 3.0 + 20.0 * u(rng), -8.0 + 16.0 * u(rng), i % 2 ? 4.0 * u(rng) : 0.0);
-  in.config.seed = seed;
-  return in;
+const std::vector<FrameScene>& OpenScenes() {
+  static const std::vector<FrameScene> scenes = [] {
+    std::vector<FrameScene> out;
+    const core::Camera cam;  // 640×480, f = 386
+    const core::DepthImage depth = OpenSceneDepth(cam);
+    for (std::uint64_t s = 1; s <= 8; ++s) {
+      FrameScene f{depth, {}};
+      scheduler::FrameInput& in = f.input;
+      in.camera = cam;
+      in.state.p = Vec3(0.0, 0.0, 1.5);
+      in.state.v = Vec3(1.0, 0.0, 0.0);
+      in.state.R_WB = core::AttitudeFromAcceleration(in.state.a, 0.0);
+      in.goal = Vec3(30.0, 0.0, 1.5);
+      std::mt19937_64 rng(s);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      for (int i = 0; i < 150; ++i)
+        in.features.emplace_back(i % 2 ? 25.0 : 3.0 + 20.0 * u(rng), -8.0 + 16.0 * u(rng), i % 2 ? 4.0 * u(rng) : 0.0);
+      out.push_back(std::move(f));
+    }
+    return out;
+  }();
+  return scenes;
+}
+
+// The real frames, the camera at the world origin looking along +x (forward mount), hovering;
+// 150 features at random valid pixels of each frame, the goal 10 m ahead.
+const std::vector<FrameScene>& RealScenes() {
+  static const std::vector<FrameScene> scenes = [] {
+    std::vector<FrameScene> out;
+    const std::filesystem::path dir = std::filesystem::path(PAPLAN_DATA_DIR) / "rgbd-frames";
+    core::Camera cam;
+    cam.fx = cam.fy = 585.0;
+    cam.cx = 320.0;
+    cam.cy = 240.0;
+    core::DepthPolicy policy;
+    policy.invalid = core::InvalidDepthPolicy::kMaxRange;
+    for (int k = 150; k < 200; k += 5) {
+      char name[64];
+      std::snprintf(name, sizeof name, "frame-%06d.depth.png", k);
+      auto depth = core::DepthImage::Load((dir / name).string(), 1e-3, policy);
+      if (!depth.ok()) continue;
+      FrameScene f{std::move(depth).value(), {}};
+      scheduler::FrameInput& in = f.input;
+      in.camera = cam;
+      in.state.p = Vec3(0.0, 0.0, 1.5);
+      in.state.R_WB = core::AttitudeFromAcceleration(in.state.a, 0.0);
+      in.goal = Vec3(10.0, 0.0, 1.5);
+      in.config.radius_plan = 0.26;
+      in.config.depth = policy;
+      std::mt19937_64 rng(static_cast<std::uint64_t>(k));
+      std::uniform_int_distribution<int> pu(0, cam.width - 1), pv(0, cam.height - 1);
+      for (int tries = 0; in.features.size() < 150 && tries < 100000; ++tries) {
+        const int u = pu(rng), v = pv(rng);
+        const float d = f.depth.at(u, v);
+        if (!(d > 0.3f && d < 10.0f)) continue;
+        in.features.push_back(in.state.p + in.state.R_WB * (cam.t_BC + cam.R_BC * cam.Deproject(u, v, d)));
+      }
+      out.push_back(std::move(f));
+    }
+    return out;
+  }();
+  return scenes;
 }
 
 double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
 }
 
-void RunFrames(benchmark::State& state, bool prune, double budget_ms, int threads) {
-  const core::Camera cam;  // 640×480, f = 386
-  const core::DepthImage depth = OpenSceneDepth(cam);
-  std::vector<double> frame_ms, setup_ms, overrun_ms;
-  long long generated = 0, evaluated = 0, pruned = 0, frames = 0;
+void RunFrames(benchmark::State& state, const char* name, const std::vector<FrameScene>& scenes, bool prune,
+               bool safety_net = true) {
+  if (scenes.empty()) {
+    state.SkipWithError("no frames (is ../shared/data present?)");
+    return;
+  }
+  constexpr double kBudgetMs = 60.0;
+  constexpr int kThreads = 2;
+  std::vector<double> frame_ms, setup_ms, verifier_ms, overrun_ms;
+  scheduler::StageTimes cpu;
+  long long generated = 0, evaluated = 0, pruned = 0, infeasible = 0, colliding = 0, frames = 0;
   std::uint64_t seed = 1;
+  // As a planner running frame after frame keeps it. The first frame allocates the mesh (its
+  // frame time is reported as cold_frame_ms and not counted below): a vehicle pays that once,
+  // before take-off.
+  paplan::kernels::DepthMeshCache mesh_cache;
+  double cold_frame_ms = 0.0;
+  {
+    scheduler::FrameInput in = scenes.front().input;
+    in.config.budget_ms = kBudgetMs;
+    in.config.threads = kThreads;
+    const auto start = std::chrono::steady_clock::now();
+    auto stage = scheduler::FrameCollisionStage::Create(scenes.front().depth, in.camera, in.state, in.config, false,
+                                                        &mesh_cache);
+    if (stage.ok()) cold_frame_ms = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start)
+                                        ->counters.stage_ms.total_ms;
+  }
   for (auto _ : state) {
-    scheduler::FrameInput in = OpenScene(seed++);
-    in.camera = cam;
+    const FrameScene& scene = scenes[static_cast<std::size_t>(frames) % scenes.size()];
+    scheduler::FrameInput in = scene.input;
+    in.config.seed = seed++;
     in.config.prune = prune;
-    in.config.budget_ms = budget_ms;
-    in.config.threads = threads;
-    state.PauseTiming();
-    const auto t0 = std::chrono::steady_clock::now();
-    auto stage = scheduler::FrameCollisionStage::Create(depth, cam, in.state, in.config, false);
-    setup_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    state.ResumeTiming();
-    const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend());
+    in.config.safety_net = safety_net;
+    in.config.budget_ms = kBudgetMs;
+    in.config.threads = kThreads;
+    const auto start = std::chrono::steady_clock::now();
+    auto stage = scheduler::FrameCollisionStage::Create(scene.depth, in.camera, in.state, in.config, false, &mesh_cache);
+    if (!stage.ok()) {
+      state.SkipWithError(stage.status().message().c_str());
+      return;
+    }
+    const double setup = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start);
     benchmark::DoNotOptimize(r);
-    frame_ms.push_back(r->counters.stage_ms.total_ms);
-    overrun_ms.push_back(r->counters.overrun_ms);
-    generated += r->counters.generated;
-    evaluated += r->counters.evaluated;
-    pruned += r->counters.pruned;
+    const scheduler::Counters& c = r->counters;
+    frame_ms.push_back(c.stage_ms.total_ms);
+    overrun_ms.push_back(c.overrun_ms);
+    setup_ms.push_back(setup);
+    verifier_ms.push_back(c.stage_ms.verifier_build_ms);
+    generated += c.generated;
+    evaluated += c.evaluated;
+    pruned += c.pruned;
+    infeasible += c.infeasible;
+    colliding += c.colliding;
+    cpu.generate_ms += c.stage_ms.generate_ms;
+    cpu.prune_ms += c.stage_ms.prune_ms;
+    cpu.feasibility_ms += c.stage_ms.feasibility_ms;
+    cpu.collision_ms += c.stage_ms.collision_ms;
+    cpu.perception_ms += c.stage_ms.perception_ms;
+    cpu.select_ms += c.stage_ms.select_ms;
+    cpu.verify_ms += c.stage_ms.verify_ms;
     ++frames;
   }
+  const double n = static_cast<double>(frames);
   state.SetItemsProcessed(evaluated);
-  state.counters["evaluated_per_frame"] = static_cast<double>(evaluated) / frames;
-  state.counters["generated_per_frame"] = static_cast<double>(generated) / frames;
+  state.counters["evaluated_per_frame"] = static_cast<double>(evaluated) / n;
+  state.counters["generated_per_frame"] = static_cast<double>(generated) / n;
+  state.counters["overrun_ms_p99"] = Percentile(overrun_ms, 0.99);
   std::printf(
-      "{\"bench\": \"frame\", \"depth\": \"640x480\", \"features\": 150, \"threads\": %d, \"budget_ms\": %.1f, "
-      "\"prune\": %s, \"frames\": %lld, \"generated_per_frame\": %.0f, \"evaluated_per_frame\": %.0f, "
-      "\"pruned_per_frame\": %.0f, \"frame_ms_p50\": %.2f, \"frame_ms_p99\": %.2f, \"overrun_ms_p99\": %.3f, "
-      "\"setup_ms_p50\": %.1f}\n",
-      threads, budget_ms, prune ? "true" : "false", frames, static_cast<double>(generated) / frames,
-      static_cast<double>(evaluated) / frames, static_cast<double>(pruned) / frames, Percentile(frame_ms, 0.5),
-      Percentile(frame_ms, 0.99), Percentile(overrun_ms, 0.99), Percentile(setup_ms, 0.5));
+      "{\"bench\": \"frame\", \"scene\": \"%s\", \"depth\": \"640x480\", \"features\": 150, \"threads\": %d, "
+      "\"budget_ms\": %.1f, \"prune\": %s, \"safety_net\": %s, \"frames\": %lld, \"generated_per_frame\": %.0f, "
+      "\"evaluated_per_frame\": %.0f, \"pruned_per_frame\": %.0f, \"infeasible_per_frame\": %.0f, "
+      "\"colliding_per_frame\": %.0f, \"frame_ms_p50\": %.2f, \"frame_ms_p99\": %.2f, \"overrun_ms_p50\": %.3f, "
+      "\"overrun_ms_p99\": %.3f, \"setup_ms_p50\": %.2f, \"verifier_build_ms_p50\": %.1f, \"cold_frame_ms\": %.1f, "
+      "\"stage_cpu_ms\": {\"generate\": %.2f, \"prune\": %.2f, \"feasibility\": %.2f, \"collision\": %.2f, "
+      "\"perception\": %.2f, \"select\": %.2f, \"verify\": %.2f}}\n",
+      name, kThreads, kBudgetMs, prune ? "true" : "false", safety_net ? "true" : "false", frames, static_cast<double>(generated) / n,
+      static_cast<double>(evaluated) / n, static_cast<double>(pruned) / n, static_cast<double>(infeasible) / n,
+      static_cast<double>(colliding) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
+      Percentile(overrun_ms, 0.5), Percentile(overrun_ms, 0.99), Percentile(setup_ms, 0.5),
+      Percentile(verifier_ms, 0.5), cold_frame_ms, cpu.generate_ms / n, cpu.prune_ms / n, cpu.feasibility_ms / n,
+      cpu.collision_ms / n, cpu.perception_ms / n, cpu.select_ms / n, cpu.verify_ms / n);
+  std::fflush(stdout);
 }
 
-void BM_Frame_OpenScene_NoPrune(benchmark::State& state) { RunFrames(state, false, 60.0, 2); }
-void BM_Frame_OpenScene_Prune(benchmark::State& state) { RunFrames(state, true, 60.0, 2); }
-BENCHMARK(BM_Frame_OpenScene_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
-BENCHMARK(BM_Frame_OpenScene_Prune)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
+void BM_Frame_OpenScene_NoPrune(benchmark::State& state) { RunFrames(state, "open", OpenScenes(), false); }
+void BM_Frame_OpenScene_Prune(benchmark::State& state) { RunFrames(state, "open", OpenScenes(), true); }
+void BM_Frame_OpenScene_NoPrune_NoSafetyNet(benchmark::State& state) {
+  RunFrames(state, "open", OpenScenes(), false, false);
+}
+void BM_Frame_RealFrames_NoPrune(benchmark::State& state) { RunFrames(state, "real", RealScenes(), false); }
+void BM_Frame_RealFrames_Prune(benchmark::State& state) { RunFrames(state, "real", RealScenes(), true); }
+BENCHMARK(BM_Frame_OpenScene_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_OpenScene_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_OpenScene_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_RealFrames_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_RealFrames_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 
 }  // namespace
