@@ -65,11 +65,22 @@ void Accumulate(Counters* into, const Counters& c) {
   a.select_ms += b.select_ms;
 }
 
+// Batch b: sampled candidates (SPEC §2), except that batch 0 starts with goal_candidates
+// lanes ending at the goal when it is within reach. The sampler still draws for those lanes, so
+// every other lane is the same with and without them.
 void FillBatch(const FrameInput& in, std::uint64_t b, int count, core::CandidateBatch* batch) {
-  batch->Reset(in.goal, in.config.yaw_hold_radius);
-  core::CandidateSampler sampler(in.camera, in.state, in.config.sampling, StreamSeed(in.config.seed, b));
+  const core::PlannerConfig& cfg = in.config;
+  batch->Reset(in.goal, cfg.yaw_hold_radius);
+  core::CandidateSampler sampler(in.camera, in.state, cfg.sampling, StreamSeed(cfg.seed, b));
+  const bool goal_in_reach = (in.goal - in.state.p).norm() <= cfg.sampling.depth_max;
+  const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg.goal_candidates, count) : 0;
   for (int i = 0; i < count; ++i) {
-    const core::CandidateSample s = sampler.Next();
+    core::CandidateSample s = sampler.Next();
+    if (i < n_goal) {
+      s.pf_W = in.goal;
+      s.T = n_goal == 1 ? cfg.sampling.T_min
+                        : cfg.sampling.T_min + (cfg.sampling.T_max - cfg.sampling.T_min) * i / (n_goal - 1);
+    }
     batch->Add(in.state.p, in.state.v, in.state.a, s.pf_W, s.T, in.yaw, b * kBatchSize + static_cast<std::uint64_t>(i));
   }
 }

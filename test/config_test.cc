@@ -45,6 +45,7 @@ TEST(PlannerConfig, DefaultsAreTheSpecTable) {
   EXPECT_EQ(c->goal_tolerance, 0.3);
   EXPECT_TRUE(c->prune);
   EXPECT_TRUE(c->safety_net);
+  EXPECT_EQ(c->goal_candidates, 8);
   EXPECT_FALSE(c->has_floor);
   EXPECT_DOUBLE_EQ(c->perception.sample_dt, 1.0 / 15.0);
   EXPECT_EQ(c->perception.min_visible_features, 6);
@@ -73,6 +74,8 @@ TEST(PlannerConfig, ErrorsNameTheField) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"v_max": -1})")).status(), "planner.v_max");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"k_perc": "high"})")).status(), "planner.k_perc");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"safety_net": 1})")).status(), "planner.safety_net");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"goal_candidates": 65})")).status(), "planner.goal_candidates");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"goal_candidates": -1})")).status(), "planner.goal_candidates");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"invalid_depth": "maybe"})")).status(), "planner.invalid_depth");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"depth_range": [3]})")).status(), "planner.depth_range");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"T_range": [4, 1]})")).status(), "planner.T_range");

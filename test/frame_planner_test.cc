@@ -339,5 +339,30 @@ TEST(FramePlanner, WithoutTheSafetyNetTheVerifierIsNeverBuiltNorAsked) {
   EXPECT_EQ(unverified.best->id, r.best->id);
 }
 
+// The goal 2 m ahead, nearer than most sampled end points: the goal candidates let the planner
+// end at it; without them no sampled candidate comes within the 0.3 m tolerance; and the other
+// candidates are the same either way.
+TEST(FramePlanner, GoalCandidatesEndAtAGoalWithinReach) {
+  FrameInput in = RoomScene(7, 0.0);
+  in.goal = in.state.p + core::Vec3(2.0, 0.2, 0.0);
+  in.config.candidates = 256;
+  in.record_candidates = true;
+  NoCollisionStage free_space;
+  const FrameResult with = PlanFrame(in, free_space).value();
+  in.config.goal_candidates = 0;
+  const FrameResult without = PlanFrame(in, free_space).value();
+  ASSERT_TRUE(with.best && without.best);
+  EXPECT_LT(with.best->id, 8u);
+  EXPECT_EQ(with.best->pf, in.goal);
+  EXPECT_GT((without.best->pf - in.goal).norm(), in.config.goal_tolerance);
+  ASSERT_EQ(with.candidates.size(), without.candidates.size());
+  for (std::size_t i = 8; i < with.candidates.size(); ++i) EXPECT_EQ(with.candidates[i].pf, without.candidates[i].pf);
+  // Out of reach (beyond depth_range[1]), nothing changes.
+  in.goal = in.state.p + core::Vec3(6.0, 0.0, 0.0);
+  in.config.goal_candidates = 8;
+  const FrameResult far = PlanFrame(in, free_space).value();
+  for (const auto& c : far.candidates) EXPECT_NE(c.pf, in.goal);
+}
+
 }  // namespace
 }  // namespace paplan::scheduler

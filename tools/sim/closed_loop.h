@@ -79,11 +79,11 @@ struct SimOptions {
   std::uint64_t seed = 1;
   double max_duration_s = 60.0;
   int substeps = 10;              // vehicle and collision steps per frame
-  // The mission's "user-defined threshold" (paper §IV). Not SPEC §10's 0.3 m: the planner
-  // samples end points at depths of 1.5–4 m (SPEC §10) and its c_speed rewards only progress,
-  // so within about d_min / 2 = 0.75 m of the goal no candidate brings it closer, and the
-  // vehicle stops short of it or circles it. 1 m ends the flight while it is still arriving.
-  double goal_tolerance_m = 1.0;
+  // The mission's "user-defined threshold" (paper §IV), SPEC §10's goal tolerance. The
+  // planner reaches it because it adds candidates that end at the goal once the goal is within
+  // the sampling depth (planner.goal_candidates); RAPPIDS's sampled end points alone stop about
+  // 0.75 m short.
+  double goal_tolerance_m = 0.3;
   // A run whose vehicle has been at rest (true speed < stall_speed_m_s) for stall_s after it
   // first moved, or from the start, ends as `stalled`; its flight metrics stop where the rest
   // began, so a hover does not dilute the speed and the angular velocity. 0: never.

@@ -46,6 +46,10 @@ struct PlannerConfig {
   PerceptionConfig perception;
   double yaw_hold_radius = kDefaultYawHoldRadius;  // m
   double goal_tolerance = 0.3;                     // m
+  // When the goal is within sampling.depth_max of the vehicle, the first batch's first
+  // goal_candidates lanes end at the goal itself (T evenly over T_range) instead of at sampled
+  // points: RAPPIDS's samples alone rarely end within the goal tolerance (docs/decisions.md).
+  int goal_candidates = 8;
 };
 
 // A candidate as the `cost` command takes it: min-jerk from (p0, v0, a0) to rest at pf.
