@@ -88,7 +88,8 @@ core::Expected<std::unique_ptr<DepthMesh>> DepthMesh::Build(const core::DepthIma
 
 bool DepthMesh::Reusable(const core::Camera& camera, const DepthMeshParams& params) const {
   return scene_ != nullptr && camera.width == camera_.width && camera.height == camera_.height &&
-         params.min_check_depth == params_.min_check_depth && params.quality == params_.quality;
+         params.min_check_depth == params_.min_check_depth && params.quality == params_.quality &&
+         params.max_depth == params_.max_depth;
 }
 
 core::Status DepthMesh::Rebuild(const core::DepthImage& depth, const core::Camera& camera) {
@@ -132,7 +133,10 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   // Triangles: two per 2×2 block of meshed pixels, or the one spanned by three of them.
   triangles_ = 0;
   unsigned* slot = mesh_index_.data();
+  const float cap = static_cast<float>(std::min(params_.max_depth, 1e30));
+  auto depth_of = [&](unsigned id) { return mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]; };
   auto tri = [&](unsigned i, unsigned j, unsigned k) {
+    if (i != nan_vertex && depth_of(i) > cap && depth_of(j) > cap && depth_of(k) > cap) i = j = k = nan_vertex;
     slot[0] = i;
     slot[1] = j;
     slot[2] = k;
@@ -293,6 +297,13 @@ double DepthMesh::Clearance(const Vec3& p, double radius) const {
 
 bool DepthMesh::IsFree(const Vec3& p, double radius) const {
   return InView(p) && !Occluded(p) && !AnyWithin(p, radius);
+}
+
+bool DepthMesh::Covers(const core::Trajectory& traj_C, double radius) const {
+  if (!(params_.max_depth < std::numeric_limits<double>::infinity())) return true;
+  double P[6];
+  core::AxisBezier(traj_C, 2, 0.0, traj_C.duration(), P);
+  return *std::max_element(P, P + 6) <= params_.max_depth - radius;
 }
 
 TrajectoryCheck DepthMesh::CheckTrajectory(const core::Trajectory& traj, double radius, double spacing,

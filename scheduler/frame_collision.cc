@@ -18,6 +18,8 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
   s->camera_ = camera;
   s->min_check_depth_ = config.min_check_depth;
   s->mesh_cache_ = mesh_cache;
+  // Candidates end at depth ≤ depth_max; 1 m more leaves room for overshoot before the rest.
+  s->mesh_max_depth_ = config.sampling.depth_max + config.radius_plan + 1.0;
   core::CollisionConfig cc;
   cc.pyramid.radius = config.radius_plan;
   cc.pyramid.min_check_depth = config.min_check_depth;
@@ -43,6 +45,7 @@ double FrameCollisionStage::PrepareVerifier() {
     const auto t0 = std::chrono::steady_clock::now();
     kernels::DepthMeshParams params;
     params.min_check_depth = min_check_depth_;
+    params.max_depth = mesh_max_depth_;
     auto mesh = mesh_cache_ ? mesh_cache_->Build(depth_, camera_, params) : kernels::DepthMesh::Build(depth_, camera_, params);
     if (mesh.ok()) {
       mesh_ = std::move(mesh).value();
@@ -58,7 +61,19 @@ bool FrameCollisionStage::Verify(const core::Trajectory& traj) {
   PrepareVerifier();
   if (!mesh_) return false;
   const core::Trajectory traj_C = traj.Transformed(R_WC_.transpose(), t_WC_);
-  return mesh_->CheckTrajectory(traj_C, radius_plan_, radius_plan_ / 4.0).free_within_tolerance();
+  const kernels::DepthMesh* mesh = mesh_.get();
+  if (!mesh_->Covers(traj_C, radius_plan_)) {
+    std::call_once(full_mesh_once_, [&] {
+      kernels::DepthMeshParams params;
+      params.min_check_depth = min_check_depth_;
+      auto full = kernels::DepthMesh::Build(depth_, camera_, params);
+      if (full.ok()) full_mesh_ = std::move(full).value();
+    });
+    if (!full_mesh_) return false;
+    ++full_mesh_uses_;
+    mesh = full_mesh_.get();
+  }
+  return mesh->CheckTrajectory(traj_C, radius_plan_, radius_plan_ / 4.0).free_within_tolerance();
 }
 
 }  // namespace paplan::scheduler

@@ -204,6 +204,43 @@ TEST(DepthMesh, RebuildingInPlaceAnswersAsAFreshBuild) {
   EXPECT_NEAR(other.value()->NearestDistance(big.Deproject(320, 240, 2.0), 5.0), 1.0, 1e-5);
 }
 
+// A mesh capped at max_depth leaves the deep triangles out and answers every query about a
+// point with Z <= max_depth - r as the full mesh does (random scenes with depths up to 20 m);
+// Covers() tells the trajectories that stay that shallow from those that do not.
+TEST(DepthMesh, ACappedMeshAnswersAsTheFullMeshUpToItsDepth) {
+  testing::RappidsSceneGenerator gen(66);
+  std::mt19937_64 rng(67);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double r = 0.46, cap = 5.5;
+  for (int s = 0; s < 3; ++s) {
+    const testing::RappidsScene scene = gen.Next();
+    std::vector<float> metres(scene.raw.size());
+    for (std::size_t i = 0; i < metres.size(); ++i)
+      metres[i] = scene.raw[i] == 0 || scene.raw[i] == 0xFFFF ? 20.0f : scene.raw[i] * 1e-3f;
+    const DepthImage depth = DepthImage::FromMetres(160, 120, metres, core::DepthPolicy{});
+    const auto full = Mesh(depth, scene.camera);
+    DepthMeshParams capped_params;
+    capped_params.max_depth = cap;
+    const auto capped = DepthMesh::Build(depth, scene.camera, capped_params).value();
+    EXPECT_LT(capped->mesh_triangles(), full->mesh_triangles());
+    for (int q = 0; q < 400; ++q) {
+      const Vec3 p = scene.camera.Deproject(160.0 * u01(rng), 120.0 * u01(rng), 1.0 + (cap - r - 1.0) * u01(rng));
+      EXPECT_EQ(capped->Occluded(p), full->Occluded(p)) << p.transpose();
+      EXPECT_EQ(capped->NearestDistance(p, r), full->NearestDistance(p, r)) << p.transpose();
+      EXPECT_EQ(capped->IsFree(p, r), full->IsFree(p, r)) << p.transpose();
+    }
+  }
+  DepthMeshParams capped_params;
+  capped_params.max_depth = cap;
+  const Camera cam = RappidsCamera();
+  const auto capped = DepthMesh::Build(Scene(cam, [](int, int) { return 20.0f; }), cam, capped_params).value();
+  const auto shallow = core::Trajectory::MinJerk(Vec3::Zero(), Vec3(0, 0, 1), Vec3::Zero(), Vec3(0, 0, 4.0), 2.0);
+  const auto deep = core::Trajectory::MinJerk(Vec3::Zero(), Vec3(0, 0, 1), Vec3::Zero(), Vec3(0, 0, 5.2), 2.0);
+  EXPECT_TRUE(capped->Covers(shallow, r));
+  EXPECT_FALSE(capped->Covers(deep, r));
+  EXPECT_TRUE(Mesh(Scene(cam, [](int, int) { return 20.0f; }), cam)->Covers(deep, r));  // uncapped
+}
+
 TEST(DepthMesh, TrajectorySamplesAreAtMostAQuarterRadiusApart) {
   const Camera cam = RappidsCamera();
   const auto mesh = Mesh(Scene(cam, [](int, int) { return 20.0f; }), cam);

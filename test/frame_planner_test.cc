@@ -10,6 +10,8 @@
 
 #include "paplan/core/feasibility.h"
 #include "paplan/kernels/perception_reference.h"
+#include "paplan/scheduler/frame_collision.h"
+#include "testing/depth_scenes.h"
 #include "testing/planner_scenes.h"
 
 namespace paplan::scheduler {
@@ -362,6 +364,30 @@ TEST(FramePlanner, GoalCandidatesEndAtAGoalWithinReach) {
   in.config.goal_candidates = 8;
   const FrameResult far = PlanFrame(in, free_space).value();
   for (const auto& c : far.candidates) EXPECT_NE(c.pf, in.goal);
+}
+
+// The frame's verifier mesh is capped below the candidates' reach; a chosen trajectory that
+// goes deeper is verified on the full mesh instead, with the full mesh's verdict.
+TEST(FrameCollisionStage, VerifiesDeepTrajectoriesOnTheFullMesh) {
+  core::Camera cam;  // the RAPPIDS planning camera, forward mount
+  cam.width = 160;
+  cam.height = 120;
+  cam.fx = cam.fy = 96.66;
+  cam.cx = 80;
+  cam.cy = 60;
+  const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 7.0f; });
+  core::VehicleState at_origin;
+  core::PlannerConfig cfg;  // depth_max 4 m: the mesh is capped at 5.46 m
+  auto stage = FrameCollisionStage::Create(wall, cam, at_origin, cfg, true).value();
+  const core::Vec3 fwd = at_origin.R_WB * cam.R_BC * core::Vec3(0, 0, 1);  // the optical axis, world
+  const auto shallow = core::Trajectory::MinJerk(at_origin.p, core::Vec3::Zero(), core::Vec3::Zero(), 3.5 * fwd, 2.0);
+  const auto deep_free = core::Trajectory::MinJerk(at_origin.p, core::Vec3::Zero(), core::Vec3::Zero(), 6.0 * fwd, 3.0);
+  const auto into_wall = core::Trajectory::MinJerk(at_origin.p, core::Vec3::Zero(), core::Vec3::Zero(), 6.8 * fwd, 3.0);
+  EXPECT_TRUE(stage->Verify(shallow));
+  EXPECT_EQ(stage->full_mesh_verifications(), 0);
+  EXPECT_TRUE(stage->Verify(deep_free));  // 1 m from the wall at 7 m
+  EXPECT_FALSE(stage->Verify(into_wall));  // 0.2 m from it
+  EXPECT_EQ(stage->full_mesh_verifications(), 2);
 }
 
 }  // namespace

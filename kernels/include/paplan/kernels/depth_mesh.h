@@ -29,6 +29,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -46,6 +47,11 @@ struct DepthMeshParams {
   // than MEDIUM for about 1.5× slower queries; a frame builds one mesh and verifies a handful
   // of trajectories, so the build is what counts (docs/collision.md).
   RTCBuildQuality quality = RTC_BUILD_QUALITY_LOW;
+  // Leave out every triangle whose three vertices lie deeper than this (m). Such a triangle is
+  // farther than r from any point with Z ≤ max_depth − r and cannot cut the segment from the
+  // camera centre to it, so the mesh answers every query about those points exactly as the
+  // full mesh does (Covers() says whether a trajectory is among them). +∞: the full mesh.
+  double max_depth = std::numeric_limits<double>::infinity();
 };
 
 // max(1 cm, Z/f): one pixel's footprint at depth Z, with f the smaller focal length (SPEC §5).
@@ -100,6 +106,10 @@ class DepthMesh {
   core::Status Rebuild(const core::DepthImage& depth, const core::Camera& camera);
   // Whether Rebuild can take an image of this camera with these params.
   bool Reusable(const core::Camera& camera, const DepthMeshParams& params) const;
+
+  // Whether every point of traj_C stays at Z ≤ max_depth − radius (from the hull of its Bézier
+  // depth control points), so that this mesh's verdicts on it are the full mesh's.
+  bool Covers(const core::Trajectory& traj_C, double radius) const;
 
   int mesh_triangles() const { return triangles_; }
   const core::Camera& camera() const { return camera_; }

@@ -2,7 +2,9 @@
 // for the check, and the Embree depth mesh (kernels/depth_mesh.h) for the safety net. The
 // mesh is built by PrepareVerifier (or on the first Verify), not by Create, so that PlanFrame
 // can build it on one worker while the others search: at 640×480 it is a large part of a
-// frame (docs/scheduler.md).
+// frame (docs/scheduler.md). That mesh leaves out what lies deeper than any candidate can
+// reach (sampling depth_max + r + 1 m, see kernels::DepthMeshParams::max_depth), which changes
+// no verdict; a chosen trajectory that goes deeper is verified on the full mesh, built then.
 //
 // Frames: the depth image was captured by `camera` at the vehicle state `capture` (world
 // frame); candidates arrive in the world frame and are mapped into that camera frame. The
@@ -10,6 +12,7 @@
 // within the SPEC §5 tolerance max(1 cm, Z/f).
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <mutex>
 
@@ -44,6 +47,8 @@ class FrameCollisionStage final : public CollisionStage {
   // failure makes every Verify fail (so the frame has no verified choice) and is kept in
   // verifier_status(). Runs the build under an isolated TBB context (kernels/depth_mesh.h).
   double PrepareVerifier() override;
+  // How many Verify calls needed the full mesh (a trajectory deeper than the capped mesh).
+  long long full_mesh_verifications() const { return full_mesh_uses_.load(); }
   long long pyramids() const override { return set_->size(); }
 
   const core::PyramidSet& pyramid_set() const { return *set_; }
@@ -59,8 +64,12 @@ class FrameCollisionStage final : public CollisionStage {
   core::Camera camera_;
   double min_check_depth_ = 1.0;
   std::once_flag mesh_once_;
-  std::unique_ptr<kernels::DepthMesh> mesh_;
+  double mesh_max_depth_ = 0.0;
+  std::unique_ptr<kernels::DepthMesh> mesh_;  // capped at mesh_max_depth_
   core::Status mesh_status_;
+  std::once_flag full_mesh_once_;
+  std::unique_ptr<kernels::DepthMesh> full_mesh_;
+  std::atomic<long long> full_mesh_uses_{0};
   kernels::DepthMeshCache* mesh_cache_ = nullptr;
   core::Mat3 R_WC_;
   core::Vec3 t_WC_;
