@@ -11,7 +11,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <random>
 
@@ -19,6 +18,7 @@
 #include "paplan/core/collision_checker.h"
 #include "paplan/kernels/depth_mesh.h"
 #include "testing/rappids_scenes.h"
+#include "testing/real_frames.h"
 
 namespace {
 
@@ -76,20 +76,14 @@ constexpr double kRealRadius = 0.26;
 const std::vector<BenchScene>& RealFrames() {
   static const std::vector<BenchScene> frames = [] {
     std::vector<BenchScene> out;
-    const std::filesystem::path dir = std::filesystem::path(PAPLAN_DATA_DIR) / "rgbd-frames";
-    core::Camera cam;
-    cam.fx = cam.fy = 585.0;
-    cam.cx = 320.0;
-    cam.cy = 240.0;
+    core::Camera cam = testing::RealFrameCamera();
     cam.R_BC = core::Mat3::Identity();
     core::DepthPolicy policy;
     policy.invalid = core::InvalidDepthPolicy::kMaxRange;
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (int f = 150; f < 200; ++f) {
-      char name[64];
-      std::snprintf(name, sizeof name, "frame-%06d.depth.png", f);
-      auto depth = core::DepthImage::Load((dir / name).string(), 1e-3, policy);
+    for (int f = testing::kFirstRealFrame; f < testing::kEndRealFrame; ++f) {
+      auto depth = testing::LoadRealDepth(f, policy);
       if (!depth.ok()) continue;
       core::VehicleState state;
       state.v = Vec3(u(rng), u(rng), 1.0 + u(rng));

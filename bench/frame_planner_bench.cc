@@ -14,13 +14,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <random>
 #include <vector>
 
 #include "paplan/core/flatness.h"
 #include "paplan/scheduler/frame_collision.h"
 #include "paplan/scheduler/frame_planner.h"
+#include "testing/real_frames.h"
 
 namespace {
 
@@ -78,17 +78,11 @@ const std::vector<FrameScene>& OpenScenes() {
 const std::vector<FrameScene>& RealScenes() {
   static const std::vector<FrameScene> scenes = [] {
     std::vector<FrameScene> out;
-    const std::filesystem::path dir = std::filesystem::path(PAPLAN_DATA_DIR) / "rgbd-frames";
-    core::Camera cam;
-    cam.fx = cam.fy = 585.0;
-    cam.cx = 320.0;
-    cam.cy = 240.0;
+    const core::Camera cam = paplan::testing::RealFrameCamera();
     core::DepthPolicy policy;
     policy.invalid = core::InvalidDepthPolicy::kMaxRange;
-    for (int k = 150; k < 200; k += 5) {
-      char name[64];
-      std::snprintf(name, sizeof name, "frame-%06d.depth.png", k);
-      auto depth = core::DepthImage::Load((dir / name).string(), 1e-3, policy);
+    for (int k = paplan::testing::kFirstRealFrame; k < paplan::testing::kEndRealFrame; k += 5) {
+      auto depth = paplan::testing::LoadRealDepth(k, policy);
       if (!depth.ok()) continue;
       FrameScene f{std::move(depth).value(), {}};
       scheduler::FrameInput& in = f.input;

@@ -19,6 +19,7 @@
 #include "testing/depth_scenes.h"
 #include "testing/random_trajectories.h"
 #include "testing/rappids_scenes.h"
+#include "testing/real_frames.h"
 
 namespace paplan::core {
 namespace {
@@ -532,13 +533,9 @@ TEST(PyramidSoundness, ConservativenessOnRappidsScenesIsLogged) {
 }
 
 TEST(PyramidSoundness, NoFalseAcceptOnTheRealFrames) {
-  const std::filesystem::path dir = std::filesystem::path(PAPLAN_DATA_DIR) / "rgbd-frames";
-  if (!std::filesystem::exists(dir / "frame-000150.depth.png"))
-    GTEST_SKIP() << "no real RGB-D frames at " << dir << " (see ../shared/data/README.md)";
-  Camera cam;
-  cam.fx = cam.fy = 585.0;
-  cam.cx = 320.0;
-  cam.cy = 240.0;
+  if (!testing::HaveRealFrames())
+    GTEST_SKIP() << "no real RGB-D frames at " << testing::RealFramesDir() << " (see ../shared/data/README.md)";
+  Camera cam = testing::RealFrameCamera();
   cam.R_BC = Mat3::Identity();
   // The SPEC defaults (r = 0.46 m, l = 1 m) leave no free space in this 640×480, f = 585 view
   // (the field-of-view window is empty), so the frames are checked with the true radius 0.26 m:
@@ -553,9 +550,7 @@ TEST(PyramidSoundness, NoFalseAcceptOnTheRealFrames) {
   std::mt19937_64 rng(51);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int frames = 0;
-  for (int f = 150; f < 200; ++f) {
-    char name[64];
-    std::snprintf(name, sizeof name, "frame-%06d.depth.png", f);
+  for (int f = testing::kFirstRealFrame; f < testing::kEndRealFrame; ++f) {
     ++frames;
     VehicleState state;
     state.v = Vec3(u(rng), u(rng), 1.0 + u(rng));
@@ -563,7 +558,7 @@ TEST(PyramidSoundness, NoFalseAcceptOnTheRealFrames) {
       if (run.policy == InvalidDepthPolicy::kOccupied && f % 5 != 0) continue;  // 10 frames suffice
       DepthPolicy policy;
       policy.invalid = run.policy;
-      auto depth = DepthImage::Load((dir / name).string(), 1e-3, policy);
+      auto depth = testing::LoadRealDepth(f, policy);
       ASSERT_TRUE(depth.ok()) << depth.status().message();
       PyramidSet set(depth.value(), cam, Config(r, 1.0));
       auto mesh = kernels::DepthMesh::Build(depth.value(), cam, {});
