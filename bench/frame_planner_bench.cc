@@ -205,10 +205,14 @@ void BM_Frame_OpenScene_NoPrune_NoSafetyNet(benchmark::State& state) {
 }
 void BM_Frame_RealFrames_NoPrune(benchmark::State& state) { RunFrames(state, "real", RealScenes(), false); }
 void BM_Frame_RealFrames_Prune(benchmark::State& state) { RunFrames(state, "real", RealScenes(), true); }
+void BM_Frame_RealFrames_NoPrune_NoSafetyNet(benchmark::State& state) {
+  RunFrames(state, "real", RealScenes(), false, false);
+}
 BENCHMARK(BM_Frame_OpenScene_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_OpenScene_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_OpenScene_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_RealFrames_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 
 }  // namespace
