@@ -4,6 +4,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "paplan/kernels/depth_mesh.h"
 #include "paplan/scheduler/frame_collision.h"
 #include "paplan/scheduler/planner.h"
 
@@ -11,7 +12,11 @@ namespace paplan::tools {
 
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
   auto planner = std::make_shared<scheduler::RecedingHorizonPlanner>();
-  return [options, planner](const sim::PlanRequest& req) -> sim::PlanResult {
+  // The safety net's Embree mesh, kept from frame to frame: every depth frame of a flight has
+  // the same size, so the stage rebuilds it in place instead of allocating a new BVH. Owned by
+  // the PlannerFn, so it outlives every frame's stage (a local of one call).
+  auto mesh_cache = std::make_shared<kernels::DepthMeshCache>();
+  return [options, planner, mesh_cache](const sim::PlanRequest& req) -> sim::PlanResult {
     if (req.frame == 0) planner->Reset();
     scheduler::FrameInput in;
     in.camera = req.depth_camera;
@@ -43,7 +48,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     }
 
     auto collision = scheduler::FrameCollisionStage::Create(req.depth, req.depth_camera, req.estimated_state,
-                                                             in.config, /*deterministic=*/true);
+                                                             in.config, /*deterministic=*/true, mesh_cache.get());
     if (!collision.ok()) throw std::runtime_error(collision.status().message());
     auto step = planner->Step(in, req.time_s, **collision, options.backend);
     if (!step.ok()) throw std::runtime_error(step.status().message());
@@ -52,10 +57,10 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       const scheduler::Counters& c = step->frame.counters;
       std::fprintf(stderr,
                    "plan: frame %d t %.2f s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
-                   "degenerate %lld evaluated %lld pyramids %lld%s\n",
+                   "degenerate %lld evaluated %lld pyramids %lld, mesh %.3f ms, frame %.2f ms%s\n",
                    req.frame, req.time_s, scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated,
                    c.pruned, c.infeasible, c.colliding, c.perception_degenerate, c.evaluated, c.pyramids,
-                   step->switched ? ", switched" : "");
+                   c.stage_ms.verifier_build_ms, c.stage_ms.total_ms, step->switched ? ", switched" : "");
     }
     sim::PlanResult out;
     out.status = scheduler::ToString(step->status);

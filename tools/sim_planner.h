@@ -15,7 +15,9 @@ struct SimPlannerOptions {
   bool verbose = false;  // one stderr line per frame with the planner's counters
 };
 
-// A PlannerFn that owns its RecedingHorizonPlanner; it starts afresh at request.frame == 0.
+// A PlannerFn that owns its RecedingHorizonPlanner and a kernels::DepthMeshCache (the safety
+// net's mesh is rebuilt in place from frame to frame); it starts afresh at request.frame == 0.
+// Copies of the PlannerFn share both, so one flight at a time per PlannerFn.
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options);
 
 }  // namespace paplan::tools
