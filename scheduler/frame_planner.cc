@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <thread>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -235,7 +236,9 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
   std::atomic<bool> stop{false};
   std::mutex merge_mutex;
   std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
+  std::atomic<int> started{0};
   auto search = [&] {
+    ++started;
     const EnginePtr engine = use_perception ? MakeEngine(in, backend) : nullptr;
     core::CandidateBatch batch;
     Counters cnt;
@@ -300,7 +303,13 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     // could finish.
     tbb::task_group group;
     for (int w = 1; w < workers; ++w) group.run(search);
-    if (cfg.safety_net) tbb::this_task_arena::isolate([&] { verifier_ms = collision.PrepareVerifier(); });
+    if (cfg.safety_net) {
+      // Embree builds in a task_arena of its own, which could draw TBB's worker threads away
+      // before they take the searches: wait (briefly) until they have started.
+      const Clock::time_point give_up = std::min(deadline, Clock::now() + std::chrono::milliseconds(2));
+      while (started.load() < workers - 1 && Clock::now() < give_up) std::this_thread::yield();
+      tbb::this_task_arena::isolate([&] { verifier_ms = collision.PrepareVerifier(); });
+    }
     search();
     group.wait();
   });
