@@ -8,6 +8,7 @@
 // The RAPPIDS scenes are those of test/testing/rappids_scenes.h (160×120, f = 96.66, two 0.2 m
 // bars at 1.5–3 m, max_range policy), with RAPPIDS's candidate distribution.
 #include <benchmark/benchmark.h>
+#include <tbb/task_arena.h>
 
 #include <chrono>
 #include <cstdio>
@@ -186,17 +187,29 @@ BENCHMARK(BM_CollisionCheck_RealFrames)->UseManualTime()->Unit(benchmark::kMilli
 
 // ------------------------------------------------------------------------------------------ Embree
 
+// Arg 0: a fresh mesh per frame (what a one-shot `paplan plan` pays); arg 1: rebuilt in place
+// through a DepthMeshCache, as a planner running frame after frame does. On one thread (a
+// 1-slot arena; the frame planner builds it on one worker), capped at the frame planner's
+// reach (depth_max 4 m + r + 1 m) when arg 2 is 1.
 void MeshBuild(benchmark::State& state, const std::vector<BenchScene>& scenes) {
   if (scenes.empty()) {
     state.SkipWithError("no scenes (real frames missing?)");
     return;
   }
+  const bool cached = state.range(0) != 0;
+  kernels::DepthMeshParams params;
+  if (state.range(1) != 0) params.max_depth = 4.0 + 0.46 + 1.0;
+  tbb::task_arena one(1);
+  kernels::DepthMeshCache cache;
   std::size_t scene = 0;
   long long triangles = 0;
   for (auto _ : state) {
-    auto mesh = kernels::DepthMesh::Build(scenes[scene].depth, scenes[scene].camera, {});
-    triangles += mesh.value()->mesh_triangles();
-    benchmark::DoNotOptimize(mesh);
+    one.execute([&] {
+      auto mesh = cached ? cache.Build(scenes[scene].depth, scenes[scene].camera, params)
+                         : kernels::DepthMesh::Build(scenes[scene].depth, scenes[scene].camera, params);
+      triangles += mesh.value()->mesh_triangles();
+      if (cached) cache.Give(std::move(mesh).value());
+    });
     scene = (scene + 1) % scenes.size();
   }
   state.SetItemsProcessed(state.iterations());  // frames
@@ -204,10 +217,15 @@ void MeshBuild(benchmark::State& state, const std::vector<BenchScene>& scenes) {
 }
 
 void BM_DepthMeshBuild_RappidsScenes(benchmark::State& state) { MeshBuild(state, RappidsScenes()); }
-BENCHMARK(BM_DepthMeshBuild_RappidsScenes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthMeshBuild_RappidsScenes)->ArgNames({"cached", "capped"})->Args({0, 0})->Args({1, 1})->Unit(benchmark::kMillisecond);
 
 void BM_DepthMeshBuild_RealFrames(benchmark::State& state) { MeshBuild(state, RealFrames()); }
-BENCHMARK(BM_DepthMeshBuild_RealFrames)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthMeshBuild_RealFrames)
+    ->ArgNames({"cached", "capped"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // Queries at trajectory samples: mode 0 = verdict only (occlusion ray + point query that stops
 // at the first triangle within r), mode 1 = full signed clearance (nearest point within r).
