@@ -35,6 +35,52 @@ TEST(SimPlot, NiceTicksUseOneTwoFiveSteps) {
   EXPECT_TRUE(NiceTicks(1.0, 1.0, 5).empty());
 }
 
+TEST(SimPlot, LogTicksAreTheDecadesOrOneTwoFiveWhenFewDecadesAreInside) {
+  EXPECT_EQ(LogTicks(0.04, 25.0), (std::vector<double>{0.1, 1.0, 10.0}));
+  EXPECT_EQ(LogTicks(0.3, 30.0), (std::vector<double>{0.5, 1.0, 2.0, 5.0, 10.0, 20.0}));
+  EXPECT_EQ(LogTicks(0.05, 20.0), (std::vector<double>{0.1, 1.0, 10.0}));
+  EXPECT_TRUE(LogTicks(0.0, 1.0).empty());
+  EXPECT_TRUE(LogTicks(2.0, 1.0).empty());
+}
+
+TEST(SimPlot, ALogXAxisSpacesEveryDecadeEqually) {
+  Axes a;
+  a.x_min = 0.01;
+  a.x_max = 100.0;
+  a.log_x = true;
+  const PlotCanvas c(900, 500, a);
+  const cv::Rect r = c.PlotArea();
+  EXPECT_EQ(c.ToPixel(0.01, 0.0).x, r.x);
+  EXPECT_NEAR(c.ToPixel(100.0, 0.0).x, r.x + r.width, 1);
+  const int d1 = c.ToPixel(1.0, 0.0).x - c.ToPixel(0.1, 0.0).x, d2 = c.ToPixel(10.0, 0.0).x - c.ToPixel(1.0, 0.0).x;
+  EXPECT_NEAR(d1, r.width / 4.0, 1);
+  EXPECT_NEAR(d1, d2, 1);
+  // sqrt(10) is half-way between 1 and 10.
+  EXPECT_NEAR(c.ToPixel(std::sqrt(10.0), 0.0).x, c.ToPixel(1.0, 0.0).x + d2 / 2.0, 1);
+}
+
+TEST(SimPlot, PanelsStackIntoOnePngWithMarkersOnALogAxis) {
+  const cv::Scalar blue(190, 100, 20), red(40, 40, 215);
+  Series a{"aware", blue, {0.05, 0.5, 2, 8, 20}, {2.4, 2.4, 2.3, 1.7, 1.3}};
+  Series b{"agnostic", red, {0.05, 0.5, 2, 8, 20}, {2.3, 2.3, 2.3, 2.3, 2.3}};
+  const std::string path = TempPath("panels.png");
+  ASSERT_TRUE(PlotPanels(path, {{"w", "exposure [ms]", "rad/s", {a, b}, true, true},
+                                {"v", "exposure [ms]", "m/s", {b}, true, true}})
+                  .ok());
+  const cv::Mat img = cv::imread(path);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 960);
+  EXPECT_EQ(img.rows, 1040);
+  // The top panel has both colours; the bottom one only the agnostic line.
+  const cv::Mat top = img(cv::Rect(0, 0, 960, 520)), bottom = img(cv::Rect(0, 520, 960, 520));
+  EXPECT_GT(CountColor(top, blue, 10), 200);
+  EXPECT_GT(CountColor(top, red, 10), 200);
+  EXPECT_LT(CountColor(bottom, blue, 10), 5);
+  EXPECT_GT(CountColor(bottom, red, 10), 200);
+  EXPECT_FALSE(PlotPanels(path, {}).ok());
+  std::filesystem::remove(path);
+}
+
 TEST(SimPlot, DataMapsLinearlyOntoThePlotAreaWithEqualScalesForMaps) {
   Axes a;
   a.x_min = -2.0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -50,11 +51,31 @@ std::vector<double> NiceTicks(double lo, double hi, int target) {
   return ticks;
 }
 
+std::vector<double> LogTicks(double lo, double hi) {
+  std::vector<double> ticks;
+  if (!(lo > 0.0) || !(hi > lo) || !std::isfinite(hi)) return ticks;
+  const int k0 = static_cast<int>(std::floor(std::log10(lo))), k1 = static_cast<int>(std::ceil(std::log10(hi)));
+  auto inside = [&](double t) { return t >= lo * (1 - 1e-9) && t <= hi * (1 + 1e-9); };
+  int decades = 0;
+  for (int k = k0; k <= k1; ++k) decades += inside(std::pow(10.0, k));
+  const bool fine = decades < 3;
+  for (int k = k0; k <= k1; ++k)
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (m != 1.0 && !fine) continue;
+      // 10^k written as a decimal literal so that 0.05 is the double of "0.05", not 5 × 0.01.
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%ge%d", m, k);
+      const double t = std::strtod(buf, nullptr);
+      if (inside(t)) ticks.push_back(t);
+    }
+  return ticks;
+}
+
 PlotCanvas::PlotCanvas(int width, int height, const Axes& axes)
-    : image_(height, width, CV_8UC3, kWhite) {
+    : image_(height, width, CV_8UC3, kWhite), log_x_(axes.log_x) {
   const int left = 86, right = 24, top = 44, bottom = 62;
   cv::Rect box(left, top, width - left - right, height - top - bottom);
-  const double xr = axes.x_max - axes.x_min, yr = axes.y_max - axes.y_min;
+  const double xr = X(axes.x_max) - X(axes.x_min), yr = axes.y_max - axes.y_min;
   sx_ = box.width / xr;
   sy_ = box.height / yr;
   if (axes.equal_aspect) {
@@ -63,28 +84,31 @@ PlotCanvas::PlotCanvas(int width, int height, const Axes& axes)
     box = cv::Rect(box.x + (box.width - w) / 2, box.y + (box.height - h) / 2, w, h);
   }
   area_ = box;
-  x0_ = axes.x_min;
+  x0_ = X(axes.x_min);
   y0_ = axes.y_min;
   plot_ = image_(area_);
   DrawAxes(axes);
 }
 
 cv::Point PlotCanvas::ToPixel(double x, double y) const {
-  return cv::Point(area_.x + static_cast<int>(std::lround((x - x0_) * sx_)),
+  return cv::Point(area_.x + static_cast<int>(std::lround((X(x) - x0_) * sx_)),
                    area_.y + area_.height - static_cast<int>(std::lround((y - y0_) * sy_)));
 }
 
 void PlotCanvas::DrawAxes(const Axes& axes) {
   const double x1 = x0_ + area_.width / sx_, y1 = y0_ + area_.height / sy_;
   // Tick density from the pixel length of each axis: a label about every 90 px.
-  const std::vector<double> xt = NiceTicks(x0_, x1, std::max(2, area_.width / 90));
+  const std::vector<double> xt = log_x_ ? LogTicks(std::pow(10.0, x0_), std::pow(10.0, x1))
+                                        : NiceTicks(x0_, x1, std::max(2, area_.width / 90));
   const std::vector<double> yt = NiceTicks(y0_, y1, std::max(2, area_.height / 70));
   const double xs = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ys = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
   for (double t : xt) {
     const cv::Point p = ToPixel(t, y0_);
     cv::line(image_, cv::Point(p.x, area_.y), cv::Point(p.x, area_.y + area_.height), kGrid, 1);
     cv::line(image_, p, p + cv::Point(0, 6), kBlack, 1);
-    Text(image_, TickLabel(t, xs), p + cv::Point(0, 10), 0.5, 1, 0.5, 1.0);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", t);
+    Text(image_, log_x_ ? std::string(buf) : TickLabel(t, xs), p + cv::Point(0, 10), 0.5, 1, 0.5, 1.0);
   }
   for (double t : yt) {
     const cv::Point p = ToPixel(x0_, t);
@@ -111,14 +135,16 @@ void PlotCanvas::DrawAxes(const Axes& axes) {
 void PlotCanvas::Polyline(const std::vector<core::Vec2>& pts, const cv::Scalar& color, int thickness) {
   for (std::size_t i = 1; i < pts.size(); ++i) {
     if (!pts[i - 1].allFinite() || !pts[i].allFinite()) continue;
-    const cv::Point2d a((pts[i - 1].x() - x0_) * sx_, area_.height - (pts[i - 1].y() - y0_) * sy_);
-    const cv::Point2d b((pts[i].x() - x0_) * sx_, area_.height - (pts[i].y() - y0_) * sy_);
+    if (log_x_ && !(pts[i - 1].x() > 0.0 && pts[i].x() > 0.0)) continue;
+    const cv::Point2d a((X(pts[i - 1].x()) - x0_) * sx_, area_.height - (pts[i - 1].y() - y0_) * sy_);
+    const cv::Point2d b((X(pts[i].x()) - x0_) * sx_, area_.height - (pts[i].y() - y0_) * sy_);
     cv::line(plot_, Fixed(a), Fixed(b), color, thickness, cv::LINE_AA, kShift);
   }
 }
 
 void PlotCanvas::Dots(const std::vector<core::Vec2>& pts, const cv::Scalar& color, int radius_px) {
   for (const core::Vec2& p : pts) {
+    if (!p.allFinite() || (log_x_ && !(p.x() > 0.0))) continue;
     const cv::Point q = ToPixel(p.x(), p.y()) - area_.tl();
     if (q.x < 0 || q.y < 0 || q.x >= area_.width || q.y >= area_.height) continue;
     if (radius_px <= 0) plot_.at<cv::Vec3b>(q) = cv::Vec3b(static_cast<uchar>(color[0]), static_cast<uchar>(color[1]),
@@ -128,7 +154,7 @@ void PlotCanvas::Dots(const std::vector<core::Vec2>& pts, const cv::Scalar& colo
 }
 
 void PlotCanvas::Disc(const core::Vec2& c, double r, const cv::Scalar& color) {
-  const cv::Point2d p((c.x() - x0_) * sx_, area_.height - (c.y() - y0_) * sy_);
+  const cv::Point2d p((X(c.x()) - x0_) * sx_, area_.height - (c.y() - y0_) * sy_);
   cv::circle(plot_, Fixed(p), static_cast<int>(std::lround(r * sx_ * (1 << kShift))), color, cv::FILLED, cv::LINE_AA,
              kShift);
 }
@@ -191,33 +217,73 @@ std::vector<core::Vec2> Points(const Series& s) {
 
 }  // namespace
 
-core::Status PlotTimeSeries(const std::string& path, const std::string& title, const std::string& x_label,
-                            const std::string& y_label, const std::vector<Series>& series) {
+namespace {
+
+// The panel drawn on a fresh canvas, axes fitted to the finite data (positive x on a log axis).
+PlotCanvas DrawPanel(const LinePanel& panel, int width, int height) {
   double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo, y_lo = x_lo, y_hi = -x_lo;
-  for (const Series& s : series)
+  for (const Series& s : panel.series)
     for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || (panel.log_x && !(s.x[i] > 0.0))) continue;
       x_lo = std::min(x_lo, s.x[i]);
       x_hi = std::max(x_hi, s.x[i]);
       y_lo = std::min(y_lo, s.y[i]);
       y_hi = std::max(y_hi, s.y[i]);
     }
-  if (!std::isfinite(x_lo)) x_lo = 0.0, x_hi = 1.0, y_lo = 0.0, y_hi = 1.0;
+  if (!std::isfinite(x_lo)) x_lo = panel.log_x ? 1.0 : 0.0, x_hi = panel.log_x ? 10.0 : 1.0, y_lo = 0.0, y_hi = 1.0;
   if (y_lo >= 0.0) y_lo = 0.0;
-  if (!(x_hi > x_lo)) x_hi = x_lo + 1.0;
+  if (panel.log_x) {
+    // A margin of a tenth of the range on each side, so that the end points are not on the frame.
+    if (!(x_hi > x_lo)) x_lo /= 10.0, x_hi *= 10.0;
+    const double margin = std::pow(x_hi / x_lo, 0.1);
+    x_lo /= margin;
+    x_hi *= margin;
+  } else if (!(x_hi > x_lo)) {
+    x_hi = x_lo + 1.0;
+  }
   if (!(y_hi > y_lo)) y_hi = y_lo + 1.0;
   Axes axes;
   axes.x_min = x_lo;
   axes.x_max = x_hi;
   axes.y_min = y_lo;
   axes.y_max = y_hi + 0.08 * (y_hi - y_lo);
-  axes.title = title;
-  axes.x_label = x_label;
-  axes.y_label = y_label;
-  PlotCanvas c(960, 520, axes);
-  for (const Series& s : series) c.Polyline(Points(s), s.color, 2);
-  c.Legend(LegendOf(series));
-  return c.Write(path);
+  axes.title = panel.title;
+  axes.x_label = panel.x_label;
+  axes.y_label = panel.y_label;
+  axes.log_x = panel.log_x;
+  PlotCanvas c(width, height, axes);
+  for (const Series& s : panel.series) {
+    std::vector<core::Vec2> p = Points(s);
+    if (panel.log_x)
+      for (core::Vec2& q : p)
+        if (!(q.x() > 0.0)) q.x() = std::numeric_limits<double>::quiet_NaN();  // breaks the line
+    c.Polyline(p, s.color, 2);
+    if (panel.markers) c.Dots(p, s.color, 5);
+  }
+  c.Legend(LegendOf(panel.series));
+  return c;
+}
+
+}  // namespace
+
+core::Status PlotTimeSeries(const std::string& path, const std::string& title, const std::string& x_label,
+                            const std::string& y_label, const std::vector<Series>& series) {
+  return DrawPanel(LinePanel{title, x_label, y_label, series, false, false}, 960, 520).Write(path);
+}
+
+core::Status PlotPanels(const std::string& path, const std::vector<LinePanel>& panels) {
+  if (panels.empty()) return core::Status::InvalidArgument("plot: no panels for " + path);
+  std::vector<cv::Mat> images;
+  for (const LinePanel& p : panels) images.push_back(DrawPanel(p, 960, 520).image());
+  cv::Mat all;
+  cv::vconcat(images, all);
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path, all);
+  } catch (const cv::Exception& e) {
+    return core::Status::Internal("plot: cannot write " + path + ": " + e.what());
+  }
+  return ok ? core::Status::Ok() : core::Status::Internal("plot: cannot write " + path);
 }
 
 core::Status PlotTopDown(const std::string& path, const World& world, const std::string& title,
