@@ -48,6 +48,8 @@ paplan_test(sim_vehicle_test paplan_sim)
 paplan_test(sim_closed_loop_test paplan_sim)
 paplan_test(sim_plot_test paplan_sim opencv_core opencv_imgcodecs)
 paplan_test(sim_report_test paplan_sim opencv_core opencv_imgcodecs)
+paplan_test(sim_sweep_test paplan_sim opencv_core opencv_imgcodecs)
+add_dependencies(sim_sweep_test paplan)
 paplan_test(batch_feasibility_test)
 
 # Collision checking: RAPPIDS pyramids verified by Embree (issue 3).

@@ -24,6 +24,10 @@ struct SimCommandOptions {
   std::string planner = "aware";  // aware (k_perc 100) | agnostic (k_perc 0)
   bool compare = false;           // run both and write the comparison table
   double exposure_ms = -1.0;      // < 0: the world's default light level
+  // --exposure-sweep "0.05,0.5,2" (ms): the same runs at each exposure, into DIR/exp_<ms>/,
+  // plus DIR/sweep.json, sweep.md and sweep.png (sim/sweep.h). Excludes --exposure-ms.
+  std::string exposure_sweep;
+  bool exposure_sweep_given = false;
   int runs = 1;
   unsigned long long seed = 1;
   unsigned long long world_seed = 1;

@@ -29,7 +29,18 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--world", simo.world, "indoor|road|forest (or a test world)");
   sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
-  sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)");
+  auto* exposure_opt =
+      sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)");
+  sim_cmd
+      ->add_option_function<std::string>(
+          "--exposure-sweep",
+          [&simo](const std::string& list) {
+            simo.exposure_sweep = list;
+            simo.exposure_sweep_given = true;
+          },
+          "Comma-separated exposures in ms (e.g. 0.05,0.5,2,8,20): the runs at each, DIR/exp_<ms>/, "
+          "DIR/sweep.json, sweep.md, sweep.png")
+      ->excludes(exposure_opt);
   sim_cmd->add_option("--runs", simo.runs, "Flights per planner");
   sim_cmd->add_option("--seed", simo.seed, "Seed of the runs");
   sim_cmd->add_option("--world-seed", simo.world_seed, "Seed of the world's landmarks and trees");

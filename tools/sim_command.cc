@@ -1,18 +1,74 @@
 // `paplan sim`: the closed loop of issue 5 with the project's own planner (tools/sim_planner.h).
 #include <cstdio>
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "cli_common.h"
 #include "commands.h"
 #include "sim/closed_loop.h"
 #include "sim/report.h"
+#include "sim/sweep.h"
 #include "sim/worlds.h"
 #include "sim_planner.h"
 
 namespace paplan::tools {
 
+namespace {
+
+// The planners of one call, "original" (agnostic) first: label, k_perc.
+std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& opt) {
+  if (opt.compare) return {{"agnostic", 0.0}, {"aware", 100.0}};
+  return {{opt.planner, opt.planner == "aware" ? 100.0 : 0.0}};
+}
+
+// The options of every planner's runs, validated before anything runs or is written.
+// exposure_ms < 0: the world's light level.
+std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimCommandOptions& opt, double exposure_ms) {
+  std::vector<sim::SimOptions> out;
+  for (const auto& [label, k_perc] : Planners(opt)) {
+    sim::SimOptions so = sim::DefaultSimOptions(world);
+    so.planner = label;
+    so.k_perc = k_perc;
+    so.runs = opt.runs;
+    so.seed = opt.seed;
+    so.world_seed = opt.world_seed;
+    if (exposure_ms >= 0.0) so.features.camera.exposure_s = exposure_ms * 1e-3;
+    if (opt.max_duration_s > 0.0) so.max_duration_s = opt.max_duration_s;
+    ThrowIfError(so.Validate());
+    out.push_back(std::move(so));
+  }
+  return out;
+}
+
+std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vector<sim::SimOptions>& runs,
+                                        const SimPlannerOptions& popt, const std::string& prefix) {
+  std::vector<sim::SimResult> results;
+  for (const sim::SimOptions& so : runs) {
+    std::fprintf(stderr, "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, %d run(s), seed %llu\n", prefix.c_str(),
+                 so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3, so.runs,
+                 static_cast<unsigned long long>(so.seed));
+    auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
+      std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
+    });
+    if (!r.ok()) throw std::runtime_error(r.status().message());
+    results.push_back(std::move(r).value());
+  }
+  return results;
+}
+
+}  // namespace
+
 int RunSim(const SimCommandOptions& opt) {
+  std::vector<double> sweep_ms;
+  if (opt.exposure_sweep_given) {
+    if (opt.exposure_ms >= 0.0) throw UsageError("--exposure-sweep: cannot be combined with --exposure-ms");
+    auto list = sim::ParseExposureList(opt.exposure_sweep);
+    if (!list.ok()) throw UsageError("--exposure-sweep: " + list.status().message());
+    sweep_ms = std::move(list).value();
+  }
   const kernels::Backend backend = ResolveBackend(opt.backend);
   if (opt.planner != "aware" && opt.planner != "agnostic")
     throw UsageError("--planner: expected aware or agnostic, got \"" + opt.planner + "\"");
@@ -22,43 +78,43 @@ int RunSim(const SimCommandOptions& opt) {
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
-  std::vector<std::pair<std::string, double>> planners;  // label, k_perc; "original" first
-  if (opt.compare) {
-    planners = {{"agnostic", 0.0}, {"aware", 100.0}};
-  } else {
-    planners = {{opt.planner, opt.planner == "aware" ? 100.0 : 0.0}};
-  }
-
   SimPlannerOptions popt;
   popt.backend = backend;
   popt.config.candidates = opt.candidates;
   popt.config.threads = opt.threads;
   popt.verbose = opt.verbose;
 
-  std::vector<sim::SimResult> results;
-  for (const auto& [label, k_perc] : planners) {
-    sim::SimOptions so = sim::DefaultSimOptions(*world);
-    so.planner = label;
-    so.k_perc = k_perc;
-    so.runs = opt.runs;
-    so.seed = opt.seed;
-    so.world_seed = opt.world_seed;
-    if (opt.exposure_ms >= 0.0) so.features.camera.exposure_s = opt.exposure_ms * 1e-3;
-    if (opt.max_duration_s > 0.0) so.max_duration_s = opt.max_duration_s;
-    ThrowIfError(so.Validate());
-    std::fprintf(stderr, "sim: %s, planner %s (k_perc %g), exposure %.3g ms, %d run(s), seed %llu\n",
-                 opt.world.c_str(), label.c_str(), k_perc, so.features.camera.exposure_s * 1e3, so.runs,
-                 static_cast<unsigned long long>(so.seed));
-    auto r = sim::RunSimulation(*world, so, MakeSimPlanner(popt), [&](const std::string& line) {
-      std::fprintf(stderr, "sim: [%s] %s\n", label.c_str(), line.c_str());
-    });
-    if (!r.ok()) throw std::runtime_error(r.status().message());
-    results.push_back(std::move(r).value());
+  if (!opt.exposure_sweep_given) {
+    const std::vector<sim::SimResult> results = RunPlanners(*world, RunOptions(*world, opt, opt.exposure_ms), popt, "");
+    const core::Status written = sim::WriteSimOutputs(opt.out, *world, results);
+    if (!written.ok()) throw UsageError("--out: " + written.message());
+    std::fprintf(stderr, "sim: wrote %s/metrics.json, report.md and plots\n", opt.out.c_str());
+    PrintJson(sim::MetricsDocument(results)["summary"]);
+    return 0;
   }
-  const core::Status written = sim::WriteSimOutputs(opt.out, *world, results);
+
+  // The sweep: every exposure's options are checked before the first flight.
+  std::vector<std::vector<sim::SimOptions>> per_exposure;
+  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms));
+  sim::Sweep sweep;
+  sweep.world = opt.world;
+  sweep.seed = opt.seed;
+  sweep.world_seed = opt.world_seed;
+  sweep.runs = opt.runs;
+  for (std::size_t i = 0; i < sweep_ms.size(); ++i) {
+    char prefix[64];
+    std::snprintf(prefix, sizeof prefix, "exposure %zu/%zu (%g ms): ", i + 1, sweep_ms.size(), sweep_ms[i]);
+    const std::vector<sim::SimResult> results = RunPlanners(*world, per_exposure[i], popt, prefix);
+    sweep.points.push_back(sim::MakeSweepPoint(sweep_ms[i], results));
+    const std::string dir = (std::filesystem::path(opt.out) / sweep.points.back().dir).string();
+    const core::Status written = sim::WriteSimOutputs(dir, *world, results);
+    if (!written.ok()) throw UsageError("--out: " + written.message());
+    std::fprintf(stderr, "sim: %swrote %s\n", prefix, dir.c_str());
+  }
+  const core::Status written = sim::WriteSweepOutputs(opt.out, sweep);
   if (!written.ok()) throw UsageError("--out: " + written.message());
-  std::fprintf(stderr, "sim: wrote %s/metrics.json, report.md and plots\n", opt.out.c_str());
-  PrintJson(sim::MetricsDocument(results)["summary"]);
+  std::fprintf(stderr, "sim: wrote %s/sweep.json, sweep.md and sweep.png\n", opt.out.c_str());
+  PrintJson(sim::SweepDocument(sweep));
   return 0;
 }
 

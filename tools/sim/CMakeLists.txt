@@ -6,6 +6,7 @@ add_library(paplan_sim
   feature_sensor.cc
   plot.cc
   report.cc
+  sweep.cc
   vehicle.cc
   vio.cc
   world.cc
