@@ -42,7 +42,7 @@ TEST_F(SimCommand, FliesTheOpenWorldToTheGoalAndWritesTheReport) {
 }
 
 // The indoor room of issue 5 with the real planner: the box blocks the straight line, and both
-// planners fly round it to the goal (within the mission's 1 m) without touching anything. The
+// planners fly round it to the goal (within the mission's 0.3 m) without touching anything. The
 // myopic planner may still stop in front of the box now and then (docs/simulator.md, Results):
 // 2 of 3 runs per planner must arrive.
 TEST_F(SimCommand, BothPlannersFlyTheIndoorRoomRoundTheBoxToTheGoal) {
@@ -57,8 +57,8 @@ TEST_F(SimCommand, BothPlannersFlyTheIndoorRoomRoundTheBoxToTheGoal) {
   }
   for (const json& run : metrics["runs"]) {
     if (run["end"] != "goal") continue;
-    // Round the box: the straight line is 3 m to the 1 m goal circle; the way round is longer.
-    EXPECT_GT(run["path_length_m"].get<double>(), 3.1) << run["planner"] << " run " << run["run"];
+    // Round the box: the straight line is 3.7 m to the 0.3 m goal circle; the way round is longer.
+    EXPECT_GT(run["path_length_m"].get<double>(), 3.8) << run["planner"] << " run " << run["run"];
   }
 }
 
