@@ -246,7 +246,8 @@ PlotCanvas DrawPanel(const LinePanel& panel, int width, int height) {
   axes.x_min = x_lo;
   axes.x_max = x_hi;
   axes.y_min = y_lo;
-  axes.y_max = y_hi + 0.08 * (y_hi - y_lo);
+  // Markers mean a few points that may sit anywhere, so leave the legend a band of its own.
+  axes.y_max = y_hi + (panel.markers ? 0.3 : 0.08) * (y_hi - y_lo);
   axes.title = panel.title;
   axes.x_label = panel.x_label;
   axes.y_label = panel.y_label;
