@@ -18,15 +18,19 @@ using core::Vec3;
 
 namespace {
 
-RTCGeometry NewTriangles(RTCDevice device, std::vector<float>& vertex, std::vector<unsigned>& index,
-                         RTCBuildQuality quality) {
-  RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+// Triangles (3 indices a primitive) or quads (4: Embree splits (v0, v1, v2, v3) into the
+// triangles v0 v1 v3 and v2 v3 v1; a triangle is the quad v0 v1 v2 v2).
+RTCGeometry NewGeometry(RTCDevice device, RTCGeometryType type, std::vector<float>& vertex,
+                        std::vector<unsigned>& index, RTCBuildQuality quality) {
+  const bool quads = type == RTC_GEOMETRY_TYPE_QUAD;
+  const std::size_t per = quads ? 4 : 3;
+  RTCGeometry g = rtcNewGeometry(device, type);
   rtcSetGeometryBuildQuality(g, quality);
   // Embree reads the last vertex with a 16-byte load: the vector carries one float of padding.
   rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertex.data(), 0, 3 * sizeof(float),
                              (vertex.size() - 1) / 3);
-  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, index.data(), 0, 3 * sizeof(unsigned),
-                             index.size() / 3);
+  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, quads ? RTC_FORMAT_UINT4 : RTC_FORMAT_UINT3, index.data(), 0,
+                             per * sizeof(unsigned), index.size() / per);
   rtcCommitGeometry(g);
   return g;
 }
@@ -50,9 +54,17 @@ struct DepthMeshAccess {
     const DepthMesh& m = *q->mesh;
     const bool is_mesh = args->geomID == m.mesh_geom_;
     const float* V = is_mesh ? m.mesh_vertex_.data() : m.wall_vertex_.data();
-    const unsigned* I = (is_mesh ? m.mesh_index_.data() : m.wall_index_.data()) + 3 * std::size_t{args->primID};
     auto vertex = [&](unsigned i) { return Vec3(V[3 * i], V[3 * i + 1], V[3 * i + 2]); };
-    const double d2 = core::PointTriangleDistance2(q->p, vertex(I[0]), vertex(I[1]), vertex(I[2]));
+    double d2;
+    if (is_mesh) {  // a quad: the triangles v0 v1 v3 and v2 v3 v1 (v2 = v3 for a single triangle)
+      const unsigned* I = m.mesh_index_.data() + 4 * std::size_t{args->primID};
+      const Vec3 v0 = vertex(I[0]), v1 = vertex(I[1]), v2 = vertex(I[2]), v3 = vertex(I[3]);
+      d2 = core::PointTriangleDistance2(q->p, v0, v1, v3);
+      if (I[2] != I[3]) d2 = std::min(d2, core::PointTriangleDistance2(q->p, v2, v3, v1));
+    } else {
+      const unsigned* I = m.wall_index_.data() + 3 * std::size_t{args->primID};
+      d2 = core::PointTriangleDistance2(q->p, vertex(I[0]), vertex(I[1]), vertex(I[2]));
+    }
     if (!(d2 < q->best2)) return false;
     q->best2 = d2;
     if (q->any) {
@@ -110,7 +122,7 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   const auto nan_vertex = static_cast<unsigned>(W * H);
   // Embree reads the last vertex with a 16-byte load: one float of padding after the NaN vertex.
   mesh_vertex_.resize(3 * (static_cast<std::size_t>(W) * H + 1) + 1);
-  mesh_index_.resize(6 * static_cast<std::size_t>(std::max(W - 1, 0)) * std::max(H - 1, 0));
+  mesh_index_.resize(4 * static_cast<std::size_t>(std::max(W - 1, 0)) * std::max(H - 1, 0));
   double max_depth = params_.min_check_depth;
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
@@ -130,18 +142,21 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   float* nan_out = &mesh_vertex_[3 * static_cast<std::size_t>(nan_vertex)];
   nan_out[0] = nan_out[1] = nan_out[2] = kNaN;
   mesh_vertex_.back() = 0.0f;
-  // Triangles: two per 2×2 block of meshed pixels, or the one spanned by three of them.
+  // One quad slot per 2×2 block: the block's two triangles (a b c and b d c, as the quad
+  // a b d c), the one spanned by three meshed pixels (as x y z z), or nothing (the NaN vertex).
   triangles_ = 0;
   unsigned* slot = mesh_index_.data();
   const float cap = static_cast<float>(std::min(params_.max_depth, 1e30));
-  auto depth_of = [&](unsigned id) { return mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]; };
-  auto tri = [&](unsigned i, unsigned j, unsigned k) {
-    if (i != nan_vertex && depth_of(i) > cap && depth_of(j) > cap && depth_of(k) > cap) i = j = k = nan_vertex;
+  auto deep = [&](unsigned id) { return mesh_vertex_[3 * static_cast<std::size_t>(id) + 2] > cap; };
+  auto quad = [&](unsigned i, unsigned j, unsigned k, unsigned l, int tris) {
+    if (tris > 0 && deep(i) && deep(j) && deep(k) && deep(l)) tris = 0;
+    if (tris == 0) i = j = k = l = nan_vertex;
     slot[0] = i;
     slot[1] = j;
     slot[2] = k;
-    slot += 3;
-    if (i != nan_vertex) ++triangles_;
+    slot[3] = l;
+    slot += 4;
+    triangles_ += tris;
   };
   auto valid = [&](unsigned id) { return !std::isnan(mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]); };
   for (int v = 0; v + 1 < H; ++v) {
@@ -149,20 +164,12 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
       const auto a = static_cast<unsigned>(v * W + u), b = a + 1, c = a + static_cast<unsigned>(W), d = c + 1;
       const bool va = valid(a), vb = valid(b), vc = valid(c), vd = valid(d);
       const int n = va + vb + vc + vd;
-      if (n == 4) {
-        tri(a, b, c);
-        tri(b, d, c);
-        continue;
-      }
-      if (n == 3) {
-        if (!va) tri(b, d, c);
-        else if (!vb) tri(a, d, c);
-        else if (!vc) tri(a, b, d);
-        else tri(a, b, c);
-      } else {
-        tri(nan_vertex, nan_vertex, nan_vertex);
-      }
-      tri(nan_vertex, nan_vertex, nan_vertex);
+      if (n == 4) quad(a, b, d, c, 2);
+      else if (n < 3) quad(nan_vertex, nan_vertex, nan_vertex, nan_vertex, 0);
+      else if (!va) quad(b, d, c, c, 1);
+      else if (!vb) quad(a, d, c, c, 1);
+      else if (!vc) quad(a, b, d, d, 1);
+      else quad(a, b, c, c, 1);
     }
   }
 
@@ -193,11 +200,11 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
     rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC);
     rtcSetSceneBuildQuality(scene_, params_.quality);
     if (!mesh_index_.empty()) {
-      RTCGeometry g = NewTriangles(device, mesh_vertex_, mesh_index_, params_.quality);
+      RTCGeometry g = NewGeometry(device, RTC_GEOMETRY_TYPE_QUAD, mesh_vertex_, mesh_index_, params_.quality);
       mesh_geom_ = rtcAttachGeometry(scene_, g);
       rtcReleaseGeometry(g);
     }
-    RTCGeometry walls = NewTriangles(device, wall_vertex_, wall_index_, params_.quality);
+    RTCGeometry walls = NewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE, wall_vertex_, wall_index_, params_.quality);
     wall_geom_ = rtcAttachGeometry(scene_, walls);
     rtcReleaseGeometry(walls);
   } else {
