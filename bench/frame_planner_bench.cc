@@ -7,8 +7,9 @@
 //     pyramid_builder.h), no-return pixels as max_range.
 // The frame's clock starts before the collision stage is created, so the frame time and the
 // overrun include everything: the stage's set-up, the search, the Embree mesh that one worker
-// builds during the search, and the safety net. Each benchmark prints one JSON line with the
-// per-frame counters, p50/p99 frame time and overrun, and per-stage CPU ms.
+// builds during the search, and the safety net. The search's margin is measured frame by frame
+// as RecedingHorizonPlanner measures it (MeasuredMargin). Each benchmark prints one JSON line
+// with the per-frame counters, p50/p99 frame time and overrun, and per-stage CPU ms.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -129,6 +130,7 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
   // frame time is reported as cold_frame_ms and not counted below): a vehicle pays that once,
   // before take-off.
   paplan::kernels::DepthMeshCache mesh_cache;
+  scheduler::MeasuredMargin margin;  // as RecedingHorizonPlanner measures it
   double cold_frame_ms = 0.0;
   {
     scheduler::FrameInput in = scenes.front().input;
@@ -137,8 +139,11 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
     const auto start = std::chrono::steady_clock::now();
     auto stage = scheduler::FrameCollisionStage::Create(scenes.front().depth, in.camera, in.state, in.config, false,
                                                         &mesh_cache);
-    if (stage.ok()) cold_frame_ms = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start)
-                                        ->counters.stage_ms.total_ms;
+    if (stage.ok()) {
+      const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start, margin.ms());
+      cold_frame_ms = r->counters.stage_ms.total_ms;
+      margin.Observe(r->counters.finalize_ms);
+    }
   }
   for (auto _ : state) {
     const FrameScene& scene = scenes[static_cast<std::size_t>(frames) % scenes.size()];
@@ -155,9 +160,10 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
       return;
     }
     const double setup = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start);
+    const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start, margin.ms());
     benchmark::DoNotOptimize(r);
     const scheduler::Counters& c = r->counters;
+    margin.Observe(c.finalize_ms);
     frame_ms.push_back(c.stage_ms.total_ms);
     overrun_ms.push_back(c.overrun_ms);
     setup_ms.push_back(setup);

@@ -357,6 +357,12 @@ double BudgetMs(const core::PlannerConfig& config, double margin_ms) {
   return std::max(1.0, FrameBudgetMs(config) - margin_ms);
 }
 
+void MeasuredMargin::Observe(double finalize_ms) {
+  history_.push_back(finalize_ms);
+  if (static_cast<int>(history_.size()) > kWindow) history_.erase(history_.begin());
+  ms_ = 1.5 * *std::max_element(history_.begin(), history_.end()) + 0.5;
+}
+
 core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                                       Clock::time_point start, double margin_ms) {
   const core::PlannerConfig& cfg = in.config;

@@ -18,14 +18,6 @@ const char* ToString(StepStatus s) {
   return "?";
 }
 
-void RecedingHorizonPlanner::UpdateMargin(double finalize_ms) {
-  finalize_history_.push_back(finalize_ms);
-  if (static_cast<int>(finalize_history_.size()) > kMarginWindow) finalize_history_.erase(finalize_history_.begin());
-  double worst = 0.0;
-  for (double f : finalize_history_) worst = std::max(worst, f);
-  margin_ms_ = 1.5 * worst + 0.5;
-}
-
 core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, double t_now,
                                                         CollisionStage& collision, kernels::Backend backend,
                                                         std::chrono::steady_clock::time_point start) {
@@ -56,10 +48,10 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
     }
   }
 
-  auto frame = PlanFrame(in, collision, backend, start, margin_ms_);
+  auto frame = PlanFrame(in, collision, backend, start, margin_.ms());
   if (!frame.ok()) return frame.status();
   r.frame = std::move(*frame);
-  if (in.config.candidates <= 0) UpdateMargin(r.frame.counters.finalize_ms);
+  if (in.config.candidates <= 0) margin_.Observe(r.frame.counters.finalize_ms);
   const bool have_candidate = r.frame.best.has_value();
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
     incumbent_ = Incumbent{*r.frame.best, t_now};

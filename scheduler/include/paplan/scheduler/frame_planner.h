@@ -121,6 +121,21 @@ double FrameBudgetMs(const core::PlannerConfig& config);
 // When budget mode stops searching: the frame budget minus the margin (at least 1 ms).
 double BudgetMs(const core::PlannerConfig& config, double margin_ms = kDefaultMarginMs);
 
+// The budget-mode margin, measured rather than assumed: kDefaultMarginMs until a frame has been
+// observed, then 1.5 × the largest finalize time (Counters::finalize_ms) of the last kWindow
+// frames, plus 0.5 ms. A caller planning frame after frame passes ms() to PlanFrame and
+// observes each result (RecedingHorizonPlanner does).
+class MeasuredMargin {
+ public:
+  static constexpr int kWindow = 30;
+  double ms() const { return ms_; }
+  void Observe(double finalize_ms);
+
+ private:
+  double ms_ = kDefaultMarginMs;
+  std::vector<double> history_;
+};
+
 // SplitMix64 of (seed, stream): the per-batch seeds.
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream);
 

@@ -48,16 +48,13 @@ class RecedingHorizonPlanner {
   void Reset() { incumbent_.reset(); }
   // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
   void SetIncumbent(const Incumbent& incumbent) { incumbent_ = incumbent; }
-  // The budget-mode margin in use: measured, not assumed. It starts at kDefaultMarginMs and
-  // follows 1.5 × the largest finalize time of the last kMarginWindow frames, plus 0.5 ms.
-  double margin_ms() const { return margin_ms_; }
-  static constexpr int kMarginWindow = 30;
+  // The budget-mode margin in use (MeasuredMargin: measured, not assumed).
+  double margin_ms() const { return margin_.ms(); }
+  static constexpr int kMarginWindow = MeasuredMargin::kWindow;
 
  private:
-  void UpdateMargin(double finalize_ms);
   std::optional<Incumbent> incumbent_;
-  double margin_ms_ = kDefaultMarginMs;
-  std::vector<double> finalize_history_;
+  MeasuredMargin margin_;
 };
 
 }  // namespace paplan::scheduler
