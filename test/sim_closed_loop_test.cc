@@ -154,14 +154,15 @@ TEST(SimClosedLoop, AVehicleThatComesToRestAndStaysEndsStalledWithTheRestLeftOut
   SimOptions o = ShortOptions(w);
   o.stall_s = 1.0;
   // One 1 m trajectory in 2 s, then nothing: the vehicle stops 5 m short of the goal.
-  const RunResult r = RunOnce(w, o, [](const PlanRequest& q) {
+  const PlannerFn one_metre = [](const PlanRequest& q) {
     PlanResult p;
     if (q.frame != 0) return p;
     p.ok = true;
     p.trajectory = core::Trajectory::MinJerk(q.estimated_state.p, Vec3::Zero(), Vec3::Zero(),
                                              q.estimated_state.p + Vec3(1.0, 0.0, 0.0), 2.0);
     return p;
-  }, 0).value();
+  };
+  const RunResult r = RunOnce(w, o, one_metre, 0).value();
   const RunMetrics& m = r.metrics;
   EXPECT_EQ(m.end_reason, EndReason::kStalled);
   EXPECT_FALSE(m.goal_reached);
@@ -175,14 +176,7 @@ TEST(SimClosedLoop, AVehicleThatComesToRestAndStaysEndsStalledWithTheRestLeftOut
   // stall_s = 0 turns the rule off: the same flight hovers to the timeout.
   o.stall_s = 0.0;
   o.max_duration_s = 4.0;
-  const RunResult hover = RunOnce(w, o, [](const PlanRequest& q) {
-    PlanResult p;
-    if (q.frame != 0) return p;
-    p.ok = true;
-    p.trajectory = core::Trajectory::MinJerk(q.estimated_state.p, Vec3::Zero(), Vec3::Zero(),
-                                             q.estimated_state.p + Vec3(1.0, 0.0, 0.0), 2.0);
-    return p;
-  }, 0).value();
+  const RunResult hover = RunOnce(w, o, one_metre, 0).value();
   EXPECT_EQ(hover.metrics.end_reason, EndReason::kTimeout);
   EXPECT_GT(hover.metrics.flight_time_s, 3.9);
 }

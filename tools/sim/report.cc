@@ -17,12 +17,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-std::string Fmt(double v, int digits) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 std::string Percent(double v) {
   if (!std::isfinite(v)) return "n/a";
@@ -55,6 +49,13 @@ std::string PlannerLabel(const SimResult& r) {
 }
 
 }  // namespace
+
+std::string FormatFixed(double v, int digits) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
 
 nlohmann::json ToJson(const RunMetrics& m) {
   return {{"run", m.run},
@@ -149,10 +150,10 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
   if (results.empty()) return "# Simulation report\n\nNo results.\n";
   const SimOptions& o = results.front().options;
   md << "# Simulation report: " << o.world << "\n\n";
-  md << "Closed-loop runs of `" << o.world << "` with " << o.runs << " run(s) per planner, exposure " << Fmt(o.features.camera.exposure_s * 1e3, 3) << " ms, σ_n " << Fmt(o.features.camera.sigma_px, 1)
+  md << "Closed-loop runs of `" << o.world << "` with " << o.runs << " run(s) per planner, exposure " << FormatFixed(o.features.camera.exposure_s * 1e3, 3) << " ms, σ_n " << FormatFixed(o.features.camera.sigma_px, 1)
      << " px. VIO camera " << o.features.camera.width << "×" << o.features.camera.height << " (f = "
-     << Fmt(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
-     << " at " << Fmt(o.depth.rate_hz, 0) << " Hz; true radius " << Fmt(o.radius_true_m, 2)
+     << FormatFixed(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
+     << " at " << FormatFixed(o.depth.rate_hz, 0) << " Hz; true radius " << FormatFixed(o.radius_true_m, 2)
      << " m. The metrics are defined in docs/simulator.md; the means leave out the runs whose VIO failed, as the "
         "paper's do.\n\n";
 
@@ -164,9 +165,9 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
     const SimSummary& s = r.summary;
     md << "| " << r.options.planner << " | " << r.options.k_perc << " | " << r.options.seed << " | " << s.goal_reached << " / " << s.runs << " | "
        << s.stalled << " / " << s.runs << " | " << s.collisions << " / " << s.runs << " | " << s.vio_failures << " / "
-       << s.runs << " | " << Fmt(s.mean_final_goal_distance_m, 2) << " | " << Fmt(s.mean_final_pos_error_m, 3) << " | " << Fmt(s.mean_pos_std_m, 4) << " | "
-       << Fmt(s.mean_angular_velocity_rad_s, 3) << " | " << Fmt(s.mean_features_in_fov, 1) << " | "
-       << Fmt(s.mean_speed_m_s, 3) << " |\n";
+       << s.runs << " | " << FormatFixed(s.mean_final_goal_distance_m, 2) << " | " << FormatFixed(s.mean_final_pos_error_m, 3) << " | " << FormatFixed(s.mean_pos_std_m, 4) << " | "
+       << FormatFixed(s.mean_angular_velocity_rad_s, 3) << " | " << FormatFixed(s.mean_features_in_fov, 1) << " | "
+       << FormatFixed(s.mean_speed_m_s, 3) << " |\n";
   }
 
   const SimResult *orig = nullptr, *prop = nullptr;
@@ -180,9 +181,9 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
     md << "| | original | proposed | difference |" << (has_paper ? " paper: original | paper: proposed | paper: difference |" : "")
        << "\n| --- | --- | --- | --- |" << (has_paper ? " --- | --- | --- |" : "") << "\n";
     auto row = [&](const char* name, double x, double y, int digits, const double* p) {
-      md << "| " << name << " | " << Fmt(x, digits) << " | " << Fmt(y, digits) << " | " << Percent(PercentDifference(x, y))
+      md << "| " << name << " | " << FormatFixed(x, digits) << " | " << FormatFixed(y, digits) << " | " << Percent(PercentDifference(x, y))
          << " |";
-      if (has_paper) md << " " << Fmt(p[0], digits) << " | " << Fmt(p[1], digits) << " | " << Percent(PercentDifference(p[0], p[1])) << " |";
+      if (has_paper) md << " " << FormatFixed(p[0], digits) << " | " << FormatFixed(p[1], digits) << " | " << Percent(PercentDifference(p[0], p[1])) << " |";
       md << "\n";
     };
     row("mean final pos. est. error [m]", a.mean_final_pos_error_m, b.mean_final_pos_error_m, 3, paper.final_pos_error_m);
@@ -216,11 +217,11 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
     for (const RunResult& run : r.runs) {
       const RunMetrics& m = run.metrics;
       md << "| " << r.options.planner << " | " << m.run << " | " << ToString(m.end_reason) << " | "
-         << Fmt(m.flight_time_s, 2) << " | " << Fmt(m.path_length_m, 2) << " | " << Fmt(m.final_goal_distance_m, 2) << " | "
-         << Fmt(m.final_pos_error_m, 3) << " | "
-         << Fmt(m.max_pos_error_m, 3) << " | " << Fmt(m.mean_pos_std_m, 4) << " | "
-         << Fmt(m.mean_angular_velocity_rad_s, 3) << " | " << Fmt(m.mean_features_in_fov, 1) << " | "
-         << Fmt(m.mean_speed_m_s, 3) << " | " << Fmt(m.min_clearance_m, 2) << " | " << m.lost_frames << " | "
+         << FormatFixed(m.flight_time_s, 2) << " | " << FormatFixed(m.path_length_m, 2) << " | " << FormatFixed(m.final_goal_distance_m, 2) << " | "
+         << FormatFixed(m.final_pos_error_m, 3) << " | "
+         << FormatFixed(m.max_pos_error_m, 3) << " | " << FormatFixed(m.mean_pos_std_m, 4) << " | "
+         << FormatFixed(m.mean_angular_velocity_rad_s, 3) << " | " << FormatFixed(m.mean_features_in_fov, 1) << " | "
+         << FormatFixed(m.mean_speed_m_s, 3) << " | " << FormatFixed(m.min_clearance_m, 2) << " | " << m.lost_frames << " | "
          << m.plans_failed << " |\n";
     }
   return md.str();

@@ -29,6 +29,9 @@ nlohmann::json ToJson(const SimResult& r);
 // The metrics.json document for one or several planners.
 nlohmann::json MetricsDocument(const std::vector<SimResult>& results);
 
+// v with `digits` decimals, "n/a" when it is not finite (the tables' number format).
+std::string FormatFixed(double v, int digits);
+
 // (proposed − original) / original in %, NaN when original is 0 or either is NaN.
 double PercentDifference(double original, double proposed);
 

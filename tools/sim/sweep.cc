@@ -20,12 +20,6 @@ std::string Trim(const std::string& s) {
   return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
 }
 
-std::string Fmt(double v, int digits) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 // The shortest fixed-point decimal that reads back as v, so that distinct exposures get
 // distinct names (%.17g, with an exponent, for what needs more than 24 decimals).
@@ -110,8 +104,8 @@ std::string SweepMarkdown(const Sweep& sweep) {
     for (const SweepPlanner& p : pt.planners) {
       const SimSummary& s = p.summary;
       md << "| [" << Shortest(pt.exposure_ms) << "](" << pt.dir << "/report.md) | " << p.planner << " | "
-         << Fmt(s.mean_angular_velocity_rad_s, 3) << " | " << Fmt(s.mean_speed_m_s, 3) << " | "
-         << Fmt(s.mean_features_in_fov, 1) << " | " << Fmt(s.mean_pos_std_m, 4) << " | " << s.vio_failures << " / "
+         << FormatFixed(s.mean_angular_velocity_rad_s, 3) << " | " << FormatFixed(s.mean_speed_m_s, 3) << " | "
+         << FormatFixed(s.mean_features_in_fov, 1) << " | " << FormatFixed(s.mean_pos_std_m, 4) << " | " << s.vio_failures << " / "
          << s.runs << " | " << s.goal_reached << " / " << s.runs << " | " << s.stalled << " / " << s.runs << " |\n";
     }
   md << "\n![angular velocity and speed against exposure](sweep.png)\n";
