@@ -48,7 +48,7 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
   double scale_m = 1e-3;
   try {
     const JsonObject o(j, "");
-    o.RejectUnknown({"depth", "camera", "state", "goal", "features", "planner"});
+    o.RejectUnknown({"depth", "camera", "vio_camera", "state", "goal", "features", "planner"});
     if (o.Has("planner")) {
       auto planner = ParsePlannerConfig(o.Raw("planner"), "planner");
       if (!planner.ok()) return planner.status();
@@ -57,6 +57,11 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
     auto camera = ParseCamera(o.Raw("camera"), "camera");
     if (!camera.ok()) return camera.status();
     f.camera = std::move(camera).value();
+    if (o.Has("vio_camera")) {
+      auto vio = ParseCamera(o.Raw("vio_camera"), "vio_camera");
+      if (!vio.ok()) return vio.status();
+      f.vio_camera = std::move(vio).value();
+    }
     f.state = ReadState(o.Object("state"), &f.yaw);
     f.goal = o.Vector3("goal");
     auto features = ParseFeatures(o.Raw("features"), "features");

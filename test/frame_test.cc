@@ -136,6 +136,28 @@ TEST(Frame, BadFramesNameTheField) {
   EXPECT_NE(unreadable_json.status().message().find("nothing.json"), std::string::npos);
 }
 
+TEST(Frame, ReadsAnOptionalVioCameraAndNamesItsFields) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  auto plain = ParseFrame(j, dir.path().string());
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  EXPECT_FALSE(plain->vio_camera.has_value());
+  j["vio_camera"] = nlohmann::json::parse(R"({"fx": 386, "fy": 386, "cx": 320, "cy": 240, "width": 640, "height": 480,
+                                              "exposure_s": 0.02})");
+  auto with = ParseFrame(j, dir.path().string());
+  ASSERT_TRUE(with.ok()) << with.status().message();
+  ASSERT_TRUE(with->vio_camera.has_value());
+  EXPECT_EQ(with->vio_camera->width, 640);
+  EXPECT_EQ(with->vio_camera->exposure_s, 0.02);
+  EXPECT_EQ(with->camera.width, 160);  // the depth camera is unchanged
+  j["vio_camera"]["fx"] = -1;
+  EXPECT_NE(ErrorOf(j, dir.path().string()).find("vio_camera.fx"), std::string::npos);
+  j["vio_camera"]["fx"] = 386;
+  j["vio_camera"]["exposure_ms"] = 8;
+  EXPECT_NE(ErrorOf(j, dir.path().string()).find("vio_camera.exposure_ms"), std::string::npos);
+}
+
 TEST(Frame, AcceptsAnImageWithEveryPixelInvalid) {
   // Not bad input: the invalid-depth policy decides what the frame means.
   TempDir dir;

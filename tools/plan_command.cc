@@ -56,6 +56,7 @@ int RunPlan(const PlanOptions& opt) {
   if (opt.threads >= 0) frame.planner.threads = opt.threads;
   scheduler::FrameInput in;
   in.camera = frame.camera;
+  in.vio_camera = frame.vio_camera;
   in.state = frame.state;
   in.yaw = frame.yaw;
   in.goal = frame.goal;

@@ -7,6 +7,8 @@
 //   "goal":    [3],
 //   "features": [[3], ...],
 //   "planner": {...}        (optional, every field with the SPEC §10 default; config.h)
+//   "vio_camera": {...}     (optional, as `camera`: the camera whose features the perception
+//                            cost uses, when it is not the depth camera; SPEC is silent)
 // }
 // Units SI, world frame W (z up) for the state, goal and features; matrices row-major.
 // - depth.path is absolute or relative to the directory of the JSON file. The image is 16UC1
@@ -22,6 +24,7 @@
 // kNotFound; the CLI turns both into exit code 2). Unknown fields are errors.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +42,7 @@ namespace paplan::core {
 struct Frame {
   DepthImage depth;
   Camera camera;
+  std::optional<Camera> vio_camera;  // perception's camera when it is not `camera`
   VehicleState state;  // world frame
   double yaw = 0.0;    // rad, the current yaw
   Vec3 goal = Vec3::Zero();
