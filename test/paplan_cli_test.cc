@@ -2,6 +2,8 @@
 // bad input (one stderr line naming the field, nothing on stdout).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -147,6 +149,30 @@ TEST_F(PaplanCli, DemoPlansTheBuiltInSceneAndDrawsTheOverlay) {
   const std::string bytes = testing::ReadFile(png);
   ASSERT_GT(bytes.size(), 1000u);
   EXPECT_EQ(bytes.substr(1, 3), "PNG");
+}
+
+// The demo's frame, written as FRAME.json + a millimetre depth PNG, planned by `paplan plan`:
+// the same choice as the demo's own aware row at indoor light (the JSON round trip and the
+// millimetre depth change nothing the planner decides on).
+TEST_F(PaplanCli, DemoWritesItsFrameAndPlanReproducesTheDemosChoice) {
+  const auto frame_dir = dir_.path() / "frame";
+  const auto demo = Run("demo --candidates 500 --png '' --write-frame '" + frame_dir.string() + "'");
+  ASSERT_EQ(demo.exit_code, 0) << demo.err;
+  const std::size_t row = demo.out.find("aware    indoor 8 ms");
+  ASSERT_NE(row, std::string::npos) << demo.out;
+  double x = 0, y = 0, T = 0;
+  ASSERT_EQ(std::sscanf(demo.out.c_str() + row, "aware    indoor 8 ms | %lf %lf %lf", &x, &y, &T), 3);
+  const auto plan = Run("plan '" + (frame_dir / "frame.json").string() + "'");
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  const json out = json::parse(plan.out);
+  EXPECT_EQ(out["status"], "ok");
+  EXPECT_EQ(out["counters"]["generated"], 500);
+  EXPECT_NEAR(out["best"]["pf"][0].get<double>(), x, 0.005);
+  EXPECT_NEAR(out["best"]["pf"][1].get<double>(), y, 0.005);
+  EXPECT_NEAR(out["best"]["T"].get<double>(), T, 0.005);
+  const auto verify = Run("verify '" + (frame_dir / "frame.json").string() + "' --candidates 200 --seed 1");
+  ASSERT_EQ(verify.exit_code, 0) << verify.err;
+  EXPECT_EQ(json::parse(verify.out)["false_accept"], 0);
 }
 
 TEST_F(PaplanCli, UnknownSubcommandIsBadInput) {

@@ -44,6 +44,7 @@ struct DemoOptions {
   unsigned long long seed = 1;
   long long candidates = 2000;
   std::string png = "paplan_demo.png";  // "" = no picture
+  std::string write_frame;               // a directory: the frame as FRAME.json + depth.png
   std::string backend;
 };
 int RunDemo(const DemoOptions& opt);

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -121,6 +124,46 @@ void DrawOverlay(const std::string& path, const core::DepthImage& depth, const s
   if (!cv::imwrite(path, img)) throw UsageError("--png: cannot write " + path);
 }
 
+nlohmann::json Vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json Mat(const core::Mat3& m) {
+  return {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}, {m(2, 0), m(2, 1), m(2, 2)}};
+}
+
+nlohmann::json CameraJson(const core::Camera& c) {
+  return {{"fx", c.fx},         {"fy", c.fy},           {"cx", c.cx},       {"cy", c.cy},
+          {"width", c.width},   {"height", c.height},   {"exposure_s", c.exposure_s},
+          {"sigma_px", c.sigma_px}, {"R_BC", Mat(c.R_BC)}, {"t_BC", Vec(c.t_BC)},
+          {"z_min", c.z_min},   {"z_max", c.z_max}};
+}
+
+// The demo's frame as FRAME.json (SPEC §9) plus its depth image (16UC1 millimetres), so that
+// `paplan plan DIR/frame.json` and `paplan verify DIR/frame.json` run on it.
+void WriteFrame(const std::string& dir, const cv::Mat& depth_mm, const scheduler::FrameInput& in) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw UsageError("--write-frame: cannot create " + dir + ": " + ec.message());
+  const std::filesystem::path d(dir);
+  if (!cv::imwrite((d / "depth.png").string(), depth_mm)) throw UsageError("--write-frame: cannot write " + (d / "depth.png").string());
+  nlohmann::json features = nlohmann::json::array();
+  for (const Vec3& f : in.features) features.push_back(Vec(f));
+  nlohmann::json planner = {{"candidates", in.config.candidates},
+                            {"seed", in.config.seed},
+                            {"k_perc", 100.0},
+                            {"invalid_depth", "max_range"}};
+  const nlohmann::json frame = {
+      {"depth", {{"path", "depth.png"}, {"scale_m", 1e-3}}},
+      {"camera", CameraJson(in.camera)},
+      {"vio_camera", CameraJson(*in.vio_camera)},
+      {"state", {{"p", Vec(in.state.p)}, {"v", Vec(in.state.v)}, {"a", Vec(in.state.a)}, {"R_WB", Mat(in.state.R_WB)}}},
+      {"goal", Vec(in.goal)},
+      {"features", features},
+      {"planner", planner}};
+  std::ofstream out(d / "frame.json");
+  out << frame.dump(1) << "\n";
+  if (!out) throw UsageError("--write-frame: cannot write " + (d / "frame.json").string());
+}
+
 }  // namespace
 
 int RunDemo(const DemoOptions& opt) {
@@ -144,9 +187,9 @@ int RunDemo(const DemoOptions& opt) {
   sim::DepthCameraOptions depth_options;
   depth_options.camera = in.camera;
   const core::Mat3 R_WC = in.state.R_WB * in.camera.R_BC;
-  const core::DepthImage depth =
-      sim::RenderDepth(world, depth_options, R_WC, in.state.p + in.state.R_WB * in.camera.t_BC, opt.seed)
-          .ToDepthImage(in.config.depth);
+  const sim::DepthFrame rendered =
+      sim::RenderDepth(world, depth_options, R_WC, in.state.p + in.state.R_WB * in.camera.t_BC, opt.seed);
+  const core::DepthImage depth = rendered.ToDepthImage(in.config.depth);
 
   std::printf("paplan demo: one planning frame, vehicle at (0, 0, 1.2) m flying 1 m/s towards the goal (9, 0, 1.2) m\n");
   std::printf("past a box and a pillar; depth %dx%d ray-cast, %zu landmark features, %lld candidates, %s backend.\n\n",
@@ -175,9 +218,16 @@ int RunDemo(const DemoOptions& opt) {
       if (k_perc > 0 && exposure == 8e-3 && !opt.png.empty()) DrawOverlay(opt.png, depth, *stage, in, r);
     }
   }
+  if (!opt.write_frame.empty()) {
+    in.vio_camera->exposure_s = 8e-3;
+    WriteFrame(opt.write_frame, rendered.ToMillimetres(), in);
+  }
   std::printf("\nColumns: chosen end point and duration, its mean speed and body rate, its costs, and the frame's\n"
               "counters (pruned by the exact speed-cost bound, infeasible, colliding, fully evaluated, pyramids).\n");
   if (!opt.png.empty()) std::printf("Overlay of the aware choice at indoor light: %s\n", opt.png.c_str());
+  if (!opt.write_frame.empty())
+    std::printf("The frame at indoor light (depth in mm): %s/frame.json; try `paplan plan %s/frame.json`\n",
+                opt.write_frame.c_str(), opt.write_frame.c_str());
   return 0;
 }
 

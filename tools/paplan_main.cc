@@ -56,6 +56,8 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--seed", demo.seed, "Seed of the scene's landmarks, depth noise and candidates");
   demo_cmd->add_option("--candidates", demo.candidates, "Candidates per plan")->check(CLI::PositiveNumber);
   demo_cmd->add_option("--png", demo.png, "Where to write the overlay (\"\" for none)");
+  demo_cmd->add_option("--write-frame", demo.write_frame,
+                       "Also write the frame (indoor light) as DIR/frame.json + DIR/depth.png, for `paplan plan`");
   demo_cmd->add_option("--backend", demo.backend, "scalar|simd|cuda (default: the fastest available)");
 
   VerifyOptions verify;
