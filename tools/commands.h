@@ -32,7 +32,7 @@ struct SimCommandOptions {
   unsigned long long seed = 1;
   unsigned long long world_seed = 1;
   std::string out;
-  long long candidates = 600;     // per frame, deterministic mode
+  long long candidates = 3000;    // per frame, deterministic mode (docs/simulator.md)
   int threads = 0;                // 0: all cores
   double max_duration_s = 0.0;    // 0: the simulator's default
   bool verbose = false;           // per-frame planner counters on stderr
