@@ -123,8 +123,8 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
   constexpr double kBudgetMs = 60.0;
   constexpr int kThreads = 2;
   std::vector<double> frame_ms, setup_ms, verifier_ms, overrun_ms;
-  scheduler::StageTimes cpu;
-  long long generated = 0, evaluated = 0, pruned = 0, infeasible = 0, colliding = 0, frames = 0;
+  scheduler::Counters sum;  // over the timed frames
+  long long frames = 0;
   std::uint64_t seed = 1;
   // As a planner running frame after frame keeps it. The first frame allocates the mesh (its
   // frame time is reported as cold_frame_ms and not counted below): a vehicle pays that once,
@@ -168,24 +168,14 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
     overrun_ms.push_back(c.overrun_ms);
     setup_ms.push_back(setup);
     verifier_ms.push_back(c.stage_ms.verifier_build_ms);
-    generated += c.generated;
-    evaluated += c.evaluated;
-    pruned += c.pruned;
-    infeasible += c.infeasible;
-    colliding += c.colliding;
-    cpu.generate_ms += c.stage_ms.generate_ms;
-    cpu.prune_ms += c.stage_ms.prune_ms;
-    cpu.feasibility_ms += c.stage_ms.feasibility_ms;
-    cpu.collision_ms += c.stage_ms.collision_ms;
-    cpu.perception_ms += c.stage_ms.perception_ms;
-    cpu.select_ms += c.stage_ms.select_ms;
-    cpu.verify_ms += c.stage_ms.verify_ms;
+    scheduler::AddCounts(&sum, c);
     ++frames;
   }
   const double n = static_cast<double>(frames);
-  state.SetItemsProcessed(evaluated);
-  state.counters["evaluated_per_frame"] = static_cast<double>(evaluated) / n;
-  state.counters["generated_per_frame"] = static_cast<double>(generated) / n;
+  const scheduler::StageTimes& cpu = sum.stage_ms;
+  state.SetItemsProcessed(sum.evaluated);
+  state.counters["evaluated_per_frame"] = static_cast<double>(sum.evaluated) / n;
+  state.counters["generated_per_frame"] = static_cast<double>(sum.generated) / n;
   state.counters["overrun_ms_p99"] = Percentile(overrun_ms, 0.99);
   std::printf(
       "{\"bench\": \"frame\", \"scene\": \"%s\", \"depth\": \"640x480\", \"features\": 150, \"threads\": %d, "
@@ -195,9 +185,9 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
       "\"overrun_ms_p99\": %.3f, \"setup_ms_p50\": %.2f, \"verifier_build_ms_p50\": %.1f, \"cold_frame_ms\": %.1f, "
       "\"stage_cpu_ms\": {\"generate\": %.2f, \"prune\": %.2f, \"feasibility\": %.2f, \"collision\": %.2f, "
       "\"perception\": %.2f, \"select\": %.2f, \"verify\": %.2f}}\n",
-      name, kThreads, kBudgetMs, prune ? "true" : "false", safety_net ? "true" : "false", frames, static_cast<double>(generated) / n,
-      static_cast<double>(evaluated) / n, static_cast<double>(pruned) / n, static_cast<double>(infeasible) / n,
-      static_cast<double>(colliding) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
+      name, kThreads, kBudgetMs, prune ? "true" : "false", safety_net ? "true" : "false", frames,
+      static_cast<double>(sum.generated) / n, static_cast<double>(sum.evaluated) / n, static_cast<double>(sum.pruned) / n,
+      static_cast<double>(sum.infeasible) / n, static_cast<double>(sum.colliding) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
       Percentile(overrun_ms, 0.5), Percentile(overrun_ms, 0.99), Percentile(setup_ms, 0.5),
       Percentile(verifier_ms, 0.5), cold_frame_ms, cpu.generate_ms / n, cpu.prune_ms / n, cpu.feasibility_ms / n,
       cpu.collision_ms / n, cpu.perception_ms / n, cpu.select_ms / n, cpu.verify_ms / n);

@@ -47,25 +47,6 @@ struct TopK {
   double bound() const { return items.empty() ? std::numeric_limits<double>::infinity() : items.front().c_tot; }
 };
 
-void Accumulate(Counters* into, const Counters& c) {
-  into->generated += c.generated;
-  into->pruned += c.pruned;
-  into->infeasible += c.infeasible;
-  into->colliding += c.colliding;
-  into->perception_degenerate += c.perception_degenerate;
-  into->evaluated += c.evaluated;
-  into->batches += c.batches;
-  into->deadline_checks += c.deadline_checks;
-  StageTimes& a = into->stage_ms;
-  const StageTimes& b = c.stage_ms;
-  a.generate_ms += b.generate_ms;
-  a.prune_ms += b.prune_ms;
-  a.feasibility_ms += b.feasibility_ms;
-  a.collision_ms += b.collision_ms;
-  a.perception_ms += b.perception_ms;
-  a.select_ms += b.select_ms;
-}
-
 // Batch b: sampled candidates (SPEC §2), except that batch 0 starts with goal_candidates
 // lanes ending at the goal when it is within reach. The sampler still draws for those lanes, so
 // every other lane is the same with and without them.
@@ -221,7 +202,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
     t0 = Clock::now();
     Finish(cfg, batch, n, &cnt, top, records);
     cnt.stage_ms.select_ms += MsSince(t0);
-    Accumulate(total, cnt);
+    AddCounts(total, cnt);
   }
   total->stage_ms.perception_ms += perc_ms.combine(std::plus<double>());
 }
@@ -290,7 +271,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       }
     }
     std::lock_guard<std::mutex> lock(merge_mutex);
-    Accumulate(total, cnt);
+    AddCounts(total, cnt);
     top->Merge(local);
     if (records) records->insert(records->end(), local_records.begin(), local_records.end());
   };
@@ -340,6 +321,27 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   }
   *out = MakeChoice(batch, 0);
   return core::Stage(st);
+}
+
+void AddCounts(Counters* into, const Counters& c) {
+  into->generated += c.generated;
+  into->pruned += c.pruned;
+  into->infeasible += c.infeasible;
+  into->colliding += c.colliding;
+  into->perception_degenerate += c.perception_degenerate;
+  into->evaluated += c.evaluated;
+  into->batches += c.batches;
+  into->deadline_checks += c.deadline_checks;
+  StageTimes& a = into->stage_ms;
+  const StageTimes& b = c.stage_ms;
+  a.generate_ms += b.generate_ms;
+  a.prune_ms += b.prune_ms;
+  a.feasibility_ms += b.feasibility_ms;
+  a.collision_ms += b.collision_ms;
+  a.perception_ms += b.perception_ms;
+  a.select_ms += b.select_ms;
+  a.verify_ms += b.verify_ms;
+  a.verifier_build_ms += b.verifier_build_ms;
 }
 
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {

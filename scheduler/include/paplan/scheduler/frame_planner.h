@@ -136,6 +136,11 @@ class MeasuredMargin {
   std::vector<double> history_;
 };
 
+// Adds c's candidate counts, batches, clock checks and per-stage CPU times into `into`: how the
+// workers' counters merge into a frame's, and how a caller totals frames. The per-frame fields
+// (pyramids, safety-net rejections, deadline_hit, setup, total, overrun, finalize) are left alone.
+void AddCounts(Counters* into, const Counters& c);
+
 // SplitMix64 of (seed, stream): the per-batch seeds.
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream);
 
