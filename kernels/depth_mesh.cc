@@ -242,8 +242,8 @@ core::Expected<std::unique_ptr<DepthMesh>> DepthMeshCache::Build(const core::Dep
                                                                  const core::Camera& camera,
                                                                  const DepthMeshParams& params) {
   std::unique_ptr<DepthMesh> mesh = Take();
-  if (mesh && mesh->Reusable(camera, params) && depth.width() == camera.width && depth.height() == camera.height) {
-    if (const core::Status s = mesh->Rebuild(depth, camera); !s.ok()) return s;
+  if (mesh && mesh->Reusable(camera, params)) {
+    if (const core::Status s = mesh->Rebuild(depth, camera); !s.ok()) return s;  // e.g. the image's size
     return mesh;
   }
   return DepthMesh::Build(depth, camera, params);

@@ -1,6 +1,7 @@
 #include "paplan/scheduler/frame_collision.h"
 
 #include <chrono>
+#include <limits>
 
 namespace paplan::scheduler {
 
@@ -16,10 +17,10 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
   s->radius_plan_ = config.radius_plan;
   s->depth_ = depth;
   s->camera_ = camera;
-  s->min_check_depth_ = config.min_check_depth;
   s->mesh_cache_ = mesh_cache;
+  s->mesh_params_.min_check_depth = config.min_check_depth;
   // Candidates end at depth ≤ depth_max; 1 m more leaves room for overshoot before the rest.
-  s->mesh_max_depth_ = config.sampling.depth_max + config.radius_plan + 1.0;
+  s->mesh_params_.max_depth = config.sampling.depth_max + config.radius_plan + 1.0;
   core::CollisionConfig cc;
   cc.pyramid.radius = config.radius_plan;
   cc.pyramid.min_check_depth = config.min_check_depth;
@@ -43,15 +44,9 @@ double FrameCollisionStage::PrepareVerifier() {
   double ms = 0.0;
   std::call_once(mesh_once_, [&] {
     const auto t0 = std::chrono::steady_clock::now();
-    kernels::DepthMeshParams params;
-    params.min_check_depth = min_check_depth_;
-    params.max_depth = mesh_max_depth_;
-    auto mesh = mesh_cache_ ? mesh_cache_->Build(depth_, camera_, params) : kernels::DepthMesh::Build(depth_, camera_, params);
-    if (mesh.ok()) {
-      mesh_ = std::move(mesh).value();
-    } else {
-      mesh_status_ = mesh.status();
-    }
+    auto mesh = mesh_cache_ ? mesh_cache_->Build(depth_, camera_, mesh_params_)
+                            : kernels::DepthMesh::Build(depth_, camera_, mesh_params_);
+    if (mesh.ok()) mesh_ = std::move(mesh).value();
     ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   });
   return ms;
@@ -64,8 +59,8 @@ bool FrameCollisionStage::Verify(const core::Trajectory& traj) {
   const kernels::DepthMesh* mesh = mesh_.get();
   if (!mesh_->Covers(traj_C, radius_plan_)) {
     std::call_once(full_mesh_once_, [&] {
-      kernels::DepthMeshParams params;
-      params.min_check_depth = min_check_depth_;
+      kernels::DepthMeshParams params = mesh_params_;
+      params.max_depth = std::numeric_limits<double>::infinity();
       auto full = kernels::DepthMesh::Build(depth_, camera_, params);
       if (full.ok()) full_mesh_ = std::move(full).value();
     });

@@ -44,15 +44,14 @@ class FrameCollisionStage final : public CollisionStage {
   void EndBatch() override { set_->Publish(); }
   bool Verify(const core::Trajectory& traj) override;
   // Builds the Embree mesh once (thread-safe; later calls wait for the first). An Embree
-  // failure makes every Verify fail (so the frame has no verified choice) and is kept in
-  // verifier_status(). Runs the build under an isolated TBB context (kernels/depth_mesh.h).
+  // failure makes every Verify fail, so the frame has no verified choice. Runs the build under
+  // an isolated TBB context (kernels/depth_mesh.h).
   double PrepareVerifier() override;
   // How many Verify calls needed the full mesh (a trajectory deeper than the capped mesh).
   long long full_mesh_verifications() const { return full_mesh_uses_.load(); }
   long long pyramids() const override { return set_->size(); }
 
   const core::PyramidSet& pyramid_set() const { return *set_; }
-  const core::Status& verifier_status() const { return mesh_status_; }
   // The camera pose at capture, world frame.
   const core::Mat3& R_WC() const { return R_WC_; }
   const core::Vec3& t_WC() const { return t_WC_; }
@@ -62,11 +61,9 @@ class FrameCollisionStage final : public CollisionStage {
   std::unique_ptr<core::PyramidSet> set_;
   core::DepthImage depth_;
   core::Camera camera_;
-  double min_check_depth_ = 1.0;
+  kernels::DepthMeshParams mesh_params_;  // the frame's mesh: capped at the candidates' reach
   std::once_flag mesh_once_;
-  double mesh_max_depth_ = 0.0;
-  std::unique_ptr<kernels::DepthMesh> mesh_;  // capped at mesh_max_depth_
-  core::Status mesh_status_;
+  std::unique_ptr<kernels::DepthMesh> mesh_;
   std::once_flag full_mesh_once_;
   std::unique_ptr<kernels::DepthMesh> full_mesh_;
   std::atomic<long long> full_mesh_uses_{0};
