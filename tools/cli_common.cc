@@ -11,6 +11,12 @@ void ThrowIfError(const core::Status& s) {
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+nlohmann::json JsonVector(const core::Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json JsonMatrix(const core::Mat3& m) {
+  return {JsonVector(m.row(0).transpose()), JsonVector(m.row(1).transpose()), JsonVector(m.row(2).transpose())};
+}
+
 kernels::Backend ResolveBackend(const std::string& flag) {
   kernels::Backend backend = kernels::FastestBackend();
   if (!flag.empty()) {

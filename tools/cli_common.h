@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "paplan/core/status.h"
+#include "paplan/core/types.h"
 #include "paplan/kernels/perception_engine.h"
 
 namespace paplan::tools {
@@ -31,6 +32,10 @@ T ValueOrThrow(core::Expected<T> e) {
 
 // A double, or null for a non-finite value (null means +∞ in the output contract).
 nlohmann::json NumberOrNull(double v);
+
+// [x, y, z] and a row-major [[...], [...], [...]], as the input formats read them.
+nlohmann::json JsonVector(const core::Vec3& v);
+nlohmann::json JsonMatrix(const core::Mat3& m);
 
 // The --backend flag: "" picks the fastest available (SPEC §9); a name that is not one of
 // scalar/simd/cuda, or a backend that is not available here, is a UsageError naming --backend.

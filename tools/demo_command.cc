@@ -124,16 +124,10 @@ void DrawOverlay(const std::string& path, const core::DepthImage& depth, const s
   if (!cv::imwrite(path, img)) throw UsageError("--png: cannot write " + path);
 }
 
-nlohmann::json Vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-
-nlohmann::json Mat(const core::Mat3& m) {
-  return {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}, {m(2, 0), m(2, 1), m(2, 2)}};
-}
-
 nlohmann::json CameraJson(const core::Camera& c) {
   return {{"fx", c.fx},         {"fy", c.fy},           {"cx", c.cx},       {"cy", c.cy},
           {"width", c.width},   {"height", c.height},   {"exposure_s", c.exposure_s},
-          {"sigma_px", c.sigma_px}, {"R_BC", Mat(c.R_BC)}, {"t_BC", Vec(c.t_BC)},
+          {"sigma_px", c.sigma_px}, {"R_BC", JsonMatrix(c.R_BC)}, {"t_BC", JsonVector(c.t_BC)},
           {"z_min", c.z_min},   {"z_max", c.z_max}};
 }
 
@@ -146,7 +140,7 @@ void WriteFrame(const std::string& dir, const cv::Mat& depth_mm, const scheduler
   const std::filesystem::path d(dir);
   if (!cv::imwrite((d / "depth.png").string(), depth_mm)) throw UsageError("--write-frame: cannot write " + (d / "depth.png").string());
   nlohmann::json features = nlohmann::json::array();
-  for (const Vec3& f : in.features) features.push_back(Vec(f));
+  for (const Vec3& f : in.features) features.push_back(JsonVector(f));
   nlohmann::json planner = {{"candidates", in.config.candidates},
                             {"seed", in.config.seed},
                             {"k_perc", 100.0},
@@ -155,8 +149,12 @@ void WriteFrame(const std::string& dir, const cv::Mat& depth_mm, const scheduler
       {"depth", {{"path", "depth.png"}, {"scale_m", 1e-3}}},
       {"camera", CameraJson(in.camera)},
       {"vio_camera", CameraJson(*in.vio_camera)},
-      {"state", {{"p", Vec(in.state.p)}, {"v", Vec(in.state.v)}, {"a", Vec(in.state.a)}, {"R_WB", Mat(in.state.R_WB)}}},
-      {"goal", Vec(in.goal)},
+      {"state",
+       {{"p", JsonVector(in.state.p)},
+        {"v", JsonVector(in.state.v)},
+        {"a", JsonVector(in.state.a)},
+        {"R_WB", JsonMatrix(in.state.R_WB)}}},
+      {"goal", JsonVector(in.goal)},
       {"features", features},
       {"planner", planner}};
   std::ofstream out(d / "frame.json");

@@ -10,16 +10,11 @@
 
 namespace paplan::tools {
 
-namespace {
-
-nlohmann::json Vec(const core::Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
-
-}  // namespace
-
 static nlohmann::json ChoiceJson(const scheduler::Choice& c) {
-  return nlohmann::json{{"p0", Vec(c.p0)},          {"v0", Vec(c.v0)},        {"a0", Vec(c.a0)},
-                        {"pf", Vec(c.pf)},          {"T", c.T},               {"c_perc", NumberOrNull(c.c_perc)},
-                        {"c_speed", c.c_speed},     {"c_tot", NumberOrNull(c.c_tot)}};
+  return nlohmann::json{{"p0", JsonVector(c.p0)},     {"v0", JsonVector(c.v0)},
+                        {"a0", JsonVector(c.a0)},     {"pf", JsonVector(c.pf)},
+                        {"T", c.T},                   {"c_perc", NumberOrNull(c.c_perc)},
+                        {"c_speed", c.c_speed},       {"c_tot", NumberOrNull(c.c_tot)}};
 }
 
 static nlohmann::json CountersJson(const scheduler::Counters& c) {
