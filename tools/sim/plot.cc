@@ -186,15 +186,22 @@ void PlotCanvas::Legend(const std::vector<std::pair<std::string, cv::Scalar>>& e
   }
 }
 
-core::Status PlotCanvas::Write(const std::string& path) const {
+namespace {
+
+// cv::imwrite with its failures (false, or an exception) as a Status.
+core::Status WriteImage(const std::string& path, const cv::Mat& image) {
   bool ok = false;
   try {
-    ok = cv::imwrite(path, image_);
+    ok = cv::imwrite(path, image);
   } catch (const cv::Exception& e) {
     return core::Status::Internal("plot: cannot write " + path + ": " + e.what());
   }
   return ok ? core::Status::Ok() : core::Status::Internal("plot: cannot write " + path);
 }
+
+}  // namespace
+
+core::Status PlotCanvas::Write(const std::string& path) const { return WriteImage(path, image_); }
 
 namespace {
 
@@ -278,13 +285,7 @@ core::Status PlotPanels(const std::string& path, const std::vector<LinePanel>& p
   for (const LinePanel& p : panels) images.push_back(DrawPanel(p, 960, 520).image());
   cv::Mat all;
   cv::vconcat(images, all);
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path, all);
-  } catch (const cv::Exception& e) {
-    return core::Status::Internal("plot: cannot write " + path + ": " + e.what());
-  }
-  return ok ? core::Status::Ok() : core::Status::Internal("plot: cannot write " + path);
+  return WriteImage(path, all);
 }
 
 core::Status PlotTopDown(const std::string& path, const World& world, const std::string& title,

@@ -35,13 +35,6 @@ bool FindPair(const std::vector<SimResult>& results, const SimResult** original,
   return *original != nullptr && *proposed != nullptr;
 }
 
-cv::Scalar PlannerColor(const SimResult& r, std::size_t index) {
-  if (r.options.k_perc == 0.0) return cv::Scalar(40, 40, 215);  // original: red
-  static const cv::Scalar kOthers[] = {cv::Scalar(190, 100, 20), cv::Scalar(30, 150, 30), cv::Scalar(160, 40, 160),
-                                       cv::Scalar(0, 140, 230)};
-  return kOthers[index % 4];
-}
-
 std::string PlannerLabel(const SimResult& r) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "%s (k_perc %g)", r.options.planner.c_str(), r.options.k_perc);
@@ -49,6 +42,13 @@ std::string PlannerLabel(const SimResult& r) {
 }
 
 }  // namespace
+
+cv::Scalar PlannerColor(double k_perc, std::size_t index) {
+  if (k_perc == 0.0) return cv::Scalar(40, 40, 215);  // original: red
+  static const cv::Scalar kOthers[] = {cv::Scalar(190, 100, 20), cv::Scalar(30, 150, 30), cv::Scalar(160, 40, 160),
+                                       cv::Scalar(0, 140, 230)};
+  return kOthers[index % 4];
+}
 
 std::string FormatFixed(double v, int digits) {
   if (!std::isfinite(v)) return "n/a";
@@ -233,7 +233,7 @@ Status WriteFigures(const std::string& dir, const World& world, const std::vecto
   std::vector<Series> paths, features, pos_std, angular;
   for (std::size_t i = 0; i < results.size(); ++i) {
     const SimResult& r = results[i];
-    const cv::Scalar color = PlannerColor(r, i);
+    const cv::Scalar color = PlannerColor(r.options.k_perc, i);
     for (std::size_t k = 0; k < r.runs.size(); ++k) {
       const std::string label = k == 0 ? PlannerLabel(r) : "";
       Series path{label, color, {}, {}}, feat{label, color, {}, {}}, sd{label, color, {}, {}}, w{label, color, {}, {}};

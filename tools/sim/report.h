@@ -17,6 +17,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "sim/closed_loop.h"
 
@@ -31,6 +32,10 @@ nlohmann::json MetricsDocument(const std::vector<SimResult>& results);
 
 // v with `digits` decimals, "n/a" when it is not finite (the tables' number format).
 std::string FormatFixed(double v, int digits);
+
+// The figures' colour of the index-th planner (BGR): the agnostic one (k_perc 0) red, the others
+// from a palette.
+cv::Scalar PlannerColor(double k_perc, std::size_t index);
 
 // (proposed − original) / original in %, NaN when original is 0 or either is NaN.
 double PercentDifference(double original, double proposed);

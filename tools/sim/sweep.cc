@@ -20,7 +20,6 @@ std::string Trim(const std::string& s) {
   return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
 }
 
-
 // The shortest fixed-point decimal that reads back as v, so that distinct exposures get
 // distinct names (%.17g, with an exponent, for what needs more than 24 decimals).
 std::string Shortest(double v) {
@@ -31,14 +30,6 @@ std::string Shortest(double v) {
   }
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
-}
-
-// The colours of report.cc's figures: the agnostic planner red, the others from a palette.
-cv::Scalar Color(const SweepPlanner& p, std::size_t index) {
-  if (p.k_perc == 0.0) return cv::Scalar(40, 40, 215);
-  static const cv::Scalar kOthers[] = {cv::Scalar(190, 100, 20), cv::Scalar(30, 150, 30), cv::Scalar(160, 40, 160),
-                                       cv::Scalar(0, 140, 230)};
-  return kOthers[index % 4];
 }
 
 }  // namespace
@@ -119,7 +110,7 @@ Status PlotSweep(const std::string& path, const Sweep& sweep) {
     for (std::size_t i = 0; i < first.size(); ++i) {
       char label[96];
       std::snprintf(label, sizeof label, "%s (k_perc %g)", first[i].planner.c_str(), first[i].k_perc);
-      Series w{label, Color(first[i], i), {}, {}}, v = w;
+      Series w{label, PlannerColor(first[i].k_perc, i), {}, {}}, v = w;
       for (const SweepPoint& pt : sweep.points) {
         if (i >= pt.planners.size()) continue;
         w.x.push_back(pt.exposure_ms);
