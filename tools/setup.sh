@@ -15,7 +15,7 @@ jobs="${JOBS:-$(nproc)}"
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev libembree-dev libtbb-dev
-  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
+  libopencv-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libhwy-dev
 )
 
