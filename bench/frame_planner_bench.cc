@@ -19,8 +19,7 @@
 #include <vector>
 
 #include "paplan/core/flatness.h"
-#include "paplan/scheduler/frame_collision.h"
-#include "paplan/scheduler/frame_planner.h"
+#include "paplan/scheduler/planner_session.h"
 #include "testing/real_frames.h"
 
 namespace {
@@ -126,56 +125,42 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
   scheduler::Counters sum;  // over the timed frames
   long long frames = 0;
   std::uint64_t seed = 1;
-  // As a planner running frame after frame keeps it. The first frame allocates the mesh (its
-  // frame time is reported as cold_frame_ms and not counted below): a vehicle pays that once,
-  // before take-off.
-  paplan::kernels::DepthMeshCache mesh_cache;
-  scheduler::MeasuredMargin margin;  // as RecedingHorizonPlanner measures it
+  // One session, as a planner running frame after frame keeps it: the mesh is rebuilt in place
+  // and the margin measured. The first frame allocates the mesh (its frame time is reported as
+  // cold_frame_ms and not counted below): a vehicle pays that once, before take-off.
+  core::PlannerConfig config = scenes.front().input.config;
+  config.prune = prune;
+  config.safety_net = safety_net;
+  config.budget_ms = kBudgetMs;
+  config.threads = kThreads;
+  scheduler::PlannerSession session(config, paplan::kernels::FastestBackend());
   double cold_frame_ms = 0.0;
   {
-    scheduler::FrameInput in = scenes.front().input;
-    in.config.budget_ms = kBudgetMs;
-    in.config.threads = kThreads;
-    const auto start = std::chrono::steady_clock::now();
-    auto stage = scheduler::FrameCollisionStage::Create(scenes.front().depth, in.camera, in.state, in.config, false,
-                                                        &mesh_cache);
-    if (stage.ok()) {
-      const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start, margin.ms());
-      cold_frame_ms = r->counters.stage_ms.total_ms;
-      margin.Observe(r->counters.finalize_ms);
-    }
+    const auto r = session.Plan(scenes.front().input, scenes.front().depth);
+    if (r.ok()) cold_frame_ms = r->counters.stage_ms.total_ms;
   }
   for (auto _ : state) {
     const FrameScene& scene = scenes[static_cast<std::size_t>(frames) % scenes.size()];
-    scheduler::FrameInput in = scene.input;
-    in.config.seed = seed++;
-    in.config.prune = prune;
-    in.config.safety_net = safety_net;
-    in.config.budget_ms = kBudgetMs;
-    in.config.threads = kThreads;
-    const auto start = std::chrono::steady_clock::now();
-    auto stage = scheduler::FrameCollisionStage::Create(scene.depth, in.camera, in.state, in.config, false, &mesh_cache);
-    if (!stage.ok()) {
-      state.SkipWithError(stage.status().message().c_str());
+    session.config().seed = seed++;
+    const auto r = session.Plan(scene.input, scene.depth);
+    if (!r.ok()) {
+      state.SkipWithError(r.status().message().c_str());
       return;
     }
-    const double setup = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    const auto r = scheduler::PlanFrame(in, **stage, paplan::kernels::FastestBackend(), start, margin.ms());
     benchmark::DoNotOptimize(r);
     const scheduler::Counters& c = r->counters;
-    margin.Observe(c.finalize_ms);
     frame_ms.push_back(c.stage_ms.total_ms);
     overrun_ms.push_back(c.overrun_ms);
-    setup_ms.push_back(setup);
+    setup_ms.push_back(c.stage_ms.setup_ms);
     verifier_ms.push_back(c.stage_ms.verifier_build_ms);
     scheduler::AddCounts(&sum, c);
     ++frames;
   }
   const double n = static_cast<double>(frames);
   const scheduler::StageTimes& cpu = sum.stage_ms;
-  state.SetItemsProcessed(sum.evaluated);
-  state.counters["evaluated_per_frame"] = static_cast<double>(sum.evaluated) / n;
-  state.counters["generated_per_frame"] = static_cast<double>(sum.generated) / n;
+  state.SetItemsProcessed(sum.evaluated());
+  state.counters["evaluated_per_frame"] = static_cast<double>(sum.evaluated()) / n;
+  state.counters["generated_per_frame"] = static_cast<double>(sum.generated()) / n;
   state.counters["overrun_ms_p99"] = Percentile(overrun_ms, 0.99);
   std::printf(
       "{\"bench\": \"frame\", \"scene\": \"%s\", \"depth\": \"640x480\", \"features\": 150, \"threads\": %d, "
@@ -186,8 +171,8 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
       "\"stage_cpu_ms\": {\"generate\": %.2f, \"prune\": %.2f, \"feasibility\": %.2f, \"collision\": %.2f, "
       "\"perception\": %.2f, \"select\": %.2f, \"verify\": %.2f}}\n",
       name, kThreads, kBudgetMs, prune ? "true" : "false", safety_net ? "true" : "false", frames,
-      static_cast<double>(sum.generated) / n, static_cast<double>(sum.evaluated) / n, static_cast<double>(sum.pruned) / n,
-      static_cast<double>(sum.infeasible) / n, static_cast<double>(sum.colliding) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
+      static_cast<double>(sum.generated()) / n, static_cast<double>(sum.evaluated()) / n, static_cast<double>(sum.pruned()) / n,
+      static_cast<double>(sum.infeasible()) / n, static_cast<double>(sum.colliding()) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
       Percentile(overrun_ms, 0.5), Percentile(overrun_ms, 0.99), Percentile(setup_ms, 0.5),
       Percentile(verifier_ms, 0.5), cold_frame_ms, cpu.generate_ms / n, cpu.prune_ms / n, cpu.feasibility_ms / n,
       cpu.collision_ms / n, cpu.perception_ms / n, cpu.select_ms / n, cpu.verify_ms / n);

@@ -3,6 +3,7 @@ add_library(paplan_scheduler
   frame_collision.cc
   frame_planner.cc
   planner.cc
+  planner_session.cc
 )
 add_library(paplan::scheduler ALIAS paplan_scheduler)
 target_include_directories(paplan_scheduler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

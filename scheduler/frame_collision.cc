@@ -3,16 +3,18 @@
 #include <chrono>
 #include <limits>
 
+#include "paplan/scheduler/frame_planner.h"
+
 namespace paplan::scheduler {
 
 core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create(const core::DepthImage& depth,
                                                                                  const core::Camera& camera,
                                                                                  const core::VehicleState& capture,
                                                                                  const core::PlannerConfig& config,
-                                                                                 bool deterministic,
                                                                                  kernels::DepthMeshCache* mesh_cache) {
   if (const core::Status st = kernels::DepthMesh::CheckInput(depth, camera); !st.ok()) return st;
   std::unique_ptr<FrameCollisionStage> s(new FrameCollisionStage());
+  const bool deterministic = DeterministicMode(config);
   s->deterministic_ = deterministic;
   s->radius_plan_ = config.radius_plan;
   s->depth_ = depth;

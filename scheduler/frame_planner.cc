@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -47,36 +48,18 @@ struct TopK {
   double bound() const { return items.empty() ? std::numeric_limits<double>::infinity() : items.front().c_tot; }
 };
 
-// Batch b: sampled candidates (SPEC §2), except that batch 0 starts with goal_candidates
-// lanes ending at the goal when it is within reach. The sampler still draws for those lanes, so
-// every other lane is the same with and without them.
-void FillBatch(const FrameInput& in, std::uint64_t b, int count, core::CandidateBatch* batch) {
-  const core::PlannerConfig& cfg = in.config;
-  batch->Reset(in.goal, cfg.yaw_hold_radius);
-  core::CandidateSampler sampler(in.camera, in.state, cfg.sampling, StreamSeed(cfg.seed, b));
-  const bool goal_in_reach = (in.goal - in.state.p).norm() <= cfg.sampling.depth_max;
-  const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg.goal_candidates, count) : 0;
-  for (int i = 0; i < count; ++i) {
-    core::CandidateSample s = sampler.Next();
-    if (i < n_goal) {
-      s.pf_W = in.goal;
-      s.T = n_goal == 1 ? cfg.sampling.T_min
-                        : cfg.sampling.T_min + (cfg.sampling.T_max - cfg.sampling.T_min) * i / (n_goal - 1);
-    }
-    batch->Add(in.state.p, in.state.v, in.state.a, s.pf_W, s.T, in.yaw, b * kBatchSize + static_cast<std::uint64_t>(i));
-  }
-}
+// Adds the wall time of its scope to *ms (a stage's CPU time on this thread).
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double* ms) : ms_(ms), t0_(Clock::now()) {}
+  ~ScopedTimer() { *ms_ += MsSince(t0_); }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
 
-// Speed limit, input feasibility and the optional floor (SPEC §4) for every pending lane of the
-// batch: vectorised across lanes, with the scalar checks' exact verdicts (batch_feasibility.h).
-void CheckFeasibility(const core::PlannerConfig& cfg, core::CandidateBatch& batch) {
-  kernels::FeasibilityLimits limits;
-  limits.input = cfg.limits;
-  limits.v_max = cfg.v_max;
-  limits.has_floor = cfg.has_floor;
-  limits.z_floor = cfg.z_floor;
-  kernels::CheckFeasibilityBatch(&batch, limits);
-}
+ private:
+  double* ms_;
+  Clock::time_point t0_;
+};
 
 Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
   Choice c;
@@ -93,33 +76,6 @@ Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
   return c;
 }
 
-// Final costs, counts and the offer to the top list for lanes [0, n).
-void Finish(const core::PlannerConfig& cfg, core::CandidateBatch& batch, int n, Counters* cnt, TopK* top,
-            std::vector<CandidateRecord>* records) {
-  for (int lane = 0; lane < n; ++lane) {
-    Stage& st = batch.stage()[lane];
-    if (st == Stage::kPending) {
-      batch.c_tot()[lane] = kernels::TotalCost(cfg.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
-      st = Stage::kEvaluated;
-      top->Offer(MakeChoice(batch, lane));
-    }
-    ++cnt->generated;
-    if (records)
-      records->push_back({batch.id()[lane], core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]),
-                          batch.T()[lane], st});
-    switch (st) {
-      case Stage::kPruned: ++cnt->pruned; break;
-      case Stage::kInfeasibleInput:
-      case Stage::kSpeedLimit:
-      case Stage::kFloor: ++cnt->infeasible; break;
-      case Stage::kCollision: ++cnt->colliding; break;
-      case Stage::kPerceptionDegenerate: ++cnt->perception_degenerate; break;
-      case Stage::kEvaluated: ++cnt->evaluated; break;
-      default: break;
-    }
-  }
-}
-
 using EnginePtr = std::unique_ptr<kernels::PerceptionEngine>;
 
 // An engine with the frame's scene; the backend was checked before, so failure is internal.
@@ -130,78 +86,141 @@ EnginePtr MakeEngine(const FrameInput& in, kernels::Backend backend) {
   return std::move(engine).value();
 }
 
-// Perception of lanes[0, count); a failing engine marks them degenerate (never chosen).
-void EvaluatePerception(kernels::PerceptionEngine* engine, core::CandidateBatch& batch, const int* lanes, int count) {
-  if (engine && engine->Evaluate(&batch, lanes, count).ok()) return;
-  for (int i = 0; i < count; ++i) batch.stage()[lanes[i]] = Stage::kPerceptionDegenerate;
-}
+// The stages of SPEC §7 applied to one batch's lanes. The two schedules below (deterministic
+// and budget mode) differ only in how they order and parallelise these calls.
+class LaneRunner {
+ public:
+  LaneRunner(const FrameInput& in, CollisionStage& collision)
+      : in_(in), cfg_(in.config), collision_(collision), use_perception_(in.config.k_perc != 0.0) {}
+
+  bool use_perception() const { return use_perception_; }
+
+  // Batch b's candidates (SPEC §2), the exact speed-cost bound and feasibility (SPEC §4), for
+  // the whole batch: n lanes, of which the first goal_candidates of batch 0 end at the goal once
+  // it is within reach. The sampler still draws for those lanes, so every other lane is the
+  // same with and without them.
+  void Head(std::uint64_t b, int n, double bound, core::CandidateBatch* batch, StageTimes* t) const {
+    {
+      ScopedTimer timer(&t->generate_ms);
+      batch->Reset(in_.goal, cfg_.yaw_hold_radius);
+      core::CandidateSampler sampler(in_.camera, in_.state, cfg_.sampling, StreamSeed(cfg_.seed, b));
+      const bool goal_in_reach = (in_.goal - in_.state.p).norm() <= cfg_.sampling.depth_max;
+      const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg_.goal_candidates, n) : 0;
+      for (int i = 0; i < n; ++i) {
+        core::CandidateSample s = sampler.Next();
+        if (i < n_goal) {
+          s.pf_W = in_.goal;
+          s.T = n_goal == 1 ? cfg_.sampling.T_min
+                            : cfg_.sampling.T_min + (cfg_.sampling.T_max - cfg_.sampling.T_min) * i / (n_goal - 1);
+        }
+        batch->Add(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T, in_.yaw,
+                   b * kBatchSize + static_cast<std::uint64_t>(i));
+      }
+    }
+    {
+      ScopedTimer timer(&t->prune_ms);
+      // c_speed ≥ the best c_tot so far cannot win, since c_perc ≥ 0 (SPEC §7).
+      if (cfg_.prune)
+        for (int lane = 0; lane < n; ++lane)
+          if (batch->c_speed()[lane] >= bound) batch->stage()[lane] = Stage::kPruned;
+    }
+    ScopedTimer timer(&t->feasibility_ms);
+    Feasibility(batch);
+  }
+
+  // Speed limit, input feasibility and the optional floor (SPEC §4) for every pending lane:
+  // vectorised across lanes, with the scalar checks' exact verdicts (batch_feasibility.h).
+  void Feasibility(core::CandidateBatch* batch) const {
+    kernels::FeasibilityLimits limits;
+    limits.input = cfg_.limits;
+    limits.v_max = cfg_.v_max;
+    limits.has_floor = cfg_.has_floor;
+    limits.z_floor = cfg_.z_floor;
+    kernels::CheckFeasibilityBatch(batch, limits);
+  }
+
+  // The collision stage of a pending lane.
+  void Collide(core::CandidateBatch& batch, int lane) const {
+    Stage& st = batch.stage()[lane];
+    if (st == Stage::kPending && !collision_.IsFree(batch.trajectory(lane), batch.id()[lane])) st = Stage::kCollision;
+  }
+
+  // Perception of lanes[0, count); a failing engine marks them degenerate (never chosen).
+  static void Perceive(kernels::PerceptionEngine* engine, core::CandidateBatch& batch, const int* lanes, int count) {
+    if (engine && engine->Evaluate(&batch, lanes, count).ok()) return;
+    for (int i = 0; i < count; ++i) batch.stage()[lanes[i]] = Stage::kPerceptionDegenerate;
+  }
+
+  // Final costs, counts and the offer to the top list for lanes [0, n).
+  void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top,
+              std::vector<CandidateRecord>* records) const {
+    ScopedTimer timer(&cnt->stage_ms.select_ms);
+    for (int lane = 0; lane < n; ++lane) {
+      Stage& st = batch.stage()[lane];
+      if (st == Stage::kPending) {
+        batch.c_tot()[lane] = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
+        st = Stage::kEvaluated;
+        top->Offer(MakeChoice(batch, lane));
+      }
+      ++cnt->by_stage[static_cast<int>(st)];
+      if (records)
+        records->push_back({batch.id()[lane], core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]),
+                            batch.T()[lane], st});
+    }
+  }
+
+ private:
+  const FrameInput& in_;
+  const core::PlannerConfig& cfg_;
+  CollisionStage& collision_;
+  bool use_perception_;
+};
 
 // Deterministic mode: batches in order, parallel lanes inside each.
 void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                       tbb::task_arena& arena, Counters* total, TopK* top, std::vector<CandidateRecord>* records) {
-  const core::PlannerConfig& cfg = in.config;
-  const bool use_perception = cfg.k_perc != 0.0;
+  const LaneRunner run(in, collision);
   tbb::enumerable_thread_specific<EnginePtr> engines([&] { return MakeEngine(in, backend); });
   tbb::enumerable_thread_specific<double> perc_ms(0.0);
   core::CandidateBatch batch;
   std::vector<int> pending;
-  const long long n_total = cfg.candidates;
+  const long long n_total = in.config.candidates;
   for (std::uint64_t b = 0; static_cast<long long>(b) * kBatchSize < n_total; ++b) {
     const int n = static_cast<int>(std::min<long long>(kBatchSize, n_total - static_cast<long long>(b) * kBatchSize));
     Counters cnt;
     ++cnt.batches;
-    auto t0 = Clock::now();
-    FillBatch(in, b, n, &batch);
-    cnt.stage_ms.generate_ms += MsSince(t0);
-
-    t0 = Clock::now();
-    const double bound = top->bound();  // the best after batch b − 1 (SPEC §8)
-    if (cfg.prune)
-      for (int lane = 0; lane < n; ++lane)
-        if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
-    cnt.stage_ms.prune_ms += MsSince(t0);
-
-    t0 = Clock::now();
-    CheckFeasibility(cfg, batch);  // vectorised across the batch's lanes
-    cnt.stage_ms.feasibility_ms += MsSince(t0);
+    run.Head(b, n, top->bound(), &batch, &cnt.stage_ms);  // the bound: the best after batch b − 1 (SPEC §8)
 
     // Collision: in parallel when the stage keeps new pyramids private until EndBatch, else in
     // candidate order on this thread. Either way the pyramid set grows deterministically.
-    auto collide = [&](int lane) {
-      if (batch.stage()[lane] == Stage::kPending && !collision.IsFree(batch.trajectory(lane), batch.id()[lane]))
-        batch.stage()[lane] = Stage::kCollision;
-    };
-    t0 = Clock::now();
-    if (collision.DeterministicInParallel()) {
-      arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
-          for (int lane = r.begin(); lane < r.end(); ++lane) collide(lane);
+    {
+      ScopedTimer timer(&cnt.stage_ms.collision_ms);
+      if (collision.DeterministicInParallel()) {
+        arena.execute([&] {
+          tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
+            for (int lane = r.begin(); lane < r.end(); ++lane) run.Collide(batch, lane);
+          });
         });
-      });
-      collision.EndBatch();
-    } else {
-      for (int lane = 0; lane < n; ++lane) collide(lane);
+        collision.EndBatch();
+      } else {
+        for (int lane = 0; lane < n; ++lane) run.Collide(batch, lane);
+      }
     }
-    cnt.stage_ms.collision_ms += MsSince(t0);
 
-    if (use_perception) {
+    if (run.use_perception()) {
       pending.clear();
       for (int lane = 0; lane < n; ++lane)
         if (batch.stage()[lane] == Stage::kPending) pending.push_back(lane);
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(pending.size()), 1),
                           [&](const tbb::blocked_range<int>& r) {
-                            const auto t = Clock::now();
-                            EvaluatePerception(engines.local().get(), batch, pending.data() + r.begin(),
-                                               r.end() - r.begin());
-                            perc_ms.local() += MsSince(t);
+                            ScopedTimer timer(&perc_ms.local());
+                            LaneRunner::Perceive(engines.local().get(), batch, pending.data() + r.begin(),
+                                                 r.end() - r.begin());
                           });
       });
     }
-
-    t0 = Clock::now();
-    Finish(cfg, batch, n, &cnt, top, records);
-    cnt.stage_ms.select_ms += MsSince(t0);
+    run.Finish(batch, n, &cnt, top, records);
     AddCounts(total, cnt);
   }
   total->stage_ms.perception_ms += perc_ms.combine(std::plus<double>());
@@ -211,61 +230,44 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
 void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top,
                std::vector<CandidateRecord>* records) {
-  const core::PlannerConfig& cfg = in.config;
-  const bool use_perception = cfg.k_perc != 0.0;
+  const LaneRunner run(in, collision);
   std::atomic<std::uint64_t> next_batch{0};
   std::atomic<bool> stop{false};
   std::mutex merge_mutex;
   std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
   std::atomic<int> started{0};
+  // A clock check: true once the deadline has passed (and tells every worker to stop).
+  auto past_deadline = [&](Counters* cnt) {
+    ++cnt->deadline_checks;
+    if (Clock::now() < deadline) return false;
+    stop = true;
+    return true;
+  };
   auto search = [&] {
     ++started;
-    const EnginePtr engine = use_perception ? MakeEngine(in, backend) : nullptr;
+    const EnginePtr engine = run.use_perception() ? MakeEngine(in, backend) : nullptr;
     core::CandidateBatch batch;
     Counters cnt;
     TopK local;
     std::vector<CandidateRecord> local_records;
-    while (!stop.load(std::memory_order_relaxed)) {
-      ++cnt.deadline_checks;
-      if (Clock::now() >= deadline) {
-        stop = true;
-        break;
-      }
+    while (!stop.load(std::memory_order_relaxed) && !past_deadline(&cnt)) {
       const std::uint64_t b = next_batch.fetch_add(1);
-      auto t0 = Clock::now();
-      FillBatch(in, b, kBatchSize, &batch);
-      cnt.stage_ms.generate_ms += MsSince(t0);
       ++cnt.batches;
-      const double bound = std::min(local.bound(), shared_bound.load(std::memory_order_relaxed));
-      t0 = Clock::now();
-      if (cfg.prune)
-        for (int lane = 0; lane < kBatchSize; ++lane)
-          if (batch.c_speed()[lane] >= bound) batch.stage()[lane] = Stage::kPruned;
-      cnt.stage_ms.prune_ms += MsSince(t0);
-      t0 = Clock::now();
-      CheckFeasibility(cfg, batch);
-      cnt.stage_ms.feasibility_ms += MsSince(t0);
+      run.Head(b, kBatchSize, std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)), &batch,
+               &cnt.stage_ms);
       int done = 0;
-      for (int lane = 0; lane < kBatchSize; ++lane, ++done) {
-        ++cnt.deadline_checks;
-        if (Clock::now() >= deadline) {
-          stop = true;
-          break;
+      for (int lane = 0; lane < kBatchSize && !past_deadline(&cnt); ++lane, ++done) {
+        if (batch.stage()[lane] != Stage::kPending) continue;
+        {
+          ScopedTimer timer(&cnt.stage_ms.collision_ms);
+          run.Collide(batch, lane);
         }
-        Stage& st = batch.stage()[lane];
-        if (st != Stage::kPending) continue;
-        auto t = Clock::now();
-        if (!collision.IsFree(batch.trajectory(lane), batch.id()[lane])) st = Stage::kCollision;
-        cnt.stage_ms.collision_ms += MsSince(t);
-        if (st != Stage::kPending || !use_perception) continue;
-        t = Clock::now();
-        EvaluatePerception(engine.get(), batch, &lane, 1);
-        cnt.stage_ms.perception_ms += MsSince(t);
+        if (batch.stage()[lane] != Stage::kPending || !run.use_perception()) continue;
+        ScopedTimer timer(&cnt.stage_ms.perception_ms);
+        LaneRunner::Perceive(engine.get(), batch, &lane, 1);
       }
       // Only the lanes that finished count; a lane cut by the deadline was never decided.
-      const auto t = Clock::now();
-      Finish(cfg, batch, done, &cnt, &local, records ? &local_records : nullptr);
-      cnt.stage_ms.select_ms += MsSince(t);
+      run.Finish(batch, done, &cnt, &local, records ? &local_records : nullptr);
       double cur = shared_bound.load();
       while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
       }
@@ -284,7 +286,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     // could finish.
     tbb::task_group group;
     for (int w = 1; w < workers; ++w) group.run(search);
-    if (cfg.safety_net) {
+    if (in.config.safety_net) {
       // Embree builds in a task_arena of its own, which could draw TBB's worker threads away
       // before they take the searches: wait (briefly) until they have started.
       const Clock::time_point give_up = std::min(deadline, Clock::now() + std::chrono::milliseconds(2));
@@ -304,32 +306,68 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
                                         const Choice& spec, Choice* out) {
   const core::PlannerConfig& cfg = in.config;
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
+  const LaneRunner run(in, collision);
   core::CandidateBatch batch(in.goal, cfg.yaw_hold_radius);
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
-  CheckFeasibility(cfg, batch);
-  Stage& st = batch.stage()[0];
-  if (st == Stage::kPending && !collision.IsFree(batch.trajectory(0), spec.id)) st = Stage::kCollision;
-  if (st == Stage::kPending && cfg.k_perc != 0.0) {
+  run.Feasibility(&batch);
+  run.Collide(batch, 0);
+  if (batch.stage()[0] == Stage::kPending && run.use_perception()) {
     const int lane = 0;
     const EnginePtr engine = MakeEngine(in, backend);
     if (!engine) return core::Status::InvalidArgument("perception: the scene is invalid for the engine");
-    EvaluatePerception(engine.get(), batch, &lane, 1);
+    LaneRunner::Perceive(engine.get(), batch, &lane, 1);
   }
-  if (st == Stage::kPending) {
-    batch.c_tot()[0] = kernels::TotalCost(cfg.k_perc, batch.c_perc()[0], batch.c_speed()[0]);
-    st = Stage::kEvaluated;
-  }
+  Counters unused;
+  TopK top;
+  run.Finish(batch, 1, &unused, &top, nullptr);
   *out = MakeChoice(batch, 0);
-  return core::Stage(st);
+  return core::Stage(batch.stage()[0]);
+}
+
+FrameData FrameDataOf(const core::Frame& frame) {
+  FrameData d;
+  d.camera = frame.camera;
+  d.vio_camera = frame.vio_camera;
+  d.state = frame.state;
+  d.yaw = frame.yaw;
+  d.goal = frame.goal;
+  d.features = frame.features;
+  return d;
+}
+
+const char* CounterName(Stage stage) {
+  switch (stage) {
+    case Stage::kPruned: return "pruned";
+    case Stage::kInfeasibleInput:
+    case Stage::kSpeedLimit:
+    case Stage::kFloor: return "infeasible";
+    case Stage::kCollision: return "colliding";
+    case Stage::kPerceptionDegenerate: return "perception_degenerate";
+    case Stage::kEvaluated: return "evaluated";
+    case Stage::kPending:
+    case Stage::kPadding: return nullptr;
+  }
+  return nullptr;
+}
+
+long long Counters::Named(const char* counter) const {
+  long long n = 0;
+  for (int s = 0; s < kStageCount; ++s) {
+    const char* name = CounterName(static_cast<Stage>(s));
+    if (name && std::strcmp(name, counter) == 0) n += by_stage[s];
+  }
+  return n;
+}
+
+long long Counters::generated() const {
+  long long n = 0;
+  for (int s = 0; s < kStageCount; ++s)
+    if (CounterName(static_cast<Stage>(s))) n += by_stage[s];
+  return n;
 }
 
 void AddCounts(Counters* into, const Counters& c) {
-  into->generated += c.generated;
-  into->pruned += c.pruned;
-  into->infeasible += c.infeasible;
-  into->colliding += c.colliding;
-  into->perception_degenerate += c.perception_degenerate;
-  into->evaluated += c.evaluated;
+  for (int s = 0; s < kStageCount; ++s) into->by_stage[s] += c.by_stage[s];
   into->batches += c.batches;
   into->deadline_checks += c.deadline_checks;
   StageTimes& a = into->stage_ms;
@@ -379,7 +417,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
 
   const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
                                                  std::chrono::duration<double, std::milli>(BudgetMs(cfg, margin_ms)));
-  if (cfg.candidates > 0) {
+  if (DeterministicMode(cfg)) {
     RunDeterministic(in, collision, backend, arena, &result.counters, &top,
                      in.record_candidates ? &result.candidates : nullptr);
   } else {
@@ -413,7 +451,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   const auto end = Clock::now();
   result.counters.stage_ms.total_ms = std::chrono::duration<double, std::milli>(end - start).count();
   result.counters.finalize_ms = std::chrono::duration<double, std::milli>(end - search_end).count();
-  if (cfg.candidates <= 0) {
+  if (!DeterministicMode(cfg)) {
     result.counters.overrun_ms = std::max(0.0, result.counters.stage_ms.total_ms - FrameBudgetMs(cfg));
   }
   return result;

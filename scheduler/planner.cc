@@ -51,7 +51,7 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
   auto frame = PlanFrame(in, collision, backend, start, margin_.ms());
   if (!frame.ok()) return frame.status();
   r.frame = std::move(*frame);
-  if (in.config.candidates <= 0) margin_.Observe(r.frame.counters.finalize_ms);
+  if (!DeterministicMode(in.config)) ObserveFrame(r.frame.counters);
   const bool have_candidate = r.frame.best.has_value();
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
     incumbent_ = Incumbent{*r.frame.best, t_now};

@@ -21,7 +21,7 @@ using testing::RoomScene;
 using testing::WallStage;
 
 void ExpectCountersAddUp(const Counters& c) {
-  EXPECT_EQ(c.generated, c.pruned + c.infeasible + c.colliding + c.perception_degenerate + c.evaluated);
+  EXPECT_EQ(c.generated(), c.pruned() + c.infeasible() + c.colliding() + c.perception_degenerate() + c.evaluated());
 }
 
 // Bitwise equality of doubles (EXPECT_EQ would accept -0 == 0 and reject NaN == NaN).
@@ -38,12 +38,12 @@ void ExpectIdentical(const FrameResult& a, const FrameResult& b) {
     EXPECT_TRUE(SameBits(a.best->T, b.best->T));
   }
   const Counters &x = a.counters, &y = b.counters;
-  EXPECT_EQ(x.generated, y.generated);
-  EXPECT_EQ(x.pruned, y.pruned);
-  EXPECT_EQ(x.infeasible, y.infeasible);
-  EXPECT_EQ(x.colliding, y.colliding);
-  EXPECT_EQ(x.perception_degenerate, y.perception_degenerate);
-  EXPECT_EQ(x.evaluated, y.evaluated);
+  EXPECT_EQ(x.generated(), y.generated());
+  EXPECT_EQ(x.pruned(), y.pruned());
+  EXPECT_EQ(x.infeasible(), y.infeasible());
+  EXPECT_EQ(x.colliding(), y.colliding());
+  EXPECT_EQ(x.perception_degenerate(), y.perception_degenerate());
+  EXPECT_EQ(x.evaluated(), y.evaluated());
   EXPECT_EQ(x.pyramids, y.pyramids);
   EXPECT_EQ(x.safety_net_rejections, y.safety_net_rejections);
 }
@@ -60,7 +60,7 @@ TEST(FramePlanner, OneAndTwoThreadsGiveBitIdenticalResultsOverTwentyFrames) {
     const FrameResult two = PlanFrame(in, wall2).value();
     ExpectIdentical(one, two);
     ExpectCountersAddUp(one.counters);
-    EXPECT_EQ(one.counters.generated, 150);
+    EXPECT_EQ(one.counters.generated(), 150);
     ASSERT_TRUE(one.best.has_value());
   }
 }
@@ -125,10 +125,10 @@ TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
     ASSERT_TRUE(on.best && off.best);
     EXPECT_EQ(on.best->id, off.best->id) << "seed " << seed;
     EXPECT_EQ(on.best->c_tot, off.best->c_tot);
-    EXPECT_EQ(off.counters.pruned, 0);
-    EXPECT_LT(on.counters.evaluated, off.counters.evaluated);
+    EXPECT_EQ(off.counters.pruned(), 0);
+    EXPECT_LT(on.counters.evaluated(), off.counters.evaluated());
     ExpectCountersAddUp(on.counters);
-    pruned_total += on.counters.pruned;
+    pruned_total += on.counters.pruned();
   }
   EXPECT_GT(pruned_total, 0);
   std::printf("pruning: %lld of %d candidates pruned over 8 frames\n", pruned_total, 8 * 300);
@@ -223,11 +223,11 @@ TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
   ASSERT_FALSE(times.empty());
   for (const auto& t : times) EXPECT_LT(t, deadline);  // every collision check began before the deadline
   EXPECT_TRUE(r.counters.deadline_hit);
-  EXPECT_GE(r.counters.deadline_checks, r.counters.generated);  // a clock check before every candidate
-  EXPECT_GT(r.counters.generated, 0);
+  EXPECT_GE(r.counters.deadline_checks, r.counters.generated());  // a clock check before every candidate
+  EXPECT_GT(r.counters.generated(), 0);
   ExpectCountersAddUp(r.counters);
-  EXPECT_EQ(static_cast<long long>(times.size()), r.counters.colliding + r.counters.perception_degenerate +
-                                                      r.counters.evaluated);
+  EXPECT_EQ(static_cast<long long>(times.size()), r.counters.colliding() + r.counters.perception_degenerate() +
+                                                      r.counters.evaluated());
 }
 
 TEST(FramePlanner, ReportsNoChoiceWhenEverythingCollides) {
@@ -236,7 +236,7 @@ TEST(FramePlanner, ReportsNoChoiceWhenEverythingCollides) {
   WallStage wall(0.3, 0.46);  // the vehicle is already inside the inflated wall
   const FrameResult r = PlanFrame(in, wall).value();
   EXPECT_FALSE(r.best.has_value());
-  EXPECT_EQ(r.counters.colliding + r.counters.infeasible, 64);
+  EXPECT_EQ(r.counters.colliding() + r.counters.infeasible(), 64);
 }
 
 // Free space whose independent verification rejects the first trajectory it is shown: the
@@ -378,7 +378,7 @@ TEST(FrameCollisionStage, VerifiesDeepTrajectoriesOnTheFullMesh) {
   const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 7.0f; });
   core::VehicleState at_origin;
   core::PlannerConfig cfg;  // depth_max 4 m: the mesh is capped at 5.46 m
-  auto stage = FrameCollisionStage::Create(wall, cam, at_origin, cfg, true).value();
+  auto stage = FrameCollisionStage::Create(wall, cam, at_origin, cfg).value();
   const core::Vec3 fwd = at_origin.R_WB * cam.R_BC * core::Vec3(0, 0, 1);  // the optical axis, world
   const auto shallow = core::Trajectory::MinJerk(at_origin.p, core::Vec3::Zero(), core::Vec3::Zero(), 3.5 * fwd, 2.0);
   const auto deep_free = core::Trajectory::MinJerk(at_origin.p, core::Vec3::Zero(), core::Vec3::Zero(), 6.0 * fwd, 3.0);

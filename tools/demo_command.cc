@@ -15,8 +15,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "paplan/core/flatness.h"
-#include "paplan/scheduler/frame_collision.h"
-#include "paplan/scheduler/frame_planner.h"
+#include "paplan/scheduler/planner_session.h"
 #include "sim/depth_camera.h"
 #include "sim/world.h"
 
@@ -201,8 +200,8 @@ int RunDemo(const DemoOptions& opt) {
     for (const double k_perc : {100.0, 0.0}) {
       in.config.k_perc = k_perc;
       in.vio_camera->exposure_s = exposure;
-      auto stage = ValueOrThrow(scheduler::FrameCollisionStage::Create(depth, in.camera, in.state, in.config, true));
-      const scheduler::FrameResult r = ValueOrThrow(scheduler::PlanFrame(in, *stage, backend));
+      scheduler::PlannerSession session(in.config, backend);
+      const scheduler::FrameResult r = ValueOrThrow(session.Plan(in, depth));
       const scheduler::Counters& c = r.counters;
       if (!r.best) {
         std::printf("%-8s %-14s | no solution\n", k_perc > 0 ? "aware" : "agnostic", light);
@@ -211,9 +210,9 @@ int RunDemo(const DemoOptions& opt) {
       const scheduler::Choice& b = *r.best;
       std::printf("%-8s %-14s | %6.2f %6.2f %5.2f | %5.2f %6.2f | %8.5f %+7.3f %+7.3f | %5lld %5lld %5lld %5lld %4lld | %6.1f\n",
                   k_perc > 0 ? "aware" : "agnostic", light, b.pf.x(), b.pf.y(), b.T, (b.pf - b.p0).norm() / b.T,
-                  MeanBodyRate(b, in.goal, in.config.yaw_hold_radius), b.c_perc, b.c_speed, b.c_tot, c.pruned,
-                  c.infeasible, c.colliding, c.evaluated, c.pyramids, c.stage_ms.total_ms);
-      if (k_perc > 0 && exposure == 8e-3 && !opt.png.empty()) DrawOverlay(opt.png, depth, *stage, in, r);
+                  MeanBodyRate(b, in.goal, in.config.yaw_hold_radius), b.c_perc, b.c_speed, b.c_tot, c.pruned(),
+                  c.infeasible(), c.colliding(), c.evaluated(), c.pyramids, c.stage_ms.total_ms);
+      if (k_perc > 0 && exposure == 8e-3 && !opt.png.empty()) DrawOverlay(opt.png, depth, *session.last_collision(), in, r);
     }
   }
   if (!opt.write_frame.empty()) {

@@ -5,8 +5,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "paplan/core/frame.h"
-#include "paplan/scheduler/frame_collision.h"
-#include "paplan/scheduler/frame_planner.h"
+#include "paplan/scheduler/planner_session.h"
 
 namespace paplan::tools {
 
@@ -19,13 +18,10 @@ static nlohmann::json ChoiceJson(const scheduler::Choice& c) {
 
 static nlohmann::json CountersJson(const scheduler::Counters& c) {
   const scheduler::StageTimes& t = c.stage_ms;
-  return nlohmann::json{
-      {"generated", c.generated},
-      {"pruned", c.pruned},
-      {"infeasible", c.infeasible},
-      {"colliding", c.colliding},
-      {"perception_degenerate", c.perception_degenerate},
-      {"evaluated", c.evaluated},
+  nlohmann::json j{{"generated", c.generated()}};
+  for (int s = 0; s < scheduler::kStageCount; ++s)
+    if (const char* name = scheduler::CounterName(static_cast<core::Stage>(s))) j[name] = c.Named(name);
+  j.update(nlohmann::json{
       {"pyramids", c.pyramids},
       {"batches", c.batches},
       {"safety_net_rejections", c.safety_net_rejections},
@@ -41,7 +37,8 @@ static nlohmann::json CountersJson(const scheduler::Counters& c) {
         {"verifier_build", t.verifier_build_ms},
         {"verify", t.verify_ms},
         {"total", t.total_ms}}},
-      {"overrun_ms", c.overrun_ms}};
+      {"overrun_ms", c.overrun_ms}});
+  return j;
 }
 
 int RunPlan(const PlanOptions& opt) {
@@ -49,20 +46,8 @@ int RunPlan(const PlanOptions& opt) {
   const kernels::Backend backend = ResolveBackend(opt.backend);
   core::Frame frame = ValueOrThrow(core::LoadFrame(opt.frame_path));
   if (opt.threads >= 0) frame.planner.threads = opt.threads;
-  scheduler::FrameInput in;
-  in.camera = frame.camera;
-  in.vio_camera = frame.vio_camera;
-  in.state = frame.state;
-  in.yaw = frame.yaw;
-  in.goal = frame.goal;
-  in.features = frame.features;
-  in.config = frame.planner;
-  const auto setup_start = std::chrono::steady_clock::now();
-  auto collision = ValueOrThrow(scheduler::FrameCollisionStage::Create(frame.depth, frame.camera, frame.state,
-                                                                       frame.planner, frame.planner.candidates > 0));
-  const double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - setup_start).count();
-  scheduler::FrameResult r = ValueOrThrow(scheduler::PlanFrame(in, *collision, backend, start));
-  r.counters.stage_ms.setup_ms = setup_ms;
+  scheduler::PlannerSession session(frame.planner, backend);
+  const scheduler::FrameResult r = ValueOrThrow(session.Plan(scheduler::FrameDataOf(frame), frame.depth, start));
 
   nlohmann::json out;
   out["status"] = r.best ? "ok" : "no_solution";

@@ -4,32 +4,29 @@
 #include <memory>
 #include <stdexcept>
 
-#include "paplan/kernels/depth_mesh.h"
-#include "paplan/scheduler/frame_collision.h"
-#include "paplan/scheduler/planner.h"
+#include "paplan/scheduler/planner_session.h"
 
 namespace paplan::tools {
 
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
-  auto planner = std::make_shared<scheduler::RecedingHorizonPlanner>();
-  // The safety net's Embree mesh, kept from frame to frame: every depth frame of a flight has
-  // the same size, so the stage rebuilds it in place instead of allocating a new BVH. Owned by
-  // the PlannerFn, so it outlives every frame's stage (a local of one call).
-  auto mesh_cache = std::make_shared<kernels::DepthMeshCache>();
-  return [options, planner, mesh_cache](const sim::PlanRequest& req) -> sim::PlanResult {
-    if (req.frame == 0) planner->Reset();
-    scheduler::FrameInput in;
+  core::PlannerConfig config = options.config;
+  if (config.candidates <= 0) config.candidates = 1000;  // deterministic flights
+  // One session per flight: the incumbent, the margin and the safety net's mesh storage live in
+  // it from frame to frame. Shared by the copies of the PlannerFn.
+  auto session = std::make_shared<scheduler::PlannerSession>(config, options.backend);
+  return [options, session](const sim::PlanRequest& req) -> sim::PlanResult {
+    if (req.frame == 0) session->Reset();
+    core::PlannerConfig& cfg = session->config();
+    cfg.k_perc = req.k_perc;
+    cfg.seed = req.seed;
+    cfg.yaw_hold_radius = req.yaw_hold_radius;
+    scheduler::FrameData in;
     in.camera = req.depth_camera;
     in.vio_camera = req.vio_camera;
     in.state = req.estimated_state;
     in.yaw = req.estimated_yaw;
     in.goal = req.goal;
     in.features = req.vio_landmarks;
-    in.config = options.config;
-    in.config.k_perc = req.k_perc;
-    in.config.seed = req.seed;
-    in.config.yaw_hold_radius = req.yaw_hold_radius;
-    if (in.config.candidates <= 0) in.config.candidates = 1000;  // deterministic flights
 
     // The vehicle flies the rest of its trajectory from the estimate: that is the incumbent.
     if (req.has_incumbent) {
@@ -42,15 +39,12 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       inc.choice.T = tr.duration();
       inc.choice.yaw0 = req.estimated_yaw;
       inc.t_start = req.time_s;
-      planner->SetIncumbent(inc);
+      session->SetIncumbent(inc);
     } else {
-      planner->Reset();
+      session->Reset();
     }
 
-    auto collision = scheduler::FrameCollisionStage::Create(req.depth, req.depth_camera, req.estimated_state,
-                                                             in.config, /*deterministic=*/true, mesh_cache.get());
-    if (!collision.ok()) throw std::runtime_error(collision.status().message());
-    auto step = planner->Step(in, req.time_s, **collision, options.backend);
+    auto step = session->Step(in, req.depth, req.time_s);
     if (!step.ok()) throw std::runtime_error(step.status().message());
 
     if (options.verbose) {
@@ -58,15 +52,15 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       std::fprintf(stderr,
                    "plan: frame %d t %.2f s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
                    "degenerate %lld evaluated %lld pyramids %lld, mesh %.3f ms, frame %.2f ms%s\n",
-                   req.frame, req.time_s, scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated,
-                   c.pruned, c.infeasible, c.colliding, c.perception_degenerate, c.evaluated, c.pyramids,
+                   req.frame, req.time_s, scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated(),
+                   c.pruned(), c.infeasible(), c.colliding(), c.perception_degenerate(), c.evaluated(), c.pyramids,
                    c.stage_ms.verifier_build_ms, c.stage_ms.total_ms, step->switched ? ", switched" : "");
     }
     sim::PlanResult out;
     out.status = scheduler::ToString(step->status);
     if (step->switched) {
       out.ok = true;
-      out.trajectory = planner->incumbent()->trajectory();
+      out.trajectory = session->incumbent()->trajectory();
     } else if (step->status == scheduler::StepStatus::kOk) {
       out.status = "kept";
     }

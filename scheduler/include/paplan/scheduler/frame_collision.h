@@ -26,8 +26,9 @@ namespace paplan::scheduler {
 
 class FrameCollisionStage final : public CollisionStage {
  public:
-  // deterministic: new pyramids are published between batches (PublishMode::kDeferred), so
-  // that verdicts do not depend on the thread count. Checks the image against the camera;
+  // In deterministic mode (DeterministicMode(config), frame_planner.h) new pyramids are
+  // published between batches (PublishMode::kDeferred), so that verdicts do not depend on the
+  // thread count; in budget mode at once. Checks the image against the camera;
   // copies the image for the mesh that PrepareVerifier builds later. mesh_cache (optional,
   // must outlive the stage): a planner running frame after frame passes the same cache, and
   // the mesh is rebuilt in place and given back when the stage is destroyed.
@@ -35,7 +36,6 @@ class FrameCollisionStage final : public CollisionStage {
                                                                      const core::Camera& camera,
                                                                      const core::VehicleState& capture,
                                                                      const core::PlannerConfig& config,
-                                                                     bool deterministic,
                                                                      kernels::DepthMeshCache* mesh_cache = nullptr);
   ~FrameCollisionStage() override;
 

@@ -7,17 +7,23 @@
 // reason code (core::Stage), so the counters add up:
 //   generated = pruned + infeasible + colliding + perception_degenerate + evaluated.
 //
-// Modes:
+// Both modes are schedules over one lane runner (frame_planner.cc): generation, the bound and
+// feasibility (vectorised across the batch's lanes) for a whole batch, then collision and
+// perception per lane, then the final costs and counts.
+// Modes (DeterministicMode below is the one switch):
 // - Deterministic (config.candidates > 0): a fixed count in batches of kBatchSize. Batch b
 //   draws its candidates from its own sampler seeded by SplitMix64(seed, b), so no batch
 //   depends on another's random state. The pruning bound is the best c_tot after batch b − 1.
-//   Feasibility and perception run in parallel over lanes; collision runs in candidate order
-//   on the calling thread (a lazily built pyramid set then grows identically). Selection
-//   breaks ties by candidate index. The choice, its costs and every count are bit-identical
-//   for any thread count; the stage times are measurements and are not.
+//   Feasibility runs on the calling thread, vectorised; collision runs over the lanes in
+//   parallel when the stage keeps new pyramids private until the end of the batch
+//   (CollisionStage::DeterministicInParallel, as FrameCollisionStage does in this mode), else
+//   in candidate order on the calling thread; perception runs over the lanes in parallel.
+//   Selection breaks ties by candidate index. The choice, its costs and every count are
+//   bit-identical for any thread count; the stage times are measurements and are not.
 // - Budget (otherwise): batches run in parallel until the deadline: the frame budget
-//   (budget_ms, default the frame period) minus a measured margin for what follows the search; every worker checks the clock before each candidate, so a
-//   stop is noticed within one candidate's work (well under 1 ms), and between batches.
+//   (budget_ms, default the frame period) minus a measured margin for what follows the search;
+//   every worker checks the clock before each candidate, so a stop is noticed within one
+//   candidate's work (well under 1 ms), and between batches.
 #pragma once
 
 #include <chrono>
@@ -28,6 +34,7 @@
 #include "paplan/core/camera.h"
 #include "paplan/core/candidate_sampler.h"
 #include "paplan/core/config.h"
+#include "paplan/core/frame.h"
 #include "paplan/core/trajectory.h"
 #include "paplan/kernels/perception_engine.h"
 #include "paplan/scheduler/stages.h"
@@ -37,8 +44,8 @@ namespace paplan::scheduler {
 inline constexpr int kBatchSize = 64;
 inline constexpr double kDefaultMarginMs = 5.0;
 
-// What one frame is planned from. All vectors in the world frame.
-struct FrameInput {
+// What one depth frame brings, besides the image itself. All vectors in the world frame.
+struct FrameData {
   core::Camera camera;  // the depth camera: candidates are sampled in its image (SPEC §2)
   // The camera the VIO tracks features with, when it is not the depth camera (perception
   // cost, SPEC §6: its exposure and σ_n set the blur).
@@ -48,9 +55,16 @@ struct FrameInput {
   double yaw = 0.0;          // the current yaw (held if a candidate starts inside the hold radius)
   core::Vec3 goal = core::Vec3::Zero();
   std::vector<core::Vec3> features;
-  core::PlannerConfig config;
   bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
 };
+
+// What one frame is planned from: its data and the planner's configuration.
+struct FrameInput : FrameData {
+  core::PlannerConfig config;
+};
+
+// The frame data of a parsed FRAME.json (SPEC §9); its `planner` block is the configuration.
+FrameData FrameDataOf(const core::Frame& frame);
 
 // Where one candidate ended (FrameInput::record_candidates).
 struct CandidateRecord {
@@ -81,8 +95,15 @@ struct StageTimes {
   double total_ms = 0;  // wall time of the frame
 };
 
+// Where the frame's candidates ended: one count per reason code (core::Stage), so that a new
+// reason is one enum value, its name (core::ToString) and its counter name (CounterName).
+inline constexpr int kStageCount = static_cast<int>(core::Stage::kPadding) + 1;
+// The SPEC §9 counter a stage's candidates are counted under: "infeasible" gathers the three
+// SPEC §4 reasons; nullptr for kPending and kPadding (not decided, not candidates).
+const char* CounterName(core::Stage stage);
+
 struct Counters {
-  long long generated = 0, pruned = 0, infeasible = 0, colliding = 0, perception_degenerate = 0, evaluated = 0;
+  long long by_stage[kStageCount] = {};  // decided candidates by final stage
   long long pyramids = 0;
   long long batches = 0;
   long long safety_net_rejections = 0;  // chosen candidates that failed the Embree verification
@@ -91,6 +112,18 @@ struct Counters {
   StageTimes stage_ms;
   double overrun_ms = 0.0;   // how far past the frame budget (FrameBudgetMs) it returned, ≥ 0
   double finalize_ms = 0.0;  // from the end of the search to the return (what the margin covers)
+
+  long long count(core::Stage s) const { return by_stage[static_cast<int>(s)]; }
+  // The candidates counted under a SPEC §9 counter name (CounterName).
+  long long Named(const char* counter) const;
+  // The SPEC §9 counters: generated = pruned + infeasible + colliding + perception_degenerate
+  // + evaluated.
+  long long generated() const;
+  long long pruned() const { return count(core::Stage::kPruned); }
+  long long infeasible() const { return Named("infeasible"); }
+  long long colliding() const { return count(core::Stage::kCollision); }
+  long long perception_degenerate() const { return count(core::Stage::kPerceptionDegenerate); }
+  long long evaluated() const { return count(core::Stage::kEvaluated); }
 };
 
 struct FrameResult {
@@ -115,6 +148,11 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
 // final stage (kEvaluated when it passed everything) and fills *out's costs.
 core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                                         const Choice& spec, Choice* out);
+
+// The one mode switch (SPEC §8): a fixed candidate count (config.candidates > 0) plans in
+// deterministic mode, otherwise the frame runs to its budget. The collision stage's publish
+// mode follows from it (FrameCollisionStage).
+inline bool DeterministicMode(const core::PlannerConfig& config) { return config.candidates > 0; }
 
 // The frame's whole budget: config.budget_ms if set, else the frame period (1000/15 ms).
 double FrameBudgetMs(const core::PlannerConfig& config);

@@ -50,6 +50,8 @@ class RecedingHorizonPlanner {
   void SetIncumbent(const Incumbent& incumbent) { incumbent_ = incumbent; }
   // The budget-mode margin in use (MeasuredMargin: measured, not assumed).
   double margin_ms() const { return margin_.ms(); }
+  // Counts a frame planned outside Step (PlannerSession::Plan) in the measured margin.
+  void ObserveFrame(const Counters& c) { margin_.Observe(c.finalize_ms); }
   static constexpr int kMarginWindow = MeasuredMargin::kWindow;
 
  private:

@@ -1,0 +1,87 @@
+// The planner across frames: the one object a robot, the CLI, the simulator and the benchmarks
+// drive. Configure it once, then hand it each depth frame with the state estimated at its
+// capture; it plans the frame (SPEC §7–8) and keeps what lives from frame to frame:
+// - the receding-horizon state (the incumbent, RecedingHorizonPlanner in planner.h);
+// - the collision stage of the last frame (RAPPIDS pyramids + Embree mesh, frame_collision.h),
+//   kept until the next frame begins, so a caller can inspect it (last_collision());
+// - the Embree mesh storage (kernels::DepthMeshCache): every frame of a flight has the same
+//   size, so the safety net's mesh is rebuilt in place instead of allocated;
+// - the budget-mode margin (MeasuredMargin), measured over the last frames.
+// The mode follows from the configuration alone (DeterministicMode, frame_planner.h): a fixed
+// candidate count plans deterministically, with pyramids published between batches; otherwise
+// each frame runs to its budget, counted from the frame's arrival.
+//
+// Frames: FrameData and the depth image are in the world frame of the caller's estimator; the
+// image was taken by frame.camera at frame.state. Times on the caller's clock, s.
+//
+//   scheduler::PlannerSession session(config, kernels::FastestBackend());
+//   for (each depth frame) {
+//     auto step = session.Step(data, depth, t);           // receding horizon
+//     if (step.ok() && session.incumbent()) fly(session.incumbent()->trajectory());
+//   }
+//
+// Not thread-safe: one caller steps a session (the frame itself runs on TBB workers).
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include "paplan/core/config.h"
+#include "paplan/core/depth_image.h"
+#include "paplan/core/status.h"
+#include "paplan/kernels/depth_mesh.h"
+#include "paplan/kernels/perception_engine.h"
+#include "paplan/scheduler/frame_collision.h"
+#include "paplan/scheduler/frame_planner.h"
+#include "paplan/scheduler/planner.h"
+
+namespace paplan::scheduler {
+
+class PlannerSession {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  explicit PlannerSession(const core::PlannerConfig& config, kernels::Backend backend = kernels::Backend::kScalar);
+  ~PlannerSession();
+  PlannerSession(const PlannerSession&) = delete;
+  PlannerSession& operator=(const PlannerSession&) = delete;
+
+  // One receding-horizon step (planner.h) at time t_now, the capture time of the frame.
+  // arrival is when the frame reached the planner: budget mode counts its deadline from it.
+  // Fails when the image does not fit the camera or the backend cannot run the scene.
+  core::Expected<StepResult> Step(const FrameData& frame, const core::DepthImage& depth, double t_now,
+                                  Clock::time_point arrival = Clock::now());
+
+  // One search of the frame, with no receding-horizon state (the incumbent is neither read nor
+  // changed): `paplan plan`, the demo and the frame benchmark.
+  core::Expected<FrameResult> Plan(const FrameData& frame, const core::DepthImage& depth,
+                                   Clock::time_point arrival = Clock::now());
+
+  // The configuration: a change applies from the next frame (e.g. a per-frame seed).
+  const core::PlannerConfig& config() const { return config_; }
+  core::PlannerConfig& config() { return config_; }
+  kernels::Backend backend() const { return backend_; }
+
+  const std::optional<Incumbent>& incumbent() const { return planner_.incumbent(); }
+  // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
+  void SetIncumbent(const Incumbent& incumbent) { planner_.SetIncumbent(incumbent); }
+  // Forgets the incumbent (a new flight); the mesh storage and the margin stay.
+  void Reset() { planner_.Reset(); }
+  // The budget-mode margin in use (MeasuredMargin).
+  double margin_ms() const { return planner_.margin_ms(); }
+  // The collision stage of the last frame, until the next one begins (nullptr before).
+  const FrameCollisionStage* last_collision() const { return collision_.get(); }
+
+ private:
+  // The frame's planner input and collision stage; fills setup_ms.
+  core::Expected<FrameInput> BeginFrame(const FrameData& frame, const core::DepthImage& depth, double* setup_ms);
+
+  core::PlannerConfig config_;
+  kernels::Backend backend_;
+  RecedingHorizonPlanner planner_;
+  kernels::DepthMeshCache mesh_cache_;
+  std::unique_ptr<FrameCollisionStage> collision_;
+};
+
+}  // namespace paplan::scheduler

@@ -1,0 +1,47 @@
+#include "paplan/scheduler/planner_session.h"
+
+namespace paplan::scheduler {
+
+PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backend backend)
+    : config_(config), backend_(backend) {}
+
+// The collision stage gives its mesh back to mesh_cache_: destroy it first.
+PlannerSession::~PlannerSession() { collision_.reset(); }
+
+core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, const core::DepthImage& depth,
+                                                      double* setup_ms) {
+  collision_.reset();  // the last frame's mesh goes back to the cache before this frame's build
+  FrameInput in;
+  static_cast<FrameData&>(in) = frame;
+  in.config = config_;
+  const auto t0 = Clock::now();
+  auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_);
+  if (!stage.ok()) return stage.status();
+  collision_ = std::move(stage).value();
+  *setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  return in;
+}
+
+core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const core::DepthImage& depth, double t_now,
+                                                Clock::time_point arrival) {
+  double setup_ms = 0.0;
+  auto in = BeginFrame(frame, depth, &setup_ms);
+  if (!in.ok()) return in.status();
+  auto step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
+  if (step.ok()) step->frame.counters.stage_ms.setup_ms = setup_ms;
+  return step;
+}
+
+core::Expected<FrameResult> PlannerSession::Plan(const FrameData& frame, const core::DepthImage& depth,
+                                                 Clock::time_point arrival) {
+  double setup_ms = 0.0;
+  auto in = BeginFrame(frame, depth, &setup_ms);
+  if (!in.ok()) return in.status();
+  auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms());
+  if (!r.ok()) return r.status();
+  r->counters.stage_ms.setup_ms = setup_ms;
+  if (!DeterministicMode(config_)) planner_.ObserveFrame(r->counters);
+  return r;
+}
+
+}  // namespace paplan::scheduler

@@ -1,0 +1,125 @@
+#include "paplan/scheduler/planner_session.h"
+
+#include <gtest/gtest.h>
+
+#include "testing/depth_scenes.h"
+#include "testing/planner_scenes.h"
+
+namespace paplan::scheduler {
+namespace {
+
+// The room scene of the planner tests, seen by a 160×120 depth camera facing a wall 8 m ahead.
+struct WallFrame {
+  FrameInput in;
+  core::DepthImage depth;
+};
+
+WallFrame MakeWallFrame(std::uint64_t seed) {
+  WallFrame f{testing::RoomScene(seed), {}};
+  core::Camera& cam = f.in.camera;
+  cam.width = 160;
+  cam.height = 120;
+  cam.fx = cam.fy = 96.66;
+  cam.cx = 80;
+  cam.cy = 60;
+  f.depth = testing::SceneFromFunction(cam, [](int, int) { return 8.0f; });
+  f.in.config.candidates = 256;
+  return f;
+}
+
+// The state of the followed incumbent at time t (perfect tracking).
+void FollowTo(const Incumbent& inc, double t, FrameData* frame) {
+  const core::Trajectory tr = inc.trajectory();
+  const double e = t - inc.t_start;
+  frame->state.p = tr.Position(e);
+  frame->state.v = tr.Velocity(e);
+  frame->state.a = tr.Acceleration(e);
+}
+
+void ExpectSameChoice(const FrameResult& a, const FrameResult& b) {
+  ASSERT_EQ(a.best.has_value(), b.best.has_value());
+  if (a.best) {
+    EXPECT_EQ(a.best->id, b.best->id);
+    EXPECT_EQ(a.best->c_tot, b.best->c_tot);
+    EXPECT_EQ(a.best->pf, b.best->pf);
+  }
+  for (int s = 0; s < kStageCount; ++s) EXPECT_EQ(a.counters.by_stage[s], b.counters.by_stage[s]) << s;
+  EXPECT_EQ(a.counters.pyramids, b.counters.pyramids);
+}
+
+TEST(PlannerSession, PlanIsTheFrameSearchWithTheFramesOwnCollisionStage) {
+  const WallFrame f = MakeWallFrame(3);
+  auto stage = FrameCollisionStage::Create(f.depth, f.in.camera, f.in.state, f.in.config).value();
+  const FrameResult direct = PlanFrame(f.in, *stage).value();
+  PlannerSession session(f.in.config);
+  const FrameResult via_session = session.Plan(f.in, f.depth).value();
+  ASSERT_TRUE(via_session.best.has_value());
+  ExpectSameChoice(direct, via_session);
+  EXPECT_GT(via_session.counters.stage_ms.setup_ms, 0.0);
+  EXPECT_FALSE(session.incumbent().has_value());  // Plan leaves the receding-horizon state alone
+  ASSERT_NE(session.last_collision(), nullptr);
+}
+
+TEST(PlannerSession, ThePublishModeFollowsTheConfiguration) {
+  WallFrame f = MakeWallFrame(4);
+  PlannerSession deterministic(f.in.config);
+  ASSERT_TRUE(deterministic.Plan(f.in, f.depth).ok());
+  EXPECT_TRUE(deterministic.last_collision()->DeterministicInParallel());
+
+  f.in.config.candidates = 0;
+  f.in.config.budget_ms = 20.0;
+  PlannerSession budget(f.in.config);
+  ASSERT_TRUE(budget.Plan(f.in, f.depth).ok());
+  EXPECT_FALSE(budget.last_collision()->DeterministicInParallel());
+  EXPECT_NE(budget.margin_ms(), kDefaultMarginMs);  // measured after one frame
+}
+
+TEST(PlannerSession, StepsKeepTheIncumbentAcrossFramesLikeTheRecedingHorizonPlanner) {
+  WallFrame f = MakeWallFrame(5);
+  PlannerSession session(f.in.config);
+  RecedingHorizonPlanner reference;
+  double t = 0.0;
+  FrameData frame = f.in;
+  for (int k = 0; k < 5; ++k) {
+    session.config().seed = 40 + k;
+    FrameInput in = f.in;
+    static_cast<FrameData&>(in) = frame;
+    in.config.seed = 40 + k;
+    auto stage = FrameCollisionStage::Create(f.depth, in.camera, in.state, in.config).value();
+    const StepResult want = reference.Step(in, t, *stage).value();
+    const StepResult got = session.Step(frame, f.depth, t).value();
+    EXPECT_EQ(got.status, want.status);
+    EXPECT_EQ(got.switched, want.switched);
+    ExpectSameChoice(got.frame, want.frame);
+    ASSERT_TRUE(session.incumbent().has_value());
+    EXPECT_EQ(session.incumbent()->choice.id, reference.incumbent()->choice.id);
+    t += 1.0 / 15.0;
+    FollowTo(*session.incumbent(), t, &frame);
+  }
+}
+
+TEST(PlannerSession, ADepthImageOfTheWrongSizeIsAnErrorNotAPlan) {
+  const WallFrame f = MakeWallFrame(6);
+  core::Camera other = f.in.camera;
+  other.width = 80;
+  other.cx = 40;
+  FrameData frame = f.in;
+  frame.camera = other;
+  PlannerSession session(f.in.config);
+  const auto r = session.Plan(frame, f.depth);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("width"), std::string::npos) << r.status().message();
+  EXPECT_FALSE(session.Step(frame, f.depth, 0.0).ok());
+}
+
+TEST(PlannerSession, ReportsTheGoalWithoutPlanning) {
+  WallFrame f = MakeWallFrame(7);
+  f.in.goal = f.in.state.p + core::Vec3(0.1, 0.0, 0.0);
+  PlannerSession session(f.in.config);
+  const StepResult r = session.Step(f.in, f.depth, 0.0).value();
+  EXPECT_EQ(r.status, StepStatus::kGoalReached);
+  EXPECT_EQ(r.frame.counters.generated(), 0);
+}
+
+}  // namespace
+}  // namespace paplan::scheduler
