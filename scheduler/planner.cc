@@ -14,9 +14,46 @@ const char* ToString(StepStatus s) {
     case StepStatus::kOk: return "ok";
     case StepStatus::kNoSolution: return "no_solution";
     case StepStatus::kGoalReached: return "goal_reached";
+    case StepStatus::kBraking: return "braking";
   }
   return "?";
 }
+
+Choice StopCandidate(const core::VehicleState& state, double yaw, double T) {
+  Choice c;
+  c.p0 = state.p;
+  c.v0 = state.v;
+  c.a0 = state.a;
+  c.pf = state.p + 0.5 * T * state.v + T * T / 12.0 * state.a;
+  c.T = T;
+  c.yaw0 = yaw;
+  return c;
+}
+
+namespace {
+
+// The shortest stop from the frame's state that passes feasibility and the pyramids and, with
+// the safety net on, the Embree verification. Perception plays no part: a stop is taken for its
+// safety, so it is evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
+core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& collision,
+                                                   kernels::Backend backend) {
+  FrameInput stop_in = in;
+  stop_in.config.k_perc = 0.0;
+  for (const double T : kStopDurations) {
+    Choice spec = StopCandidate(in.state, in.yaw, T), stop;
+    const auto stage = EvaluateOne(stop_in, collision, backend, spec, &stop);
+    if (!stage.ok()) return stage.status();
+    if (*stage != core::Stage::kEvaluated) continue;
+    if (in.config.safety_net) {
+      collision.PrepareVerifier();
+      if (!collision.Verify(stop.trajectory())) continue;
+    }
+    return std::optional<Choice>(stop);
+  }
+  return std::optional<Choice>();
+}
+
+}  // namespace
 
 core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, double t_now,
                                                         CollisionStage& collision, kernels::Backend backend,
@@ -57,7 +94,21 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
     incumbent_ = Incumbent{*r.frame.best, t_now};
     r.switched = true;
   } else if (!have_candidate && !r.incumbent_verified) {
-    r.status = StepStatus::kNoSolution;  // keep following the incumbent: it ends at rest
+    // Brake when there is something to brake: a vehicle at rest (no incumbent, or one that has
+    // ended) just stays.
+    std::optional<Choice> stop;
+    if (r.incumbent_rest) {
+      auto found = VerifiedStop(in, collision, backend);
+      if (!found.ok()) return found.status();
+      stop = *found;
+    }
+    if (stop) {
+      incumbent_ = Incumbent{*stop, t_now};
+      r.switched = true;
+      r.status = StepStatus::kBraking;
+    } else {
+      r.status = StepStatus::kNoSolution;  // keep following the incumbent: it ends at rest
+    }
   }
   return r;
 }

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "paplan/core/feasibility.h"
 #include "testing/planner_scenes.h"
 
 namespace paplan::scheduler {
@@ -132,6 +133,72 @@ TEST(RecedingHorizon, BudgetModeMeasuresItsMarginFromTheFinalizeTime) {
     EXPECT_GE(r.frame.counters.overrun_ms, 0.0);
     worst = std::max(worst, r.frame.counters.finalize_ms);
     EXPECT_DOUBLE_EQ(planner.margin_ms(), 1.5 * worst + 0.5);
+  }
+}
+
+}  // namespace
+}  // namespace paplan::scheduler
+
+namespace paplan::scheduler {
+namespace {
+
+// The stop's end point is the free-end-point min-jerk optimum: among trajectories to rest after
+// T, no other end point has a smaller jerk integral (checked against neighbours, brute force).
+TEST(RecedingHorizon, TheStopEndsWhereTheJerkIntegralIsSmallest) {
+  core::VehicleState s;
+  s.p = core::Vec3(1.0, -2.0, 1.5);
+  s.v = core::Vec3(2.5, 0.7, -0.3);
+  s.a = core::Vec3(-1.0, 2.0, 0.5);
+  auto jerk_integral = [&](const core::Vec3& pf, double T) {
+    const core::Trajectory tr = core::Trajectory::MinJerk(s.p, s.v, s.a, pf, T);
+    double J = 0.0;
+    const int n = 4000;
+    for (int i = 0; i < n; ++i) J += tr.Jerk((i + 0.5) * T / n).squaredNorm() * T / n;
+    return J;
+  };
+  for (const double T : {0.4, 1.0, 2.5}) {
+    const Choice stop = StopCandidate(s, 0.0, T);
+    const double best = jerk_integral(stop.pf, T);
+    for (int axis = 0; axis < 3; ++axis)
+      for (const double d : {-0.05, 0.05}) {
+        core::Vec3 other = stop.pf;
+        other[axis] += d;
+        EXPECT_GT(jerk_integral(other, T), best) << "T " << T << " axis " << axis;
+      }
+    const core::Trajectory tr = stop.trajectory();
+    EXPECT_LT(tr.Velocity(T).norm(), 1e-9);
+  }
+}
+
+// The incumbent stops verifying (a wall appears 1.6 m ahead) and every candidate of the frame
+// collides: the planner switches to a verified stop short of the wall instead of flying on.
+TEST(RecedingHorizon, BrakesOnAVerifiedStopWhenTheIncumbentFailsAndNothingIsFree) {
+  FrameInput in = RoomScene(3, 1.5);
+  in.config.candidates = 128;
+  WallStage open_space(50.0, 0.46);
+  RecedingHorizonPlanner planner;
+  ASSERT_TRUE(planner.Step(in, 0.0, open_space).value().switched);
+  const Incumbent inc = *planner.incumbent();
+  const double t = 0.2;
+  FollowTo(inc, t, &in);
+  WallStage wall(in.state.p.x() + 1.6, 0.46);
+  const StepResult r = planner.Step(in, t, wall).value();
+  EXPECT_FALSE(r.incumbent_verified);
+  EXPECT_FALSE(r.frame.best.has_value());
+  EXPECT_EQ(r.status, StepStatus::kBraking);
+  EXPECT_TRUE(r.switched);
+  ASSERT_TRUE(planner.incumbent());
+  const core::Trajectory stop = planner.incumbent()->trajectory();
+  EXPECT_LT(WallStage::MaxX(stop) + 0.46, in.state.p.x() + 1.6);  // verified by the stage's own test
+  EXPECT_LT(stop.Velocity(stop.duration()).norm(), 1e-9);
+  EXPECT_EQ(stop.Position(0.0), in.state.p);
+  // The shortest stop that is feasible and free: every shorter one fails one of the two.
+  for (const double T : kStopDurations) {
+    if (T >= stop.duration() - 1e-12) break;
+    const core::Trajectory shorter = StopCandidate(in.state, in.yaw, T).trajectory();
+    const bool feasible = core::CheckInputFeasibility(shorter, in.config.limits) == core::InputFeasibility::kFeasible &&
+                          core::MaxSpeed(shorter) <= in.config.v_max;
+    EXPECT_FALSE(feasible && wall.IsFree(shorter, 0)) << "T " << T;
   }
 }
 

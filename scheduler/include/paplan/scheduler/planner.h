@@ -2,9 +2,13 @@
 //
 // Each step (1) detects the goal (within goal_tolerance), (2) re-evaluates the incumbent, the
 // rest of the trajectory being followed, from the current time on the new frame's pyramids and
-// features, (3) plans the frame and (4) switches only to a strictly lower c_tot. If nothing is
-// feasible and the incumbent is no longer verified, the vehicle keeps following the incumbent,
-// which ends at rest (recursive feasibility), and the step reports kNoSolution.
+// features, (3) plans the frame and (4) switches only to a strictly lower c_tot. If no
+// candidate is free and the incumbent's rest no longer verifies on this frame, (5) it brakes:
+// it switches to the shortest stopping trajectory from the current state (StopCandidate) that
+// passes feasibility, the pyramids and the safety net of this frame, and reports kBraking.
+// Only when no stop verifies either does it keep following the incumbent, which ends at rest
+// and was verified when it was chosen (recursive feasibility), and report kNoSolution. The
+// argument for these rules is in docs/scheduler.md ("Safety of the receding horizon").
 //
 // Times are seconds on the caller's clock (e.g. simulation time). The rest of a min-jerk
 // trajectory to rest is itself the min-jerk trajectory from the current state to the same end
@@ -19,7 +23,7 @@
 
 namespace paplan::scheduler {
 
-enum class StepStatus { kOk, kNoSolution, kGoalReached };
+enum class StepStatus { kOk, kNoSolution, kGoalReached, kBraking };
 const char* ToString(StepStatus s);
 
 struct Incumbent {
@@ -35,6 +39,13 @@ struct StepResult {
   std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
   FrameResult frame;                        // the frame's search
 };
+
+// The stopping trajectory of duration T from (p0, v0, a0): the min-jerk trajectory to rest whose
+// end point is left free, p0 + v0 T/2 + a0 T²/12 (the end point that minimises the jerk
+// integral among all trajectories to rest after T; docs/scheduler.md derives it).
+Choice StopCandidate(const core::VehicleState& state, double yaw, double T);
+// The stop durations tried, shortest (hardest braking, least distance) first, s.
+inline constexpr double kStopDurations[] = {0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0};
 
 class RecedingHorizonPlanner {
  public:
