@@ -10,7 +10,12 @@ namespace paplan::tools {
 
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
   core::PlannerConfig config = options.config;
-  if (config.candidates <= 0) config.candidates = 1000;  // deterministic flights
+  if (options.budget_ms > 0.0) {
+    config.candidates = 0;
+    config.budget_ms = options.budget_ms;
+  } else if (config.candidates <= 0) {
+    config.candidates = 1000;  // deterministic flights
+  }
   // One session per flight: the incumbent, the margin and the safety net's mesh storage live in
   // it from frame to frame. Shared by the copies of the PlannerFn.
   auto session = std::make_shared<scheduler::PlannerSession>(config, options.backend);
