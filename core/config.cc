@@ -91,7 +91,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
                      "radius_plan", "min_check_depth", "invalid_depth", "invalid_depth_m", "max_range_m",
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "goal_tolerance", "edge_margin_px",
-                     "goal_candidates"});
+                     "goal_candidates", "rescue_candidates"});
     PlannerConfig c;
     c.k_perc = o.Number("k_perc", c.k_perc);
     if (c.k_perc < 0.0) o.Fail("k_perc", "must be >= 0");
@@ -134,6 +134,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     c.goal_tolerance = o.PositiveNumber("goal_tolerance", c.goal_tolerance);
     c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0));
     if (c.goal_candidates > 64) o.Fail("goal_candidates", "must be <= 64 (one batch)");
+    c.rescue_candidates = static_cast<int>(o.Integer("rescue_candidates", c.rescue_candidates, 0));
+    if (c.rescue_candidates > 1024) o.Fail("rescue_candidates", "must be <= 1024");
     return c;
   });
 }

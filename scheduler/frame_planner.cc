@@ -34,19 +34,38 @@ bool Better(const Choice& a, const Choice& b) {
   return a.c_tot < b.c_tot || (a.c_tot == b.c_tot && a.id < b.id);
 }
 
-// The kKeepBest best candidates seen, sorted.
-struct TopK {
+// (c_speed, id) ordering: the colliding candidates most worth a second opinion first.
+bool FasterToGoal(const Choice& a, const Choice& b) {
+  return a.c_speed < b.c_speed || (a.c_speed == b.c_speed && a.id < b.id);
+}
+
+// The `capacity` first candidates seen in an ordering, sorted.
+template <bool (*Before)(const Choice&, const Choice&)>
+struct BestList {
+  explicit BestList(int capacity) : capacity(capacity) {}
+  int capacity;
   std::vector<Choice> items;
+  bool full() const { return static_cast<int>(items.size()) >= capacity; }
   void Offer(const Choice& c) {
-    if (static_cast<int>(items.size()) == kKeepBest && !Better(c, items.back())) return;
-    items.insert(std::upper_bound(items.begin(), items.end(), c, Better), c);
-    if (static_cast<int>(items.size()) > kKeepBest) items.pop_back();
+    if (capacity <= 0 || (full() && !Before(c, items.back()))) return;
+    items.insert(std::upper_bound(items.begin(), items.end(), c, Before), c);
+    if (static_cast<int>(items.size()) > capacity) items.pop_back();
   }
-  void Merge(const TopK& o) {
+  void Merge(const BestList& o) {
     for (const Choice& c : o.items) Offer(c);
   }
-  double bound() const { return items.empty() ? std::numeric_limits<double>::infinity() : items.front().c_tot; }
 };
+
+// The kKeepBest best candidates seen (the safety net's fallbacks).
+struct TopK : BestList<Better> {
+  TopK() : BestList(kKeepBest) {}
+  double bound() const { return items.empty() ? std::numeric_limits<double>::infinity() : items.front().c_tot; }
+  // What a candidate must beat to enter the list.
+  double entry() const { return full() ? items.back().c_tot : std::numeric_limits<double>::infinity(); }
+};
+
+// Colliding candidates kept for the Embree second opinion (PlannerConfig::rescue_candidates).
+using RescueList = BestList<FasterToGoal>;
 
 // Adds the wall time of its scope to *ms (a stage's CPU time on this thread).
 class ScopedTimer {
@@ -151,8 +170,9 @@ class LaneRunner {
     for (int i = 0; i < count; ++i) batch.stage()[lanes[i]] = Stage::kPerceptionDegenerate;
   }
 
-  // Final costs, counts and the offer to the top list for lanes [0, n).
-  void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top,
+  // Final costs, counts and the offer to the top list for lanes [0, n); colliding lanes are
+  // offered to *rescue (when given) for a second opinion.
+  void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top, RescueList* rescue,
               std::vector<CandidateRecord>* records) const {
     ScopedTimer timer(&cnt->stage_ms.select_ms);
     for (int lane = 0; lane < n; ++lane) {
@@ -161,6 +181,8 @@ class LaneRunner {
         batch.c_tot()[lane] = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
         st = Stage::kEvaluated;
         top->Offer(MakeChoice(batch, lane));
+      } else if (st == Stage::kCollision && rescue) {
+        rescue->Offer(MakeChoice(batch, lane));
       }
       ++cnt->by_stage[static_cast<int>(st)];
       if (records)
@@ -178,7 +200,8 @@ class LaneRunner {
 
 // Deterministic mode: batches in order, parallel lanes inside each.
 void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                      tbb::task_arena& arena, Counters* total, TopK* top, std::vector<CandidateRecord>* records) {
+                      tbb::task_arena& arena, Counters* total, TopK* top, RescueList* rescue,
+                      std::vector<CandidateRecord>* records) {
   const LaneRunner run(in, collision);
   tbb::enumerable_thread_specific<EnginePtr> engines([&] { return MakeEngine(in, backend); });
   tbb::enumerable_thread_specific<double> perc_ms(0.0);
@@ -220,7 +243,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
                           });
       });
     }
-    run.Finish(batch, n, &cnt, top, records);
+    run.Finish(batch, n, &cnt, top, rescue, records);
     AddCounts(total, cnt);
   }
   total->stage_ms.perception_ms += perc_ms.combine(std::plus<double>());
@@ -229,7 +252,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
 // Budget mode: workers take batches until the deadline, lane by lane through every stage.
 void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
                tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top,
-               std::vector<CandidateRecord>* records) {
+               RescueList* rescue, std::vector<CandidateRecord>* records) {
   const LaneRunner run(in, collision);
   std::atomic<std::uint64_t> next_batch{0};
   std::atomic<bool> stop{false};
@@ -249,6 +272,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     core::CandidateBatch batch;
     Counters cnt;
     TopK local;
+    RescueList local_rescue(rescue->capacity);
     std::vector<CandidateRecord> local_records;
     while (!stop.load(std::memory_order_relaxed) && !past_deadline(&cnt)) {
       const std::uint64_t b = next_batch.fetch_add(1);
@@ -267,7 +291,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
         LaneRunner::Perceive(engine.get(), batch, &lane, 1);
       }
       // Only the lanes that finished count; a lane cut by the deadline was never decided.
-      run.Finish(batch, done, &cnt, &local, records ? &local_records : nullptr);
+      run.Finish(batch, done, &cnt, &local, &local_rescue, records ? &local_records : nullptr);
       double cur = shared_bound.load();
       while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
       }
@@ -275,6 +299,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     std::lock_guard<std::mutex> lock(merge_mutex);
     AddCounts(total, cnt);
     top->Merge(local);
+    rescue->Merge(local_rescue);
     if (records) records->insert(records->end(), local_records.begin(), local_records.end());
   };
   double verifier_ms = 0.0;
@@ -300,6 +325,38 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
   total->stage_ms.verifier_build_ms += verifier_ms;
 }
 
+// The Embree second opinion (PlannerConfig::rescue_candidates): the kept colliding candidates,
+// fastest to the goal first, while they could still enter the top list (c_tot ≥ c_speed, since
+// c_perc ≥ 0). One that the frame's mesh verifies is scored like any candidate; its count moves
+// from colliding to evaluated (or perception_degenerate). In candidate order in both modes, so
+// deterministic mode stays deterministic.
+void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend backend, const RescueList& rescue,
+            TopK* top, FrameResult* result) {
+  if (rescue.items.empty()) return;
+  const LaneRunner run(in, collision);
+  const EnginePtr engine = run.use_perception() ? MakeEngine(in, backend) : nullptr;
+  Counters& cnt = result->counters;
+  core::CandidateBatch batch(in.goal, in.config.yaw_hold_radius);
+  for (const Choice& c : rescue.items) {
+    if (c.c_speed >= top->entry()) break;
+    if (!collision.Verify(c.trajectory())) continue;
+    batch.Reset(in.goal, in.config.yaw_hold_radius);
+    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id);
+    if (run.use_perception()) {
+      const int lane = 0;
+      LaneRunner::Perceive(engine.get(), batch, &lane, 1);
+    }
+    Counters one;
+    run.Finish(batch, 1, &one, top, nullptr, nullptr);
+    --cnt.by_stage[static_cast<int>(Stage::kCollision)];
+    ++cnt.by_stage[static_cast<int>(batch.stage()[0])];
+    ++cnt.rescued;
+    if (result->candidates.size() > 0)
+      for (CandidateRecord& r : result->candidates)
+        if (r.id == c.id) r.stage = batch.stage()[0];
+  }
+}
+
 }  // namespace
 
 core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
@@ -319,7 +376,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   }
   Counters unused;
   TopK top;
-  run.Finish(batch, 1, &unused, &top, nullptr);
+  run.Finish(batch, 1, &unused, &top, nullptr, nullptr);
   *out = MakeChoice(batch, 0);
   return core::Stage(batch.stage()[0]);
 }
@@ -414,14 +471,15 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   tbb::task_arena arena(threads);
   FrameResult result;
   TopK top;
+  RescueList rescue(cfg.safety_net ? cfg.rescue_candidates : 0);
 
   const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
                                                  std::chrono::duration<double, std::milli>(BudgetMs(cfg, margin_ms)));
   if (DeterministicMode(cfg)) {
-    RunDeterministic(in, collision, backend, arena, &result.counters, &top,
+    RunDeterministic(in, collision, backend, arena, &result.counters, &top, &rescue,
                      in.record_candidates ? &result.candidates : nullptr);
   } else {
-    RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top,
+    RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top, &rescue,
               in.record_candidates ? &result.candidates : nullptr);
     std::sort(result.candidates.begin(), result.candidates.end(),
               [](const CandidateRecord& a, const CandidateRecord& b) { return a.id < b.id; });
@@ -431,6 +489,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   const auto search_end = Clock::now();
   if (cfg.safety_net) result.counters.stage_ms.verifier_build_ms += collision.PrepareVerifier();  // 0 if built
   const auto t0 = Clock::now();
+  Rescue(in, collision, backend, rescue, &top, &result);
   for (const Choice& c : top.items) {
     if (!cfg.safety_net || collision.Verify(c.trajectory())) {
       result.best = c;

@@ -1,6 +1,7 @@
 #include "paplan/scheduler/planner.h"
 
 #include <algorithm>
+#include <iterator>
 
 namespace paplan::scheduler {
 
@@ -32,14 +33,17 @@ Choice StopCandidate(const core::VehicleState& state, double yaw, double T) {
 
 namespace {
 
-// The shortest stop from the frame's state that passes feasibility and the pyramids and, with
-// the safety net on, the Embree verification. Perception plays no part: a stop is taken for its
+// The gentlest stop from the frame's state (the longest of kStopDurations) that passes
+// feasibility and the pyramids and, with the safety net on, the Embree verification: every
+// verified stop is safe on this frame, and a gentler one keeps the body rates, and so the
+// VIO's blur, low (the shortest stops reach several rad/s). Perception plays no part: a stop is taken for its
 // safety, so it is evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
 core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& collision,
                                                    kernels::Backend backend) {
   FrameInput stop_in = in;
   stop_in.config.k_perc = 0.0;
-  for (const double T : kStopDurations) {
+  for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it) {
+    const double T = *it;
     Choice spec = StopCandidate(in.state, in.yaw, T), stop;
     const auto stage = EvaluateOne(stop_in, collision, backend, spec, &stop);
     if (!stage.ok()) return stage.status();
@@ -94,10 +98,12 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
     incumbent_ = Incumbent{*r.frame.best, t_now};
     r.switched = true;
   } else if (!have_candidate && !r.incumbent_verified) {
-    // Brake when there is something to brake: a vehicle at rest (no incumbent, or one that has
-    // ended) just stays.
+    // Brake when the frame sees an obstacle on the incumbent's rest. A rest that fails only
+    // because the view does not cover it was verified when it was chosen and is still free in a
+    // static world: keep it (docs/scheduler.md). A vehicle at rest has nothing to brake.
     std::optional<Choice> stop;
-    if (r.incumbent_rest) {
+    if (r.incumbent_rest && collision.SeesObstacle(r.incumbent_rest->trajectory())) {
+      r.obstacle_seen = true;
       auto found = VerifiedStop(in, collision, backend);
       if (!found.ok()) return found.status();
       stop = *found;

@@ -392,3 +392,80 @@ TEST(FrameCollisionStage, VerifiesDeepTrajectoriesOnTheFullMesh) {
 
 }  // namespace
 }  // namespace paplan::scheduler
+
+namespace paplan::scheduler {
+namespace {
+
+// SeesObstacle is evidence, not a verdict: a trajectory into a wall is seen to hit it, one that
+// leaves the field of view into unseen space fails Verify but is not seen to hit anything.
+TEST(FrameCollisionStage, SeesAnObstacleOnlyWhereTheImageMeasuresOne) {
+  core::Camera cam;
+  cam.width = 160;
+  cam.height = 120;
+  cam.fx = cam.fy = 96.66;
+  cam.cx = 80;
+  cam.cy = 60;
+  const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 7.0f; });
+  core::VehicleState at_origin;
+  core::PlannerConfig cfg;
+  auto stage = FrameCollisionStage::Create(wall, cam, at_origin, cfg).value();
+  const core::Mat3 R_WC = at_origin.R_WB * cam.R_BC;
+  const core::Vec3 fwd = R_WC * core::Vec3(0, 0, 1), right = R_WC * core::Vec3(1, 0, 0);
+  const core::Vec3 o = at_origin.p, zero = core::Vec3::Zero();
+  const auto short_of_it = core::Trajectory::MinJerk(o, zero, zero, 3.5 * fwd, 2.0);
+  const auto into_wall = core::Trajectory::MinJerk(o, zero, zero, 6.8 * fwd, 3.0);
+  const auto sideways = core::Trajectory::MinJerk(o, zero, zero, 3.0 * fwd + 6.0 * right, 3.0);
+  EXPECT_FALSE(stage->SeesObstacle(short_of_it));
+  EXPECT_TRUE(stage->SeesObstacle(into_wall));
+  EXPECT_FALSE(stage->Verify(sideways));        // out of view: not verified ...
+  EXPECT_FALSE(stage->SeesObstacle(sideways));  // ... but nothing measured is on it
+}
+
+}  // namespace
+}  // namespace paplan::scheduler
+
+namespace paplan::scheduler {
+namespace {
+
+// The Embree second opinion only adds candidates: the same candidates are generated, some
+// pyramid rejections become evaluated, the choice is at least as good and still verified, and
+// deterministic mode stays bit-identical on 1 and 2 threads.
+TEST(FramePlanner, TheEmbreeSecondOpinionRescuesConservativeRejections) {
+  FrameInput in = testing::RoomScene(9);
+  core::Camera& cam = in.camera;
+  cam.width = 160;
+  cam.height = 120;
+  cam.fx = cam.fy = 96.66;
+  cam.cx = 80;
+  cam.cy = 60;
+  const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 8.0f; });
+  in.config.candidates = 512;
+  auto plan = [&](int rescue, int threads) {
+    FrameInput x = in;
+    x.config.rescue_candidates = rescue;
+    x.config.threads = threads;
+    auto stage = FrameCollisionStage::Create(wall, x.camera, x.state, x.config).value();
+    FrameResult r = PlanFrame(x, *stage).value();
+    if (r.best) {
+      EXPECT_TRUE(stage->Verify(r.best->trajectory()));
+    }
+    return r;
+  };
+  const FrameResult off = plan(0, 1), on = plan(64, 1), on2 = plan(64, 2);
+  EXPECT_EQ(off.counters.rescued, 0);
+  EXPECT_GT(on.counters.rescued, 0);
+  EXPECT_EQ(on.counters.generated(), off.counters.generated());
+  EXPECT_EQ(on.counters.colliding() + on.counters.rescued, off.counters.colliding());
+  EXPECT_EQ(on.counters.evaluated() + on.counters.perception_degenerate(),
+            off.counters.evaluated() + off.counters.perception_degenerate() + on.counters.rescued);
+  ASSERT_TRUE(on.best && off.best);
+  EXPECT_LE(on.best->c_tot, off.best->c_tot);
+  EXPECT_EQ(on.best->id, on2.best->id);
+  EXPECT_EQ(on.best->c_tot, on2.best->c_tot);
+  EXPECT_EQ(on.counters.rescued, on2.counters.rescued);
+  std::printf("rescued %lld of %lld colliding; c_tot %.4f -> %.4f\n", on.counters.rescued,
+              off.counters.colliding(), off.best->c_tot, on.best->c_tot);
+}
+
+}  // namespace
+}  // namespace paplan::scheduler

@@ -186,20 +186,22 @@ TEST(RecedingHorizon, BrakesOnAVerifiedStopWhenTheIncumbentFailsAndNothingIsFree
   EXPECT_FALSE(r.incumbent_verified);
   EXPECT_FALSE(r.frame.best.has_value());
   EXPECT_EQ(r.status, StepStatus::kBraking);
+  std::printf("stop: %.2f s from %.2f m/s\n", planner.incumbent()->choice.T, in.state.v.norm());
   EXPECT_TRUE(r.switched);
   ASSERT_TRUE(planner.incumbent());
   const core::Trajectory stop = planner.incumbent()->trajectory();
   EXPECT_LT(WallStage::MaxX(stop) + 0.46, in.state.p.x() + 1.6);  // verified by the stage's own test
   EXPECT_LT(stop.Velocity(stop.duration()).norm(), 1e-9);
   EXPECT_EQ(stop.Position(0.0), in.state.p);
-  // The shortest stop that is feasible and free: every shorter one fails one of the two.
+  // The gentlest stop that is feasible and free: every longer one fails one of the two.
   for (const double T : kStopDurations) {
-    if (T >= stop.duration() - 1e-12) break;
-    const core::Trajectory shorter = StopCandidate(in.state, in.yaw, T).trajectory();
-    const bool feasible = core::CheckInputFeasibility(shorter, in.config.limits) == core::InputFeasibility::kFeasible &&
-                          core::MaxSpeed(shorter) <= in.config.v_max;
-    EXPECT_FALSE(feasible && wall.IsFree(shorter, 0)) << "T " << T;
+    if (T <= stop.duration() + 1e-12) continue;
+    const core::Trajectory longer = StopCandidate(in.state, in.yaw, T).trajectory();
+    const bool feasible = core::CheckInputFeasibility(longer, in.config.limits) == core::InputFeasibility::kFeasible &&
+                          core::MaxSpeed(longer) <= in.config.v_max;
+    EXPECT_FALSE(feasible && wall.IsFree(longer, 0)) << "T " << T;
   }
+  EXPECT_LT(stop.duration(), kStopDurations[std::size(kStopDurations) - 1]);  // the wall rules the longest out
 }
 
 }  // namespace

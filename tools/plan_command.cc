@@ -25,6 +25,7 @@ static nlohmann::json CountersJson(const scheduler::Counters& c) {
       {"pyramids", c.pyramids},
       {"batches", c.batches},
       {"safety_net_rejections", c.safety_net_rejections},
+      {"rescued", c.rescued},
       {"deadline_hit", c.deadline_hit},
       {"stage_ms",
        {{"setup", t.setup_ms},

@@ -34,7 +34,7 @@ struct PlannerConfig {
   long long candidates = 0;   // > 0: deterministic mode with this many candidates
   double budget_ms = 0.0;     // > 0: budget mode; 0 with candidates == 0: the frame default
   bool prune = true;          // the exact §7 speed-cost bound
-  bool safety_net = true;     // verify the choice with Embree before returning it (issue: scheduler)
+  bool safety_net = true;     // verify the choice with Embree before returning it (SPEC §5)
   double radius_true = 0.26, radius_plan = 0.46;  // m
   double min_check_depth = 1.0;                   // m
   DepthPolicy depth;
@@ -50,6 +50,11 @@ struct PlannerConfig {
   // goal_candidates lanes end at the goal itself (T evenly over T_range) instead of at sampled
   // points: RAPPIDS's samples alone rarely end within the goal tolerance (docs/decisions.md).
   int goal_candidates = 8;
+  // A second opinion for the pyramids' conservative rejections (docs/scheduler.md): after the
+  // search, up to this many of the colliding candidates with the lowest c_speed that could still
+  // win are checked on the frame's Embree mesh, and those it verifies are scored and may be
+  // chosen. 0 (the default) turns it off; it needs the safety net's mesh (safety_net).
+  int rescue_candidates = 0;
 };
 
 // A candidate as the `cost` command takes it: min-jerk from (p0, v0, a0) to rest at pf.

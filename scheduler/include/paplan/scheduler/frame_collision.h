@@ -43,6 +43,10 @@ class FrameCollisionStage final : public CollisionStage {
   bool DeterministicInParallel() const override { return deterministic_; }
   void EndBatch() override { set_->Publish(); }
   bool Verify(const core::Trajectory& traj) override;
+  // A depth pixel whose point lies within the planning radius of a sample of traj (samples at
+  // ≤ r/4 spacing, in front of the camera by more than r), by brute force over each sample's
+  // image footprint. Invalid pixels count as the invalid-depth policy made them.
+  bool SeesObstacle(const core::Trajectory& traj) override;
   // Builds the Embree mesh once (thread-safe; later calls wait for the first). An Embree
   // failure makes every Verify fail, so the frame has no verified choice. Runs the build under
   // an isolated TBB context (kernels/depth_mesh.h).

@@ -107,6 +107,7 @@ struct Counters {
   long long pyramids = 0;
   long long batches = 0;
   long long safety_net_rejections = 0;  // chosen candidates that failed the Embree verification
+  long long rescued = 0;  // pyramid rejections that the Embree second opinion verified (counted as decided there)
   long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
   bool deadline_hit = false;            // budget mode stopped at the deadline
   StageTimes stage_ms;

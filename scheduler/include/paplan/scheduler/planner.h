@@ -3,9 +3,11 @@
 // Each step (1) detects the goal (within goal_tolerance), (2) re-evaluates the incumbent, the
 // rest of the trajectory being followed, from the current time on the new frame's pyramids and
 // features, (3) plans the frame and (4) switches only to a strictly lower c_tot. If no
-// candidate is free and the incumbent's rest no longer verifies on this frame, (5) it brakes:
-// it switches to the shortest stopping trajectory from the current state (StopCandidate) that
-// passes feasibility, the pyramids and the safety net of this frame, and reports kBraking.
+// candidate is free, the incumbent's rest no longer verifies on this frame and the frame sees
+// an obstacle on it (CollisionStage::SeesObstacle), (5) it brakes:
+// it switches to the gentlest stopping trajectory from the current state (StopCandidate, the
+// longest of kStopDurations) that passes feasibility, the pyramids and the safety net of this
+// frame, and reports kBraking.
 // Only when no stop verifies either does it keep following the incumbent, which ends at rest
 // and was verified when it was chosen (recursive feasibility), and report kNoSolution. The
 // argument for these rules is in docs/scheduler.md ("Safety of the receding horizon").
@@ -36,6 +38,7 @@ struct StepResult {
   StepStatus status = StepStatus::kOk;
   bool switched = false;                    // a new candidate replaced the incumbent
   bool incumbent_verified = false;          // the incumbent's rest passed every stage on this frame
+  bool obstacle_seen = false;               // the frame sees an obstacle on the incumbent's rest (it brakes)
   std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
   FrameResult frame;                        // the frame's search
 };
@@ -44,7 +47,7 @@ struct StepResult {
 // end point is left free, p0 + v0 T/2 + a0 T²/12 (the end point that minimises the jerk
 // integral among all trajectories to rest after T; docs/scheduler.md derives it).
 Choice StopCandidate(const core::VehicleState& state, double yaw, double T);
-// The stop durations tried, shortest (hardest braking, least distance) first, s.
+// The stop durations tried, s; the longest (gentlest) verified one is taken.
 inline constexpr double kStopDurations[] = {0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0};
 
 class RecedingHorizonPlanner {

@@ -32,6 +32,12 @@ class CollisionStage {
   // search, in deterministic mode before the safety net. Verify prepares on first use if it
   // was not called. Returns the wall time it took in ms (0 when already prepared).
   virtual double PrepareVerifier() { return 0.0; }
+  // Whether the frame sees an obstacle on the trajectory: a measured point within the planning
+  // radius of it. Unlike a failed IsFree or Verify (which also fail for what the view does not
+  // cover), this is evidence against a trajectory that an earlier frame verified; the receding
+  // horizon brakes only on it (docs/scheduler.md, "Safety of the receding horizon"). The
+  // default, for stages without measurements, is !IsFree.
+  virtual bool SeesObstacle(const core::Trajectory& traj) { return !IsFree(traj); }
   // Pyramids built so far for this frame.
   virtual long long pyramids() const = 0;
 };
