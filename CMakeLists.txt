@@ -39,8 +39,14 @@ if(PAPLAN_SANITIZE)
   target_link_options(paplan_warnings INTERFACE -fsanitize=${_san})
 endif()
 
-# Where tests find the real sensor data (../shared/data from the project root).
-set(PAPLAN_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "Real RGB-D test data")
+# The real sensor data of the tests and the benchmark ships with the repository
+# (test/data/rgbd-frames/README.md). A plain variable: an old build directory's cache entry,
+# which pointed outside the repository, is dropped.
+unset(PAPLAN_DATA_DIR CACHE)
+set(PAPLAN_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/test/data")
+if((PAPLAN_BUILD_TESTS OR PAPLAN_BUILD_BENCH) AND NOT EXISTS "${PAPLAN_DATA_DIR}/rgbd-frames/frame-000150.depth.png")
+  message(FATAL_ERROR "paplan: the test data is missing from ${PAPLAN_DATA_DIR}/rgbd-frames")
+endif()
 
 add_subdirectory(core)
 add_subdirectory(kernels)

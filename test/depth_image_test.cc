@@ -88,7 +88,7 @@ TEST(DepthImage, RejectsAFileThatIsNotAnImage) {
 
 TEST(DepthImage, LoadsARealSensorFrame) {
   const std::filesystem::path path = std::filesystem::path(PAPLAN_DATA_DIR) / "rgbd-frames/frame-000150.depth.png";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "real RGB-D data not found at " << path;
+  ASSERT_TRUE(std::filesystem::exists(path)) << "real RGB-D frame missing: " << path << " (ships in test/data)";
   auto img = DepthImage::Load(path.string(), 1e-3, DepthPolicy{});
   ASSERT_TRUE(img.ok()) << img.status().message();
   EXPECT_EQ(img->width(), 640);

@@ -125,8 +125,8 @@ TEST_F(VerifyCommand, AllPixelsInvalidIsAFrameThePolicyDecides) {
 
 TEST(VerifyCommandRealFrame, NoFalseAcceptOnARealDepthFrame) {
   const std::filesystem::path dir = std::filesystem::path(PAPLAN_DATA_DIR) / "rgbd-frames";
-  if (!std::filesystem::exists(dir / "frame-000170.depth.png"))
-    GTEST_SKIP() << "no real RGB-D frames at " << dir << " (see ../shared/data/README.md)";
+  ASSERT_TRUE(std::filesystem::exists(dir / "frame-000170.depth.png"))
+      << "real RGB-D frame missing in " << dir << " (ships in test/data/rgbd-frames)";
   // The camera pose from the data set (camera-to-world, x right, y down, z forward); the body
   // carries the forward mount, so R_WB = R_WC R_BCᵀ.
   std::ifstream pose_file(dir / "frame-000170.pose.txt");
