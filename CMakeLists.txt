@@ -48,10 +48,26 @@ if((PAPLAN_BUILD_TESTS OR PAPLAN_BUILD_BENCH) AND NOT EXISTS "${PAPLAN_DATA_DIR}
   message(FATAL_ERROR "paplan: the test data is missing from ${PAPLAN_DATA_DIR}/rgbd-frames")
 endif()
 
+# Install layout (cmake --install): headers under include/paplan, the static libraries, and
+# the CMake package paplan (lib/cmake/paplan) whose targets are paplan::core, paplan::kernels
+# and paplan::scheduler. Each library's CMakeLists.txt installs itself into paplanTargets.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(PAPLAN_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/paplan")
+
 add_subdirectory(core)
 add_subdirectory(kernels)
 add_subdirectory(scheduler)
 add_subdirectory(tools)
+
+install(EXPORT paplanTargets NAMESPACE paplan:: FILE paplanTargets.cmake DESTINATION "${PAPLAN_INSTALL_CMAKEDIR}")
+configure_package_config_file(tools/cmake/paplanConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/paplanConfig.cmake"
+                              INSTALL_DESTINATION "${PAPLAN_INSTALL_CMAKEDIR}")
+# 0.x: a new minor version may change the interface.
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/paplanConfigVersion.cmake"
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/paplanConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/paplanConfigVersion.cmake"
+        DESTINATION "${PAPLAN_INSTALL_CMAKEDIR}")
 if(PAPLAN_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -14,8 +14,12 @@ add_library(paplan_core
   trajectory.cc
 )
 add_library(paplan::core ALIAS paplan_core)
-target_include_directories(paplan_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(paplan_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(paplan_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE opencv_core opencv_imgcodecs paplan_warnings)
-set_target_properties(paplan_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  PRIVATE opencv_core opencv_imgcodecs $<BUILD_INTERFACE:paplan_warnings>)
+set_target_properties(paplan_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
+
+install(TARGETS paplan_core EXPORT paplanTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -6,21 +6,23 @@ add_library(paplan_kernels
   perception_simd.cc
 )
 add_library(paplan::kernels ALIAS paplan_kernels)
-target_include_directories(paplan_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(paplan_kernels PUBLIC paplan::core embree PRIVATE paplan_warnings)
-set_target_properties(paplan_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(paplan_kernels PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(paplan_kernels PUBLIC paplan::core embree PRIVATE $<BUILD_INTERFACE:paplan_warnings>)
+set_target_properties(paplan_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME kernels)
 
-# Perception engine (issue 6): Highway SIMD kernels, and the CUDA backend when nvcc is found.
-target_link_libraries(paplan_kernels PRIVATE hwy::hwy)
+# Perception engine: Highway SIMD kernels, and the CUDA backend when nvcc is found. PUBLIC:
+# the public perception_simd.h includes Highway's aligned allocator.
+target_link_libraries(paplan_kernels PUBLIC hwy::hwy)
 # hwy/foreach_target.h re-includes perception_simd.cc by name (HWY_TARGET_INCLUDE).
 target_include_directories(paplan_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# Batched SPEC §4 checks (issue 6), also Highway.
+# Batched SPEC §4 checks, also Highway.
 target_sources(paplan_kernels PRIVATE batch_feasibility.cc)
 
-# Embree depth-mesh verifier (issue 3): its scene commit runs under an isolated TBB context.
+# Embree depth-mesh verifier: its scene commit runs under an isolated TBB context.
 target_link_libraries(paplan_kernels PRIVATE TBB::tbb)
 
-# CUDA backend of the perception engine (issue 6). PAPLAN_WITH_CUDA: AUTO builds it when nvcc is
+# CUDA backend of the perception engine. PAPLAN_WITH_CUDA: AUTO builds it when nvcc is
 # found (also at /usr/local/cuda/bin), ON requires it, OFF skips it. The device code is an object
 # library of its own so that the C++ warning flags (paplan_warnings) never reach nvcc.
 set(PAPLAN_CUDA_BUILT OFF)
@@ -61,4 +63,15 @@ if(PAPLAN_CUDA_BUILT)
   message(STATUS "paplan: CUDA backend ON (${CMAKE_CUDA_COMPILER}, architectures ${CMAKE_CUDA_ARCHITECTURES})")
 else()
   message(STATUS "paplan: CUDA backend OFF")
+endif()
+
+install(TARGETS paplan_kernels EXPORT paplanTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# With the CUDA backend, libpaplan_kernels.a holds the device code and the export names
+# CUDA::cudart_static: paplanConfig.cmake then finds CUDAToolkit, looking first where this
+# build found it.
+set(PAPLAN_CUDA_BUILT ${PAPLAN_CUDA_BUILT} PARENT_SCOPE)
+if(PAPLAN_CUDA_BUILT)
+  get_filename_component(_cuda_root "${CUDAToolkit_BIN_DIR}" DIRECTORY)
+  set(PAPLAN_CUDA_TOOLKIT_ROOT "${_cuda_root}" PARENT_SCOPE)
 endif()

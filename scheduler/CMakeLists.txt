@@ -5,9 +5,13 @@ add_library(paplan_scheduler
   planner.cc
 )
 add_library(paplan::scheduler ALIAS paplan_scheduler)
-target_include_directories(paplan_scheduler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(paplan_scheduler PUBLIC paplan::kernels TBB::tbb PRIVATE paplan_warnings)
-set_target_properties(paplan_scheduler PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(paplan_scheduler PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(paplan_scheduler PUBLIC paplan::kernels TBB::tbb PRIVATE $<BUILD_INTERFACE:paplan_warnings>)
+set_target_properties(paplan_scheduler PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME scheduler)
+
+install(TARGETS paplan_scheduler EXPORT paplanTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # GCC 12 reports std::optional<Choice> inside StepResult as maybe-uninitialized when the result
 # is moved into an Expected (a known false positive of its optional/variant analysis).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
