@@ -30,7 +30,7 @@ paplan_test(sim_command_test)
 add_dependencies(sim_command_test paplan)
 paplan_test(paplan_cli_test)
 add_dependencies(paplan_cli_test paplan)
-# Perception engine and kernels (issue 6).
+# Perception engine and kernels.
 paplan_test(perception_engine_test hwy::hwy)
 paplan_test(cost_command_test)
 add_dependencies(cost_command_test paplan)
@@ -38,7 +38,7 @@ paplan_test(candidate_batch_test)
 paplan_test(pose_covariance_test)
 paplan_test(perception_simd_test hwy::hwy)
 
-# The simulator (tools/sim, issue 5).
+# The simulator (tools/sim).
 paplan_test(sim_world_test paplan_sim)
 paplan_test(sim_worlds_test paplan_sim)
 paplan_test(sim_depth_camera_test paplan_sim opencv_core)
@@ -52,7 +52,7 @@ paplan_test(sim_sweep_test paplan_sim opencv_core opencv_imgcodecs)
 add_dependencies(sim_sweep_test paplan)
 paplan_test(batch_feasibility_test)
 
-# Collision checking: RAPPIDS pyramids verified by Embree (issue 3).
+# Collision checking: RAPPIDS pyramids verified by Embree.
 add_library(paplan_rappids_scenes STATIC testing/rappids_scenes.cc)
 target_link_libraries(paplan_rappids_scenes PUBLIC paplan::core paplan_testing PRIVATE paplan_warnings)
 paplan_test(pyramid_test)
@@ -63,3 +63,9 @@ paplan_test(depth_mesh_test paplan_rappids_scenes TBB::tbb)
 paplan_test(frame_test opencv_core opencv_imgcodecs)
 paplan_test(verify_command_test paplan_rappids_scenes opencv_core opencv_imgcodecs)
 add_dependencies(verify_command_test paplan)
+
+# Packaging. InstallConsumer: `cmake --install` gives a package that another project builds
+# against (test/install_consumer).
+add_test(NAME InstallConsumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CXX_COMPILER})
+set_tests_properties(InstallConsumer PROPERTIES TIMEOUT 180)
