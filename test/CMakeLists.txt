@@ -64,8 +64,11 @@ paplan_test(frame_test opencv_core opencv_imgcodecs)
 paplan_test(verify_command_test paplan_rappids_scenes opencv_core opencv_imgcodecs)
 add_dependencies(verify_command_test paplan)
 
-# Packaging. InstallConsumer: `cmake --install` gives a package that another project builds
-# against (test/install_consumer).
+# Set-up and packaging. PackageList: tools/setup.sh installs every Debian package this build and
+# these tests use (tools/check_packages.sh). InstallConsumer: `cmake --install` gives a package
+# that another project builds against (test/install_consumer).
+add_test(NAME PackageList COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_packages.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(PackageList PROPERTIES TIMEOUT 120)
 add_test(NAME InstallConsumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CXX_COMPILER})
 set_tests_properties(InstallConsumer PROPERTIES TIMEOUT 180)

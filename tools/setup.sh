@@ -12,11 +12,18 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${BUILD_DIR:-$root/build}"
 jobs="${JOBS:-$(nproc)}"
 
+# Every Debian package the build and the tests use, named even where another one here depends
+# on it; the test PackageList (tools/check_packages.sh) fails when one is missing.
 packages=(
-  build-essential cmake pkg-config
+  # The compiler, make, cmake; binutils (readelf) for the package test.
+  build-essential g++ make binutils cmake pkg-config
+  # Libraries: headers and the CMake config files that find_package reads.
   libeigen3-dev libembree-dev libtbb-dev
   libopencv-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libhwy-dev
+  # The shared libraries that the built programs load (Debian 12 names).
+  libstdc++6 libembree3-3 libtbb12 libhwy1 libbenchmark1debian
+  libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406
 )
 
 missing=()
