@@ -40,11 +40,12 @@ done <"$setup_sh"
 # first alternative of each dependency, as apt picks it).
 declare -A base=() deps=()
 queue=()
-while IFS=$'\t' read -r status pkg essential depends; do
+sep=$'\x1f'  # not whitespace: an empty field must stay a field
+while IFS="$sep" read -r status pkg essential depends; do
   [ "$status" = "ii " ] || continue
   deps[$pkg]="$depends"
   if [ "$essential" = "yes" ]; then base[$pkg]=1; queue+=("$pkg"); fi
-done < <(dpkg-query -W -f='${db:Status-Abbrev}\t${Package}\t${Essential}\t${Pre-Depends}, ${Depends}\n')
+done < <(dpkg-query -W -f="\${db:Status-Abbrev}$sep\${Package}$sep\${Essential}$sep\${Pre-Depends}, \${Depends}\n")
 while ((${#queue[@]})); do
   pkg="${queue[-1]}"
   unset 'queue[-1]'
