@@ -2,7 +2,7 @@
 // 60 ms budget, FrameCollisionStage + PlanFrame:
 //   - OpenScene: an analytic open scene (a ground plane 1.5 m below and a wall 25 m ahead),
 //     the SPEC §10 camera (f = 386);
-//   - RealFrames: the real RGB-D frames of ../shared/data (f = 585), features on their surfaces,
+//   - RealFrames: the real RGB-D frames of test/data/rgbd-frames (f = 585), features on their surfaces,
 //     radius_plan = 0.26 m (with 0.46 m this camera's view has no free space at l = 1 m:
 //     pyramid_builder.h), no-return pixels as max_range.
 // The frame's clock starts before the collision stage is created, so the frame time and the
@@ -116,7 +116,7 @@ double Percentile(std::vector<double> v, double q) {
 void RunFrames(benchmark::State& state, const char* name, const std::vector<FrameScene>& scenes, bool prune,
                bool safety_net = true) {
   if (scenes.empty()) {
-    state.SkipWithError("no frames (is ../shared/data present?)");
+    state.SkipWithError("no frames (is test/data/rgbd-frames present?)");
     return;
   }
   constexpr double kBudgetMs = 60.0;

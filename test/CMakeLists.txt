@@ -73,3 +73,11 @@ set_tests_properties(PackageList PROPERTIES TIMEOUT 120)
 add_test(NAME InstallConsumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CXX_COMPILER})
 set_tests_properties(InstallConsumer PROPERTIES TIMEOUT 180)
+
+# The closed-loop outcome counts (tools/closed_loop_sweep.sh) on the open test world: the script
+# flies, writes summary.md and counts a goal.
+add_test(NAME ClosedLoopSweep
+  COMMAND bash -c "rm -rf sweep && bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep && grep -q '| plane | aware | 300 | 2 | 2 | 0 | 0 |' sweep/summary.md"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(ClosedLoopSweep PROPERTIES TIMEOUT 180
+  ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=2")

@@ -533,8 +533,7 @@ TEST(PyramidSoundness, ConservativenessOnRappidsScenesIsLogged) {
 }
 
 TEST(PyramidSoundness, NoFalseAcceptOnTheRealFrames) {
-  if (!testing::HaveRealFrames())
-    GTEST_SKIP() << "no real RGB-D frames at " << testing::RealFramesDir() << " (see ../shared/data/README.md)";
+  ASSERT_TRUE(testing::HaveRealFrames()) << "no real RGB-D frames at " << testing::RealFramesDir();
   Camera cam = testing::RealFrameCamera();
   cam.R_BC = Mat3::Identity();
   // The SPEC defaults (r = 0.46 m, l = 1 m) leave no free space in this 640×480, f = 585 view
