@@ -12,6 +12,7 @@ add_library(paplan_core
   polynomial.cc
   pyramid_builder.cc
   trajectory.cc
+  yaw_policy.cc
 )
 add_library(paplan::core ALIAS paplan_core)
 target_include_directories(paplan_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -46,34 +46,32 @@ CandidateBatch::Buffer<T> CandidateBatch::Allocate(std::size_t count) {
 }
 
 CandidateBatch::CandidateBatch(const Vec3& goal, double yaw_hold_radius)
-    : goal_(goal), yaw_hold_radius_(yaw_hold_radius) {
-  Grow(kLaneMultiple);
-}
+    : CandidateBatch(FaceGoal(goal, yaw_hold_radius)) {}
 
-CandidateBatch::CandidateBatch(const CandidateBatch& o)
-    : goal_(o.goal_), yaw_hold_radius_(o.yaw_hold_radius_) {
-  *this = o;
-}
+CandidateBatch::CandidateBatch(const YawPolicy& yaw) : yaw_(yaw) { Grow(kLaneMultiple); }
+
+CandidateBatch::CandidateBatch(const CandidateBatch& o) : yaw_(o.yaw_) { *this = o; }
 
 CandidateBatch& CandidateBatch::operator=(const CandidateBatch& o) {
   if (this == &o) return *this;
-  goal_ = o.goal_;
-  yaw_hold_radius_ = o.yaw_hold_radius_;
+  yaw_ = o.yaw_;
   size_ = 0;
   stride_ = 0;
   Grow(static_cast<int>(o.stride_));
   size_ = o.size_;
   const std::size_t n = stride_;
   std::memcpy(doubles_.get(), o.doubles_.get(), n * kDoubleColumns * sizeof(double));
+  std::memcpy(yaw_mode_.get(), o.yaw_mode_.get(), n * sizeof(YawMode));
   std::memcpy(hold_count_.get(), o.hold_count_.get(), n * sizeof(std::int32_t));
   std::memcpy(id_.get(), o.id_.get(), n * sizeof(std::uint64_t));
   std::memcpy(stage_.get(), o.stage_.get(), n * sizeof(Stage));
   return *this;
 }
 
-void CandidateBatch::Reset(const Vec3& goal, double yaw_hold_radius) {
-  goal_ = goal;
-  yaw_hold_radius_ = yaw_hold_radius;
+void CandidateBatch::Reset(const Vec3& goal, double yaw_hold_radius) { Reset(FaceGoal(goal, yaw_hold_radius)); }
+
+void CandidateBatch::Reset(const YawPolicy& yaw) {
+  yaw_ = yaw;
   FillPadding(0, size_);
   size_ = 0;
 }
@@ -85,6 +83,7 @@ void CandidateBatch::Reserve(int capacity) {
 void CandidateBatch::Grow(int capacity) {
   const std::size_t new_stride = static_cast<std::size_t>(PaddedSize(std::max(capacity, kLaneMultiple)));
   Buffer<double> d = Allocate<double>(new_stride * kDoubleColumns);
+  Buffer<YawMode> ym = Allocate<YawMode>(new_stride);
   Buffer<std::int32_t> hc = Allocate<std::int32_t>(new_stride);
   Buffer<std::uint64_t> id = Allocate<std::uint64_t>(new_stride);
   Buffer<Stage> st = Allocate<Stage>(new_stride);
@@ -92,11 +91,13 @@ void CandidateBatch::Grow(int capacity) {
   for (int c = 0; c < kDoubleColumns && old > 0; ++c)
     std::memcpy(d.get() + static_cast<std::size_t>(c) * new_stride, Column(c), old * sizeof(double));
   if (old > 0) {
+    std::memcpy(ym.get(), yaw_mode_.get(), old * sizeof(YawMode));
     std::memcpy(hc.get(), hold_count_.get(), old * sizeof(std::int32_t));
     std::memcpy(id.get(), id_.get(), old * sizeof(std::uint64_t));
     std::memcpy(st.get(), stage_.get(), old * sizeof(Stage));
   }
   doubles_ = std::move(d);
+  yaw_mode_ = std::move(ym);
   hold_count_ = std::move(hc);
   id_ = std::move(id);
   stage_ = std::move(st);
@@ -116,6 +117,7 @@ void CandidateBatch::FillPadding(int from, int to) {
     Column(kCPerc)[i] = kInf;
     Column(kCSpeed)[i] = kInf;
     Column(kCTot)[i] = kInf;
+    yaw_mode_[static_cast<std::size_t>(i)] = YawMode::kFaceGoal;
     hold_count_[static_cast<std::size_t>(i)] = 1;
     id_[static_cast<std::size_t>(i)] = 0;
     stage_[static_cast<std::size_t>(i)] = Stage::kPadding;
@@ -134,7 +136,10 @@ int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Ve
   }
   Column(kT)[i] = T;
   Column(kYaw0)[i] = yaw0;
-  const YawProfile yaw(traj, goal_, yaw0, yaw_hold_radius_);
+  const YawProfile yaw(traj, yaw_, yaw0);
+  yaw_mode_[static_cast<std::size_t>(i)] = yaw.mode();
+  const auto params = yaw.lane_params();
+  for (int k = 0; k < kYawParams; ++k) Column(kYawParam + k)[i] = params[static_cast<std::size_t>(k)];
   const auto& holds = yaw.holds();
   PAPLAN_DCHECK(static_cast<int>(holds.size()) <= kMaxYawHolds);
   const int n = std::min(static_cast<int>(holds.size()), kMaxYawHolds);
@@ -152,7 +157,8 @@ int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Ve
   Column(kCPerc)[i] = kInf;
   Column(kCTot)[i] = kInf;
   // c_speed = −(‖g − s(0)‖ − ‖g − s(T)‖)/T (SPEC §7), the same expression as the reference.
-  Column(kCSpeed)[i] = -((goal_ - traj.Position(0.0)).norm() - (goal_ - traj.Position(T)).norm()) / T;
+  const Vec3& g = yaw_.goal;
+  Column(kCSpeed)[i] = -((g - traj.Position(0.0)).norm() - (g - traj.Position(T)).norm()) / T;
   return i;
 }
 
@@ -174,7 +180,7 @@ Trajectory CandidateBatch::trajectory(int lane) const {
 }
 
 YawProfile CandidateBatch::yaw_profile(int lane) const {
-  return YawProfile(trajectory(lane), goal_, yaw0()[lane], yaw_hold_radius_);
+  return YawProfile(trajectory(lane), yaw_, yaw0()[lane]);
 }
 
 void CandidateBatch::UpdateTotalCost(double k_perc) {

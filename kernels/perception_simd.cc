@@ -36,14 +36,51 @@ HWY_INLINE V Horner(D d, const double* c, int n, V t) {
   return r;
 }
 
+// ψ as the direction of the horizontal vector (ex, ey), (cos ψ, sin ψ) = e/‖e‖ without atan2,
+// and ψ̇ = num/‖e‖² with num = ex ėy − ey ėx; at e = 0, ψ = 0 (atan2(0, 0)) and ψ̇ = 0.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE void DirectionYaw(D d, V ex, V ey, V num, V* cpsi, V* spsi, V* rate) {
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  const V r2 = hn::MulAdd(ex, ex, hn::Mul(ey, ey));
+  const auto away = hn::Gt(r2, zero);
+  const V r2s = hn::IfThenElse(away, r2, one);
+  const V inv_r = hn::Div(one, hn::Sqrt(r2s));
+  *cpsi = hn::IfThenElse(away, hn::Mul(ex, inv_r), one);
+  *spsi = hn::IfThenElseZero(away, hn::Mul(ey, inv_r));
+  *rate = hn::IfThenElseZero(away, hn::Div(num, r2s));
+}
+
+// The free yaw of a lane's mode (core/yaw_policy.h lists the modes and where each lives): the
+// vector twin of FreeYaw in core/yaw_policy.cc, with the lane's parameters `param`
+// (CandidateBatch::yaw_param). A new mode is a new case here.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE void FreeYaw(D d, core::YawMode mode, const V* param, const V* p, const V* v, const V* acc, V* cpsi,
+                        V* spsi, V* rate) {
+  switch (mode) {
+    case core::YawMode::kFaceGoal: {
+      // Facing the goal (param = g_x, g_y): e = g_xy − s_xy, ė = −v, so num = d_y v_x − d_x v_y.
+      const V dx = hn::Sub(param[0], p[0]), dy = hn::Sub(param[1], p[1]);
+      DirectionYaw(d, dx, dy, hn::NegMulAdd(dx, v[1], hn::Mul(dy, v[0])), cpsi, spsi, rate);
+      return;
+    }
+    case core::YawMode::kFaceVelocity:
+      // Facing the velocity: e = v_xy, ė = a_xy, so num = v_x a_y − v_y a_x.
+      DirectionYaw(d, v[0], v[1], hn::NegMulAdd(v[1], acc[0], hn::Mul(v[0], acc[1])), cpsi, spsi, rate);
+      return;
+  }
+  // Not a mode: face +x, as a padding lane does.
+  *cpsi = hn::Set(d, 1.0);
+  *spsi = hn::Zero(d);
+  *rate = hn::Zero(d);
+}
+
 void SamplePoses(const core::CandidateBatch& batch, const int* lanes, const int* first_pose, int num_lanes,
                  const SamplingParams& sp, const PoseTable& poses, double* t_out) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<float, decltype(d)> df;
   using V = hn::Vec<decltype(d)>;
   const int N = static_cast<int>(hn::Lanes(d));
-  const V gx = hn::Set(d, batch.goal().x()), gy = hn::Set(d, batch.goal().y());
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  const V one = hn::Set(d, 1.0);
   // t_C = R_CB t_BC, constant per camera.
   double tc[3];
   for (int i = 0; i < 3; ++i)
@@ -64,6 +101,9 @@ void SamplePoses(const core::CandidateBatch& batch, const int* lanes, const int*
       for (int k = 0; k < 4; ++k) ca[a][k] = (k + 1) * cv[a][k + 1];
       for (int k = 0; k < 3; ++k) cj[a][k] = (k + 1) * ca[a][k + 1];
     }
+    const core::YawMode mode = batch.yaw_mode()[lane];
+    V param[core::kYawParams];
+    for (int k = 0; k < core::kYawParams; ++k) param[k] = hn::Set(d, batch.yaw_param(k)[lane]);
     const int holds = batch.hold_count()[lane];
     const V vT = hn::Set(d, T), vn = hn::Set(d, static_cast<double>(n));
     for (int j0 = 0; j0 < n; j0 += N) {
@@ -77,15 +117,10 @@ void SamplePoses(const core::CandidateBatch& batch, const int* lanes, const int*
         acc[a] = Horner(d, ca[a], 4, t);
         jerk[a] = Horner(d, cj[a], 3, t);
       }
-      // Yaw faces the goal: (cos ψ, sin ψ) = d_xy/‖d_xy‖ without atan2; ψ̇ = (d_y v_x − d_x v_y)/‖d_xy‖².
-      const V dx = hn::Sub(gx, p[0]), dy = hn::Sub(gy, p[1]);
-      const V r2 = hn::MulAdd(dx, dx, hn::Mul(dy, dy));
-      const auto away = hn::Gt(r2, zero);
-      const V r2s = hn::IfThenElse(away, r2, one);
-      const V inv_r = hn::Div(one, hn::Sqrt(r2s));
-      V cpsi = hn::IfThenElse(away, hn::Mul(dx, inv_r), one);  // atan2(0, 0) = 0
-      V spsi = hn::IfThenElseZero(away, hn::Mul(dy, inv_r));
-      V rate = hn::IfThenElseZero(away, hn::Div(hn::NegMulAdd(dx, v[1], hn::Mul(dy, v[0])), r2s));
+      // The yaw (SPEC §3): the free yaw of the lane's mode, then the holds resolved on the
+      // scalar side (CandidateBatch's hold columns) override it.
+      V cpsi, spsi, rate;
+      FreeYaw(d, mode, param, p, v, acc, &cpsi, &spsi, &rate);
       for (int h = 0; h < holds; ++h) {
         const auto in = hn::And(hn::Ge(t, hn::Set(d, batch.hold_begin(h)[lane])),
                                 hn::Le(t, hn::Set(d, batch.hold_end(h)[lane])));

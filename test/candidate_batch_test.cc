@@ -1,4 +1,4 @@
-// CandidateBatch: SoA layout promises and exact round trips (SPEC §8, issue 6).
+// CandidateBatch: SoA layout promises and exact round trips (SPEC §8, docs/kernels.md).
 #include "paplan/core/candidate_batch.h"
 
 #include <gtest/gtest.h>
@@ -142,6 +142,50 @@ TEST(CandidateBatch, StoresTheYawHoldsOfTheYawProfile) {
   }
   EXPECT_EQ(b.hold_begin(0)[1], 0.0);
   EXPECT_DOUBLE_EQ(b.hold_cos(0)[1], std::cos(0.7));  // the current yaw is held
+}
+
+TEST(CandidateBatch, StoresTheYawModeParametersAndHoldsOfItsPolicy) {
+  YawPolicy policy;
+  policy.mode = YawMode::kFaceVelocity;
+  policy.goal = Vec3(2.0, 0.0, 1.0);
+  CandidateBatch b(policy);
+  EXPECT_EQ(b.goal(), policy.goal);
+  // From a hover (held at the current yaw, then at the direction of travel when it stops), and
+  // a fast one that only stops at the end.
+  b.Add(Vec3(0, 0, 1), Vec3::Zero(), Vec3::Zero(), Vec3(4, 1, 1), 3.0, 0.4, 0);
+  b.Add(Vec3(0, 0, 1), Vec3(2, 1, 0), Vec3::Zero(), Vec3(4, 2, 1), 2.0, 0.7, 1);
+  for (int i = 0; i < 2; ++i) {
+    const YawProfile yaw = b.yaw_profile(i);
+    EXPECT_EQ(yaw.mode(), YawMode::kFaceVelocity);
+    EXPECT_EQ(b.yaw_mode()[i], YawMode::kFaceVelocity);
+    for (int k = 0; k < kYawParams; ++k) EXPECT_EQ(b.yaw_param(k)[i], yaw.lane_params()[static_cast<std::size_t>(k)]);
+    ASSERT_EQ(b.hold_count()[i], static_cast<int>(yaw.holds().size()));
+    for (int h = 0; h < b.hold_count()[i]; ++h) {
+      EXPECT_EQ(b.hold_begin(h)[i], yaw.holds()[static_cast<std::size_t>(h)].begin);
+      EXPECT_EQ(b.hold_end(h)[i], yaw.holds()[static_cast<std::size_t>(h)].end);
+    }
+    EXPECT_EQ(b.hold_end(b.hold_count()[i] - 1)[i], HUGE_VAL);  // at rest at the end, held past T
+  }
+  EXPECT_EQ(b.hold_count()[0], 2);
+  EXPECT_EQ(b.hold_begin(0)[0], 0.0);
+  EXPECT_DOUBLE_EQ(b.hold_cos(0)[0], std::cos(0.4));
+  EXPECT_EQ(b.hold_count()[1], 1);
+  // A copy keeps the modes; padding lanes face the origin's goal with the yaw held.
+  const CandidateBatch copy = b;
+  EXPECT_EQ(copy.yaw_mode()[1], YawMode::kFaceVelocity);
+  EXPECT_EQ(copy.yaw_policy().mode, YawMode::kFaceVelocity);
+  for (int lane = b.size(); lane < b.padded_size(); ++lane) {
+    EXPECT_EQ(b.yaw_mode()[lane], YawMode::kFaceGoal);
+    EXPECT_EQ(b.hold_count()[lane], 1);
+  }
+  // Back to the goal rule: the lanes carry the goal as their parameters.
+  b.Reset(policy.goal, 0.3);
+  EXPECT_EQ(b.yaw_policy().mode, YawMode::kFaceGoal);
+  b.Add(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(4, 0.05, 1), 3.0, 0.4, 0);
+  EXPECT_EQ(b.yaw_mode()[0], YawMode::kFaceGoal);
+  EXPECT_EQ(b.yaw_param(0)[0], 2.0);
+  EXPECT_EQ(b.yaw_param(1)[0], 0.0);
+  EXPECT_EQ(b.yaw_mode()[1], YawMode::kFaceGoal);  // the dropped lane is padding again
 }
 
 TEST(CandidateBatch, TotalCostFollowsSpec7ForRealLanesOnly) {

@@ -1,4 +1,4 @@
-// Backend equivalence of the perception engine against the float64 reference (SPEC §6, issue 6).
+// Backend equivalence of the perception engine against the float64 reference (SPEC §6).
 //
 // Tolerance: c_perc of the float32 backends within 1e-4 relative of the reference (SPEC §6);
 // visible counts and degenerate flags identical. Scenes avoid features within a small margin of
@@ -122,6 +122,41 @@ INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineEquivalence,
                                             ::testing::Values(0, 1, W - 1, W, W + 1, 8 * W + 2),
                                             ::testing::Values(0, 1, 5, 150, 2000)),
                          ParamName);
+
+// Every yaw mode (core/yaw_policy.h) through every backend: the scene's candidates again, with
+// the batch's policy switched to `mode` (under kFaceVelocity every candidate ends held, at rest).
+class PerceptionEngineYawModes : public ::testing::TestWithParam<std::tuple<Backend, core::YawMode>> {};
+
+TEST_P(PerceptionEngineYawModes, MatchesTheFloat64ReferenceForEveryYawMode) {
+  const auto [backend, mode] = GetParam();
+  auto engine = MakePerceptionEngine(backend);
+  if (!engine.ok()) GTEST_SKIP() << "backend unavailable: " << engine.status().message();
+  testing::PerceptionSceneSpec spec;
+  spec.candidates = 2 * W + 3;
+  spec.features = 150;
+  spec.lever_arm = true;
+  testing::PerceptionScene s = testing::MakePerceptionScene(71, spec);
+  core::YawPolicy policy = s.batch.yaw_policy();
+  policy.mode = mode;
+  core::CandidateBatch b(policy);
+  for (int i = 0; i < s.batch.size(); ++i)
+    b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), core::Vec3(s.batch.pf(0)[i], s.batch.pf(1)[i], s.batch.pf(2)[i]),
+          s.batch.T()[i], s.batch.yaw0()[i], s.batch.id()[i]);
+  s.batch = b;
+  Errors err;
+  ExpectMatches(**engine, s, 71, &err);
+  EXPECT_GT(err.compared, 0);
+  std::printf("[ %s, yaw %s ] worst relative error c_perc %.3g, pos_std %.3g (%d candidates)\n", ToString(backend),
+              core::ToString(mode), err.c_perc, err.pos_std, err.compared);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineYawModes,
+                         ::testing::Combine(::testing::Values(Backend::kScalar, Backend::kSimd, Backend::kCuda),
+                                            ::testing::Values(core::YawMode::kFaceGoal, core::YawMode::kFaceVelocity)),
+                         [](const ::testing::TestParamInfo<std::tuple<Backend, core::YawMode>>& info) {
+                           return std::string(ToString(std::get<0>(info.param))) + "_" +
+                                  core::ToString(std::get<1>(info.param));
+                         });
 
 // The binary must run on CPUs without AVX2 or AVX-512: force Highway's lower targets.
 class SimdTargetEquivalence : public ::testing::TestWithParam<std::int64_t> {

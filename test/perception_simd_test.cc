@@ -1,4 +1,4 @@
-// The SIMD kernels one by one against float64 oracles (SPEC §2–3, §6; issue 6): the batch
+// The SIMD kernels one by one against float64 oracles (SPEC §2–3, §6): the batch
 // sampler against SamplePoses, the three vectorisation axes of the information kernel against
 // InformationMatrix, and the vectorised finish against PositionStdFromInformation.
 //
@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "paplan/kernels/pose_covariance.h"
 #include "paplan/kernels/perception_reference.h"
@@ -162,6 +163,87 @@ TEST(SimdFinish, AgreesWithTheScalarFinishPoseByPose) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(sd[3 * static_cast<std::size_t>(q) + i], want[i], 1e-12 * want[i]);
   }
 }
+
+// The same candidates, yawing by `mode` (core/yaw_policy.h), plus three that exercise every
+// hold of both modes: through the goal, from a hover inside the goal radius, and a reversal whose
+// horizontal speed drops below the velocity rule's threshold half way.
+core::CandidateBatch WithYawMode(const testing::PerceptionScene& s, core::YawMode mode) {
+  core::YawPolicy policy = s.batch.yaw_policy();
+  policy.mode = mode;
+  core::CandidateBatch b(policy);
+  for (int i = 0; i < s.batch.size(); ++i)
+    b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), core::Vec3(s.batch.pf(0)[i], s.batch.pf(1)[i], s.batch.pf(2)[i]),
+          s.batch.T()[i], s.batch.yaw0()[i], s.batch.id()[i]);
+  const core::Vec3 p0 = s.goal - core::Vec3(2.0, 0.0, 0.0);
+  const int n = s.batch.size();
+  b.Add(p0, core::Vec3(1, 0, 0), core::Vec3::Zero(), s.goal + core::Vec3(1.0, 0.05, 0.0), 3.0, 0.3, n);
+  b.Add(s.goal + core::Vec3(0.1, 0, 0), core::Vec3::Zero(), core::Vec3::Zero(), s.goal + core::Vec3(2, 2, 0), 2.0, 0.9,
+        n + 1);
+  b.Add(p0, core::Vec3(2, 0.3, 0), core::Vec3::Zero(), p0 + core::Vec3(-1.0, 0.5, 0.2), 3.0, -0.4, n + 2);
+  return b;
+}
+
+using YawModeParam = std::tuple<core::YawMode, int>;  // mode, scene candidates
+
+class SimdSamplerYawModes : public ::testing::TestWithParam<YawModeParam> {};
+
+TEST_P(SimdSamplerYawModes, MatchesTheReferencePosesOfTheLanesYawMode) {
+  const auto [mode, n] = GetParam();
+  const SimdKernels k = SelectSimdKernels();
+  testing::PerceptionSceneSpec spec;
+  spec.candidates = n;
+  spec.features = 0;
+  spec.lever_arm = true;
+  testing::PerceptionScene s = testing::MakePerceptionScene(61 + static_cast<std::uint64_t>(n), spec);
+  s.batch = WithYawMode(s, mode);
+  int with_holds = 0;
+  for (int i = 0; i < s.batch.size(); ++i) {
+    ASSERT_EQ(s.batch.yaw_mode()[i], mode);
+    with_holds += s.batch.hold_count()[i] > 0;
+  }
+  EXPECT_GE(with_holds, 2);
+  const Sampled out = Sample(k, s);
+  const core::Camera& cam = s.camera;
+  const core::Mat3 R_CB = cam.R_BC.transpose();
+  double worst = 0.0;
+  for (int i = 0; i < s.batch.size(); ++i) {
+    const auto ref = SamplePoses(s.batch.trajectory(i), s.batch.yaw_profile(i), s.perception.sample_dt);
+    const std::size_t first = static_cast<std::size_t>(out.first[static_cast<std::size_t>(i)]);
+    ASSERT_EQ(static_cast<int>(ref.size()), out.first[static_cast<std::size_t>(i) + 1] - static_cast<int>(first));
+    for (std::size_t j = 0; j < ref.size(); ++j) {
+      const PoseSample& p = ref[j];
+      const std::size_t row = first + j;
+      EXPECT_EQ(out.t[row], p.t);
+      const core::Mat3 R_CW = (p.R_WB * cam.R_BC).transpose();
+      const core::Vec3 o = R_CW * (p.t_WB + p.R_WB * cam.t_BC - out.origin);
+      const core::Vec3 w = R_CB * p.omega_B;
+      const core::Vec3 kk = w.cross(R_CB * cam.t_BC) + R_CW * p.v_W;
+      auto expect = [&](int field, double want, double scale) {
+        const double got = out.table.field(field)[row];
+        worst = std::max(worst, std::fabs(got - want) / scale);
+        EXPECT_NEAR(got, want, 2e-6 * scale) << "lane " << i << " sample " << j << " field " << field;
+      };
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) expect(kPoseR00 + 3 * r + c, R_CW(r, c), 1.0);
+        expect(kPoseO0 + r, o[r], std::max(1.0, o.norm()));
+        expect(kPoseW0 + r, w[r], std::max(1.0, w.norm()));
+        expect(kPoseK0 + r, kk[r], std::max(1.0, kk.norm()));
+      }
+    }
+  }
+  std::printf("[ %s ] %d lanes: worst scaled pose-field error %.3g (%s)\n", core::ToString(mode), s.batch.size(), worst,
+              k.target);
+}
+
+constexpr int W = core::CandidateBatch::kLaneMultiple;
+
+INSTANTIATE_TEST_SUITE_P(Modes, SimdSamplerYawModes,
+                         ::testing::Combine(::testing::Values(core::YawMode::kFaceGoal, core::YawMode::kFaceVelocity),
+                                            ::testing::Values(0, 1, W - 1, W, W + 1, 8 * W + 2)),
+                         [](const ::testing::TestParamInfo<YawModeParam>& info) {
+                           return std::string(core::ToString(std::get<0>(info.param))) + "_scene" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
 
 }  // namespace
 }  // namespace paplan::kernels

@@ -7,7 +7,7 @@
 //   (16 floats or 8 doubles in one AVX-512 register, and so any narrower ISA too).
 // - Lanes [0, size()) are real candidates, in the order they were added; lanes [size(),
 //   padded_size()) are padding. Padding lanes hold harmless valid values: a vehicle at rest at
-//   the origin for T = 1 s with its yaw held at 0, stage kPadding, costs +∞. A kernel may run
+//   the origin for T = 1 s with its yaw held at 0 (mode kFaceGoal, parameters 0), stage kPadding, costs +∞. A kernel may run
 //   over every padding lane without a NaN or a division by zero; IsReal(i) (or i < size()) is
 //   the mask.
 // Columns (units SI, world frame W unless stated):
@@ -15,9 +15,12 @@
 //   k = 0..5, axis 0 = x, 1 = y, 2 = z (as core::Trajectory); c[0] = p0, c[1] = v0, c[2] = a0/2.
 // - T (s), pf (the end point s(T), m), yaw0 (the yaw held when the trajectory starts inside the
 //   hold radius, rad), id (the caller's candidate index, used to break ties).
-// - The yaw-hold rule of SPEC §3, resolved once per candidate on the scalar side by
-//   core::YawProfile: hold_count ≤ kMaxYawHolds intervals [hold_begin(h), hold_end(h)] (s, closed)
-//   in which the yaw is held at the angle whose cos/sin are hold_cos(h)/hold_sin(h).
+// - The yaw rule (SPEC §3, core/yaw_policy.h), resolved once per candidate on the scalar side by
+//   core::YawProfile from the batch's YawPolicy: yaw_mode (the free yaw's core::YawMode),
+//   yaw_param(k), k < kYawParams (its parameters, YawProfile::lane_params: the goal's x, y for
+//   kFaceGoal), and hold_count ≤ kMaxYawHolds intervals [hold_begin(h), hold_end(h)] (s, closed)
+//   in which the yaw is held at the angle whose cos/sin are hold_cos(h)/hold_sin(h). The batch
+//   knows no mode: a vector sampler evaluates the free yaw of the lane's mode, then the holds.
 // - stage: the per-lane stage/reason code (Stage); costs c_perc (m), c_speed (m/s), c_tot.
 // Coefficients come from core::Trajectory::MinJerk, so trajectory(i) rebuilds the exact
 // polynomial the lane holds (same inputs, same code, bit-identical coefficients).
@@ -30,6 +33,7 @@
 #include "paplan/core/flatness.h"
 #include "paplan/core/trajectory.h"
 #include "paplan/core/types.h"
+#include "paplan/core/yaw_policy.h"
 
 namespace paplan::core {
 
@@ -55,6 +59,8 @@ class CandidateBatch {
 
   // An empty batch facing `goal` with the given yaw hold radius (SPEC §3).
   explicit CandidateBatch(const Vec3& goal = Vec3::Zero(), double yaw_hold_radius = kDefaultYawHoldRadius);
+  // An empty batch whose candidates yaw by `yaw` and whose c_speed is towards yaw.goal.
+  explicit CandidateBatch(const YawPolicy& yaw);
   CandidateBatch(const CandidateBatch& other);
   CandidateBatch& operator=(const CandidateBatch& other);
   CandidateBatch(CandidateBatch&&) noexcept = default;
@@ -63,6 +69,8 @@ class CandidateBatch {
 
   // Drops every candidate (keeps the storage) and sets the frame's goal and hold radius.
   void Reset(const Vec3& goal, double yaw_hold_radius = kDefaultYawHoldRadius);
+  // The same with any yaw policy; yaw.goal is the frame's goal.
+  void Reset(const YawPolicy& yaw);
   // Makes room for `capacity` candidates without reallocating.
   void Reserve(int capacity);
 
@@ -78,8 +86,9 @@ class CandidateBatch {
   bool IsReal(int lane) const { return lane >= 0 && lane < size_; }
   static int PaddedSize(int n) { return (n + kLaneMultiple - 1) / kLaneMultiple * kLaneMultiple; }
 
-  const Vec3& goal() const { return goal_; }
-  double yaw_hold_radius() const { return yaw_hold_radius_; }
+  const Vec3& goal() const { return yaw_.goal; }
+  double yaw_hold_radius() const { return yaw_.hold_radius; }
+  const YawPolicy& yaw_policy() const { return yaw_; }
 
   // Columns; each pointer is 64-byte aligned and valid for padded_size() lanes.
   const double* coeff(int axis, int k) const { return Column(kCoeff + 6 * axis + k); }
@@ -87,6 +96,8 @@ class CandidateBatch {
   const double* T() const { return Column(kT); }
   const double* pf(int axis) const { return Column(kPf + axis); }
   const double* yaw0() const { return Column(kYaw0); }
+  const YawMode* yaw_mode() const { return yaw_mode_.get(); }
+  const double* yaw_param(int k) const { return Column(kYawParam + k); }
   const double* hold_begin(int h) const { return Column(kHoldBegin + h); }
   const double* hold_end(int h) const { return Column(kHoldEnd + h); }
   const double* hold_cos(int h) const { return Column(kHoldCos + h); }
@@ -120,7 +131,8 @@ class CandidateBatch {
     kT = kCoeff + 18,
     kPf = kT + 1,                        // 3
     kYaw0 = kPf + 3,
-    kHoldBegin = kYaw0 + 1,              // kMaxYawHolds each
+    kYawParam = kYaw0 + 1,               // kYawParams
+    kHoldBegin = kYawParam + kYawParams, // kMaxYawHolds each
     kHoldEnd = kHoldBegin + kMaxYawHolds,
     kHoldCos = kHoldEnd + kMaxYawHolds,
     kHoldSin = kHoldCos + kMaxYawHolds,
@@ -143,11 +155,11 @@ class CandidateBatch {
   void Grow(int capacity);
   void FillPadding(int from, int to);
 
-  Vec3 goal_;
-  double yaw_hold_radius_;
+  YawPolicy yaw_;
   int size_ = 0;
   std::size_t stride_ = 0;  // lanes allocated per column, a multiple of kLaneMultiple
   Buffer<double> doubles_;
+  Buffer<YawMode> yaw_mode_;
   Buffer<std::int32_t> hold_count_;
   Buffer<std::uint64_t> id_;
   Buffer<Stage> stage_;

@@ -1,9 +1,7 @@
 // Attitude, yaw and body rates from the flat outputs (SPEC §3).
 //
-// The yaw faces the goal, ψ(t) = atan2(g_y − y, g_x − x), except inside the horizontal
-// yaw_hold_radius, where it holds the value it had when the trajectory last entered the radius
-// (ψ̇ = 0 there). A trajectory that starts inside the radius holds the vehicle's current yaw.
-// The entry and exit times are the exact roots of |g_xy − s_xy(t)|² − r² (degree 10).
+// The yaw ψ(t), ψ̇(t) comes from a core::YawProfile (yaw_policy.h): by default it faces the goal
+// and is held inside the horizontal yaw_hold_radius around it, with exact entry and exit times.
 //
 // Attitude: τ = s̈ + g e_z, f = ‖τ‖ (mass-normalised thrust, m/s²), z_B = τ/f,
 // x_C = (cos ψ, sin ψ, 0), y_B = z_B × x_C / ‖·‖, x_B = y_B × z_B, R_WB = [x_B y_B z_B].
@@ -12,34 +10,11 @@
 // approximation).
 #pragma once
 
-#include <vector>
-
 #include "paplan/core/trajectory.h"
 #include "paplan/core/types.h"
+#include "paplan/core/yaw_policy.h"
 
 namespace paplan::core {
-
-inline constexpr double kDefaultYawHoldRadius = 0.3;  // m (SPEC §3)
-
-// Yaw along one trajectory, with the hold-radius rule resolved once at construction.
-class YawProfile {
- public:
-  // current_yaw is used when the trajectory starts inside the radius.
-  YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw,
-             double hold_radius = kDefaultYawHoldRadius);
-
-  // ψ(t) and ψ̇(t).
-  void Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const;
-  // Intervals [begin, end] in which the yaw is held, with the held value.
-  struct Hold {
-    double begin, end, yaw;
-  };
-  const std::vector<Hold>& holds() const { return holds_; }
-
- private:
-  Vec3 goal_;
-  std::vector<Hold> holds_;
-};
 
 struct FlatState {
   Vec3 position;      // t_WB, world

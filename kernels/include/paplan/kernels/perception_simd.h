@@ -28,9 +28,10 @@ struct SamplingParams {
 };
 
 // Samples lanes[i] of the batch at t_j = jT/N, j = 1..N, N = first_pose[i+1] − first_pose[i]
-// (SPEC §6; the caller computes N with PerceptionSampleCount), with the yaw-hold rule from the
-// batch's hold columns (SPEC §3), and writes rows first_pose[i] + j − 1 of `poses` and of
-// t_out. Both must have room for kFeaturePad rows past the last one (full-width stores).
+// (SPEC §6; the caller computes N with PerceptionSampleCount), with the yaw of the batch's yaw
+// columns (SPEC §3: the lane's mode, parameters and holds, core/yaw_policy.h), and writes rows
+// first_pose[i] + j − 1 of `poses` and of t_out. Both must have room for kFeaturePad rows past
+// the last one (full-width stores).
 using SamplePosesFn = void (*)(const core::CandidateBatch& batch, const int* lanes, const int* first_pose,
                                int num_lanes, const SamplingParams& params, const PoseTable& poses,
                                double* t_out);

@@ -1,0 +1,105 @@
+// The yaw rule (SPEC §3): one description, YawPolicy, and its resolution along one trajectory,
+// YawProfile, that every backend evaluates.
+//
+// A yaw rule has two parts:
+// - the free yaw ψ_free(t), ψ̇_free(t), a closed form of the flat outputs that depends on the mode;
+// - the holds: closed intervals [begin, end] of [0, T] in which ψ is held constant (ψ̇ = 0) at
+//   the free yaw of the interval's start, or at the vehicle's current yaw when the interval
+//   starts at t = 0. They are the sets where a mode-specific polynomial q(t) is negative, cut at
+//   its exact real roots; YawProfile resolves them once per trajectory.
+//
+// Modes:
+// - kFaceGoal (the default, SPEC §3): ψ_free = atan2(g_y − y, g_x − x), ψ̇_free = (d_y v_x −
+//   d_x v_y)/‖d_xy‖² with d = g − s(t); held inside the horizontal hold_radius around the goal,
+//   q(t) = ‖g_xy − s_xy(t)‖² − r² (degree 10). hold_radius ≤ 0: never held.
+// - kFaceVelocity: ψ_free = atan2(v_y, v_x), ψ̇_free = (v_x a_y − v_y a_x)/‖v_xy‖²; held while
+//   the horizontal speed is below min_speed, q(t) = ‖v_xy(t)‖² − v_min² (degree 8), where the
+//   velocity's direction is ill-conditioned (ψ̇ grows like ‖a‖/‖v_xy‖) and undefined at rest.
+//   Every min-jerk candidate ends at rest, so it ends held at its last direction of travel (a
+//   hold that reaches T has end = +∞, so that a sample time rounded past T stays held), and one
+//   that starts (nearly) hovering starts held at the current yaw. min_speed ≤ 0: never held
+//   (then a lane at rest faces +x, as atan2(0, 0) = 0).
+// Like the goal rule, a hold that ends before T hands over to the free yaw without blending.
+//
+// Where a mode lives — the places to touch to add one, each a case next to the others:
+//   1. YawMode, ToString/ParseYawMode, YawPolicy's parameters (this header, yaw_policy.cc);
+//   2. yaw_policy.cc: HoldPolynomial (the hold set), FreeYaw (the scalar free yaw) and
+//      YawProfile::lane_params (the per-lane parameters the vector evaluators read);
+//   3. kernels/perception_simd.cc: FreeYaw, the vector free yaw over a candidate's samples
+//      (also the `cuda` backend's, which samples on the host with the SIMD sampler);
+//   4. docs/input_formats.md: the name `planner.yaw_mode` takes (core/config.cc reads it with
+//      ParseYawMode, so it needs no change).
+// core::CandidateBatch stores the resolved form per lane (mode, lane_params, holds) without
+// knowing any mode, and the scalar reference (kernels/perception_reference.h) evaluates
+// YawProfile itself.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "paplan/core/trajectory.h"
+#include "paplan/core/types.h"
+
+namespace paplan::core {
+
+inline constexpr double kDefaultYawHoldRadius = 0.3;  // m (SPEC §3)
+inline constexpr double kDefaultYawMinSpeed = 0.3;    // m/s, kFaceVelocity's hold threshold
+
+enum class YawMode : std::uint8_t {
+  kFaceGoal = 0,      // "goal"
+  kFaceVelocity = 1,  // "velocity"
+};
+const char* ToString(YawMode mode);
+// "goal" or "velocity"; false for any other name.
+bool ParseYawMode(std::string_view name, YawMode* mode);
+
+// What the yaw does, for every trajectory of a frame.
+struct YawPolicy {
+  YawMode mode = YawMode::kFaceGoal;
+  Vec3 goal = Vec3::Zero();                     // m, world (kFaceGoal)
+  double hold_radius = kDefaultYawHoldRadius;   // m, horizontal (kFaceGoal)
+  double min_speed = kDefaultYawMinSpeed;       // m/s, horizontal (kFaceVelocity)
+};
+
+// The goal-facing policy of SPEC §3.
+inline YawPolicy FaceGoal(const Vec3& goal, double hold_radius = kDefaultYawHoldRadius) {
+  YawPolicy p;
+  p.mode = YawMode::kFaceGoal;
+  p.goal = goal;
+  p.hold_radius = hold_radius;
+  return p;
+}
+
+// Per-lane parameters of the free yaw for the vector evaluators: kFaceGoal (g_x, g_y);
+// kFaceVelocity none (zeros).
+inline constexpr int kYawParams = 2;
+
+// The yaw along one trajectory: the policy with its holds resolved once at construction.
+class YawProfile {
+ public:
+  // current_yaw is held when the trajectory starts inside a hold.
+  YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw);
+  // The goal-facing rule, YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw).
+  YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw,
+             double hold_radius = kDefaultYawHoldRadius);
+
+  // ψ(t) and ψ̇(t) (rad, rad/s), for the same traj as at construction.
+  void Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const;
+  // Intervals [begin, end] (s, closed, ascending, disjoint, in [0, T] except kFaceVelocity's
+  // end = +∞ above) in which the yaw is held, with the held value (rad).
+  struct Hold {
+    double begin, end, yaw;
+  };
+  const std::vector<Hold>& holds() const { return holds_; }
+  const YawPolicy& policy() const { return policy_; }
+  YawMode mode() const { return policy_.mode; }
+  std::array<double, kYawParams> lane_params() const;
+
+ private:
+  YawPolicy policy_;
+  std::vector<Hold> holds_;
+};
+
+}  // namespace paplan::core

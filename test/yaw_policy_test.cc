@@ -1,0 +1,219 @@
+// core::YawPolicy and its resolution core::YawProfile (core/yaw_policy.h, SPEC §3): the goal
+// rule is the default and the old constructor's; the velocity-facing rule against its closed
+// form, finite differences of ψ, dense sampling of its hold set, and the body rates it implies.
+#include "paplan/core/yaw_policy.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "paplan/core/flatness.h"
+#include "testing/random_trajectories.h"
+
+namespace paplan::core {
+namespace {
+
+YawPolicy FaceVelocity(double min_speed = kDefaultYawMinSpeed) {
+  YawPolicy p;
+  p.mode = YawMode::kFaceVelocity;
+  p.min_speed = min_speed;
+  return p;
+}
+
+double HorizontalSpeed(const Trajectory& tr, double t) {
+  const Vec3 v = tr.Velocity(t);
+  return std::hypot(v.x(), v.y());
+}
+
+bool Held(const YawProfile& yaw, double t) {
+  for (const auto& h : yaw.holds())
+    if (t >= h.begin && t <= h.end) return true;
+  return false;
+}
+
+double AngleDiff(double a, double b) { return std::remainder(a - b, 2.0 * M_PI); }
+
+TEST(YawPolicy, ParsesAndPrintsEveryMode) {
+  for (YawMode m : {YawMode::kFaceGoal, YawMode::kFaceVelocity}) {
+    YawMode parsed = m == YawMode::kFaceGoal ? YawMode::kFaceVelocity : YawMode::kFaceGoal;
+    ASSERT_TRUE(ParseYawMode(ToString(m), &parsed)) << ToString(m);
+    EXPECT_EQ(parsed, m);
+  }
+  YawMode m = YawMode::kFaceVelocity;
+  EXPECT_FALSE(ParseYawMode("heading", &m));
+  EXPECT_FALSE(ParseYawMode("", &m));
+  EXPECT_EQ(m, YawMode::kFaceVelocity);  // untouched on failure
+  EXPECT_STREQ(ToString(YawMode::kFaceGoal), "goal");
+  EXPECT_STREQ(ToString(YawMode::kFaceVelocity), "velocity");
+}
+
+TEST(YawPolicy, TheDefaultFacesTheGoalAsTheGoalConstructorDoes) {
+  EXPECT_EQ(YawPolicy{}.mode, YawMode::kFaceGoal);
+  EXPECT_EQ(YawPolicy{}.hold_radius, kDefaultYawHoldRadius);
+  // A pass through the goal: both descriptions give the same holds and the same ψ, ψ̇, bit for bit.
+  const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(4, 0.05, 1), 3.0);
+  const Vec3 goal(2.0, 0.0, 1.0);
+  YawPolicy p;
+  p.goal = goal;
+  const YawProfile a(tr, goal, 0.4), b(tr, p, 0.4);
+  ASSERT_EQ(a.holds().size(), 1u);
+  ASSERT_EQ(b.holds().size(), 1u);
+  EXPECT_EQ(a.holds()[0].begin, b.holds()[0].begin);
+  EXPECT_EQ(a.holds()[0].end, b.holds()[0].end);
+  EXPECT_EQ(a.holds()[0].yaw, b.holds()[0].yaw);
+  for (int i = 0; i <= 30; ++i) {
+    double ya, ra, yb, rb;
+    a.Evaluate(tr, 0.1 * i, &ya, &ra);
+    b.Evaluate(tr, 0.1 * i, &yb, &rb);
+    EXPECT_EQ(ya, yb);
+    EXPECT_EQ(ra, rb);
+  }
+  EXPECT_EQ(b.lane_params()[0], goal.x());
+  EXPECT_EQ(b.lane_params()[1], goal.y());
+}
+
+TEST(VelocityYaw, FacesTheHorizontalVelocityOutsideTheHolds) {
+  std::mt19937_64 rng(51);
+  const YawPolicy policy = FaceVelocity();
+  int compared = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const YawProfile yaw(tr, policy, 0.0);
+    for (int k = 0; k <= 20; ++k) {
+      const double t = tr.duration() * k / 20.0;
+      if (Held(yaw, t)) continue;
+      double psi, rate;
+      yaw.Evaluate(tr, t, &psi, &rate);
+      const Vec3 v = tr.Velocity(t);
+      EXPECT_NEAR(AngleDiff(psi, std::atan2(v.y(), v.x())), 0.0, 1e-12) << "seed 51 trial " << i << " t " << t;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 2000);
+}
+
+TEST(VelocityYaw, RateMatchesFiniteDifferencesOfTheYaw) {
+  std::mt19937_64 rng(52);
+  const YawPolicy policy = FaceVelocity();
+  const double h = 1e-6;
+  double worst = 0.0;
+  int compared = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const YawProfile yaw(tr, policy, 0.0);
+    for (int k = 1; k < 20; ++k) {
+      const double t = tr.duration() * k / 20.0;
+      // Well outside the holds, so that t ± h are free too.
+      if (HorizontalSpeed(tr, t) < 2.0 * policy.min_speed || Held(yaw, t - h) || Held(yaw, t + h)) continue;
+      double psi, rate, psi_m, psi_p, unused;
+      yaw.Evaluate(tr, t, &psi, &rate);
+      yaw.Evaluate(tr, t - h, &psi_m, &unused);
+      yaw.Evaluate(tr, t + h, &psi_p, &unused);
+      const double fd = AngleDiff(psi_p, psi_m) / (2.0 * h);
+      const double err = std::fabs(fd - rate) / std::max(1.0, std::fabs(rate));
+      worst = std::max(worst, err);
+      EXPECT_LT(err, 1e-5) << "seed 52 trial " << i << " t " << t << " rate " << rate << " fd " << fd;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 2000);
+  std::printf("worst relative yaw-rate error vs finite differences: %.3g\n", worst);
+  RecordProperty("worst_yaw_rate_error", std::to_string(worst));
+}
+
+// Hovering starts (inside the speed hold at t = 0) and fast ones, against dense sampling of the
+// horizontal speed; every min-jerk candidate ends at rest, so every profile ends held.
+TEST(VelocityYaw, HoldsExactlyWhereTheHorizontalSpeedIsBelowTheThreshold) {
+  std::mt19937_64 rng(53);
+  const YawPolicy policy = FaceVelocity();
+  const double vmin = policy.min_speed;
+  int start_held = 0, start_free = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    testing::TrajectoryDraw draw;
+    draw.max_speed = trial % 2 == 0 ? 0.1 : 3.0;
+    const Trajectory tr = testing::RandomTrajectory(rng, draw);
+    const double T = tr.duration();
+    const double current = 0.01 * trial - 2.0;
+    const YawProfile yaw(tr, policy, current);
+    ASSERT_FALSE(yaw.holds().empty()) << "trial " << trial;
+    EXPECT_EQ(yaw.holds().back().end, HUGE_VAL) << "trial " << trial;  // ends at rest, held past T
+    for (const auto& hold : yaw.holds()) {
+      EXPECT_LE(hold.begin, hold.end);
+      if (hold.begin == 0.0) {
+        EXPECT_EQ(hold.yaw, current) << "trial " << trial;  // a hovering start holds the current yaw
+      } else {
+        // Entered at the threshold, holding the direction of travel there.
+        EXPECT_NEAR(HorizontalSpeed(tr, hold.begin), vmin, 1e-7) << "trial " << trial;
+        const Vec3 v = tr.Velocity(hold.begin);
+        EXPECT_NEAR(AngleDiff(hold.yaw, std::atan2(v.y(), v.x())), 0.0, 1e-12);
+      }
+      if (hold.end <= T) {
+        EXPECT_NEAR(HorizontalSpeed(tr, hold.end), vmin, 1e-7) << "trial " << trial;
+      }
+    }
+    (yaw.holds().front().begin == 0.0 ? start_held : start_free) += 1;
+    for (int i = 0; i <= 2000; ++i) {
+      const double t = T * i / 2000.0;
+      const double speed = HorizontalSpeed(tr, t);
+      if (speed < vmin - 1e-6) {
+        EXPECT_TRUE(Held(yaw, t)) << "trial " << trial << " t " << t;
+      } else if (speed > vmin + 1e-6) {
+        EXPECT_FALSE(Held(yaw, t)) << "trial " << trial << " t " << t;
+      }
+      double psi, rate;
+      yaw.Evaluate(tr, t, &psi, &rate);
+      if (Held(yaw, t)) {
+        EXPECT_EQ(rate, 0.0);
+      }
+    }
+  }
+  EXPECT_GT(start_held, 100);
+  EXPECT_GT(start_free, 100);
+}
+
+TEST(VelocityYaw, ZeroThresholdNeverHolds) {
+  const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3(1, 0.5, 0), Vec3::Zero(), Vec3(4, 0, 1), 3.0);
+  const YawProfile yaw(tr, FaceVelocity(0.0), 0.0);
+  EXPECT_TRUE(yaw.holds().empty());
+  EXPECT_EQ(yaw.lane_params()[0], 0.0);
+  EXPECT_EQ(yaw.lane_params()[1], 0.0);
+}
+
+// ω from EvaluateFlat with the velocity yaw against vee(Rᵀ Ṙ) of its attitude: the body rates
+// include the yaw's rate, which differs from the goal rule's along the same trajectory.
+TEST(VelocityYaw, BodyRatesSeeTheVelocityYaw) {
+  std::mt19937_64 rng(54);
+  const Vec3 goal(15.0, 8.0, 1.5);
+  const double h = 2e-6;
+  double worst = 0.0, yaw_rate_seen = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const YawProfile yaw(tr, FaceVelocity(), 0.3);
+    const YawProfile facing_goal(tr, goal, 0.3);
+    for (int k = 1; k < 10; ++k) {
+      const double t = tr.duration() * k / 10.0;
+      if (Held(yaw, t - h) || Held(yaw, t + h) || HorizontalSpeed(tr, t) < 2.0 * kDefaultYawMinSpeed) continue;
+      const FlatState s = EvaluateFlat(tr, yaw, t);
+      if (s.thrust < 1.0) continue;  // near free fall the attitude is ill-defined
+      // The body x axis points along the horizontal velocity.
+      const Vec3 v = s.velocity;
+      EXPECT_GT(s.R_WB.col(0).dot(Vec3(v.x(), v.y(), 0.0)), 0.0);
+      EXPECT_NEAR(s.R_WB.col(1).dot(Vec3(v.x(), v.y(), 0.0)), 0.0, 1e-9 * v.norm());
+      const Mat3 Rm = EvaluateFlat(tr, yaw, t - h).R_WB, Rp = EvaluateFlat(tr, yaw, t + h).R_WB;
+      const Mat3 W = s.R_WB.transpose() * (Rp - Rm) / (2.0 * h);
+      const Vec3 fd = Vee(0.5 * (W - W.transpose()));
+      const double err = (fd - s.omega).norm();
+      worst = std::max(worst, err);
+      EXPECT_LT(err, 1e-5 * std::max(1.0, s.omega.norm())) << "seed 54 trial " << i << " t " << t;
+      yaw_rate_seen = std::max(yaw_rate_seen, std::fabs(s.yaw_rate - EvaluateFlat(tr, facing_goal, t).yaw_rate));
+    }
+  }
+  EXPECT_GT(yaw_rate_seen, 0.5);  // the two rules differ, so the check above is not the goal rule's
+  std::printf("worst body-rate error vs finite differences (velocity yaw): %.3g rad/s\n", worst);
+  RecordProperty("worst_rate_error", std::to_string(worst));
+}
+
+}  // namespace
+}  // namespace paplan::core
