@@ -90,8 +90,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     o.RejectUnknown({"k_perc", "seed", "threads", "candidates", "budget_ms", "prune", "safety_net", "radius_true",
                      "radius_plan", "min_check_depth", "invalid_depth", "invalid_depth_m", "max_range_m",
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
-                     "min_visible_features", "yaw_hold_radius", "goal_tolerance", "edge_margin_px",
-                     "goal_candidates"});
+                     "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
+                     "edge_margin_px", "goal_candidates"});
     PlannerConfig c;
     c.k_perc = o.Number("k_perc", c.k_perc);
     if (c.k_perc < 0.0) o.Fail("k_perc", "must be >= 0");
@@ -131,6 +131,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
         static_cast<int>(o.Integer("min_visible_features", c.perception.min_visible_features, 1));
     c.yaw_hold_radius = o.Number("yaw_hold_radius", c.yaw_hold_radius);
     if (c.yaw_hold_radius < 0.0) o.Fail("yaw_hold_radius", "must be >= 0");
+    const std::string yaw_mode = o.String("yaw_mode", ToString(c.yaw_mode));
+    if (!ParseYawMode(yaw_mode, &c.yaw_mode)) o.Fail("yaw_mode", "expected goal or velocity, got \"" + yaw_mode + "\"");
     c.goal_tolerance = o.PositiveNumber("goal_tolerance", c.goal_tolerance);
     c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0));
     if (c.goal_candidates > 64) o.Fail("goal_candidates", "must be <= 64 (one batch)");

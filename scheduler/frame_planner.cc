@@ -52,7 +52,7 @@ struct TopK {
 // every other lane is the same with and without them.
 void FillBatch(const FrameInput& in, std::uint64_t b, int count, core::CandidateBatch* batch) {
   const core::PlannerConfig& cfg = in.config;
-  batch->Reset(in.goal, cfg.yaw_hold_radius);
+  batch->Reset(cfg.yaw_policy(in.goal));
   core::CandidateSampler sampler(in.camera, in.state, cfg.sampling, StreamSeed(cfg.seed, b));
   const bool goal_in_reach = (in.goal - in.state.p).norm() <= cfg.sampling.depth_max;
   const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg.goal_candidates, count) : 0;
@@ -304,7 +304,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
                                         const Choice& spec, Choice* out) {
   const core::PlannerConfig& cfg = in.config;
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
-  core::CandidateBatch batch(in.goal, cfg.yaw_hold_radius);
+  core::CandidateBatch batch(cfg.yaw_policy(in.goal));
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
   CheckFeasibility(cfg, batch);
   Stage& st = batch.stage()[0];
@@ -403,7 +403,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
     const core::Trajectory traj = result.best->trajectory();
-    const core::YawProfile yaw(traj, in.goal, result.best->yaw0, cfg.yaw_hold_radius);
+    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0);
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;

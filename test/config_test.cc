@@ -87,6 +87,26 @@ TEST(PlannerConfig, ErrorsNameTheField) {
   ExpectFieldError(ParsePlannerConfig(Parse("[]")).status(), "planner");
 }
 
+TEST(PlannerConfig, YawModeDefaultsToTheGoalAndReadsVelocity) {
+  const auto d = ParsePlannerConfig(json::object());
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->yaw_mode, YawMode::kFaceGoal);
+  const auto v = ParsePlannerConfig(Parse(R"({"yaw_mode": "velocity", "yaw_hold_radius": 0.5})"));
+  ASSERT_TRUE(v.ok()) << v.status().message();
+  EXPECT_EQ(v->yaw_mode, YawMode::kFaceVelocity);
+  const YawPolicy p = v->yaw_policy(Vec3(1, 2, 3));
+  EXPECT_EQ(p.mode, YawMode::kFaceVelocity);
+  EXPECT_EQ(p.goal, Vec3(1, 2, 3));
+  EXPECT_EQ(p.hold_radius, 0.5);
+  const auto g = ParsePlannerConfig(Parse(R"({"yaw_mode": "goal"})"));
+  ASSERT_TRUE(g.ok());
+  EXPECT_EQ(g->yaw_policy(Vec3::Zero()).mode, YawMode::kFaceGoal);
+  const Status bad = ParsePlannerConfig(Parse(R"({"yaw_mode": "heading"})")).status();
+  ExpectFieldError(bad, "planner.yaw_mode");
+  EXPECT_NE(bad.message().find("heading"), std::string::npos) << bad.message();
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"yaw_mode": 1})")).status(), "planner.yaw_mode");
+}
+
 TEST(JsonReader, ReportsInvalidJsonWithItsPosition) {
   const auto j = ParseJsonText("{\"a\": 1,\n \"b\": }", "scene.json");
   ASSERT_FALSE(j.ok());

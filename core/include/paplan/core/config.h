@@ -45,11 +45,19 @@ struct PlannerConfig {
   SamplingRange sampling;
   PerceptionConfig perception;
   double yaw_hold_radius = kDefaultYawHoldRadius;  // m
+  YawMode yaw_mode = YawMode::kFaceGoal;           // the yaw rule (yaw_policy.h)
   double goal_tolerance = 0.3;                     // m
   // When the goal is within sampling.depth_max of the vehicle, the first batch's first
   // goal_candidates lanes end at the goal itself (T evenly over T_range) instead of at sampled
   // points: RAPPIDS's samples alone rarely end within the goal tolerance (docs/decisions.md).
   int goal_candidates = 8;
+
+  // The frame's yaw policy: yaw_mode towards `goal`, with yaw_hold_radius.
+  YawPolicy yaw_policy(const Vec3& goal) const {
+    YawPolicy p = FaceGoal(goal, yaw_hold_radius);
+    p.mode = yaw_mode;
+    return p;
+  }
 };
 
 // A candidate as the `cost` command takes it: min-jerk from (p0, v0, a0) to rest at pf.
