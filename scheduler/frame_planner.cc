@@ -121,7 +121,7 @@ class LaneRunner {
   void Head(std::uint64_t b, int n, double bound, core::CandidateBatch* batch, StageTimes* t) const {
     {
       ScopedTimer timer(&t->generate_ms);
-      batch->Reset(in_.goal, cfg_.yaw_hold_radius);
+      batch->Reset(cfg_.yaw_policy(in_.goal));
       core::CandidateSampler sampler(in_.camera, in_.state, cfg_.sampling, StreamSeed(cfg_.seed, b));
       const bool goal_in_reach = (in_.goal - in_.state.p).norm() <= cfg_.sampling.depth_max;
       const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg_.goal_candidates, n) : 0;
@@ -336,11 +336,11 @@ void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend ba
   const LaneRunner run(in, collision);
   const EnginePtr engine = run.use_perception() ? MakeEngine(in, backend) : nullptr;
   Counters& cnt = result->counters;
-  core::CandidateBatch batch(in.goal, in.config.yaw_hold_radius);
+  core::CandidateBatch batch(in.config.yaw_policy(in.goal));
   for (const Choice& c : rescue.items) {
     if (c.c_speed >= top->entry()) break;
     if (!collision.Verify(c.trajectory())) continue;
-    batch.Reset(in.goal, in.config.yaw_hold_radius);
+    batch.Reset(in.config.yaw_policy(in.goal));
     batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id);
     if (run.use_perception()) {
       const int lane = 0;
@@ -364,7 +364,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   const core::PlannerConfig& cfg = in.config;
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
   const LaneRunner run(in, collision);
-  core::CandidateBatch batch(in.goal, cfg.yaw_hold_radius);
+  core::CandidateBatch batch(cfg.yaw_policy(in.goal));
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
   run.Feasibility(&batch);
   run.Collide(batch, 0);
@@ -500,7 +500,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
     const core::Trajectory traj = result.best->trajectory();
-    const core::YawProfile yaw(traj, in.goal, result.best->yaw0, cfg.yaw_hold_radius);
+    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0);
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;
