@@ -1,7 +1,10 @@
 #include "paplan/core/frame.h"
 
+#include <Eigen/SVD>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "paplan/core/flatness.h"
@@ -18,17 +21,45 @@ Status Named(const Status& s, const std::string& field) {
   return Status(s.code(), field + ": " + s.message());
 }
 
+// The attitude as state.q_WB ([w, x, y, z], normalised) or state.R_WB. Estimators and datasets
+// write rotations to a few digits (the kitchen poses of test/data are orthonormal to ~1.5e-4),
+// so an R_WB within kRotationTolerance of a rotation is projected onto the nearest one
+// (R = U Vᵀ of its SVD), with one note on stderr per process; beyond that it is an error.
+Mat3 ReadAttitude(const JsonObject& o) {
+  constexpr double kExact = 1e-6, kRotationTolerance = 1e-3;
+  if (o.Has("R_WB") && o.Has("q_WB")) o.Fail("q_WB", "give either R_WB or q_WB, not both");
+  if (o.Has("q_WB")) {
+    const nlohmann::json& a = o.Array("q_WB");
+    if (a.size() != 4) o.Fail("q_WB", "expected [w, x, y, z], got " + std::to_string(a.size()) + " numbers");
+    const std::string field = o.Field("q_WB");
+    Eigen::Quaterniond q(NumberAt(a[0], field + "[0]"), NumberAt(a[1], field + "[1]"), NumberAt(a[2], field + "[2]"),
+                         NumberAt(a[3], field + "[3]"));
+    if (!(q.norm() > 1e-6)) o.Fail("q_WB", "must be a non-zero quaternion");
+    return q.normalized().toRotationMatrix();
+  }
+  const Mat3 R = o.Matrix3("R_WB", Mat3::Identity());
+  if ((R.transpose() * R - Mat3::Identity()).isZero(kExact) && std::fabs(R.determinant() - 1.0) <= kExact) return R;
+  const Eigen::JacobiSVD<Mat3> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Mat3 nearest = svd.matrixU() * svd.matrixV().transpose();
+  const double off = (svd.singularValues() - Vec3::Ones()).cwiseAbs().maxCoeff();
+  if (nearest.determinant() < 0.0 || off > kRotationTolerance)
+    o.Fail("R_WB", "must be a rotation matrix (orthonormal to 1e-3, det +1)");
+  static std::once_flag noted;
+  std::call_once(noted, [&] {
+    std::fprintf(stderr, "paplan: note: %s is orthonormal only to %.1e; using the nearest rotation\n",
+                 o.Field("R_WB").c_str(), off);
+  });
+  return nearest;
+}
+
 VehicleState ReadState(const JsonObject& o, double* yaw) {
-  o.RejectUnknown({"p", "v", "a", "R_WB", "yaw"});
+  o.RejectUnknown({"p", "v", "a", "R_WB", "q_WB", "yaw"});
   VehicleState st;
   st.p = o.Vector3("p");
   st.v = o.Vector3("v");
   st.a = o.Vector3("a");
-  if (o.Has("R_WB")) {
-    st.R_WB = o.Matrix3("R_WB", Mat3::Identity());
-    if (!(st.R_WB.transpose() * st.R_WB - Mat3::Identity()).isZero(1e-6) ||
-        std::fabs(st.R_WB.determinant() - 1.0) > 1e-6)
-      o.Fail("R_WB", "must be a rotation matrix (orthonormal, det +1)");
+  if (o.Has("R_WB") || o.Has("q_WB")) {
+    st.R_WB = ReadAttitude(o);
     *yaw = o.Has("yaw") ? o.Number("yaw") : std::atan2(st.R_WB(1, 0), st.R_WB(0, 0));
   } else {
     if (!o.Has("yaw")) o.Fail("R_WB", "missing: give state.R_WB, or state.yaw to derive it from state.a");
@@ -41,6 +72,14 @@ VehicleState ReadState(const JsonObject& o, double* yaw) {
 }
 
 }  // namespace
+
+Expected<VehicleState> ParseState(const nlohmann::json& j, const std::string& path, double* yaw) {
+  try {
+    return ReadState(JsonObject(j, path), yaw);
+  } catch (const FieldError& e) {
+    return Status::InvalidArgument(e.what());
+  }
+}
 
 Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir) {
   Frame f;

@@ -177,5 +177,74 @@ TEST(Frame, ReadsA32BitMetreImage) {
   EXPECT_FLOAT_EQ(f->depth.at(3, 4), 2.5f);
 }
 
+// state.q_WB and the projection of a nearly orthonormal R_WB (core/frame.h).
+Mat3 YawPitch(double yaw, double pitch) {
+  return (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY())).toRotationMatrix();
+}
+
+TEST(Frame, ReadsQwbAsWxyzAndNormalisesIt) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  j["state"].erase("yaw");
+  const Eigen::Quaterniond q(YawPitch(0.7, 0.2));
+  j["state"]["q_WB"] = {2.0 * q.w(), 2.0 * q.x(), 2.0 * q.y(), 2.0 * q.z()};  // not unit: normalised on read
+  auto f = ParseFrame(j, dir.path().string());
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  EXPECT_TRUE(f->state.R_WB.isApprox(YawPitch(0.7, 0.2), 1e-12)) << f->state.R_WB;
+  EXPECT_NEAR(f->yaw, 0.7, 1e-12);
+}
+
+TEST(Frame, ProjectsAnRwbOrthonormalTo1e4OntoTheNearestRotationWithOneNote) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  const Mat3 R = YawPitch(0.4, -0.1);
+  Mat3 off = R;
+  off(0, 1) += 1.5e-4;  // as the kitchen poses of the real RGB-D frames
+  off(2, 0) -= 1e-4;
+  j["state"]["R_WB"] = {{off(0, 0), off(0, 1), off(0, 2)}, {off(1, 0), off(1, 1), off(1, 2)}, {off(2, 0), off(2, 1), off(2, 2)}};
+  ::testing::internal::CaptureStderr();
+  auto f = ParseFrame(j, dir.path().string());
+  auto g = ParseFrame(j, dir.path().string());
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  const Mat3& P = f->state.R_WB;
+  EXPECT_TRUE((P.transpose() * P - Mat3::Identity()).isZero(1e-12)) << P;
+  EXPECT_NEAR(P.determinant(), 1.0, 1e-12);
+  EXPECT_LT((P - R).cwiseAbs().maxCoeff(), 2e-4);  // the nearest rotation, not some other one
+  // One note per process, naming the field (another test of this binary may have printed it).
+  EXPECT_LE(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  if (!err.empty()) {
+    EXPECT_NE(err.find("state.R_WB"), std::string::npos) << err;
+  }
+}
+
+TEST(Frame, RejectsAnRwbFartherThan1e3FromARotationOrAReflection) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  j["state"]["R_WB"] = {{1, 0.01, 0}, {0, 1, 0}, {0, 0, 1}};
+  EXPECT_NE(ErrorOf(j, dir.path().string()).find("state.R_WB: must be a rotation"), std::string::npos);
+  j["state"]["R_WB"] = {{1, 0, 0}, {0, 1, 0}, {0, 0, -1}};  // orthonormal, det -1
+  EXPECT_NE(ErrorOf(j, dir.path().string()).find("state.R_WB: must be a rotation"), std::string::npos);
+}
+
+TEST(Frame, BadQwbNamesTheField) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  j["state"]["q_WB"] = {1, 0, 0};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.q_WB: expected [w, x, y, z]", 0), 0u);
+  j["state"]["q_WB"] = {0, 0, 0, 0};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.q_WB: must be a non-zero quaternion", 0), 0u);
+  j["state"]["q_WB"] = {1, 0, "x", 0};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.q_WB[2]: expected a number", 0), 0u);
+  j["state"]["q_WB"] = {1, 0, 0, 0};
+  j["state"]["R_WB"] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.q_WB: give either R_WB or q_WB", 0), 0u);
+}
+
 }  // namespace
 }  // namespace paplan::core

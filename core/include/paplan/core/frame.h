@@ -3,7 +3,7 @@
 // {
 //   "depth":   {"path": "frame.depth.png", "scale_m": 0.001},
 //   "camera":  {"fx": ..., "fy": ..., "cx": ..., "cy": ..., "width": ..., "height": ..., ...},
-//   "state":   {"p": [3], "v": [3], "a": [3], "R_WB": [[3],[3],[3]]  or  "yaw": rad},
+//   "state":   {"p": [3], "v": [3], "a": [3], "R_WB": [[3],[3],[3]] or "q_WB": [w,x,y,z] or "yaw": rad},
 //   "goal":    [3],
 //   "features": [[3], ...],
 //   "planner": {...}        (optional, every field with the SPEC §10 default; config.h)
@@ -18,7 +18,9 @@
 //   camera.width × camera.height.
 // - state.R_WB is the body attitude. Without it, the attitude follows from state.a and
 //   state.yaw by differential flatness (SPEC §3, AttitudeFromAcceleration). `yaw` is the
-//   vehicle's current yaw: state.yaw when given, else the heading of R_WB's x axis.
+//   vehicle's current yaw: state.yaw when given, else the heading of R_WB's x axis. state.q_WB
+//   ([w, x, y, z], normalised) may be given instead of R_WB; an R_WB orthonormal only to 1e-3
+//   is projected onto the nearest rotation (one note on stderr per process).
 // Errors name the field: "depth.path: no such file: ...", "camera.width: 640 does not match the
 // depth image width 160", "state.v: missing required field", ... (kInvalidArgument or
 // kNotFound; the CLI turns both into exit code 2). Unknown fields are errors.
@@ -58,5 +60,7 @@ struct Frame {
 Expected<Frame> LoadFrame(const std::string& json_path);
 // The same from parsed JSON; base_dir resolves a relative depth.path ("" = working directory).
 Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir);
+// The `state` object alone, its fields named under `path` ("state.v: ..."), and the current yaw.
+Expected<VehicleState> ParseState(const nlohmann::json& j, const std::string& path, double* yaw);
 
 }  // namespace paplan::core
