@@ -64,3 +64,8 @@ paplan_test(depth_mesh_test paplan_rappids_scenes TBB::tbb)
 paplan_test(frame_test opencv_core opencv_imgcodecs)
 paplan_test(verify_command_test paplan_rappids_scenes opencv_core opencv_imgcodecs)
 add_dependencies(verify_command_test paplan)
+
+# The streaming planner `paplan run` and the Python module (README "Interfaces").
+paplan_test(run_command_test opencv_core opencv_imgcodecs)
+add_dependencies(run_command_test paplan)
+target_compile_definitions(run_command_test PRIVATE PAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 
+
 namespace paplan::tools {
 
 void ThrowIfError(const core::Status& s) {
@@ -15,6 +16,91 @@ nlohmann::json JsonVector(const core::Vec3& v) { return nlohmann::json::array({v
 
 nlohmann::json JsonMatrix(const core::Mat3& m) {
   return {JsonVector(m.row(0).transpose()), JsonVector(m.row(1).transpose()), JsonVector(m.row(2).transpose())};
+}
+
+nlohmann::json ChoiceJson(const scheduler::Choice& c) {
+  return nlohmann::json{{"p0", JsonVector(c.p0)},     {"v0", JsonVector(c.v0)},
+                        {"a0", JsonVector(c.a0)},     {"pf", JsonVector(c.pf)},
+                        {"T", c.T},                   {"c_perc", NumberOrNull(c.c_perc)},
+                        {"c_speed", c.c_speed},       {"c_tot", NumberOrNull(c.c_tot)}};
+}
+
+nlohmann::json CountersJson(const scheduler::Counters& c) {
+  const scheduler::StageTimes& t = c.stage_ms;
+  nlohmann::json j{{"generated", c.generated()}};
+  for (int s = 0; s < scheduler::kStageCount; ++s)
+    if (const char* name = scheduler::CounterName(static_cast<core::Stage>(s))) j[name] = c.Named(name);
+  j.update(nlohmann::json{
+      {"pyramids", c.pyramids},
+      {"batches", c.batches},
+      {"safety_net_rejections", c.safety_net_rejections},
+      {"deadline_hit", c.deadline_hit},
+      {"stage_ms",
+       {{"setup", t.setup_ms},
+        {"generate", t.generate_ms},
+        {"prune", t.prune_ms},
+        {"feasibility", t.feasibility_ms},
+        {"collision", t.collision_ms},
+        {"perception", t.perception_ms},
+        {"select", t.select_ms},
+        {"verifier_build", t.verifier_build_ms},
+        {"verify", t.verify_ms},
+        {"total", t.total_ms}}},
+      {"overrun_ms", c.overrun_ms}});
+  return j;
+}
+
+nlohmann::json PlanJson(const scheduler::FrameResult& r, kernels::Backend backend) {
+  nlohmann::json out;
+  out["status"] = r.best ? "ok" : "no_solution";
+  out["best"] = r.best ? ChoiceJson(*r.best) : nlohmann::json(nullptr);
+  out["counters"] = CountersJson(r.counters);
+  out["backend"] = kernels::ToString(backend);
+  return out;
+}
+
+nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<scheduler::Incumbent>& incumbent, double t,
+                        kernels::Backend backend) {
+  nlohmann::json out = PlanJson(r.frame, backend);
+  const char* step = "no_solution";
+  switch (r.status) {
+    case scheduler::StepStatus::kOk: step = r.switched ? "new_plan" : "incumbent_kept"; break;
+    case scheduler::StepStatus::kNoSolution: step = "no_solution"; break;
+    case scheduler::StepStatus::kGoalReached: step = "goal_reached"; break;
+  }
+  out["t"] = t;
+  out["status"] = r.status == scheduler::StepStatus::kOk ? "ok" : scheduler::ToString(r.status);
+  out["step"] = step;
+  out["switched"] = r.switched;
+  if (incumbent) {
+    nlohmann::json inc = ChoiceJson(incumbent->choice);
+    inc["t_start"] = incumbent->t_start;
+    out["incumbent"] = std::move(inc);
+  } else {
+    out["incumbent"] = nullptr;
+  }
+  return out;
+}
+
+nlohmann::json CostJson(const std::vector<scheduler::CandidateCost>& costs) {
+  nlohmann::json out;
+  out["candidates"] = nlohmann::json::array();
+  for (const auto& c : costs) {
+    nlohmann::json jc;
+    jc["c_perc"] = NumberOrNull(c.c_perc);
+    jc["c_speed"] = c.c_speed;
+    jc["samples"] = nlohmann::json::array();
+    for (const auto& s : c.samples) {
+      nlohmann::json js;
+      js["t"] = s.t;
+      js["visible"] = s.visible;
+      js["pos_std"] = s.degenerate ? nlohmann::json(nullptr)
+                                   : nlohmann::json::array({s.pos_std.x(), s.pos_std.y(), s.pos_std.z()});
+      jc["samples"].push_back(std::move(js));
+    }
+    out["candidates"].push_back(std::move(jc));
+  }
+  return out;
 }
 
 kernels::Backend ResolveBackend(const std::string& flag) {

@@ -5,14 +5,19 @@
 // leaves partial output behind.
 #pragma once
 
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "paplan/core/status.h"
 #include "paplan/core/types.h"
 #include "paplan/kernels/perception_engine.h"
+#include "paplan/scheduler/cost_evaluation.h"
+#include "paplan/scheduler/planner.h"
+
 
 namespace paplan::tools {
 
@@ -36,6 +41,25 @@ nlohmann::json NumberOrNull(double v);
 // [x, y, z] and a row-major [[...], [...], [...]], as the input formats read them.
 nlohmann::json JsonVector(const core::Vec3& v);
 nlohmann::json JsonMatrix(const core::Mat3& m);
+
+// The `paplan plan` output's "best" (SPEC §9: p0, v0, a0, pf, T, c_perc, c_speed, c_tot; null
+// for +∞) and "counters" (the §8 counters, per-stage ms, overrun), shared by `plan`, `run` and
+// the Python module.
+nlohmann::json ChoiceJson(const scheduler::Choice& c);
+nlohmann::json CountersJson(const scheduler::Counters& c);
+// The whole `paplan plan` output of one frame: {"status": "ok"|"no_solution", "best", "counters",
+// "backend"}.
+nlohmann::json PlanJson(const scheduler::FrameResult& r, kernels::Backend backend);
+// One receding-horizon step at time t (`paplan run`, Planner.step): PlanJson of the frame's
+// search plus "t", "switched", "step" (new_plan | incumbent_kept | no_solution | goal_reached),
+// "status" (ok whenever there is a verified trajectory to fly, else no_solution or goal_reached)
+// and "incumbent" (the trajectory being followed after the step, with its "t_start"; or null).
+nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<scheduler::Incumbent>& incumbent, double t,
+                        kernels::Backend backend);
+
+// The `paplan cost` output: {"candidates": [{"c_perc", "c_speed", "samples": [{"t", "visible",
+// "pos_std"}]}]} (SPEC §9; null for +∞ and for a degenerate pose).
+nlohmann::json CostJson(const std::vector<scheduler::CandidateCost>& costs);
 
 // The --backend flag: "" picks the fastest available (SPEC §9); a name that is not one of
 // scalar/simd/cuda, or a backend that is not available here, is a UsageError naming --backend.

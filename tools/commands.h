@@ -19,6 +19,14 @@ struct PlanOptions {
 };
 int RunPlan(const PlanOptions& opt);
 
+// `paplan run [FILE|DIR|-]`: the streaming planner (SPEC §9, docs/input_formats.md).
+struct StreamOptions {
+  std::string input = "-";  // a JSON-lines file, a directory of FRAME.json files, or "-" (stdin)
+  int threads = -1;         // -1: planner.threads of the first frame
+  std::string backend;      // "" = fastest available
+};
+int RunStream(const StreamOptions& opt);
+
 struct SimCommandOptions {
   std::string world = "indoor";
   std::string planner = "aware";  // aware (k_perc 100) | agnostic (k_perc 0)
@@ -49,7 +57,7 @@ struct DemoOptions {
 };
 int RunDemo(const DemoOptions& opt);
 
-// `paplan verify FRAME.json --candidates N --seed S` (issue 3): pyramid verdicts against Embree.
+// `paplan verify FRAME.json --candidates N --seed S`: pyramid verdicts against Embree (SPEC §9).
 struct VerifyOptions {
   std::string frame_path;
   long long candidates = 1000;

@@ -21,24 +21,7 @@ int RunCost(const CostOptions& opt) {
   const core::CostScenario sc = ValueOrThrow(core::ParseCostScenario(doc));
   const auto costs = ValueOrThrow(scheduler::EvaluateCostScenario(sc, **engine));
 
-  nlohmann::json out;
-  out["candidates"] = nlohmann::json::array();
-  for (const auto& c : costs) {
-    nlohmann::json jc;
-    jc["c_perc"] = NumberOrNull(c.c_perc);
-    jc["c_speed"] = c.c_speed;
-    jc["samples"] = nlohmann::json::array();
-    for (const auto& s : c.samples) {
-      nlohmann::json js;
-      js["t"] = s.t;
-      js["visible"] = s.visible;
-      js["pos_std"] = s.degenerate ? nlohmann::json(nullptr)
-                                   : nlohmann::json::array({s.pos_std.x(), s.pos_std.y(), s.pos_std.z()});
-      jc["samples"].push_back(std::move(js));
-    }
-    out["candidates"].push_back(std::move(jc));
-  }
-  PrintJson(out);
+  PrintJson(CostJson(costs));
   return 0;
 }
 

@@ -24,6 +24,13 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   plan_cmd->add_option("--backend", plan.backend, "scalar|simd|cuda (default: the fastest available)");
 
+  StreamOptions run;
+  auto* run_cmd = app.add_subcommand("run", "Streaming planner: frames as JSON lines in, one JSON line per frame out");
+  run_cmd->add_option("input", run.input, "A JSON-lines file of frames, a directory of FRAME.json files, or - (stdin, the default)");
+  run_cmd->add_option("--threads", run.threads, "Worker threads (default: planner.threads of the first frame, 0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--backend", run.backend, "scalar|simd|cuda (default: the fastest available)");
+
   SimCommandOptions simo;
   auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
   sim_cmd->add_option("--world", simo.world, "indoor|road|forest (or a test world)");
@@ -81,6 +88,7 @@ int main(int argc, char** argv) {
   try {
     if (*cost_cmd) return RunCost(cost);
     if (*plan_cmd) return RunPlan(plan);
+    if (*run_cmd) return RunStream(run);
     if (*sim_cmd) return RunSim(simo);
     if (*demo_cmd) return RunDemo(demo);
     if (*verify_cmd) return RunVerify(verify);
