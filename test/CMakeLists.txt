@@ -69,3 +69,14 @@ add_dependencies(verify_command_test paplan)
 paplan_test(run_command_test opencv_core opencv_imgcodecs)
 add_dependencies(run_command_test paplan)
 target_compile_definitions(run_command_test PRIVATE PAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET paplan_python)
+  add_test(NAME python_module_test
+           COMMAND ${PYTHON_EXECUTABLE} -m unittest -v test_paplan
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools/python)
+  set_tests_properties(python_module_test PROPERTIES
+    TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>;PAPLAN_README=${PROJECT_SOURCE_DIR}/README.md")
+else()
+  add_test(NAME python_module_test COMMAND sh -c "echo 'skipped: pybind11 was not found when configuring (pybind11-dev, python3-pybind11)'; exit 77")
+  set_tests_properties(python_module_test PROPERTIES SKIP_RETURN_CODE 77)
+endif()

@@ -20,3 +20,17 @@ add_executable(paplan
   verify_command.cc
 )
 target_link_libraries(paplan PRIVATE paplan_cli paplan::scheduler paplan_sim CLI11::CLI11 paplan_warnings)
+
+# The Python module `paplan` (tools/python), built when pybind11 is found. The Debian packages
+# (python3-pybind11, python3-numpy) install for the system interpreter, so it is preferred over
+# another python3 earlier on PATH.
+if(NOT DEFINED PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the paplan module")
+endif()
+find_package(pybind11 CONFIG QUIET)
+if(pybind11_FOUND)
+  set_target_properties(paplan_sim paplan_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_subdirectory(python)
+else()
+  message(STATUS "paplan: pybind11 not found, the Python module is not built")
+endif()

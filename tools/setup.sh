@@ -17,6 +17,7 @@ packages=(
   libeigen3-dev libembree-dev libtbb-dev
   libopencv-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libhwy-dev
+  pybind11-dev python3-pybind11 python3-dev python3-numpy
 )
 
 missing=()
