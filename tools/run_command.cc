@@ -69,8 +69,10 @@ class FrameSource {
     if (fs::is_directory(input, ec)) {
       directory_ = true;
       base_dir_ = input;
-      for (const fs::directory_entry& e : fs::directory_iterator(input, ec))
-        if (e.path().extension() == ".json" && e.is_regular_file()) files_.push_back(e.path());
+      for (const fs::directory_entry& e : fs::directory_iterator(input, ec)) {
+        std::error_code entry_ec;
+        if (e.path().extension() == ".json" && e.is_regular_file(entry_ec)) files_.push_back(e.path());
+      }
       if (ec) throw UsageError(input + ": cannot list the directory: " + ec.message());
       std::sort(files_.begin(), files_.end());
       if (files_.empty()) throw UsageError(input + ": no *.json frames in the directory");
