@@ -80,3 +80,23 @@ else()
   add_test(NAME python_module_test COMMAND sh -c "echo 'skipped: pybind11 was not found when configuring (pybind11-dev, python3-pybind11)'; exit 77")
   set_tests_properties(python_module_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# The ROS 1 node (tools/ros): its own rosmaster on a free port, rospy publishers.
+set(_ros_skip "")
+if(NOT TARGET paplan_ros)
+  set(_ros_skip "roscpp or the ROS message headers were not found when configuring")
+else()
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rospy, rosmaster, rosgraph, numpy"
+                  RESULT_VARIABLE _ros_py OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _ros_py EQUAL 0)
+    set(_ros_skip "${PYTHON_EXECUTABLE} cannot import rospy, rosmaster and numpy (python3-rospy, python3-rosmaster)")
+  endif()
+endif()
+if(_ros_skip STREQUAL "")
+  add_test(NAME ros_node_test
+           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros.py $<TARGET_FILE:paplan_ros>)
+  set_tests_properties(ros_node_test PROPERTIES TIMEOUT 180)
+else()
+  add_test(NAME ros_node_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
+  set_tests_properties(ros_node_test PROPERTIES SKIP_RETURN_CODE 77)
+endif()

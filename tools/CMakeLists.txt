@@ -34,3 +34,6 @@ if(pybind11_FOUND)
 else()
   message(STATUS "paplan: pybind11 not found, the Python module is not built")
 endif()
+
+# The ROS 1 node paplan_ros (tools/ros), built when roscpp is found.
+add_subdirectory(ros)

@@ -18,6 +18,9 @@ packages=(
   libopencv-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libhwy-dev
   pybind11-dev python3-pybind11 python3-dev python3-numpy
+  libroscpp-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-msgs-dev
+  python3-rospy python3-rosmaster python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-msgs
+  python3-trajectory-msgs
 )
 
 missing=()
