@@ -24,6 +24,10 @@ packages=(
   # The shared libraries that the built programs load (Debian 12 names).
   libstdc++6 libembree3-3 libtbb12 libhwy1 libbenchmark1debian
   libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406
+  pybind11-dev python3-pybind11 python3-dev python3-numpy
+  libroscpp-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-msgs-dev
+  python3-rospy python3-rosmaster python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-msgs
+  python3-trajectory-msgs
 )
 
 missing=()
