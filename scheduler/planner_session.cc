@@ -18,6 +18,7 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
   auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_);
   if (!stage.ok()) return stage.status();
   collision_ = std::move(stage).value();
+  ++frames_;
   *setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return in;
 }
@@ -28,6 +29,7 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
   auto in = BeginFrame(frame, depth, &setup_ms);
   if (!in.ok()) return in.status();
   auto step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
+  if (frames_ == 1) planner_.ResetMargin();  // the cold frame says nothing about the next ones
   if (step.ok()) step->frame.counters.stage_ms.setup_ms = setup_ms;
   return step;
 }
@@ -40,7 +42,7 @@ core::Expected<FrameResult> PlannerSession::Plan(const FrameData& frame, const c
   auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms());
   if (!r.ok()) return r.status();
   r->counters.stage_ms.setup_ms = setup_ms;
-  if (!DeterministicMode(config_)) planner_.ObserveFrame(r->counters);
+  if (!DeterministicMode(config_) && frames_ > 1) planner_.ObserveFrame(r->counters);
   return r;
 }
 

@@ -71,7 +71,9 @@ TEST(PlannerSession, ThePublishModeFollowsTheConfiguration) {
   PlannerSession budget(f.in.config);
   ASSERT_TRUE(budget.Plan(f.in, f.depth).ok());
   EXPECT_FALSE(budget.last_collision()->DeterministicInParallel());
-  EXPECT_NE(budget.margin_ms(), kDefaultMarginMs);  // measured after one frame
+  EXPECT_EQ(budget.margin_ms(), kDefaultMarginMs);  // the cold first frame is not measured
+  ASSERT_TRUE(budget.Plan(f.in, f.depth).ok());
+  EXPECT_NE(budget.margin_ms(), kDefaultMarginMs);  // the second is
 }
 
 TEST(PlannerSession, StepsKeepTheIncumbentAcrossFramesLikeTheRecedingHorizonPlanner) {

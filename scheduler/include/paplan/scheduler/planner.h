@@ -66,6 +66,8 @@ class RecedingHorizonPlanner {
   double margin_ms() const { return margin_.ms(); }
   // Counts a frame planned outside Step (PlannerSession::Plan) in the measured margin.
   void ObserveFrame(const Counters& c) { margin_.Observe(c.finalize_ms); }
+  // Forgets the frames observed so far (the cold first frame, which allocates the mesh).
+  void ResetMargin() { margin_ = MeasuredMargin(); }
   static constexpr int kMarginWindow = MeasuredMargin::kWindow;
 
  private:

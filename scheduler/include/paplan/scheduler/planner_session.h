@@ -6,7 +6,8 @@
 //   kept until the next frame begins, so a caller can inspect it (last_collision());
 // - the Embree mesh storage (kernels::DepthMeshCache): every frame of a flight has the same
 //   size, so the safety net's mesh is rebuilt in place instead of allocated;
-// - the budget-mode margin (MeasuredMargin), measured over the last frames.
+// - the budget-mode margin (MeasuredMargin), measured over the last frames; the first frame,
+//   which allocates the mesh storage, is left out of it.
 // The mode follows from the configuration alone (DeterministicMode, frame_planner.h): a fixed
 // candidate count plans deterministically, with pyramids published between batches; otherwise
 // each frame runs to its budget, counted from the frame's arrival.
@@ -82,6 +83,7 @@ class PlannerSession {
   RecedingHorizonPlanner planner_;
   kernels::DepthMeshCache mesh_cache_;
   std::unique_ptr<FrameCollisionStage> collision_;
+  long long frames_ = 0;  // frames begun
 };
 
 }  // namespace paplan::scheduler
