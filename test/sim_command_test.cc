@@ -41,10 +41,10 @@ TEST_F(SimCommand, FliesTheOpenWorldToTheGoalAndWritesTheReport) {
     EXPECT_TRUE(std::filesystem::exists(out / png)) << png;
 }
 
-// The indoor room of issue 5 with the real planner: the box blocks the straight line, and both
-// planners fly round it to the goal (within the mission's 0.3 m) without touching anything. The
-// myopic planner may still stop in front of the box now and then (docs/simulator.md, Results):
-// 2 of 3 runs per planner must arrive.
+// The indoor room (docs/simulator.md, "Worlds") with the real planner: the box blocks the
+// straight line, and both planners fly round it to the goal (within the mission's 0.3 m)
+// without touching anything. The myopic planner may still stop in front of the box now and
+// then (docs/simulator.md, Results): 2 of 3 runs per planner must arrive.
 TEST_F(SimCommand, BothPlannersFlyTheIndoorRoomRoundTheBoxToTheGoal) {
   const auto out = dir_.path() / "indoor";
   const auto r = Sim("--world indoor --compare --runs 3 --seed 1 --candidates 3000 --max-duration-s 10 --out '" +

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 
 #include "sim/depth_camera.h"
@@ -151,6 +153,59 @@ TEST(SimWorlds, TheSameSeedBuildsTheSameForest) {
   for (std::size_t i = 0; !differ && i < a.primitives().size(); ++i)
     differ = a.primitives()[i].cylinder.base != c.primitives()[i].cylinder.base;
   EXPECT_TRUE(differ);
+}
+
+// FNV-1a over the bits of every trunk's centre (x, y) and radius, in primitive order.
+std::uint64_t TrunkHash(const World& w, int* trunks) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  *trunks = 0;
+  for (const Primitive& p : w.primitives()) {
+    if (p.kind != PrimitiveKind::kCylinder) continue;
+    ++*trunks;
+    for (double v : {p.cylinder.base.x(), p.cylinder.base.y(), p.cylinder.radius}) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      for (int i = 0; i < 8; ++i) h = (h ^ ((bits >> (8 * i)) & 0xffu)) * 0x100000001b3ull;
+    }
+  }
+  return h;
+}
+
+// The seeded forests are pinned: a compiler, a standard library or a change to the sampling
+// that moves one trunk fails here, instead of silently flying compared results through other
+// forests. The values are those of worlds.cc's draw order (AddTrees draws y before x), built
+// with gcc 12.
+TEST(SimWorlds, TheSeededForestsArePinned) {
+  struct Pin {
+    const char* world;
+    std::uint64_t seed;
+    int trunks;
+    std::uint64_t hash;
+  };
+  const Pin pins[] = {{"forest", 1, 63, 0x0b6ef02a6dbc9f38ull}, {"forest", 2, 65, 0x82bf144bbb941d00ull}, {"road", 1, 40, 0xf48a181c0e95ab50ull}};
+  for (const Pin& pin : pins) {
+    int trunks = 0;
+    const std::uint64_t hash = TrunkHash(MakeWorld(pin.world, pin.seed).value(), &trunks);
+    EXPECT_EQ(trunks, pin.trunks) << pin.world << " " << pin.seed;
+    EXPECT_EQ(hash, pin.hash) << pin.world << " " << pin.seed << std::hex << ": 0x" << hash;
+  }
+}
+
+TEST(SimWorlds, TheCatalogueNamesAndDescribesEveryWorldOnce) {
+  const std::vector<WorldInfo> catalogue = WorldCatalogue();
+  const std::vector<std::string> names = WorldNames();
+  ASSERT_EQ(catalogue.size(), names.size());
+  std::map<std::string, int> seen;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(catalogue[i].name, names[i]);
+    EXPECT_FALSE(catalogue[i].description.empty()) << names[i];
+    EXPECT_EQ(++seen[names[i]], 1) << names[i];
+    EXPECT_EQ(MakeWorld(names[i]).value().name(), names[i]);
+  }
+  for (const char* paper : {"indoor", "road", "forest"}) EXPECT_EQ(seen.count(paper), 1u) << paper;
+  // The error lists the catalogue.
+  const std::string message = MakeWorld("moon").status().message();
+  for (const std::string& n : names) EXPECT_NE(message.find(n), std::string::npos) << n;
 }
 
 }  // namespace

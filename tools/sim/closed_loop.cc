@@ -1,9 +1,11 @@
 #include "sim/closed_loop.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <limits>
+#include <utility>
 
 #include "paplan/kernels/perception_reference.h"
 #include "sim/random.h"
@@ -54,46 +56,62 @@ const char* ToString(EndReason r) {
   return "?";
 }
 
-Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const PlannerFn& planner, int run) {
-  if (!world.built()) return Status::InvalidArgument("world " + world.name() + ": not built");
-  if (!planner) return Status::InvalidArgument("planner: no planner function given");
-  RunResult result;
-  RunMetrics& m = result.metrics;
-  m.run = run;
-  m.seed = DeriveSeed(o.seed, static_cast<std::uint64_t>(run));
-  Rng sensor_rng(DeriveSeed(m.seed, kSensorStream));
-  Rng imu_rng(DeriveSeed(m.seed, kImuStream));
+namespace {
 
-  Vehicle vehicle(o.vehicle, world.start, world.start_yaw);
-  Vio vio(o.vio, o.features.camera);
-  vio.Initialize(vehicle.state().R_WB, vehicle.state().position);
-  const double dt = 1.0 / o.depth.rate_hz;
-  const double step = dt / o.substeps;
-  core::FlatState previous = vehicle.state();
-  double angular_integral = 0.0, pos_std_sum = 0.0, features_sum = 0.0;
-  int pos_std_frames = 0;
-  m.min_clearance_m = world.Distance(vehicle.state().position);
-  bool ended = false;
-  // The rest that may become a stall: when it began and the flight metrics at that moment.
-  double rest_since = 0.0, rest_path = 0.0, rest_angular = 0.0;
-  bool resting = true;
+// One closed-loop flight: the vehicle, the VIO, the run's random streams and the metrics as
+// they accumulate. RunOnce takes it through the steps of closed_loop.h frame by frame; each
+// step is one method.
+class Flight {
+ public:
+  Flight(const World& world, const SimOptions& o, const PlannerFn& planner, int run)
+      : world_(world),
+        o_(o),
+        planner_(planner),
+        vehicle_(o.vehicle, world.start, world.start_yaw),
+        vio_(o.vio, o.features.camera),
+        dt_(1.0 / o.depth.rate_hz),
+        step_(dt_ / o.substeps) {
+    RunMetrics& m = result_.metrics;
+    m.run = run;
+    m.seed = DeriveSeed(o.seed, static_cast<std::uint64_t>(run));
+    sensor_rng_.seed(DeriveSeed(m.seed, kSensorStream));
+    imu_rng_.seed(DeriveSeed(m.seed, kImuStream));
+    vio_.Initialize(vehicle_.state().R_WB, vehicle_.state().position);
+    previous_ = vehicle_.state();
+    m.min_clearance_m = world.Distance(vehicle_.state().position);
+  }
 
-  for (int k = 0; !ended; ++k) {
-    const double t = k * dt;
-    const core::FlatState& state = vehicle.state();
-    // 1. Sensing and estimation.
-    const FeatureFrame features = ObserveFeatures(world, o.features, PoseSampleOf(state, t), sensor_rng);
-    const ImuMeasurement imu = k == 0 ? ImuMeasurement() : SimulateImu(previous, state, o.vio.imu, imu_rng);
-    previous = state;
-    const VioEstimate est = vio.Process(features, imu);
+  double FrameTime(int k) const { return k * dt_; }
 
+  // Step 1, sensing: the feature camera observes the landmarks at the true pose and motion,
+  // the IMU gives the relative motion since the previous frame (none at frame 0), and the VIO
+  // estimates the pose from both.
+  struct Sensing {
+    FeatureFrame features;
+    VioEstimate estimate;
+  };
+  Sensing Sense(int k, double t) {
+    const core::FlatState& state = vehicle_.state();
+    Sensing s;
+    s.features = ObserveFeatures(world_, o_.features, PoseSampleOf(state, t), sensor_rng_);
+    const ImuMeasurement imu = k == 0 ? ImuMeasurement() : SimulateImu(previous_, state, o_.vio.imu, imu_rng_);
+    previous_ = state;
+    s.estimate = vio_.Process(s.features, imu);
+    return s;
+  }
+
+  // The frame's record (without the plan status), counted into the metrics: the frame, its
+  // features, pos_std and estimation error, and whether the vehicle is at rest.
+  FrameRecord Record(double t, const Sensing& s) {
+    const core::FlatState& state = vehicle_.state();
+    const VioEstimate& est = s.estimate;
     FrameRecord rec;
     rec.t = t;
     rec.p_true = state.position;
     rec.p_est = est.p_WB;
     rec.yaw_true = state.yaw;
     rec.yaw_est = est.yaw;
-    rec.features_in_fov = static_cast<int>(features.observations.size());
+    rec.features_in_fov = static_cast<int>(s.features.observations.size());
     rec.tracked = est.tracked;
     rec.map_size = est.map_size;
     rec.has_pos_std = est.has_pos_std;
@@ -101,114 +119,180 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
     rec.angular_velocity = state.omega.norm();
     rec.speed = state.velocity.norm();
     rec.vio = est.status;
+
+    RunMetrics& m = result_.metrics;
     ++m.frames;
-    features_sum += rec.features_in_fov;
+    features_sum_ += rec.features_in_fov;
     if (est.has_pos_std) {
-      pos_std_sum += rec.pos_std_m;
-      ++pos_std_frames;
+      pos_std_sum_ += rec.pos_std_m;
+      ++pos_std_frames_;
     }
     if (est.status == VioStatus::kLost) ++m.lost_frames;
     const double error = (est.p_WB - state.position).norm();
     m.final_pos_error_m = error;
     m.max_pos_error_m = std::max(m.max_pos_error_m, error);
     m.flight_time_s = t;
-    m.final_goal_distance_m = (state.position - world.goal).norm();
-    if (state.velocity.norm() >= o.stall_speed_m_s) {
-      resting = false;
-    } else if (!resting) {
-      resting = true;
-      rest_since = t;
-      rest_path = m.path_length_m;
-      rest_angular = angular_integral;
+    m.final_goal_distance_m = (state.position - world_.goal).norm();
+    if (state.velocity.norm() >= o_.stall_speed_m_s) {
+      resting_ = false;
+    } else if (!resting_) {
+      resting_ = true;
+      rest_ = {t, m.path_length_m, angular_integral_};
     }
+    return rec;
+  }
 
-    // 2. The end of the run.
+  // Step 2, the end of the run: true when it ends at this frame, with the reason in the
+  // metrics. A stall's flight metrics go back to where its rest began.
+  bool Ends(double t, const VioEstimate& est) {
+    RunMetrics& m = result_.metrics;
     if (est.status == VioStatus::kFailed) {
       m.vio_failure = true;
       m.end_reason = EndReason::kVioFailure;
-      ended = true;
-    } else if ((est.p_WB - world.goal).norm() <= o.goal_tolerance_m) {
+    } else if ((est.p_WB - world_.goal).norm() <= o_.goal_tolerance_m) {
       m.goal_reached = true;
       m.end_reason = EndReason::kGoal;
-      ended = true;
-    } else if (o.stall_s > 0.0 && resting && t - rest_since >= o.stall_s - 1e-9) {
+    } else if (o_.stall_s > 0.0 && resting_ && t - rest_.since >= o_.stall_s - 1e-9) {
       m.end_reason = EndReason::kStalled;
-      m.flight_time_s = rest_since;
-      m.path_length_m = rest_path;
-      angular_integral = rest_angular;
-      ended = true;
-    } else if (t >= o.max_duration_s) {
+      m.flight_time_s = rest_.since;
+      m.path_length_m = rest_.path_length;
+      angular_integral_ = rest_.angular_integral;
+    } else if (t >= o_.max_duration_s) {
       m.end_reason = EndReason::kTimeout;
-      ended = true;
+    } else {
+      return false;
     }
-    if (ended) {
-      result.frames.push_back(rec);
-      break;
-    }
+    return true;
+  }
 
-    // 3. Depth and planning, from the estimate only.
+  // Step 3, the plan request: the depth image rendered at the true pose, and otherwise only
+  // what the real system has, in the VIO's frame.
+  PlanRequest Request(int k, double t, const VioEstimate& est) const {
+    const core::FlatState& state = vehicle_.state();
+    const std::uint64_t seed = result_.metrics.seed;
     PlanRequest req;
     req.frame = k;
     req.time_s = t;
-    const Mat3 R_WC = state.R_WB * o.depth.camera.R_BC;
-    const Vec3 t_WC = state.position + state.R_WB * o.depth.camera.t_BC;
-    req.depth = RenderDepth(world, o.depth, R_WC, t_WC, DeriveSeed(DeriveSeed(m.seed, kDepthStream), k))
-                    .ToDepthImage(o.depth_policy);
-    req.depth_camera = o.depth.camera;
-    req.vio_camera = o.features.camera;
+    const Mat3 R_WC = state.R_WB * o_.depth.camera.R_BC;
+    const Vec3 t_WC = state.position + state.R_WB * o_.depth.camera.t_BC;
+    req.depth = RenderDepth(world_, o_.depth, R_WC, t_WC, DeriveSeed(DeriveSeed(seed, kDepthStream), k))
+                    .ToDepthImage(o_.depth_policy);
+    req.depth_camera = o_.depth.camera;
+    req.vio_camera = o_.features.camera;
     req.estimated_state.p = est.p_WB;
     req.estimated_state.v = est.v_W;
     req.estimated_state.a = est.a_W;
     req.estimated_state.R_WB = est.R_WB;
     req.estimated_yaw = est.yaw;
-    req.goal = world.goal;
-    req.vio_landmarks = vio.Landmarks();
-    req.k_perc = o.k_perc;
-    req.yaw_hold_radius = o.yaw_hold_radius_m;
-    req.seed = DeriveSeed(DeriveSeed(m.seed, kPlannerStream), k);
-    req.has_incumbent = vehicle.Incumbent(est.p_WB, est.v_W, est.a_W, est.yaw, &req.incumbent);
+    req.goal = world_.goal;
+    req.vio_landmarks = vio_.Landmarks();
+    req.k_perc = o_.k_perc;
+    req.yaw_hold_radius = o_.yaw_hold_radius_m;
+    req.seed = DeriveSeed(DeriveSeed(seed, kPlannerStream), k);
+    req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.yaw, &req.incumbent);
+    return req;
+  }
+
+  // Step 4, the plan: the planner's answer to the request; a new trajectory goes to the
+  // vehicle, otherwise it keeps flying the incumbent. The status goes into the record.
+  Status Plan(int k, const PlanRequest& req, const VioEstimate& est, FrameRecord* rec) {
     PlanResult plan;
     try {
-      plan = planner(req);
+      plan = planner_(req);
     } catch (const std::exception& e) {
       return Status::Internal(std::string("planner: threw at frame ") + std::to_string(k) + ": " + e.what());
     } catch (...) {
       return Status::Internal("planner: threw at frame " + std::to_string(k));
     }
-    rec.plan_status = plan.status.empty() ? (plan.ok ? "ok" : "no_solution") : plan.status;
+    RunMetrics& m = result_.metrics;
+    rec->plan_status = plan.status.empty() ? (plan.ok ? "ok" : "no_solution") : plan.status;
     if (plan.ok) {
       if (!(plan.trajectory.duration() > 0.0) || (plan.trajectory.Position(0.0) - est.p_WB).norm() > 1e-6)
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
-      vehicle.Follow(plan.trajectory, world.goal, o.yaw_hold_radius_m, est.yaw);
+      vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.yaw);
       ++m.plans_ok;
     } else {
       ++m.plans_failed;
     }
-    result.frames.push_back(rec);
+    return Status::Ok();
+  }
 
-    // 5. Flying to the next frame, checking the true geometry.
-    for (int s = 1; s <= o.substeps && !ended; ++s) {
-      const Vec3 before = vehicle.state().position;
-      vehicle.AdvanceTo(t + s * step);
-      const core::FlatState& now = vehicle.state();
+  // Step 5, flying to the next frame in o.substeps steps, each checked against the true
+  // geometry: true when the vehicle collided (which ends the run).
+  bool FlyToNextFrame(double t) {
+    RunMetrics& m = result_.metrics;
+    for (int s = 1; s <= o_.substeps; ++s) {
+      const Vec3 before = vehicle_.state().position;
+      vehicle_.AdvanceTo(t + s * step_);
+      const core::FlatState& now = vehicle_.state();
       m.path_length_m += (now.position - before).norm();
-      angular_integral += now.omega.norm() * step;
-      const double clearance = world.Distance(now.position);
+      angular_integral_ += now.omega.norm() * step_;
+      const double clearance = world_.Distance(now.position);
       m.min_clearance_m = std::min(m.min_clearance_m, clearance);
-      if (clearance <= o.radius_true_m) {
+      if (clearance <= o_.radius_true_m) {
         m.collision = true;
         m.end_reason = EndReason::kCollision;
-        m.flight_time_s = t + s * step;
-        ended = true;
+        m.flight_time_s = t + s * step_;
+        return true;
       }
     }
+    return false;
   }
-  m.mean_features_in_fov = features_sum / m.frames;
-  m.mean_pos_std_m = pos_std_frames > 0 ? pos_std_sum / pos_std_frames : kNaN;
-  m.mean_angular_velocity_rad_s = m.flight_time_s > 0.0 ? angular_integral / m.flight_time_s : 0.0;
-  m.mean_speed_m_s = m.flight_time_s > 0.0 ? m.path_length_m / m.flight_time_s : 0.0;
-  return result;
+
+  void Keep(FrameRecord rec) { result_.frames.push_back(std::move(rec)); }
+
+  // The run's means, once it has ended.
+  RunResult Finish() && {
+    RunMetrics& m = result_.metrics;
+    m.mean_features_in_fov = features_sum_ / m.frames;
+    m.mean_pos_std_m = pos_std_frames_ > 0 ? pos_std_sum_ / pos_std_frames_ : kNaN;
+    m.mean_angular_velocity_rad_s = m.flight_time_s > 0.0 ? angular_integral_ / m.flight_time_s : 0.0;
+    m.mean_speed_m_s = m.flight_time_s > 0.0 ? m.path_length_m / m.flight_time_s : 0.0;
+    return std::move(result_);
+  }
+
+ private:
+  // A rest that may become a stall: when it began and the flight metrics at that moment.
+  struct Rest {
+    double since = 0.0, path_length = 0.0, angular_integral = 0.0;
+  };
+
+  const World& world_;
+  const SimOptions& o_;
+  const PlannerFn& planner_;
+  Vehicle vehicle_;
+  Vio vio_;
+  const double dt_, step_;
+  Rng sensor_rng_, imu_rng_;
+  core::FlatState previous_;  // the true state at the previous frame, for the IMU
+  RunResult result_;
+  double angular_integral_ = 0.0, pos_std_sum_ = 0.0, features_sum_ = 0.0;
+  int pos_std_frames_ = 0;
+  bool resting_ = true;
+  Rest rest_;
+};
+
+}  // namespace
+
+Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const PlannerFn& planner, int run) {
+  if (!world.built()) return Status::InvalidArgument("world " + world.name() + ": not built");
+  if (!planner) return Status::InvalidArgument("planner: no planner function given");
+  Flight flight(world, o, planner, run);
+  for (int k = 0;; ++k) {
+    const double t = flight.FrameTime(k);
+    const Flight::Sensing sensing = flight.Sense(k, t);
+    FrameRecord rec = flight.Record(t, sensing);
+    if (flight.Ends(t, sensing.estimate)) {
+      flight.Keep(std::move(rec));
+      break;
+    }
+    const Status planned = flight.Plan(k, flight.Request(k, t, sensing.estimate), sensing.estimate, &rec);
+    if (!planned.ok()) return planned;
+    flight.Keep(std::move(rec));
+    if (flight.FlyToNextFrame(t)) break;
+  }
+  return std::move(flight).Finish();
 }
 
 SimSummary Summarize(const std::vector<RunResult>& runs) {

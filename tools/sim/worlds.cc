@@ -27,7 +27,11 @@ void AddTrees(World* w, const TreeField& f, std::vector<Vec2> placed, const std:
               double keep_clear_radius, std::uint64_t seed) {
   Rng rng(seed);
   for (int i = 0; i < f.attempts; ++i) {
-    const Vec2 c(Uniform(rng, f.min.x(), f.max.x()), Uniform(rng, f.min.y(), f.max.y()));
+    // y before x: the order gcc evaluated the two draws in when they were the two arguments of
+    // one constructor call; kept so that the forests stay as they were (SimWorlds pins them).
+    const double y = Uniform(rng, f.min.y(), f.max.y());
+    const double x = Uniform(rng, f.min.x(), f.max.x());
+    const Vec2 c(x, y);
     const double r = Uniform(rng, f.r_min, f.r_max);
     bool ok = true;
     for (const Vec2& q : placed) ok = ok && (q - c).norm() >= f.spacing;
@@ -153,26 +157,55 @@ World BlankWall(std::uint64_t) {
   return w;
 }
 
+// The catalogue: WorldNames, WorldCatalogue and MakeWorld all read this table.
+struct WorldEntry {
+  const char* name;
+  World (*build)(std::uint64_t seed);  // the geometry and the mission, before World::Build
+  const char* description;
+};
+
+const WorldEntry kWorlds[] = {
+    {"indoor", Indoor,
+     "8 × 5 × 3 m room; 4 m to a goal at 1.2 m height round a tall box and two pillars; textured walls "
+     "(denser on the left), a sparser floor; 8 ms exposure"},
+    {"road", Road,
+     "20 m along a road at 2 m height; random trunks on the left (dense features), grass on the right, "
+     "an almost blank road; 0.05 ms exposure (sunny)"},
+    {"forest", Forest,
+     "30 m at 1.5 m height through random tree trunks (two fixed ones on the straight line); the floor has "
+     "more features than the trunks; 0.5 ms exposure (cloudy)"},
+    {"plane", [](std::uint64_t) { return GroundPlane("plane"); }, "an open textured ground plane; goal 6 m ahead"},
+    {"box", [](std::uint64_t) { return BoxWorld(); }, "the plane with one textured box in the way; goal 6 m ahead"},
+    {"blank_wall", BlankWall,
+     "a textured wall behind the start (the vehicle starts facing it), blank surfaces elsewhere: turning round "
+     "loses every feature"},
+};
+
 }  // namespace
 
-std::vector<std::string> WorldNames() { return {"indoor", "road", "forest", "plane", "box", "blank_wall"}; }
+std::vector<std::string> WorldNames() {
+  std::vector<std::string> names;
+  for (const WorldEntry& e : kWorlds) names.emplace_back(e.name);
+  return names;
+}
+
+std::vector<WorldInfo> WorldCatalogue() {
+  std::vector<WorldInfo> out;
+  for (const WorldEntry& e : kWorlds) out.push_back({e.name, e.description});
+  return out;
+}
 
 Expected<World> MakeWorld(const std::string& name, std::uint64_t seed) {
-  World w;
-  if (name == "indoor") w = Indoor(seed);
-  else if (name == "road") w = Road(seed);
-  else if (name == "forest") w = Forest(seed);
-  else if (name == "plane") w = GroundPlane("plane");
-  else if (name == "box") w = BoxWorld();
-  else if (name == "blank_wall") w = BlankWall(seed);
-  else {
-    std::string names;
-    for (const std::string& n : WorldNames()) names += (names.empty() ? "" : "|") + n;
-    return Status::InvalidArgument("world: must be one of " + names + ", got \"" + name + "\"");
+  for (const WorldEntry& e : kWorlds) {
+    if (name != e.name) continue;
+    World w = e.build(seed);
+    Status s = w.Build(seed);
+    if (!s.ok()) return s;
+    return w;
   }
-  Status s = w.Build(seed);
-  if (!s.ok()) return s;
-  return w;
+  std::string names;
+  for (const WorldEntry& e : kWorlds) names += (names.empty() ? "" : "|") + std::string(e.name);
+  return Status::InvalidArgument("world: must be one of " + names + ", got \"" + name + "\"");
 }
 
 }  // namespace paplan::sim

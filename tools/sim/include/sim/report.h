@@ -1,5 +1,5 @@
-// The simulator's outputs (issue 5): metrics.json, report.md with the paper-style comparison
-// table, and the PNG figures.
+// The simulator's outputs (docs/simulator.md, "Metrics"): metrics.json, report.md with the
+// paper-style comparison table, and the PNG figures.
 //
 // metrics.json for one planner: {"world", "planner", "k_perc", "exposure_ms", "seed",
 // "runs": [per-run metrics], "summary": {mean_final_pos_error_m, mean_pos_std_m,

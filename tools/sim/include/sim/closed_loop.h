@@ -1,5 +1,5 @@
-// The closed-loop driver (issue 5): sensors → VIO → planner → vehicle, at the depth camera's
-// frame rate, with the per-run metrics and their summary.
+// The closed-loop driver (docs/simulator.md, "The loop"): sensors → VIO → planner → vehicle,
+// at the depth camera's frame rate, with the per-run metrics and their summary.
 //
 // Per frame k (t_k = k / depth.rate_hz):
 //  1. The feature sensor observes the landmarks at the TRUE pose and motion; the IMU gives the
@@ -17,6 +17,8 @@
 //  5. The vehicle moves to t_{k+1} in `substeps` steps. At each step the true position is
 //     checked against the analytic world: World::Distance(p) <= radius_true_m is a collision
 //     and ends the run.
+// In closed_loop.cc each step is one method of the run's Flight: Sense (1), Record (the
+// frame's record and its metrics), Ends (2), Request (3), Plan (4) and FlyToNextFrame (5).
 // Seeds: run i draws everything from DeriveSeed(seed, i): sensor noise, IMU noise, depth noise
 // per frame and the planner's seed per frame. The same options and planner give bit-identical
 // metrics.
@@ -126,7 +128,7 @@ struct FrameRecord {
   std::string plan_status;     // "" when the planner was not called this frame
 };
 
-// The issue's per-run metrics (docs/simulator.md defines each one).
+// The per-run metrics (docs/simulator.md defines each one).
 struct RunMetrics {
   int run = 0;
   std::uint64_t seed = 0;

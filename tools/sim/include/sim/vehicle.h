@@ -1,5 +1,5 @@
-// The simulated vehicle (issue 5, "The vehicle"): it tracks the planned trajectory, perfectly
-// by default or through a first-order lag.
+// The simulated vehicle (docs/simulator.md, "The vehicle"): it tracks the planned trajectory,
+// perfectly by default or through a first-order lag.
 //
 // The planner plans in the VIO's frame: from the ESTIMATED state, towards the goal, with the
 // yaw facing the goal (SPEC §3). The flight controller makes the vehicle execute that motion

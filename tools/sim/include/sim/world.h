@@ -1,6 +1,6 @@
 // Simulated worlds: solid primitives kept analytically for collision checks against the true
 // geometry, the same primitives as one Embree triangle mesh for the sensors, and feature
-// landmarks sampled on the surfaces (issue 5, "Worlds").
+// landmarks sampled on the surfaces (docs/simulator.md, "Worlds").
 //
 // Frames and units: the world frame W of SPEC §1 (z up), metres. Boxes are axis-aligned;
 // cylinders are vertical (tree trunks); planes are finite rectangles (walls, floor, ground).

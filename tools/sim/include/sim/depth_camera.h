@@ -1,5 +1,5 @@
-// The simulated depth camera (issue 5, "Sensors"): Embree ray casting at the true camera pose,
-// with range-dependent noise and invalid returns.
+// The simulated depth camera (docs/simulator.md, "Sensors"): Embree ray casting at the true
+// camera pose, with range-dependent noise and invalid returns.
 //
 // Pixel (u, v) (integer column u, row v) is the ray through the pixel coordinates (u, v) of
 // the pinhole model of SPEC §1, i.e. pixel centres sit on integer coordinates, exactly as

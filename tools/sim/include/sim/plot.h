@@ -1,4 +1,4 @@
-// PNG plots drawn with OpenCV (issue 5, "PNG plots like the paper's figures").
+// PNG plots drawn with OpenCV (docs/simulator.md, "Metrics": the figures).
 //
 // A PlotCanvas is a white image with one set of axes: a frame, "nice" ticks (1, 2, 5 × 10^k)
 // with labels, light grid lines, a title, an x label and a y label written upwards. Data

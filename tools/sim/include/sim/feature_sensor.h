@@ -1,4 +1,4 @@
-// Feature observations of the VIO camera (issue 5, "Sensors").
+// Feature observations of the VIO camera (docs/simulator.md, "Sensors").
 //
 // A landmark is observed when, at the TRUE camera pose, it lies in the depth range
 // z_min < Z < z_max and inside the image (SPEC §6 visibility), faces the camera (its surface

@@ -1,4 +1,4 @@
-// A visual-inertial odometry model that is a real estimator (issue 5, "A VIO model").
+// A visual-inertial odometry model that is a real estimator (docs/simulator.md, "The VIO model").
 //
 // It never reads the true pose. Its inputs are the feature observations of the camera
 // (feature_sensor.h) and an IMU-like relative motion between frames (SimulateImu). Per frame:
