@@ -113,3 +113,9 @@ FlatState EvaluateFlat(const Trajectory& traj, const YawProfile& yaw, double t) 
 }
 
 }  // namespace paplan::core
+
+namespace paplan::core {
+
+double YawOfAttitude(const Mat3& R_WB) { return std::atan2(-R_WB(0, 1), R_WB(1, 1)); }
+
+}  // namespace paplan::core

@@ -177,5 +177,36 @@ TEST(Flatness, AttitudeFromAccelerationMatchesTheFullConstruction) {
   EXPECT_LT((AttitudeFromAcceleration(a, 0.4) - R).norm(), 1e-15);
 }
 
+// YawOfAttitude inverts AttitudeAndRates' yaw at any tilt below 90°, where the heading of the
+// body x axis does not: at 36–38° of tilt diagonal to x_C the two differ by about 0.17 rad.
+TEST(YawOfAttitude, RecoversTheFlatnessYawAtRandomTiltsUpTo80Degrees) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double largest_heading_error = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const double tilt = 80.0 * M_PI / 180.0 * unit(rng);
+    const double direction = 2.0 * M_PI * unit(rng);
+    const double yaw = M_PI * (2.0 * unit(rng) - 1.0);
+    const double thrust = 2.0 + 20.0 * unit(rng);
+    const Vec3 z_b(std::sin(tilt) * std::cos(direction), std::sin(tilt) * std::sin(direction), std::cos(tilt));
+    const Vec3 a = thrust * z_b - Vec3(0.0, 0.0, kGravity);
+    Mat3 R;
+    Vec3 w;
+    double f;
+    AttitudeAndRates(a, Vec3(1.0, -0.5, 0.2), yaw, 0.3, &R, &w, &f);
+    ASSERT_LT((R.col(2) - z_b).norm(), 1e-12);
+    const double error = std::remainder(YawOfAttitude(R) - yaw, 2.0 * M_PI);
+    EXPECT_NEAR(error, 0.0, 1e-12) << "tilt " << tilt << " direction " << direction << " yaw " << yaw;
+    EXPECT_LE(std::abs(YawOfAttitude(R)), M_PI);
+    // A yaw rotation of the world adds to ψ.
+    const Mat3 Rz = Eigen::AngleAxisd(0.4, Vec3::UnitZ()).toRotationMatrix();
+    EXPECT_NEAR(std::remainder(YawOfAttitude(Rz * R) - yaw - 0.4, 2.0 * M_PI), 0.0, 1e-12);
+    const double heading = std::atan2(R(1, 0), R(0, 0));
+    const double heading_error = std::abs(std::remainder(heading - yaw, 2.0 * M_PI));
+    if (heading_error > largest_heading_error) largest_heading_error = heading_error;
+  }
+  EXPECT_GT(largest_heading_error, 0.5) << "the heading of x_B is another angle";
+}
+
 }  // namespace
 }  // namespace paplan::core

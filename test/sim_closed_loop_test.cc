@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -250,6 +251,61 @@ TEST(SimClosedLoop, RunSimulationReportsEachRunAsItFinishes) {
   EXPECT_NE(lines[1].find("run 2/2"), std::string::npos) << lines[1];
   EXPECT_NE(r.runs[0].metrics.seed, r.runs[1].metrics.seed);
   EXPECT_EQ(r.summary.runs, 2);
+}
+
+// The yaw convention end to end (SPEC §3, core::YawOfAttitude): a plan made from the VIO's
+// estimate while the vehicle is tilted 38° diagonally to its heading is flown as planned, up to
+// the VIO's own small error. When the VIO reported the heading of x_B and the vehicle the
+// flatness yaw ψ, the two differed by up to 0.22 rad here and the vehicle flew the plan rotated
+// by that (0.50 m off the plan within its 2.5 s; now 2 mm).
+TEST(SimClosedLoop, APlanMadeWhileTiltedIsFlownAsPlannedNotRotated) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  o.features.camera.exposure_s = 0.5e-3;  // little blur at 3.5 m/s
+  o.max_duration_s = 6.0;
+  constexpr int kReplanFrame = 5;            // t = 0.33 s, near the first plan's largest tilt
+  PlanRequest replan_request;
+  core::Trajectory replan;
+  const PlannerFn scripted = [&](const PlanRequest& q) {
+    PlanResult p;
+    const core::VehicleState& e = q.estimated_state;
+    if (q.frame == 0) {  // 3 m diagonal to the heading (+x) in 1.5 s: up to 38° of tilt
+      p.ok = true;
+      p.trajectory = core::Trajectory::MinJerk(e.p, e.v, e.a, e.p + Vec3(2.1, 2.1, 0.0), 1.5);
+    } else if (q.frame == kReplanFrame) {
+      p.ok = true;
+      p.trajectory = core::Trajectory::MinJerk(e.p, e.v, e.a, e.p + Vec3(2.0, -1.0, 0.0), 2.5);
+      replan_request = q;
+      replan = p.trajectory;
+    } else {
+      p.status = "kept";
+    }
+    return p;
+  };
+  const RunResult r = RunOnce(w, o, scripted, 0).value();
+  ASSERT_GT(r.frames.size(), static_cast<std::size_t>(kReplanFrame + 30)) << ToString(r.metrics.end_reason);
+  ASSERT_EQ(replan_request.frame, kReplanFrame);
+  const Mat3& R_est = replan_request.estimated_state.R_WB;
+  const double tilt = std::acos(R_est(2, 2)) * 180.0 / M_PI;
+  const double heading = std::atan2(R_est(1, 0), R_est(0, 0));
+  EXPECT_GT(tilt, 30.0);
+  // ψ from y_B (SPEC §3: x_C is horizontal and ⟂ y_B), written out so that this test also runs
+  // on code without core::YawOfAttitude.
+  const double psi = std::atan2(-R_est(0, 1), R_est(1, 1));
+  EXPECT_GT(std::abs(std::remainder(heading - psi, 2 * M_PI)), 0.1) << "a tilt at which the heading of x_B is not ψ";
+  EXPECT_NEAR(replan_request.estimated_yaw, psi, 1e-12);
+  // The flown displacement against the planned one, over the plan.
+  const FrameRecord& at = r.frames[kReplanFrame];
+  double largest_yaw_error = 0.0, largest_offset = 0.0;
+  for (std::size_t k = kReplanFrame + 1; k < r.frames.size() && r.frames[k].t - at.t <= replan.duration(); ++k) {
+    const FrameRecord& f = r.frames[k];
+    const Vec3 planned = replan.Position(f.t - at.t) - replan.Position(0.0);
+    largest_offset = std::max(largest_offset, (f.p_true - at.p_true - planned).norm());
+  }
+  for (const FrameRecord& f : r.frames)
+    largest_yaw_error = std::max(largest_yaw_error, std::abs(std::remainder(f.yaw_est - f.yaw_true, 2 * M_PI)));
+  EXPECT_LT(largest_offset, 0.02) << "the plan was flown rotated";
+  EXPECT_LT(largest_yaw_error, 0.01) << "the VIO's yaw is the vehicle's ψ, up to its own error";
 }
 
 }  // namespace

@@ -4,15 +4,26 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace paplan::sim {
 namespace {
 
+using core::Mat3;
 using core::Trajectory;
 using core::Vec3;
 
 const Vec3 kGoal(10.0, 2.0, 1.5);
+
+Mat3 RotZ(double a) { return Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix(); }
+
+double TiltDeg(const Mat3& R_WB) { return std::acos(std::clamp(R_WB(2, 2), -1.0, 1.0)) * 180.0 / M_PI; }
+
+// An aggressive first plan: 5.7 m diagonal to the goal's direction in 1.45 s, which tilts the
+// vehicle up to 60° (the heading of x_B and the flatness yaw ψ differ most there).
+const Vec3 kStart(0.0, 0.0, 1.5);
+Trajectory Aggressive() { return Trajectory::MinJerk(kStart, Vec3::Zero(), Vec3::Zero(), Vec3(4.0, 4.0, 2.0), 1.45); }
 
 TEST(SimVehicle, HoldsItsStartUntilTheFirstPlan) {
   Vehicle v(VehicleOptions(), Vec3(1.0, 2.0, 1.2), 0.7);
@@ -28,7 +39,7 @@ TEST(SimVehicle, TracksAPlanPerfectlyWhenTheEstimateIsExact) {
   const Vec3 start(0.0, 0.0, 1.5);
   Vehicle v(VehicleOptions(), start, 0.2);
   const Trajectory traj = Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), Vec3(3.0, 1.0, 1.8), 2.5);
-  v.Follow(traj, kGoal, 0.3, 0.2);
+  v.Follow(traj, kGoal, 0.3, RotZ(0.2));
   const core::YawProfile yaw(traj, kGoal, 0.2);
   for (double t = 0.1; t <= 3.0; t += 0.1) {
     v.AdvanceTo(t);
@@ -52,7 +63,7 @@ TEST(SimVehicle, ExecutesThePlannedMotionFromWhereItTrulyIs) {
   const Vec3 p_est = start + Vec3(0.3, -0.2, 0.0);
   const double yaw_est = -0.1;  // true yaw 0
   const Trajectory traj = Trajectory::MinJerk(p_est, Vec3::Zero(), Vec3::Zero(), p_est + Vec3(2.0, 0.0, 0.0), 2.0);
-  v.Follow(traj, kGoal, 0.3, yaw_est);
+  v.Follow(traj, kGoal, 0.3, RotZ(yaw_est));
   v.AdvanceTo(2.0);
   const Vec3 moved = v.state().position - start;
   EXPECT_LT((moved - 2.0 * Vec3(std::cos(0.1), std::sin(0.1), 0.0)).norm(), 1e-12) << moved.transpose();
@@ -61,7 +72,7 @@ TEST(SimVehicle, ExecutesThePlannedMotionFromWhereItTrulyIs) {
   double planned, rate;
   yaw.Evaluate(traj, 1.0, &planned, &rate);
   Vehicle w(VehicleOptions(), start, 0.0);
-  w.Follow(traj, kGoal, 0.3, yaw_est);
+  w.Follow(traj, kGoal, 0.3, RotZ(yaw_est));
   w.AdvanceTo(1.0);
   EXPECT_NEAR(w.state().yaw, planned + 0.1, 1e-12);
 }
@@ -72,8 +83,8 @@ TEST(SimVehicle, AFirstOrderLagTrailsTheReferenceWithConsistentDerivatives) {
   const Vec3 start(0.0, 0.0, 1.5);
   const Trajectory traj = Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), Vec3(4.0, 0.0, 1.5), 3.0);
   Vehicle v(lagged, start, 0.0), ideal(VehicleOptions(), start, 0.0);
-  v.Follow(traj, kGoal, 0.3, 0.0);
-  ideal.Follow(traj, kGoal, 0.3, 0.0);
+  v.Follow(traj, kGoal, 0.3, Mat3::Identity());
+  ideal.Follow(traj, kGoal, 0.3, Mat3::Identity());
   const double h = 1e-3;
   for (double t : {0.5, 1.0, 1.5, 2.0, 2.5}) {
     v.AdvanceTo(t - h);
@@ -96,34 +107,100 @@ TEST(SimVehicle, TheIncumbentIsTheRestOfThePlanSeenFromTheEstimate) {
   const Vec3 start(0.0, 0.0, 1.5);
   Vehicle v(VehicleOptions(), start, 0.0);
   const Trajectory traj = Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), Vec3(3.0, 1.0, 1.5), 3.0);
-  v.Follow(traj, kGoal, 0.3, 0.0);
+  v.Follow(traj, kGoal, 0.3, Mat3::Identity());
   v.AdvanceTo(1.2);
   const core::FlatState& s = v.state();
   Trajectory inc;
-  ASSERT_TRUE(v.Incumbent(s.position, s.velocity, s.acceleration, s.yaw, &inc));
+  ASSERT_TRUE(v.Incumbent(s.position, s.velocity, s.acceleration, s.R_WB, &inc));
   const Trajectory rest = traj.Remainder(1.2);
   EXPECT_NEAR(inc.duration(), rest.duration(), 1e-12);
   for (double t = 0.0; t <= rest.duration(); t += 0.1)
     EXPECT_LT((inc.Position(t) - rest.Position(t)).norm(), 1e-9) << t;
   // Seen from an estimate 0.5 m off, it is the same motion from there.
   Trajectory shifted;
-  ASSERT_TRUE(v.Incumbent(s.position + Vec3(0.5, 0.0, 0.0), s.velocity, s.acceleration, s.yaw, &shifted));
+  ASSERT_TRUE(v.Incumbent(s.position + Vec3(0.5, 0.0, 0.0), s.velocity, s.acceleration, s.R_WB, &shifted));
   EXPECT_LT((shifted.Position(rest.duration()) - rest.Position(rest.duration()) - Vec3(0.5, 0.0, 0.0)).norm(), 1e-9);
   v.AdvanceTo(5.0);
-  EXPECT_FALSE(v.Incumbent(s.position, s.velocity, s.acceleration, s.yaw, &inc)) << "nothing left";
+  EXPECT_FALSE(v.Incumbent(s.position, s.velocity, s.acceleration, s.R_WB, &inc)) << "nothing left";
 }
 
 TEST(SimVehicle, ANewPlanContinuesFromTheCurrentReference) {
   const Vec3 start(0.0, 0.0, 1.5);
   Vehicle v(VehicleOptions(), start, 0.0);
-  v.Follow(Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), Vec3(3.0, 0.0, 1.5), 3.0), kGoal, 0.3, 0.0);
+  v.Follow(Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), Vec3(3.0, 0.0, 1.5), 3.0), kGoal, 0.3,
+           Mat3::Identity());
   v.AdvanceTo(1.0);
   const core::FlatState s = v.state();
-  v.Follow(Trajectory::MinJerk(s.position, s.velocity, s.acceleration, Vec3(3.0, 2.0, 1.5), 2.0), kGoal, 0.3, s.yaw);
+  v.Follow(Trajectory::MinJerk(s.position, s.velocity, s.acceleration, Vec3(3.0, 2.0, 1.5), 2.0), kGoal, 0.3,
+           s.R_WB);
   EXPECT_LT((v.state().position - s.position).norm(), 1e-12);
   EXPECT_LT((v.state().velocity - s.velocity).norm(), 1e-12);
   v.AdvanceTo(3.0);
   EXPECT_LT((v.state().position - Vec3(3.0, 2.0, 1.5)).norm(), 1e-12);
+}
+
+// With a perfect estimate (the true state and attitude) the vehicle flies a plan exactly where
+// it was planned, at every tilt: the yaw offset between the estimate and the truth is zero
+// because both are the same ψ (core::YawOfAttitude). Measured with the heading of x_B in place
+// of ψ on one side, the plan was flown rotated by up to 0.17 rad at 36–38° of tilt.
+TEST(SimVehicle, AtTiltsUpTo60DegreesAPerfectEstimateFliesThePlanWhereItWasPlanned) {
+  double largest_tilt = 0.0;
+  for (double t1 : {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0}) {
+    Vehicle v(VehicleOptions(), kStart, 0.0);
+    v.Follow(Aggressive(), kGoal, 0.3, RotZ(0.0));
+    v.AdvanceTo(t1);
+    const core::FlatState s = v.state();
+    const double tilt = TiltDeg(s.R_WB);
+    ASSERT_LE(tilt, 60.0) << t1;
+    largest_tilt = std::max(largest_tilt, tilt);
+    // The new plan turns away from the old one; the estimate is the truth.
+    const Trajectory plan = Trajectory::MinJerk(s.position, s.velocity, s.acceleration,
+                                                s.position + Vec3(-1.0, 3.0, 0.5), 2.0);
+    v.Follow(plan, kGoal, 0.3, s.R_WB);
+    for (int i = 1; i <= 40; ++i) {
+      const double tau = 0.05 * i;
+      v.AdvanceTo(t1 + tau);
+      EXPECT_LT((v.state().position - plan.Position(tau)).norm(), 1e-3) << "replanned at " << t1 << " s, tilt "
+                                                                       << tilt << "°, τ " << tau;
+    }
+  }
+  EXPECT_GT(largest_tilt, 50.0) << "the flight must tilt far";
+}
+
+// An estimate whose attitude (and frame) is off by a known yaw rotation δ: the vehicle flies the
+// planned displacement rotated by exactly δ, from where it truly is, at any tilt; and the
+// incumbent it reports is the rest of that flight seen in the estimate's frame again.
+TEST(SimVehicle, AnEstimateOffByAYawRotationFliesThePlanRotatedByExactlyThat) {
+  const double delta = 0.2;  // ψ_true − ψ_est
+  const Mat3 R_true_to_est = RotZ(-delta);
+  for (double t1 : {0.2, 0.4, 0.6, 1.0}) {
+    Vehicle v(VehicleOptions(), kStart, 0.0);
+    v.Follow(Aggressive(), kGoal, 0.3, RotZ(0.0));
+    v.AdvanceTo(t1);
+    const core::FlatState s = v.state();
+    const double tilt = TiltDeg(s.R_WB);
+    // The VIO's frame: rotated by −δ about z and shifted.
+    const Vec3 p_est = R_true_to_est * s.position + Vec3(0.3, -0.2, 0.05);
+    const Vec3 v_est = R_true_to_est * s.velocity, a_est = R_true_to_est * s.acceleration;
+    const Mat3 R_est = R_true_to_est * s.R_WB;
+    const Trajectory plan = Trajectory::MinJerk(p_est, v_est, a_est, p_est + Vec3(-1.0, 3.0, 0.5), 2.0);
+    v.Follow(plan, kGoal, 0.3, R_est);
+    for (int i = 1; i <= 40; ++i) {
+      const double tau = 0.05 * i;
+      v.AdvanceTo(t1 + tau);
+      const Vec3 want = s.position + RotZ(delta) * (plan.Position(tau) - p_est);
+      EXPECT_LT((v.state().position - want).norm(), 1e-3) << "tilt " << tilt << "°, τ " << tau;
+      if (i == 10) {
+        // The incumbent, from the estimate of this moment, ends where the plan ends.
+        const core::FlatState& now = v.state();
+        const Vec3 p_now_est = R_true_to_est * now.position + Vec3(0.3, -0.2, 0.05);
+        Trajectory inc;
+        ASSERT_TRUE(v.Incumbent(p_now_est, R_true_to_est * now.velocity, R_true_to_est * now.acceleration,
+                                R_true_to_est * now.R_WB, &inc));
+        EXPECT_LT((inc.Position(inc.duration()) - plan.Position(2.0)).norm(), 1e-3) << "tilt " << tilt << "°";
+      }
+    }
+  }
 }
 
 }  // namespace

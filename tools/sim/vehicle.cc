@@ -70,9 +70,10 @@ void Vehicle::UpdateState() {
   core::AttitudeAndRates(s.acceleration, s.jerk, s.yaw, s.yaw_rate, &s.R_WB, &s.omega, &s.thrust);
 }
 
-void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, double yaw_est) {
+void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est) {
   const Vec3 r_now = ReferenceAt(t_).p;
-  yaw_delta_ = WrapAngle(state_.yaw - yaw_est);
+  const double yaw_est = core::YawOfAttitude(R_WB_est);
+  yaw_delta_ = WrapAngle(core::YawOfAttitude(state_.R_WB) - yaw_est);
   R_delta_ = RotZ(yaw_delta_);
   traj_ = traj;
   anchor_ = r_now - R_delta_ * traj.Position(0.0);
@@ -105,12 +106,13 @@ void Vehicle::AdvanceTo(double t) {
 
 double Vehicle::PlanTimeLeft() const { return has_plan_ ? std::max(0.0, traj_.duration() - (t_ - t0_)) : 0.0; }
 
-bool Vehicle::Incumbent(const Vec3& p_est, const Vec3& v_est, const Vec3& a_est, double yaw_est,
+bool Vehicle::Incumbent(const Vec3& p_est, const Vec3& v_est, const Vec3& a_est, const Mat3& R_WB_est,
                         core::Trajectory* out) const {
   const double left = PlanTimeLeft();
   if (left < 1e-3) return false;
   const Vec3 end_true = R_delta_ * traj_.Position(traj_.duration()) + anchor_;
-  const Vec3 end_est = p_est + RotZ(WrapAngle(yaw_est - state_.yaw)) * (end_true - state_.position);
+  const double true_to_est = WrapAngle(core::YawOfAttitude(R_WB_est) - core::YawOfAttitude(state_.R_WB));
+  const Vec3 end_est = p_est + RotZ(true_to_est) * (end_true - state_.position);
   *out = core::Trajectory::MinJerk(p_est, v_est, a_est, end_est, left);
   return true;
 }

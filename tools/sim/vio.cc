@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "paplan/core/flatness.h"
 #include "paplan/kernels/perception_reference.h"
 
 namespace paplan::sim {
@@ -17,8 +18,6 @@ Mat3 Exp(const Vec3& w) {
 }
 
 double Angle(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
-
-double Yaw(const Mat3& R_WB) { return std::atan2(R_WB(1, 0), R_WB(0, 0)); }
 
 // ∂π(P')/∂P' for the pinhole model, 2×3.
 Eigen::Matrix<double, 2, 3> ProjectionJacobian(const core::Camera& cam, const Vec3& P) {
@@ -268,7 +267,7 @@ void Vio::Initialize(const Mat3& R_WB, const Vec3& p_WB) {
   last_ = VioEstimate();
   last_.R_WB = R_WB;
   last_.p_WB = p_WB;
-  last_.yaw = Yaw(R_WB);
+  last_.yaw = core::YawOfAttitude(R_WB);
 }
 
 std::vector<Vec3> Vio::Landmarks() const {
@@ -434,7 +433,7 @@ VioEstimate Vio::Process(const FeatureFrame& frame, const ImuMeasurement& imu) {
   est.R_WB = R_WB;
   est.p_WB = p_WB;
   est.covariance = P_;
-  est.yaw = Yaw(R_WB);
+  est.yaw = core::YawOfAttitude(R_WB);
   est.v_W = R_WB * imu.velocity_B;
   est.a_W = R_WB * imu.acceleration_B;
   last_ = est;

@@ -63,3 +63,13 @@ Mat3 AttitudeFromAcceleration(const Vec3& acceleration, double yaw);
 FlatState EvaluateFlat(const Trajectory& traj, const YawProfile& yaw, double t);
 
 }  // namespace paplan::core
+
+namespace paplan::core {
+
+// The yaw ψ of SPEC §3 whose attitude is R_WB: the inverse of AttitudeAndRates' yaw. x_C is
+// horizontal and perpendicular to y_B, so ψ = atan2(−y_B.x, y_B.y) with y_B = R_WB.col(1);
+// in (−π, π]. It is not the heading of the body x-axis, atan2(x_B.y, x_B.x), which differs
+// from ψ as soon as the vehicle tilts other than about x_C or y_C.
+double YawOfAttitude(const Mat3& R_WB);
+
+}  // namespace paplan::core

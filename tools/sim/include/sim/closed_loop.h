@@ -52,7 +52,7 @@ struct PlanRequest {
   core::Camera depth_camera;         // intrinsics and mount of the depth image
   core::Camera vio_camera;           // the VIO camera: intrinsics, mount, exposure, σ_n (SPEC §6)
   core::VehicleState estimated_state;  // p, v, a, R_WB from the VIO
-  double estimated_yaw = 0.0;        // rad
+  double estimated_yaw = 0.0;        // ψ of estimated_state.R_WB (SPEC §3, core::YawOfAttitude), rad
   Vec3 goal = Vec3::Zero();
   std::vector<Vec3> vio_landmarks;   // the VIO's map: its own triangulations, not the truth
   double k_perc = 100.0;             // 100: perception-aware, 0: agnostic (SPEC §7)
@@ -116,7 +116,7 @@ const char* ToString(EndReason r);
 struct FrameRecord {
   double t = 0.0;
   Vec3 p_true = Vec3::Zero(), p_est = Vec3::Zero();
-  double yaw_true = 0.0, yaw_est = 0.0;
+  double yaw_true = 0.0, yaw_est = 0.0;  // ψ (SPEC §3) of the true and the estimated attitude
   int features_in_fov = 0;     // features the VIO camera observed this frame
   int tracked = 0;             // PnP inliers
   int map_size = 0;

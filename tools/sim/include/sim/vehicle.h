@@ -6,7 +6,10 @@
 // from where it truly is, so the vehicle's reference is the plan moved rigidly into the true
 // world: r(t) = R_δ (Γ(t − t0) − Γ(0)) + r⁻(t0), where t0 is the planning time, r⁻(t0) is
 // where the previous reference was at t0 (the reference stays continuous) and R_δ is the yaw
-// rotation by ψ_true − ψ_est at t0. (Roll and pitch are observable through gravity, so the yaw
+// rotation by ψ_true − ψ_est at t0. Both yaws are the flatness yaw ψ of SPEC §3 of the true and
+// the estimated attitude, core::YawOfAttitude, the same ψ in which the planner planned (from
+// PlanRequest::estimated_yaw); the heading of the body x axis is another angle once the vehicle
+// tilts, and mixing the two rotated the flown plan by up to 10°. (Roll and pitch are observable through gravity, so the yaw
 // is the VIO's only rotation error that matters here.) The reference yaw is the plan's yaw plus
 // the same offset. A VIO error thus moves the vehicle off its plan, towards obstacles too.
 // Before the first plan, and after the end of a plan (at rest), the reference holds.
@@ -35,10 +38,11 @@ class Vehicle {
  public:
   Vehicle(const VehicleOptions& options, const core::Vec3& start, double start_yaw);
 
-  // A plan made at the current time from the estimate (its position is Γ(0), its yaw
-  // yaw_est): traj and goal are in the estimate's frame; the yaw follows YawProfile(traj, goal,
-  // yaw_est, yaw_hold_radius).
-  void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius, double yaw_est);
+  // A plan made at the current time from the estimate (its position is Γ(0), its attitude
+  // R_WB_est, its yaw ψ_est = YawOfAttitude(R_WB_est)): traj and goal are in the estimate's
+  // frame; the yaw follows YawProfile(traj, goal, ψ_est, yaw_hold_radius).
+  void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
+              const core::Mat3& R_WB_est);
   // Moves time forward to t (>= time()).
   void AdvanceTo(double t);
 
@@ -48,12 +52,12 @@ class Vehicle {
   bool has_plan() const { return has_plan_; }
   // Seconds left on the current plan (0 without one).
   double PlanTimeLeft() const;
-  // The rest of the current plan as the planner sees it from an estimate (p, v, a, yaw): the
+  // The rest of the current plan as the planner sees it from an estimate (p, v, a, R_WB): the
   // min-jerk trajectory from that state to the plan's end point moved into the estimate's
-  // frame, over the time left. With perfect tracking and a consistent estimate it is the
+  // frame (by the yaw rotation ψ_est − ψ_true, as Follow), over the time left. With perfect tracking and a consistent estimate it is the
   // remainder of the plan itself (a min-jerk trajectory's tail is the min-jerk trajectory of
   // its own boundary conditions). False without a plan or when less than 1 ms is left.
-  bool Incumbent(const core::Vec3& p_est, const core::Vec3& v_est, const core::Vec3& a_est, double yaw_est,
+  bool Incumbent(const core::Vec3& p_est, const core::Vec3& v_est, const core::Vec3& a_est, const core::Mat3& R_WB_est,
                  core::Trajectory* out) const;
 
  private:

@@ -172,7 +172,7 @@ struct VioEstimate {
   Vec3 v_W = Vec3::Zero();
   Vec3 a_W = Vec3::Zero();
   Vec3 omega_B = Vec3::Zero();
-  double yaw = 0.0;  // heading of body x, rad
+  double yaw = 0.0;  // ψ of R_WB (SPEC §3, core::YawOfAttitude), rad: not the heading of body x
   int observed = 0;  // features in the frame
   int matched = 0;   // of which already in the map
   int tracked = 0;   // PnP inliers
