@@ -33,6 +33,10 @@ SimResult Result(const std::string& world, const std::string& planner, double k_
     m.vio_failure = i < failures;
     m.goal_reached = !m.vio_failure;
     m.end_reason = m.vio_failure ? EndReason::kVioFailure : EndReason::kGoal;
+    m.plans.new_plan = 5 + i;
+    m.plans.incumbent_kept = 3;
+    m.plans.braking = 1;
+    m.plans.no_solution = 2;
     for (int k = 0; k < 10; ++k) {
       FrameRecord f;
       f.t = k / 15.0;
@@ -73,6 +77,17 @@ TEST(SimReport, MetricsJsonHoldsTheRunsAndTheIssuesSummaryFields) {
   EXPECT_EQ(s["goal_reached"], 3);
   EXPECT_DOUBLE_EQ(s["mean_final_pos_error_m"].get<double>(), 0.1);
   EXPECT_EQ(j["planner"], "aware");
+  // The planned frames by outcome, per run and over the runs.
+  const nlohmann::json& plans = j["runs"][2]["plan_frames"];
+  EXPECT_EQ(plans["new_plan"], 7);
+  EXPECT_EQ(plans["incumbent_kept"], 3);
+  EXPECT_EQ(plans["braking"], 1);
+  EXPECT_EQ(plans["no_solution"], 2);
+  EXPECT_EQ(plans["other"], 0);
+  EXPECT_EQ(s["plan_frames"]["new_plan"], 5 + 6 + 7 + 8);
+  EXPECT_EQ(s["plan_frames"]["incumbent_kept"], 12);
+  EXPECT_EQ(s["plan_frames"]["braking"], 4);
+  EXPECT_EQ(s["plan_frames"]["no_solution"], 8);
 }
 
 TEST(SimReport, AComparisonDocumentTagsEachRunWithItsPlanner) {
@@ -101,6 +116,9 @@ TEST(SimReport, TheReportHasThePaperStyleTableBesideThePapersNumbers) {
   const std::string one = ReportMarkdown({Result("box", "aware", 100.0, 0.1, 0.02, 1.0, 100.0, 1.0, 0)}, {});
   EXPECT_EQ(one.find("Comparison"), std::string::npos);
   EXPECT_NE(one.find("| aware | 100 | 1 | 4 / 4 |"), std::string::npos) << one;
+  EXPECT_NE(one.find("| 26 / 12 / 4 / 8 / 0 |\n"), std::string::npos) << "the summary's plan frames: " << one;
+  EXPECT_NE(one.find("| 8 / 3 / 1 / 2 / 0 |\n"), std::string::npos) << "run 3's plan frames: " << one;
+  EXPECT_EQ(one.find("no-solution frames"), std::string::npos);
 }
 
 TEST(SimReport, WritesMetricsReportAndFourFigures) {

@@ -194,7 +194,8 @@ class Flight {
   }
 
   // Step 4, the plan: the planner's answer to the request; a new trajectory goes to the
-  // vehicle, otherwise it keeps flying the incumbent. The status goes into the record.
+  // vehicle, otherwise it keeps flying the incumbent. The status goes into the record, the
+  // outcome into the counts.
   Status Plan(int k, const PlanRequest& req, const VioEstimate& est, FrameRecord* rec) {
     PlanResult plan;
     try {
@@ -204,17 +205,14 @@ class Flight {
     } catch (...) {
       return Status::Internal("planner: threw at frame " + std::to_string(k));
     }
-    RunMetrics& m = result_.metrics;
     rec->plan_status = plan.status.empty() ? (plan.ok ? "ok" : "no_solution") : plan.status;
     if (plan.ok) {
       if (!(plan.trajectory.duration() > 0.0) || (plan.trajectory.Position(0.0) - est.p_WB).norm() > 1e-6)
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
       vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.R_WB);
-      ++m.plans_ok;
-    } else {
-      ++m.plans_failed;
     }
+    result_.metrics.plans.Add(OutcomeOf(plan));
     return Status::Ok();
   }
 
@@ -275,6 +273,47 @@ class Flight {
 
 }  // namespace
 
+PlanOutcome OutcomeOf(const PlanResult& r) {
+  if (r.ok) {
+    if (r.status.empty() || r.status == "ok") return PlanOutcome::kNewPlan;
+    if (r.status == "braking") return PlanOutcome::kBraking;
+    return PlanOutcome::kOther;
+  }
+  if (r.status == "kept") return PlanOutcome::kIncumbentKept;
+  if (r.status.empty() || r.status == "no_solution") return PlanOutcome::kNoSolution;
+  return PlanOutcome::kOther;
+}
+
+const char* ToString(PlanOutcome o) {
+  switch (o) {
+    case PlanOutcome::kNewPlan: return "new_plan";
+    case PlanOutcome::kBraking: return "braking";
+    case PlanOutcome::kIncumbentKept: return "incumbent_kept";
+    case PlanOutcome::kNoSolution: return "no_solution";
+    case PlanOutcome::kOther: return "other";
+  }
+  return "?";
+}
+
+void PlanCounts::Add(PlanOutcome o) {
+  switch (o) {
+    case PlanOutcome::kNewPlan: ++new_plan; return;
+    case PlanOutcome::kBraking: ++braking; return;
+    case PlanOutcome::kIncumbentKept: ++incumbent_kept; return;
+    case PlanOutcome::kNoSolution: ++no_solution; return;
+    case PlanOutcome::kOther: ++other; return;
+  }
+}
+
+PlanCounts& PlanCounts::operator+=(const PlanCounts& c) {
+  new_plan += c.new_plan;
+  braking += c.braking;
+  incumbent_kept += c.incumbent_kept;
+  no_solution += c.no_solution;
+  other += c.other;
+  return *this;
+}
+
 Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const PlannerFn& planner, int run) {
   if (!world.built()) return Status::InvalidArgument("world " + world.name() + ": not built");
   if (!planner) return Status::InvalidArgument("planner: no planner function given");
@@ -306,6 +345,7 @@ SimSummary Summarize(const std::vector<RunResult>& runs) {
     s.collisions += m.collision ? 1 : 0;
     s.goal_reached += m.goal_reached ? 1 : 0;
     s.stalled += m.end_reason == EndReason::kStalled ? 1 : 0;
+    s.plans += m.plans;
     if (m.vio_failure) continue;
     ++s.runs_in_means;
     e += m.final_pos_error_m;

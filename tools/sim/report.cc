@@ -41,6 +41,12 @@ std::string PlannerLabel(const SimResult& r) {
   return buf;
 }
 
+// "new / kept / braking / no solution / other" frame counts for a table cell.
+std::string PlanCountsCell(const PlanCounts& c) {
+  return std::to_string(c.new_plan) + " / " + std::to_string(c.incumbent_kept) + " / " + std::to_string(c.braking) +
+         " / " + std::to_string(c.no_solution) + " / " + std::to_string(c.other);
+}
+
 }  // namespace
 
 cv::Scalar PlannerColor(double k_perc, std::size_t index) {
@@ -55,6 +61,14 @@ std::string FormatFixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
+}
+
+nlohmann::json ToJson(const PlanCounts& c) {
+  return {{ToString(PlanOutcome::kNewPlan), c.new_plan},
+          {ToString(PlanOutcome::kIncumbentKept), c.incumbent_kept},
+          {ToString(PlanOutcome::kBraking), c.braking},
+          {ToString(PlanOutcome::kNoSolution), c.no_solution},
+          {ToString(PlanOutcome::kOther), c.other}};
 }
 
 nlohmann::json ToJson(const RunMetrics& m) {
@@ -76,8 +90,7 @@ nlohmann::json ToJson(const RunMetrics& m) {
           {"max_pos_error_m", Num(m.max_pos_error_m)},
           {"frames", m.frames},
           {"lost_frames", m.lost_frames},
-          {"plans_ok", m.plans_ok},
-          {"plans_failed", m.plans_failed}};
+          {"plan_frames", ToJson(m.plans)}};
 }
 
 nlohmann::json ToJson(const SimSummary& s) {
@@ -91,6 +104,7 @@ nlohmann::json ToJson(const SimSummary& s) {
           {"goal_reached", s.goal_reached},
           {"stalled", s.stalled},
           {"mean_final_goal_distance_m", Num(s.mean_final_goal_distance_m)},
+          {"plan_frames", ToJson(s.plans)},
           {"runs", s.runs},
           {"runs_in_means", s.runs_in_means}};
 }
@@ -159,15 +173,16 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
 
   md << "## Summary\n\n";
   md << "| planner | k_perc | seed | goal reached | stalled | collisions | VIO failures | final distance to goal [m] | "
-        "final pos. error [m] | pos. std [m] | angular velocity [rad/s] | features in FOV | speed [m/s] |\n";
-  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+        "final pos. error [m] | pos. std [m] | angular velocity [rad/s] | features in FOV | speed [m/s] | "
+        "plan frames: new / kept / braking / no solution / other |\n";
+  md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const SimResult& r : results) {
     const SimSummary& s = r.summary;
     md << "| " << r.options.planner << " | " << r.options.k_perc << " | " << r.options.seed << " | " << s.goal_reached << " / " << s.runs << " | "
        << s.stalled << " / " << s.runs << " | " << s.collisions << " / " << s.runs << " | " << s.vio_failures << " / "
        << s.runs << " | " << FormatFixed(s.mean_final_goal_distance_m, 2) << " | " << FormatFixed(s.mean_final_pos_error_m, 3) << " | " << FormatFixed(s.mean_pos_std_m, 4) << " | "
        << FormatFixed(s.mean_angular_velocity_rad_s, 3) << " | " << FormatFixed(s.mean_features_in_fov, 1) << " | "
-       << FormatFixed(s.mean_speed_m_s, 3) << " |\n";
+       << FormatFixed(s.mean_speed_m_s, 3) << " | " << PlanCountsCell(s.plans) << " |\n";
   }
 
   const SimResult *orig = nullptr, *prop = nullptr;
@@ -211,7 +226,8 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
 
   md << "## Runs\n\n";
   md << "| planner | run | end | flight time [s] | path [m] | to goal [m] | final error [m] | max error [m] | pos. std [m] | "
-        "angular velocity [rad/s] | features | speed [m/s] | min clearance [m] | lost frames | no-solution frames |\n";
+        "angular velocity [rad/s] | features | speed [m/s] | min clearance [m] | lost frames | "
+        "plan frames: new / kept / braking / no solution / other |\n";
   md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const SimResult& r : results)
     for (const RunResult& run : r.runs) {
@@ -222,7 +238,7 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
          << FormatFixed(m.max_pos_error_m, 3) << " | " << FormatFixed(m.mean_pos_std_m, 4) << " | "
          << FormatFixed(m.mean_angular_velocity_rad_s, 3) << " | " << FormatFixed(m.mean_features_in_fov, 1) << " | "
          << FormatFixed(m.mean_speed_m_s, 3) << " | " << FormatFixed(m.min_clearance_m, 2) << " | " << m.lost_frames << " | "
-         << m.plans_failed << " |\n";
+         << PlanCountsCell(m.plans) << " |\n";
     }
   return md.str();
 }

@@ -13,7 +13,7 @@
 //     the goal and the rest of the trajectory being flown (the incumbent), all in the VIO's
 //     frame. It is called at every depth frame and answers instantly (no latency is modelled).
 //  4. A new trajectory (PlanResult::ok) is handed to the vehicle (vehicle.h); otherwise the
-//     vehicle keeps flying the incumbent, which ends at rest.
+//     vehicle keeps flying the incumbent, which ends at rest. The frame counts by PlanOutcome.
 //  5. The vehicle moves to t_{k+1} in `substeps` steps. At each step the true position is
 //     checked against the analytic world: World::Distance(p) <= radius_true_m is a collision
 //     and ends the run.
@@ -63,12 +63,22 @@ struct PlanRequest {
 };
 
 struct PlanResult {
-  bool ok = false;              // true: fly `trajectory`; false: keep the incumbent (no_solution)
+  bool ok = false;              // true: fly `trajectory`; false: keep flying the incumbent
   core::Trajectory trajectory;  // from estimated_state at time_s, in the VIO's frame
-  std::string status;           // free text, e.g. "ok", "no_solution"; counted per run
+  std::string status;           // "ok", "kept", "braking", "no_solution", ...; see PlanOutcome
 };
 
 using PlannerFn = std::function<PlanResult(const PlanRequest&)>;
+
+// What one frame's PlanResult did, counted per run (RunMetrics) and over the runs (SimSummary):
+//   kNewPlan        ok, status "ok" or "": the planner switched to a new candidate
+//   kBraking        ok, status "braking": a verified stopping trajectory
+//   kIncumbentKept  not ok, status "kept": the incumbent passed its re-check and stayed best
+//   kNoSolution     not ok, status "no_solution" or "": nothing passed; the incumbent is flown
+//   kOther          any other pair, e.g. the planner's "goal_reached"
+enum class PlanOutcome { kNewPlan, kBraking, kIncumbentKept, kNoSolution, kOther };
+PlanOutcome OutcomeOf(const PlanResult& r);
+const char* ToString(PlanOutcome o);
 
 // --- options ----------------------------------------------------------------------------------
 
@@ -128,6 +138,18 @@ struct FrameRecord {
   std::string plan_status;     // "" when the planner was not called this frame
 };
 
+// Frames by PlanOutcome.
+struct PlanCounts {
+  int new_plan = 0;
+  int braking = 0;
+  int incumbent_kept = 0;
+  int no_solution = 0;
+  int other = 0;
+  void Add(PlanOutcome o);
+  PlanCounts& operator+=(const PlanCounts& c);
+  int total() const { return new_plan + braking + incumbent_kept + no_solution + other; }
+};
+
 // The per-run metrics (docs/simulator.md defines each one).
 struct RunMetrics {
   int run = 0;
@@ -148,8 +170,9 @@ struct RunMetrics {
   double max_pos_error_m = 0.0;
   int frames = 0;
   int lost_frames = 0;
-  int plans_ok = 0;
-  int plans_failed = 0;
+  // The frames at which the planner was called, by PlanOutcome (they add up to frames − 1, or
+  // to frames when the run ended in a collision on the way to the next frame).
+  PlanCounts plans;
 };
 
 struct RunResult {
@@ -172,6 +195,7 @@ struct SimSummary {
   int goal_reached = 0;
   int stalled = 0;
   double mean_final_goal_distance_m = 0.0;  // over the runs in the means
+  PlanCounts plans;                         // over all runs
 };
 
 struct SimResult {

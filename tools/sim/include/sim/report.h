@@ -23,6 +23,7 @@
 
 namespace paplan::sim {
 
+nlohmann::json ToJson(const PlanCounts& c);  // {"new_plan", "incumbent_kept", "braking", "no_solution", "other"}
 nlohmann::json ToJson(const RunMetrics& m);
 nlohmann::json ToJson(const SimSummary& s);
 // One planner's document (see above).
