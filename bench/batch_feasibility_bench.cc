@@ -1,5 +1,5 @@
 // SPEC §4 checks per candidate: the scalar functions (as the scheduler calls them per lane)
-// against CheckFeasibilityBatch (issue 6). Items = candidates. Candidates are drawn as SPEC §2
+// against CheckFeasibilityBatch. Items = candidates. Candidates are drawn as SPEC §2
 // says (core::CandidateSampler, §10 ranges) from a vehicle at 1 m/s; kBatches batches cycled.
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// Collision checking (issue 3, SPEC §5): pyramid builds, the exact check timed as RAPPIDS times
+// Collision checking (SPEC §5): pyramid builds, the exact check timed as RAPPIDS times
 // itself, the Embree verifier, and conservativeness against the pyramid budget.
 //
 // BM_CollisionCheck_* follow RAPPIDS's MeasureCollisionCheckingSpeed: per scene a fresh pyramid

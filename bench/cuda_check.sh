@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One-shot GPU check of the cuda perception backend (issue 6), for a machine with an NVIDIA GPU:
+# One-shot GPU check of the cuda perception backend, for a machine with an NVIDIA GPU:
 # builds with CUDA required, runs the CUDA equivalence tests against the float64 reference and
 # the engine benchmark (Simd and Cuda in the same run). Writes everything to ${OUT:-/tmp}/cuda_check.
 # Usage: bench/cuda_check.sh [cuda-architectures, default: native]

@@ -1,4 +1,4 @@
-// The perception engine per backend (issue 6): BM_PerceptionCost_<Backend>/features:F/samples:N.
+// The perception engine per backend: BM_PerceptionCost_<Backend>/features:F/samples:N.
 //
 // One iteration evaluates one pre-generated batch of kCandidates candidates, each with exactly N
 // samples (T = N Δt), against F features; kScenes such scenes are cycled so that the inputs are

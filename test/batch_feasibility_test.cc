@@ -1,4 +1,4 @@
-// CheckFeasibilityBatch gives exactly the stage codes of the scalar SPEC §4 checks (issue 6).
+// CheckFeasibilityBatch gives exactly the stage codes of the scalar SPEC §4 checks.
 //
 // The oracle is the scheduler's scalar order: core::MaxSpeed > v_max → kSpeedLimit, else
 // core::CheckInputFeasibility != kFeasible → kInfeasibleInput, else MinHeight < z_floor →

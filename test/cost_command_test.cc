@@ -1,4 +1,4 @@
-// `paplan cost --backend scalar|simd|cuda` (SPEC §9, issue 6): every backend prints the same
+// `paplan cost --backend scalar|simd|cuda` (SPEC §9): every backend prints the same
 // JSON shape, the float32 backends agree with the float64 one to the SPEC §6 tolerance, and a
 // backend that is missing is bad input (exit 2, one stderr line naming --backend).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// PositionStdFromInformation against Eigen's dense inverse (SPEC §6, issue 6).
+// PositionStdFromInformation against Eigen's dense inverse (SPEC §6).
 #include "paplan/kernels/pose_covariance.h"
 
 #include <gtest/gtest.h>

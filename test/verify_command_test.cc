@@ -1,4 +1,4 @@
-// `paplan verify FRAME.json --candidates N --seed S` (SPEC §9, issue 3): the output contract,
+// `paplan verify FRAME.json --candidates N --seed S` (SPEC §9): the output contract,
 // soundness on a RAPPIDS scene and a real frame, and bad input (exit 2, one stderr line naming
 // the field, nothing on stdout).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Hand-built depth images and pyramids for the collision tests (issue 3).
+// Hand-built depth images and pyramids for the collision tests.
 #pragma once
 
 #include <functional>

@@ -1,4 +1,4 @@
-// Seeded random perception scenes for the backend-equivalence tests (SPEC §6, issue 6).
+// Seeded random perception scenes for the backend-equivalence tests (SPEC §6).
 //
 // A scene is a camera (optionally with a lever arm t_BC ≠ 0 and a tilted mount), an exposure,
 // features in front of a vehicle and a batch of forward candidates, placed far from the world
