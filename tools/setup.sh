@@ -28,6 +28,10 @@ packages=(
   libroscpp-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-msgs-dev
   python3-rospy python3-rosmaster python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-msgs
   python3-trajectory-msgs
+  # What the ROS node's build finds (roscpp's Boost configs) and loads.
+  libboost1.74-dev libboost-atomic1.74-dev libboost-chrono1.74-dev libboost-filesystem1.74-dev
+  libboost-system1.74-dev libboost-thread1.74-dev
+  libroscpp4d libroscpp-serialization0d librosconsole3d librostime1d libxmlrpcpp3d
 )
 
 missing=()
