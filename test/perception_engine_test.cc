@@ -147,7 +147,9 @@ TEST_P(SimdTargetEquivalence, LowerTargetsMatchTheReferenceToo) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Targets, SimdTargetEquivalence,
-                         ::testing::Values(HWY_AVX3, HWY_AVX2, HWY_SSE4, HWY_SCALAR),
+                         // The portable fallback is HWY_SCALAR in gcc builds and HWY_EMU128 in clang's.
+                         ::testing::Values(HWY_AVX3, HWY_AVX2, HWY_SSE4,
+                                           (HWY_TARGETS & HWY_EMU128) != 0 ? HWY_EMU128 : HWY_SCALAR),
                          [](const ::testing::TestParamInfo<std::int64_t>& info) {
                            return std::string(hwy::TargetName(info.param));
                          });

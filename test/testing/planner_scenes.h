@@ -28,10 +28,16 @@ inline scheduler::FrameInput RoomScene(std::uint64_t seed, double forward_speed 
   in.goal = core::Vec3(10.0, 0.0, 1.2);
   for (int i = 0; i < n_features; ++i) {
     const double r = u(rng);
-    if (r < 0.35) in.features.emplace_back(1.0 + 11.0 * u(rng), 3.0, 3.0 * u(rng));
-    else if (r < 0.7) in.features.emplace_back(1.0 + 11.0 * u(rng), -3.0, 3.0 * u(rng));
-    else if (r < 0.85) in.features.emplace_back(1.0 + 11.0 * u(rng), -3.0 + 6.0 * u(rng), 0.0);
-    else in.features.emplace_back(12.0, -3.0 + 6.0 * u(rng), 3.0 * u(rng));
+    // Two draws per feature, in a fixed order: `second` first, as gcc evaluated the former
+    // emplace_back(.. u(rng) .., .. u(rng)) right to left (the order of arguments is unspecified,
+    // and clang takes them left to right), so that the scenes stay those of the documented
+    // figures. planner_scenes_test.cc pins a hash of seeded scenes.
+    const double second = u(rng);
+    const double first = u(rng);
+    if (r < 0.35) in.features.emplace_back(1.0 + 11.0 * first, 3.0, 3.0 * second);
+    else if (r < 0.7) in.features.emplace_back(1.0 + 11.0 * first, -3.0, 3.0 * second);
+    else if (r < 0.85) in.features.emplace_back(1.0 + 11.0 * first, -3.0 + 6.0 * second, 0.0);
+    else in.features.emplace_back(12.0, -3.0 + 6.0 * first, 3.0 * second);
   }
   in.config.seed = seed;
   in.config.threads = 1;
