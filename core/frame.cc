@@ -6,33 +6,35 @@
 
 #include "paplan/core/flatness.h"
 #include "paplan/core/json_reader.h"
+#include "paplan/core/limits.h"
 
 namespace paplan::core {
 
 namespace {
 
 // Prefixes a message from a library call (which names its own field) unless it already starts
-// with the field's name.
+// with the field's name, or names the camera field the image disagrees with.
 Status Named(const Status& s, const std::string& field) {
-  if (s.ok() || s.message().rfind(field, 0) == 0) return s;
+  if (s.ok() || s.message().rfind(field, 0) == 0 || s.message().rfind("camera.", 0) == 0) return s;
   return Status(s.code(), field + ": " + s.message());
 }
 
 VehicleState ReadState(const JsonObject& o, double* yaw) {
   o.RejectUnknown({"p", "v", "a", "R_WB", "yaw"});
   VehicleState st;
-  st.p = o.Vector3("p");
-  st.v = o.Vector3("v");
-  st.a = o.Vector3("a");
+  st.p = o.Vector3("p", limits::kMaxPosition);
+  st.v = o.Vector3("v", limits::kMaxVelocity);
+  st.a = o.Vector3("a", limits::kMaxAcceleration);
   if (o.Has("R_WB")) {
     st.R_WB = o.Matrix3("R_WB", Mat3::Identity());
     if (!(st.R_WB.transpose() * st.R_WB - Mat3::Identity()).isZero(1e-6) ||
         std::fabs(st.R_WB.determinant() - 1.0) > 1e-6)
       o.Fail("R_WB", "must be a rotation matrix (orthonormal, det +1)");
-    *yaw = o.Has("yaw") ? o.Number("yaw") : std::atan2(st.R_WB(1, 0), st.R_WB(0, 0));
+    *yaw = o.Has("yaw") ? o.Number("yaw", 0.0, -limits::kMaxYaw, limits::kMaxYaw)
+                        : std::atan2(st.R_WB(1, 0), st.R_WB(0, 0));
   } else {
     if (!o.Has("yaw")) o.Fail("R_WB", "missing: give state.R_WB, or state.yaw to derive it from state.a");
-    *yaw = o.Number("yaw");
+    *yaw = o.Number("yaw", 0.0, -limits::kMaxYaw, limits::kMaxYaw);
     if (!((st.a + Vec3(0.0, 0.0, kGravity)).norm() > 1e-6))
       o.Fail("a", "the thrust a + g e_z is zero, so the attitude is undefined: give state.R_WB");
     st.R_WB = AttitudeFromAcceleration(st.a, *yaw);
@@ -63,7 +65,7 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
       f.vio_camera = std::move(vio).value();
     }
     f.state = ReadState(o.Object("state"), &f.yaw);
-    f.goal = o.Vector3("goal");
+    f.goal = o.Vector3("goal", limits::kMaxPosition);
     auto features = ParseFeatures(o.Raw("features"), "features");
     if (!features.ok()) return features.status();
     f.features = std::move(features).value();
@@ -81,7 +83,8 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
 
   std::filesystem::path p(depth_path);
   if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
-  auto depth = DepthImage::Load(p.string(), scale_m, f.planner.depth);
+  // The camera's size is checked against the file's header before the image is decoded.
+  auto depth = DepthImage::Load(p.string(), scale_m, f.planner.depth, f.camera.width, f.camera.height);
   if (!depth.ok()) return Named(depth.status(), "depth");
   f.depth = std::move(depth).value();
   if (f.depth.width() != f.camera.width)

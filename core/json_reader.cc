@@ -1,9 +1,19 @@
 #include "paplan/core/json_reader.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstdlib>
+#include <functional>
+#include <filesystem>
 #include <limits>
 #include <sstream>
+#include <unordered_set>
+#include <vector>
+
+#include "paplan/core/limits.h"
 
 namespace paplan::core {
 
@@ -16,8 +26,36 @@ constexpr const char* kNegInf = "\x01paplan:-Infinity";
 constexpr const char* kNanText = "\"\\u0001paplan:NaN\"";
 constexpr const char* kInfText = "\"\\u0001paplan:Infinity\"";
 constexpr const char* kNegInfText = "\"\\u0001paplan:-Infinity\"";
+// A number literal beyond double range (e.g. 1e400) becomes this marker followed by its text,
+// so that the getter that reads it names its field instead of the parser failing on it.
+constexpr const char* kOverflow = "\x01paplan:overflow:";
+constexpr const char* kOverflowText = "\"\\u0001paplan:overflow:";
 
-// Replaces bare NaN / Infinity / -Infinity tokens (outside strings) by marker strings.
+bool IsDigit(char c) { return c >= '0' && c <= '9'; }
+
+// The length of the JSON number literal at in[i] (0 if there is none).
+std::size_t NumberLength(const std::string& in, std::size_t i) {
+  std::size_t k = i;
+  if (k < in.size() && in[k] == '-') ++k;
+  const std::size_t digits = k;
+  while (k < in.size() && IsDigit(in[k])) ++k;
+  if (k == digits) return 0;
+  if (k < in.size() && in[k] == '.') {
+    ++k;
+    while (k < in.size() && IsDigit(in[k])) ++k;
+  }
+  if (k < in.size() && (in[k] == 'e' || in[k] == 'E')) {
+    std::size_t e = k + 1;
+    if (e < in.size() && (in[e] == '+' || in[e] == '-')) ++e;
+    const std::size_t exp_digits = e;
+    while (e < in.size() && IsDigit(in[e])) ++e;
+    if (e > exp_digits) k = e;
+  }
+  return k - i;
+}
+
+// Replaces bare NaN / Infinity / -Infinity tokens (outside strings), and number literals beyond
+// double range, by marker strings.
 std::string MarkNonFinite(const std::string& in) {
   std::string out;
   out.reserve(in.size());
@@ -45,6 +83,17 @@ std::string MarkNonFinite(const std::string& in) {
     } else if (match("Infinity")) {
       out += kInfText;
       i += 7;
+    } else if (const std::size_t n = (c == '-' || IsDigit(c)) ? NumberLength(in, i) : 0; n > 0) {
+      const std::string token = in.substr(i, n);
+      const double v = std::strtod(token.c_str(), nullptr);
+      if (std::isinf(v)) {
+        out += kOverflowText;
+        out += token;
+        out += '"';
+      } else {
+        out += token;
+      }
+      i += n - 1;
     } else {
       out += c;
     }
@@ -58,23 +107,109 @@ std::string TypeName(const nlohmann::json& j) {
     if (s == kNan) return "NaN";
     if (s == kInf) return "Infinity";
     if (s == kNegInf) return "-Infinity";
+    if (s.rfind(kOverflow, 0) == 0)
+      return s.substr(std::char_traits<char>::length(kOverflow)) + " (out of double range)";
   }
   return j.type_name();
+}
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
 }
 
 double ToNumber(const nlohmann::json& j, const std::string& path) {
   if (!j.is_number()) throw FieldError(path + ": expected a number, got " + TypeName(j));
   const double v = j.get<double>();
-  if (!std::isfinite(v)) throw FieldError(path + ": expected a finite number, got " + std::to_string(v));
+  if (!std::isfinite(v)) throw FieldError(path + ": expected a finite number, got " + Num(v));
   return v;
 }
 
-}  // namespace
+// Follows the parser through the document to name the place of a duplicate key, and bounds
+// the nesting depth.
+class KeyTracker {
+ public:
+  KeyTracker(const char* streamed_key, const ElementSink* sink) : streamed_key_(streamed_key), sink_(sink) {}
 
-Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::string& source) {
+  bool operator()(int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        if (depth >= limits::kMaxJsonDepth)
+          throw FieldError(Path() + ": nesting deeper than " + std::to_string(limits::kMaxJsonDepth) + " levels");
+        frames_.push_back(Frame{event == E::array_start, 0, {}, {}});
+        break;
+      case E::key: {
+        Frame& f = frames_.back();
+        const std::string& key = parsed.get_ref<const std::string&>();
+        if (!f.keys.insert(key).second) {
+          f.key = key;
+          throw FieldError(Path() + ": duplicate key");
+        }
+        f.key = key;
+        break;
+      }
+      case E::object_end:
+      case E::array_end:
+        frames_.pop_back();
+        return Complete(parsed);
+      case E::value:
+        return Complete(parsed);
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    std::size_t index;
+    std::string key;
+    std::unordered_set<std::string> keys;
+  };
+
+  // A value is complete: an element of the streamed array goes to the sink and is dropped from
+  // the document (the callback's false).
+  bool Complete(const nlohmann::json& parsed) {
+    if (frames_.empty() || !frames_.back().array) return true;
+    const bool streamed = sink_ != nullptr && frames_.size() == 2 && !frames_[0].array && frames_[0].key == streamed_key_;
+    if (streamed) (*sink_)(frames_.back().index, parsed);
+    ++frames_.back().index;
+    return !streamed;
+  }
+
+  std::string Path() const {
+    std::string p;
+    for (const Frame& f : frames_) {
+      if (f.array) {
+        p += "[" + std::to_string(f.index) + "]";
+      } else if (!f.key.empty() || !f.keys.empty()) {
+        if (!p.empty()) p += ".";
+        p += f.key;
+      }
+    }
+    return p.empty() ? "(top level)" : p;
+  }
+
+  const char* streamed_key_;
+  const ElementSink* sink_;
+  std::vector<Frame> frames_;
+};
+
+Expected<nlohmann::json> Parse(std::string text, const std::string& source, const char* streamed_key,
+                               const ElementSink* sink) {
+  if (text.size() > limits::kMaxJsonBytes)
+    return Status::InvalidArgument(source + ": larger than the limit of " + std::to_string(limits::kMaxJsonBytes) +
+                                   " bytes");
   try {
-    return nlohmann::json::parse(MarkNonFinite(text));
-  } catch (const nlohmann::json::parse_error& e) {
+    std::string marked = MarkNonFinite(text);
+    std::string().swap(text);  // one copy of the text at a time
+    KeyTracker tracker(streamed_key, sink);
+    return nlohmann::json::parse(marked, std::ref(tracker));
+  } catch (const FieldError& e) {
+    return Status::InvalidArgument(std::string(e.what()) + " (" + source + ")");
+  } catch (const nlohmann::json::exception& e) {
     std::string what = e.what();
     // "[json.exception.parse_error.101] parse error at line 1, column 2: ..." → drop the tag.
     const auto pos = what.find("] ");
@@ -83,12 +218,44 @@ Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::strin
   }
 }
 
-Expected<nlohmann::json> ReadJsonFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::NotFound(path + ": cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ParseJsonText(ss.str(), path);
+}  // namespace
+
+Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::string& source) {
+  return Parse(text, source, nullptr, nullptr);
+}
+
+Expected<nlohmann::json> ReadJsonFile(const std::string& path) { return ReadJsonFile(path, "", nullptr); }
+
+Expected<nlohmann::json> ReadJsonFile(const std::string& path, const char* streamed_key, const ElementSink* sink) {
+  // The size is checked before anything is read; a stream without one (a pipe, /dev/zero) is
+  // read in blocks and given up as soon as it passes the limit.
+  const std::string too_large = path + ": larger than the limit of " + std::to_string(limits::kMaxJsonBytes) + " bytes";
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return Status::InvalidArgument(path + ": is a directory, not a file");
+  if (std::filesystem::is_regular_file(path, ec)) {
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > limits::kMaxJsonBytes) return Status::InvalidArgument(too_large);
+  }
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return Status::NotFound(path + ": cannot open file");
+  std::string text;
+  std::vector<char> block(1 << 20);
+  bool failed = false, too_big = false;
+  for (;;) {
+    const ssize_t n = ::read(fd, block.data(), block.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) failed = true;
+    if (n <= 0) break;
+    if (text.size() + static_cast<std::size_t>(n) > limits::kMaxJsonBytes) {
+      too_big = true;
+      break;
+    }
+    text.append(block.data(), static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  if (too_big) return Status::InvalidArgument(too_large);
+  if (failed) return Status::InvalidArgument(path + ": cannot read file");
+  return Parse(std::move(text), path, streamed_key, sink);
 }
 
 JsonObject::JsonObject(const nlohmann::json& j, std::string path) : j_(j), path_(std::move(path)) {
@@ -117,17 +284,46 @@ double JsonObject::Number(const char* key, double fallback) const {
 
 double JsonObject::PositiveNumber(const char* key, double fallback) const {
   const double v = Number(key, fallback);
-  if (!(v > 0.0)) Fail(key, "must be > 0, got " + std::to_string(v));
+  if (!(v > 0.0)) Fail(key, "must be > 0, got " + Num(v));
   return v;
 }
 
-long long JsonObject::Integer(const char* key, long long fallback, long long min_value) const {
+double JsonObject::PositiveNumber(const char* key, double fallback, double max_value) const {
+  const double v = PositiveNumber(key, fallback);
+  if (!(v <= max_value)) Fail(key, "must be in (0, " + Num(max_value) + "], got " + Num(v));
+  return v;
+}
+
+double JsonObject::Number(const char* key, double fallback, double min_value, double max_value) const {
+  const double v = Number(key, fallback);
+  if (!(v >= min_value && v <= max_value))
+    Fail(key, "must be in [" + Num(min_value) + ", " + Num(max_value) + "], got " + Num(v));
+  return v;
+}
+
+long long JsonObject::Integer(const char* key, long long fallback, long long min_value, long long max_value) const {
   if (!Has(key)) return fallback;
   const auto& j = Raw(key);
   if (!j.is_number_integer()) Fail(key, "expected an integer, got " + TypeName(j));
-  const long long v = j.is_number_unsigned() ? static_cast<long long>(j.get<unsigned long long>()) : j.get<long long>();
-  if (v < min_value) Fail(key, "must be >= " + std::to_string(min_value) + ", got " + std::to_string(v));
+  const std::string range = "must be in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "], got ";
+  if (j.is_number_unsigned()) {
+    const unsigned long long u = j.get<unsigned long long>();
+    if (u > static_cast<unsigned long long>(max_value)) Fail(key, range + std::to_string(u));
+    return static_cast<long long>(u);
+  }
+  const long long v = j.get<long long>();
+  if (v < min_value || v > max_value) Fail(key, range + std::to_string(v));
   return v;
+}
+
+std::uint64_t JsonObject::Unsigned(const char* key, std::uint64_t fallback) const {
+  if (!Has(key)) return fallback;
+  const auto& j = Raw(key);
+  if (!j.is_number_integer()) Fail(key, "expected an integer, got " + TypeName(j));
+  if (j.is_number_unsigned()) return j.get<std::uint64_t>();
+  const long long v = j.get<long long>();
+  if (v < 0) Fail(key, "must be >= 0, got " + std::to_string(v));
+  return static_cast<std::uint64_t>(v);
 }
 
 bool JsonObject::Bool(const char* key, bool fallback) const {
@@ -155,7 +351,22 @@ Vec3 Vector3At(const nlohmann::json& j, const std::string& path) {
   return v;
 }
 
+Vec3 Vector3At(const nlohmann::json& j, const std::string& path, double max_abs) {
+  const Vec3 v = Vector3At(j, path);
+  for (int i = 0; i < 3; ++i)
+    if (!(std::fabs(v[i]) <= max_abs))
+      throw FieldError(path + "[" + std::to_string(i) + "]: must be in [-" + Num(max_abs) + ", " + Num(max_abs) +
+                       "], got " + Num(v[i]));
+  return v;
+}
+
 Vec3 JsonObject::Vector3(const char* key) const { return Vector3At(Raw(key), Field(key)); }
+
+Vec3 JsonObject::Vector3(const char* key, double max_abs) const { return Vector3At(Raw(key), Field(key), max_abs); }
+
+Vec3 JsonObject::Vector3(const char* key, const Vec3& fallback, double max_abs) const {
+  return Has(key) ? Vector3(key, max_abs) : fallback;
+}
 
 Vec3 JsonObject::Vector3(const char* key, const Vec3& fallback) const {
   return Has(key) ? Vector3(key) : fallback;

@@ -177,5 +177,36 @@ TEST(Frame, ReadsA32BitMetreImage) {
   EXPECT_FLOAT_EQ(f->depth.at(3, 4), 2.5f);
 }
 
+TEST(Frame, StateMagnitudesAreBoundedAndNamed) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  j["state"]["v"] = {1e300, 0, 0};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.v[0]: must be in [-100, 100]", 0), 0u)
+      << ErrorOf(j, dir.path().string());
+  j = BaseFrame("d.png");
+  j["state"]["a"] = {0, 0, -1e5};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.a[2]", 0), 0u);
+  j = BaseFrame("d.png");
+  j["state"]["p"] = {0, 1e7, 0};
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.p[1]", 0), 0u);
+  j = BaseFrame("d.png");
+  j["features"].push_back({0, 0, 1e300});
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("features[2][2]", 0), 0u);
+  j = BaseFrame("d.png");
+  j["state"]["yaw"] = 1e300;
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("state.yaw", 0), 0u);
+}
+
+TEST(Frame, TooManyFeaturesIsBadInput) {
+  TempDir dir;
+  WriteDepth(dir.path() / "d.png", 160, 120);
+  nlohmann::json j = BaseFrame("d.png");
+  j["features"] = nlohmann::json::array();
+  for (int i = 0; i < 1001; ++i) j["features"].push_back({5, 0, 1});
+  EXPECT_EQ(ErrorOf(j, dir.path().string()).rfind("features: 1001 points, more than the limit of 1000", 0), 0u)
+      << ErrorOf(j, dir.path().string());
+}
+
 }  // namespace
 }  // namespace paplan::core

@@ -1,8 +1,9 @@
 // Configuration with the SPEC §10 defaults, and its JSON form (SPEC §9).
 //
 // Every parser returns Expected<T>; its error names the field, e.g. "planner.v_max: must be
-// > 0, got -1". Unknown fields are errors too, so that a typo does not silently fall back to a
-// default. See docs/input_formats.md for which fields are required.
+// in (0, 100], got -1". Unknown fields are errors too, so that a typo does not silently fall
+// back to a default. Every size and magnitude is bounded (limits.h, docs/decisions.md
+// "Limits"). See docs/input_formats.md for which fields are required.
 #pragma once
 
 #include <cstdint>
@@ -34,7 +35,7 @@ struct PlannerConfig {
   long long candidates = 0;   // > 0: deterministic mode with this many candidates
   double budget_ms = 0.0;     // > 0: budget mode; 0 with candidates == 0: the frame default
   bool prune = true;          // the exact §7 speed-cost bound
-  bool safety_net = true;     // verify the choice with Embree before returning it (issue: scheduler)
+  bool safety_net = true;     // verify the choice with Embree before returning it (docs/scheduler.md)
   double radius_true = 0.26, radius_plan = 0.46;  // m
   double min_check_depth = 1.0;                   // m
   DepthPolicy depth;
@@ -74,5 +75,8 @@ Expected<PerceptionConfig> ParsePerception(const nlohmann::json& j, const std::s
 Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::string& path = "planner");
 Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::string& path = "features");
 Expected<CostScenario> ParseCostScenario(const nlohmann::json& j);
+// Reads SCENARIO.json with its candidates parsed one by one as the file is parsed (memory does
+// not hold the candidates' JSON); the same checks and errors as ParseCostScenario.
+Expected<CostScenario> LoadCostScenario(const std::string& path);
 
 }  // namespace paplan::core

@@ -6,7 +6,10 @@
 // FieldError and return it as a Status; nothing outside core sees the exception.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <initializer_list>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -20,11 +23,19 @@ struct FieldError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Parses JSON text. NaN, Infinity and -Infinity literals (as Python's json writes them) are
-// accepted by the parser and then rejected by the getters with the field's name.
+// Parses JSON text. NaN, Infinity and -Infinity literals (as Python's json writes them), and
+// number literals beyond double range (1e400), are accepted by the parser and then rejected by
+// the getters with the field's name. A duplicate key is an error naming it ("planner.seed:
+// duplicate key (path)"), and so is nesting deeper than limits::kMaxJsonDepth.
 Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::string& source);
-// Reads and parses a file; source errors name the path.
+// Reads and parses a file of at most limits::kMaxJsonBytes (checked before reading, and while
+// reading a stream of unknown size such as a pipe); source errors name the path.
 Expected<nlohmann::json> ReadJsonFile(const std::string& path);
+// The same, handing each element of the top-level array `streamed_key` to `sink` as soon as it
+// is parsed instead of keeping it: that array stays empty in the document, so a long array
+// costs no more memory than one element. The sink may throw FieldError.
+using ElementSink = std::function<void(std::size_t index, const nlohmann::json& element)>;
+Expected<nlohmann::json> ReadJsonFile(const std::string& path, const char* streamed_key, const ElementSink* sink);
 
 class JsonObject {
  public:
@@ -37,12 +48,20 @@ class JsonObject {
 
   double Number(const char* key) const;
   double Number(const char* key, double fallback) const;
+  double Number(const char* key, double fallback, double min_value, double max_value) const;  // in [min, max]
   double PositiveNumber(const char* key, double fallback) const;  // > 0
-  long long Integer(const char* key, long long fallback, long long min_value) const;
+  double PositiveNumber(const char* key, double fallback, double max_value) const;  // in (0, max]
+  // An integer in [min_value, max_value], range-checked on the JSON value itself (never narrowed).
+  long long Integer(const char* key, long long fallback, long long min_value,
+                    long long max_value = std::numeric_limits<long long>::max()) const;
+  std::uint64_t Unsigned(const char* key, std::uint64_t fallback) const;  // any integer in [0, 2^64)
   bool Bool(const char* key, bool fallback) const;
   std::string String(const char* key, const std::string& fallback) const;
   Vec3 Vector3(const char* key) const;
   Vec3 Vector3(const char* key, const Vec3& fallback) const;
+  // The same with every component in [-max_abs, max_abs].
+  Vec3 Vector3(const char* key, double max_abs) const;
+  Vec3 Vector3(const char* key, const Vec3& fallback, double max_abs) const;
   Mat3 Matrix3(const char* key, const Mat3& fallback) const;  // row-major nested arrays
   JsonObject Object(const char* key) const;
   // The array at key; throws unless it is one.
@@ -61,5 +80,6 @@ class JsonObject {
 // Element helpers for arrays of numbers.
 double NumberAt(const nlohmann::json& j, const std::string& path);
 Vec3 Vector3At(const nlohmann::json& j, const std::string& path);
+Vec3 Vector3At(const nlohmann::json& j, const std::string& path, double max_abs);
 
 }  // namespace paplan::core
