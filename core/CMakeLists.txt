@@ -1,3 +1,6 @@
+# libpng directly for depth PNGs: the header is checked before decoding, and its messages
+# become the error instead of stderr lines (depth_image.h).
+find_package(PNG REQUIRED)
 add_library(paplan_core
   camera.cc
   candidate_batch.cc
@@ -17,5 +20,5 @@ add_library(paplan::core ALIAS paplan_core)
 target_include_directories(paplan_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(paplan_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE opencv_core opencv_imgcodecs paplan_warnings)
+  PRIVATE opencv_core opencv_imgcodecs PNG::PNG paplan_warnings)
 set_target_properties(paplan_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

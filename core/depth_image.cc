@@ -1,10 +1,18 @@
 #include "paplan/core/depth_image.h"
 
+#include <png.h>
+
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+
+#include "paplan/core/limits.h"
 
 namespace paplan::core {
 
@@ -39,7 +47,7 @@ DepthImage DepthImage::FromMetres(int width, int height, const std::vector<float
   if (policy.invalid == InvalidDepthPolicy::kOccupied) fill = static_cast<float>(policy.invalid_depth_m);
   if (policy.invalid == InvalidDepthPolicy::kMaxRange) fill = static_cast<float>(policy.max_range_m);
   for (std::size_t i = 0; i < raw.size(); ++i) {
-    const bool ok = std::isfinite(raw[i]) && raw[i] > 0.0f;
+    const bool ok = std::isfinite(raw[i]) && raw[i] > 0.0f && raw[i] <= static_cast<float>(limits::kMaxDepth);
     img.valid_[i] = ok ? 1 : 0;
     img.depth_[i] = ok ? raw[i] : fill;
     img.invalid_count_ += ok ? 0 : 1;
@@ -70,12 +78,139 @@ Expected<DepthImage> DepthImage::FromMat(const cv::Mat& mat, double scale_m, con
   return FromMetres(mat.cols, mat.rows, raw, policy);
 }
 
-Expected<DepthImage> DepthImage::Load(const std::string& path, double scale_m, const DepthPolicy& policy) {
+namespace {
+
+// The IHDR chunk of a PNG file: its first 24 bytes (signature, chunk length and type, width,
+// height), then bit depth and colour type. false when the file does not start as a PNG.
+struct PngHeader {
+  std::uint32_t width = 0, height = 0;
+  int bit_depth = 0, color_type = 0;
+};
+
+bool ReadPngHeader(const std::string& path, PngHeader* h) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  unsigned char b[26];
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(b), sizeof b)) return false;
+  if (std::memcmp(b, kSignature, 8) != 0 || std::memcmp(b + 12, "IHDR", 4) != 0) return false;
+  auto be32 = [&](int at) {
+    return (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) | (std::uint32_t{b[at + 2]} << 8) |
+           std::uint32_t{b[at + 3]};
+  };
+  h->width = be32(16);
+  h->height = be32(20);
+  h->bit_depth = b[24];
+  h->color_type = b[25];
+  return true;
+}
+
+// libpng reports through these instead of its own stderr lines; the error unwinds to setjmp.
+struct PngErrors {
+  std::string message;
+};
+void PngError(png_structp png, png_const_charp msg) {
+  static_cast<PngErrors*>(png_get_error_ptr(png))->message = msg;
+  png_longjmp(png, 1);
+}
+void PngWarning(png_structp, png_const_charp) {}
+
+// Decodes a 16-bit greyscale PNG whose header was checked into a 16UC1 Mat (already sized).
+bool DecodePng16(std::FILE* file, cv::Mat* mat, std::string* error) {
+  PngErrors errors;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &errors, PngError, PngWarning);
+  if (png == nullptr) {
+    *error = "cannot start the PNG decoder";
+    return false;
+  }
+  png_infop info = png_create_info_struct(png);
+  std::vector<png_bytep> rows(static_cast<std::size_t>(mat->rows));
+  for (int v = 0; v < mat->rows; ++v) rows[static_cast<std::size_t>(v)] = mat->ptr<png_byte>(v);
+  if (info == nullptr || setjmp(png_jmpbuf(png))) {
+    *error = errors.message.empty() ? "cannot decode the PNG" : errors.message;
+    png_destroy_read_struct(&png, info != nullptr ? &info : nullptr, nullptr);
+    return false;
+  }
+  png_init_io(png, file);
+  png_set_user_limits(png, static_cast<png_uint_32>(limits::kMaxImageWidth),
+                      static_cast<png_uint_32>(limits::kMaxImageHeight));
+  png_read_info(png, info);
+  if (png_get_image_width(png, info) != static_cast<png_uint_32>(mat->cols) ||
+      png_get_image_height(png, info) != static_cast<png_uint_32>(mat->rows) || png_get_bit_depth(png, info) != 16 ||
+      png_get_color_type(png, info) != PNG_COLOR_TYPE_GRAY)
+    png_error(png, "the header changed while reading");
+  png_set_swap(png);  // PNG stores 16-bit samples big-endian
+  png_read_update_info(png, info);
+  png_read_image(png, rows.data());
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return true;
+}
+
+std::string PngTypeName(int bit_depth, int color_type) {
+  const char* kind = color_type == PNG_COLOR_TYPE_GRAY         ? "greyscale"
+                     : color_type == PNG_COLOR_TYPE_GRAY_ALPHA ? "greyscale+alpha"
+                     : color_type == PNG_COLOR_TYPE_PALETTE    ? "palette"
+                     : color_type == PNG_COLOR_TYPE_RGB        ? "RGB"
+                     : color_type == PNG_COLOR_TYPE_RGB_ALPHA  ? "RGBA"
+                                                               : "unknown colour type";
+  return std::to_string(bit_depth) + "-bit " + kind;
+}
+
+// The size checks of Load, on the header's size, before anything is decoded.
+Status CheckSize(long long width, long long height, int expected_width, int expected_height, const std::string& path) {
+  if (expected_width > 0 && width != expected_width)
+    return Status::InvalidArgument("camera.width: " + std::to_string(expected_width) +
+                                   " does not match the depth image width " + std::to_string(width) + " (" + path + ")");
+  if (expected_height > 0 && height != expected_height)
+    return Status::InvalidArgument("camera.height: " + std::to_string(expected_height) +
+                                   " does not match the depth image height " + std::to_string(height) + " (" + path +
+                                   ")");
+  if (width < 1 || height < 1 || width > limits::kMaxImageWidth || height > limits::kMaxImageHeight)
+    return Status::InvalidArgument("depth.path: the image is " + std::to_string(width) + " x " +
+                                   std::to_string(height) + " px, outside the limit of 1 x 1 to " +
+                                   std::to_string(limits::kMaxImageWidth) + " x " +
+                                   std::to_string(limits::kMaxImageHeight) + " (" + path + ")");
+  return Status::Ok();
+}
+
+}  // namespace
+
+Expected<DepthImage> DepthImage::Load(const std::string& path, double scale_m, const DepthPolicy& policy,
+                                      int expected_width, int expected_height) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     return Status::NotFound("depth.path: no such file: " + path);
-  cv::Mat mat = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (!(std::isfinite(scale_m) && scale_m > 0.0))
+    return Status::InvalidArgument("depth.scale_m: must be a finite number > 0");
+  PngHeader h;
+  if (ReadPngHeader(path, &h)) {
+    if (Status s = CheckSize(h.width, h.height, expected_width, expected_height, path); !s.ok()) return s;
+    if (h.bit_depth != 16 || h.color_type != PNG_COLOR_TYPE_GRAY)
+      return Status::InvalidArgument("depth: pixel type must be 16UC1 (scaled by depth.scale_m) or 32FC1 (metres), got a " +
+                                     PngTypeName(h.bit_depth, h.color_type) + " PNG (" + path + ")");
+    cv::Mat mat(static_cast<int>(h.height), static_cast<int>(h.width), CV_16UC1);
+    std::FILE* file = std::fopen(path.c_str(), "rb");
+    if (file == nullptr) return Status::NotFound("depth.path: cannot open " + path);
+    std::string error;
+    const bool ok = DecodePng16(file, &mat, &error);
+    std::fclose(file);
+    if (!ok) return Status::InvalidArgument("depth.path: cannot decode image: " + error + " (" + path + ")");
+    return FromMat(mat, scale_m, policy);
+  }
+  // Other formats (TIFF for 32FC1) have no header read here: their file size is bounded before
+  // OpenCV decodes them, and their size checked after.
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > limits::kMaxDepthFileBytes)
+    return Status::InvalidArgument("depth.path: " + std::to_string(bytes) + " bytes, more than the limit of " +
+                                   std::to_string(limits::kMaxDepthFileBytes) + " for a non-PNG image (" + path + ")");
+  cv::Mat mat;
+  try {
+    mat = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    mat.release();
+  }
   if (mat.empty()) return Status::InvalidArgument("depth.path: cannot decode image: " + path);
+  if (Status s = CheckSize(mat.cols, mat.rows, expected_width, expected_height, path); !s.ok()) return s;
   return FromMat(mat, scale_m, policy);
 }
 

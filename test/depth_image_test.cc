@@ -99,5 +99,67 @@ TEST(DepthImage, LoadsARealSensorFrame) {
   EXPECT_LT(invalid_fraction, 0.5);
 }
 
+// The PNG header is checked before decoding (limits.h); libpng's own messages become the error.
+TEST(DepthImage, DecodesA16BitPngExactlyAsOpenCvWritesIt) {
+  testing::TempDir dir;
+  const auto path = dir.path() / "d.png";
+  cv::Mat m(7, 5, CV_16UC1);
+  for (int v = 0; v < 7; ++v)
+    for (int u = 0; u < 5; ++u) m.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(257 * u + 1000 * v + 1);
+  ASSERT_TRUE(cv::imwrite(path.string(), m));
+  auto img = DepthImage::Load(path.string(), 1e-3, DepthPolicy{}, 5, 7);
+  ASSERT_TRUE(img.ok()) << img.status().message();
+  for (int v = 0; v < 7; ++v)
+    for (int u = 0; u < 5; ++u) EXPECT_FLOAT_EQ(img->at(u, v), static_cast<float>(m.at<std::uint16_t>(v, u) * 1e-3));
+}
+
+TEST(DepthImage, SizeAndPixelTypeComeFromTheHeaderBeforeDecoding) {
+  testing::TempDir dir;
+  const auto path = dir.path() / "d.png";
+  ASSERT_TRUE(cv::imwrite(path.string(), cv::Mat(12, 16, CV_16UC1, cv::Scalar(1000))));
+  auto r = DepthImage::Load(path.string(), 1e-3, DepthPolicy{}, 160, 12);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind("camera.width: 160 does not match the depth image width 16", 0), 0u)
+      << r.status().message();
+  r = DepthImage::Load(path.string(), 1e-3, DepthPolicy{}, 16, 120);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind("camera.height", 0), 0u) << r.status().message();
+  // A header that declares 30000 × 30000 pixels, and no pixel data: never decoded.
+  std::string png = testing::ReadFile(path);
+  png[16] = png[20] = 0;
+  png[17] = png[21] = 0;
+  png[18] = png[22] = 0x75;  // 30000 = 0x7530
+  png[19] = png[23] = 0x30;
+  testing::WriteFile(path, png);
+  r = DepthImage::Load(path.string(), 1e-3, DepthPolicy{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("30000 x 30000"), std::string::npos) << r.status().message();
+  ASSERT_TRUE(cv::imwrite(path.string(), cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3))));
+  r = DepthImage::Load(path.string(), 1e-3, DepthPolicy{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("8-bit RGB"), std::string::npos) << r.status().message();
+}
+
+TEST(DepthImage, ACorruptPngIsOneErrorWithLibpngsReason) {
+  testing::TempDir dir;
+  const auto path = dir.path() / "d.png";
+  ASSERT_TRUE(cv::imwrite(path.string(), cv::Mat(40, 40, CV_16UC1, cv::Scalar(1234))));
+  std::string png = testing::ReadFile(path);
+  png[png.size() - 20] = static_cast<char>(png[png.size() - 20] ^ 0xFF);  // inside IDAT: a CRC error
+  testing::WriteFile(path, png);
+  const auto r = DepthImage::Load(path.string(), 1e-3, DepthPolicy{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind("depth.path: cannot decode image: ", 0), 0u) << r.status().message();
+  EXPECT_EQ(r.status().message().find('\n'), std::string::npos);
+}
+
+TEST(DepthImage, PixelsBeyondTheDepthLimitAreInvalid) {
+  const auto img = DepthImage::FromMetres(3, 1, {2.0f, 5000.0f, 1e30f}, DepthPolicy{});
+  EXPECT_TRUE(img.valid(0, 0));
+  EXPECT_FALSE(img.valid(1, 0));
+  EXPECT_FALSE(img.valid(2, 0));
+  EXPECT_FLOAT_EQ(img.at(2, 0), 0.5f);  // the occupied policy's depth
+}
+
 }  // namespace
 }  // namespace paplan::core

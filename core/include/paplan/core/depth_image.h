@@ -1,8 +1,8 @@
 // A depth image in metres, with the invalid-pixel policy of SPEC §5 applied.
 //
 // Input is 16UC1 in millimetres (or any integer unit, via scale_m) or 32FC1 in metres. A pixel
-// is invalid when it is 0, NaN, non-finite, negative, or 65535 in a 16-bit image. Invalid pixels
-// take the depth their policy gives:
+// is invalid when it is 0, NaN, non-finite, negative, deeper than limits::kMaxDepth (1 km), or
+// 65535 in a 16-bit image. Invalid pixels take the depth their policy gives:
 //   occupied (default): an obstacle at invalid_depth_m (0.5 m), the conservative choice;
 //   max_range:          an obstacle at max_range_m (20 m), for sky and long range;
 //   free:               +infinity, RAPPIDS's unsafe behaviour, kept for comparison only.
@@ -36,9 +36,14 @@ class DepthImage {
  public:
   DepthImage() = default;
 
-  // Reads a PNG/TIFF/... through cv::imread(IMREAD_UNCHANGED). A missing file, an empty image
-  // or a pixel type other than 16UC1/32FC1 is an error.
-  static Expected<DepthImage> Load(const std::string& path, double scale_m, const DepthPolicy& policy);
+  // Reads a 16-bit greyscale PNG (header first: its size and pixel type are checked against
+  // expected_width × expected_height, when > 0, and limits.h before anything is decoded; libpng's
+  // messages become the error), or another format (TIFF for 32FC1) through
+  // cv::imread(IMREAD_UNCHANGED), its file size bounded first (limits::kMaxDepthFileBytes). A
+  // missing file, an empty or undecodable image, a size mismatch or a pixel type other than
+  // 16UC1/32FC1 is an error. Pixels deeper than limits::kMaxDepth count as invalid.
+  static Expected<DepthImage> Load(const std::string& path, double scale_m, const DepthPolicy& policy,
+                                   int expected_width = 0, int expected_height = 0);
   static Expected<DepthImage> FromMat(const cv::Mat& mat, double scale_m, const DepthPolicy& policy);
   // From raw depths in metres (invalid: 0 or non-finite).
   static DepthImage FromMetres(int width, int height, const std::vector<float>& raw,
