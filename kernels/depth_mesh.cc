@@ -260,6 +260,8 @@ bool DepthMesh::InView(const Vec3& p) const {
 }
 
 bool DepthMesh::Occluded(const Vec3& p) const {
+  // Embree asserts on rays with non-finite components: such a point counts as hidden.
+  if (!p.allFinite()) return true;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray;
@@ -282,6 +284,8 @@ double DepthMesh::NearestDistance(const Vec3& p, double radius) const { return Q
 bool DepthMesh::AnyWithin(const Vec3& p, double radius) const { return Query(p, radius, true) < radius; }
 
 double DepthMesh::Query(const Vec3& p, double radius, bool any) const {
+  // A non-finite point or radius never reaches Embree: it counts as touching the mesh.
+  if (!p.allFinite() || !std::isfinite(radius)) return 0.0;
   RTCPointQuery query;
   query.x = static_cast<float>(p.x());
   query.y = static_cast<float>(p.y());
@@ -317,8 +321,16 @@ TrajectoryCheck DepthMesh::CheckTrajectory(const core::Trajectory& traj, double 
                                            CheckMode mode) const {
   const double T = traj.duration();
   const double vmax = core::SpeedBound(traj);  // bezier.h
-  const int n = std::max(1, static_cast<int>(std::ceil(vmax * T / spacing)));
+  const double count = std::ceil(vmax * T / spacing);
   TrajectoryCheck out;
+  // A non-finite trajectory, or one that would need more samples than an int holds, is not
+  // verified (the input limits in limits.h keep real ones far below this).
+  if (!(count < static_cast<double>(std::numeric_limits<int>::max() - 1))) {
+    out.free = false;
+    out.max_violation_m = out.max_excess_m = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  const int n = std::max(1, static_cast<int>(count));
   for (int j = 0; j <= n; ++j) {
     const Vec3 p = traj.Position(T * j / n);
     if (p.z() < params_.min_check_depth) continue;

@@ -168,7 +168,8 @@ class FloatEngine : public EngineBase {
       first_pose_[i + 1] =
           first_pose_[i] + PerceptionSampleCount(batch->T()[lanes[i]], perception_.sample_dt);
     const int total = first_pose_.back();
-    EnsurePoseCapacity(total);
+    if (!EnsurePoseCapacity(total))
+      return Status::Internal("perception: cannot allocate the pose buffers for " + std::to_string(total) + " poses");
     kernels_.sample_poses(*batch, lanes, first_pose_.data(), count, sampling_, poses_, t_.get());
     pos_std_.resize(3 * static_cast<std::size_t>(total));
     visible_.resize(static_cast<std::size_t>(total));
@@ -218,14 +219,22 @@ class FloatEngine : public EngineBase {
   std::vector<unsigned char> ok_;
 
  private:
-  void EnsurePoseCapacity(int total) {
+  // false when the allocation fails (the buffers are then empty and the next call retries).
+  bool EnsurePoseCapacity(int total) {
     const std::size_t need = static_cast<std::size_t>(total) + kFeaturePad;
-    if (need <= poses_.stride && t_) return;
+    if (need <= poses_.stride && t_) return true;
     const std::size_t stride = std::max<std::size_t>(need, 2 * poses_.stride);
     pose_storage_ = hwy::AllocateAligned<float>(stride * kPoseFields);
+    t_ = hwy::AllocateAligned<double>(stride);
+    if (!pose_storage_ || !t_) {
+      pose_storage_.reset();
+      t_.reset();
+      poses_ = PoseTable{nullptr, 0};
+      return false;
+    }
     std::fill(pose_storage_.get(), pose_storage_.get() + stride * kPoseFields, 0.0f);
     poses_ = PoseTable{pose_storage_.get(), stride};
-    t_ = hwy::AllocateAligned<double>(stride);
+    return true;
   }
 
   FeatureBuffer features_f_;

@@ -3,13 +3,19 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 
+#include "paplan/core/limits.h"
+
 namespace paplan::kernels {
 
 using core::Skew;
 
 int PerceptionSampleCount(double T, double sample_dt) {
+  // The input readers keep N within limits::kMaxSamplesPerCandidate (config.cc); saturating
+  // here too keeps the double → int conversion defined, and the pose buffers bounded, for any
+  // T and sample_dt (NaN included) that reach the kernels another way.
   const double n = std::ceil(T / sample_dt - 1e-9);
-  return n < 1.0 ? 1 : static_cast<int>(n);
+  if (!(n >= 1.0)) return 1;
+  return n >= core::limits::kMaxSamplesPerCandidate ? core::limits::kMaxSamplesPerCandidate : static_cast<int>(n);
 }
 
 PoseSample PoseSampleOf(const core::FlatState& s, double t) {
