@@ -1,14 +1,45 @@
 // paplan: perception-aware trajectory planner. See README.md for the command reference.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "cli_common.h"
 #include "commands.h"
+#include "paplan/core/limits.h"
+
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// A finite number in [lo, hi] (or (lo, hi] when lo_open). CLI11's Range lets NaN through.
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open) {
+  const std::string range = (lo_open ? "(" : "[") + Num(lo) + ", " + Num(hi) + "]";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0') return "expected a number, got " + text;
+        if (!std::isfinite(v) || v > hi || v < lo || (lo_open && v == lo))
+          return "must be a finite number in " + range + ", got " + text;
+        return std::string();
+      },
+      "FINITE in " + range);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace paplan::tools;
+  namespace limits = paplan::core::limits;
+  const auto threads_range = CLI::Range(0LL, limits::kMaxThreads);
   CLI::App app{"paplan: perception-aware receding-horizon trajectory planning for VIO multicopters"};
   app.require_subcommand(1);
 
@@ -21,7 +52,7 @@ int main(int argc, char** argv) {
   auto* plan_cmd = app.add_subcommand("plan", "Run one planning frame and print the choice and the counters");
   plan_cmd->add_option("frame", plan.frame_path, "FRAME.json")->required();
   plan_cmd->add_option("--threads", plan.threads, "Worker threads (default: planner.threads, 0 = all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(threads_range);
   plan_cmd->add_option("--backend", plan.backend, "scalar|simd|cuda (default: the fastest available)");
 
   SimCommandOptions simo;
@@ -30,7 +61,8 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
   auto* exposure_opt =
-      sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)");
+      sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)")
+          ->check(FiniteIn(0.0, limits::kMaxExposureS * 1e3, false));
   sim_cmd
       ->add_option_function<std::string>(
           "--exposure-sweep",
@@ -41,13 +73,15 @@ int main(int argc, char** argv) {
           "Comma-separated exposures in ms (e.g. 0.05,0.5,2,8,20): the runs at each, DIR/exp_<ms>/, "
           "DIR/sweep.json, sweep.md, sweep.png")
       ->excludes(exposure_opt);
-  sim_cmd->add_option("--runs", simo.runs, "Flights per planner");
+  sim_cmd->add_option("--runs", simo.runs, "Flights per planner")->check(CLI::Range(1, 10000));
   sim_cmd->add_option("--seed", simo.seed, "Seed of the runs");
   sim_cmd->add_option("--world-seed", simo.world_seed, "Seed of the world's landmarks and trees");
   sim_cmd->add_option("--out", simo.out, "Output directory")->required();
-  sim_cmd->add_option("--candidates", simo.candidates, "Candidates per frame (deterministic mode)");
-  sim_cmd->add_option("--threads", simo.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
-  sim_cmd->add_option("--max-duration-s", simo.max_duration_s, "Flight time limit per run");
+  sim_cmd->add_option("--candidates", simo.candidates, "Candidates per frame (deterministic mode)")
+      ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
+  sim_cmd->add_option("--threads", simo.threads, "Worker threads (0 = all cores)")->check(threads_range);
+  sim_cmd->add_option("--max-duration-s", simo.max_duration_s, "Flight time limit per run")
+      ->check(FiniteIn(0.0, 3600.0, true));
   sim_cmd->add_flag("--verbose", simo.verbose, "Print the planner's counters for every frame");
   sim_cmd->add_option("--backend", simo.backend, "scalar|simd|cuda (default: the fastest available)");
 

@@ -1,4 +1,5 @@
-// `paplan sim`: the closed loop of issue 5 with the project's own planner (tools/sim_planner.h).
+// `paplan sim`: the closed loop (docs/simulator.md) with the project's own planner (tools/sim_planner.h).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -59,6 +60,23 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
   return results;
 }
 
+// --out must be a folder this process can create and write, and not an existing file: checked
+// (and the folder created) before anything flies, so that a bad path fails at once.
+void CheckOutputFolder(const std::string& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir(out);
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw UsageError("--out: " + out + " exists and is not a folder");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw UsageError("--out: cannot create the folder " + out + (ec ? " (" + ec.message() + ")" : ""));
+  const fs::path probe = dir / ".paplan_write_test";
+  std::FILE* f = std::fopen(probe.string().c_str(), "wb");
+  if (f == nullptr) throw UsageError("--out: cannot write into the folder " + out);
+  std::fclose(f);
+  fs::remove(probe, ec);
+}
+
 }  // namespace
 
 int RunSim(const SimCommandOptions& opt) {
@@ -75,6 +93,11 @@ int RunSim(const SimCommandOptions& opt) {
   if (opt.runs < 1) throw UsageError("--runs: must be >= 1, got " + std::to_string(opt.runs));
   if (opt.out.empty()) throw UsageError("--out: an output directory is required");
   if (opt.candidates < 1) throw UsageError("--candidates: must be >= 1");
+  // paplan_main.cc checks the numbers' ranges; here what the options mean together, and the
+  // output folder, before the first flight.
+  if (!(std::isfinite(opt.max_duration_s) && opt.max_duration_s >= 0.0))
+    throw UsageError("--max-duration-s: must be a finite number > 0");
+  if (std::isnan(opt.exposure_ms)) throw UsageError("--exposure-ms: must be a finite number >= 0");
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
@@ -85,7 +108,9 @@ int RunSim(const SimCommandOptions& opt) {
   popt.verbose = opt.verbose;
 
   if (!opt.exposure_sweep_given) {
-    const std::vector<sim::SimResult> results = RunPlanners(*world, RunOptions(*world, opt, opt.exposure_ms), popt, "");
+    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms);
+    CheckOutputFolder(opt.out);
+    const std::vector<sim::SimResult> results = RunPlanners(*world, runs, popt, "");
     const core::Status written = sim::WriteSimOutputs(opt.out, *world, results);
     if (!written.ok()) throw UsageError("--out: " + written.message());
     std::fprintf(stderr, "sim: wrote %s/metrics.json, report.md and plots\n", opt.out.c_str());
@@ -96,6 +121,7 @@ int RunSim(const SimCommandOptions& opt) {
   // The sweep: every exposure's options are checked before the first flight.
   std::vector<std::vector<sim::SimOptions>> per_exposure;
   for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms));
+  CheckOutputFolder(opt.out);
   sim::Sweep sweep;
   sweep.world = opt.world;
   sweep.seed = opt.seed;
