@@ -63,3 +63,14 @@ paplan_test(depth_mesh_test paplan_rappids_scenes TBB::tbb)
 paplan_test(frame_test opencv_core opencv_imgcodecs)
 paplan_test(verify_command_test paplan_rappids_scenes opencv_core opencv_imgcodecs)
 add_dependencies(verify_command_test paplan)
+
+# Reliability: hostile CLI input (limits.h), and seeded scenes that are the same on every compiler.
+paplan_test(hostile_input_test opencv_core opencv_imgcodecs)
+add_dependencies(hostile_input_test paplan)
+paplan_test(planner_scenes_test)
+
+# libFuzzer targets (clang only): test/fuzz/README.md.
+option(PAPLAN_FUZZ "Build the libFuzzer targets of test/fuzz (needs clang)" OFF)
+if(PAPLAN_FUZZ)
+  add_subdirectory(fuzz)
+endif()
