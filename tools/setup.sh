@@ -17,6 +17,8 @@ packages=(
   libeigen3-dev libembree-dev libtbb-dev
   libopencv-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libhwy-dev
+  libpng-dev
+  clang libclang-rt-14-dev llvm
 )
 
 missing=()
