@@ -1,4 +1,4 @@
-// `paplan cost --backend scalar|simd|cuda` (SPEC §9, issue 6): every backend prints the same
+// `paplan cost --backend scalar|simd|cuda` (SPEC §9): every backend prints the same
 // JSON shape, the float32 backends agree with the float64 one to the SPEC §6 tolerance, and a
 // backend that is missing is bad input (exit 2, one stderr line naming --backend).
 #include <gtest/gtest.h>
@@ -105,6 +105,41 @@ TEST_F(CostCommand, AnUnknownBackendNamesTheOption) {
   EXPECT_TRUE(r.out.empty());
   EXPECT_NE(r.err.find("--backend"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("avx"), std::string::npos) << r.err;
+}
+
+// The output is written candidate by candidate (chunks of 1024); it is still the one document
+// that a single dump would write, and the candidates keep their order and costs.
+TEST_F(CostCommand, StreamedOutputIsTheDocumentOfASingleDump) {
+  json s = Scenario();
+  json cands = json::array();
+  for (int i = 0; i < 2500; ++i)
+    cands.push_back(json{{"p0", {0, 0, 1}}, {"v0", {0.5, 0, 0}}, {"pf", {2.0 + 0.001 * i, -0.5 + 0.0004 * i, 1}},
+                         {"T", 0.5 + 0.001 * i}});
+  s["candidates"] = cands;
+  const auto path = dir_.path() / "many.json";
+  testing::WriteFile(path, s.dump());
+  const auto r =
+      testing::RunCommand(std::string(PAPLAN_BINARY) + " cost '" + path.string() + "' --backend scalar", dir_.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json out = json::parse(r.out);
+  EXPECT_EQ(r.out, out.dump(2) + "\n");
+  ASSERT_EQ(out["candidates"].size(), 2500u);
+  // Each candidate as when it is evaluated alone.
+  for (int i : {0, 1023, 1024, 2499}) {
+    json one = s;
+    one["candidates"] = json::array({cands[static_cast<std::size_t>(i)]});
+    testing::WriteFile(path, one.dump());
+    const auto single =
+        testing::RunCommand(std::string(PAPLAN_BINARY) + " cost '" + path.string() + "' --backend scalar", dir_.path());
+    ASSERT_EQ(single.exit_code, 0) << single.err;
+    EXPECT_EQ(json::parse(single.out)["candidates"][0], out["candidates"][static_cast<std::size_t>(i)]) << i;
+  }
+  // No candidates: an empty array.
+  s["candidates"] = json::array();
+  testing::WriteFile(path, s.dump());
+  const auto none = testing::RunCommand(std::string(PAPLAN_BINARY) + " cost '" + path.string() + "'", dir_.path());
+  ASSERT_EQ(none.exit_code, 0) << none.err;
+  EXPECT_EQ(none.out, "{\n  \"candidates\": []\n}\n");
 }
 
 }  // namespace

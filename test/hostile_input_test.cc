@@ -37,7 +37,8 @@ constexpr bool kSanitized = false;
 
 // A sanitizer build runs several times slower; its time limit grows accordingly.
 constexpr double kSecondsPerCase = kSanitized ? 20.0 : 2.0;
-constexpr long kMaxRssKb = 1L << 20;  // 1 GB
+// ASan's shadow memory and quarantine add to the resident set.
+constexpr long kMaxRssKb = kSanitized ? 4L << 20 : 1L << 20;  // 1 GB
 
 // An open 160×120 scene: a wall 15 m ahead (f = 96.66, the RAPPIDS planning camera).
 void WriteDepth(const std::filesystem::path& path) {
