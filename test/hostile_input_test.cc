@@ -209,6 +209,14 @@ TEST_F(HostileInput, ThreadCountBeyondTheCapIsBadInput) {
   ExpectBadInput(Run("sim --out '" + (dir_.path() / "o").string() + "' --threads 2000000000"), "--threads");
 }
 
+TEST_F(HostileInput, CandidateCountsAreBounded) {
+  ExpectBadInput(Run("verify " + Write("frame.json", Frame().dump()) + " --candidates 1000000000000"), "--candidates");
+  ExpectBadInput(Run("demo --png '' --candidates 1000000000000"), "--candidates");
+  json f = Frame();
+  f["planner"]["candidates"] = 1000000000000;
+  ExpectBadInput(Plan(f), "planner.candidates");
+}
+
 TEST_F(HostileInput, NumberBeyondDoubleRangeNamesItsField) {
   std::string text = Frame().dump();
   const std::string key = "\"fx\":96.66";

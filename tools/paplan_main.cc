@@ -88,7 +88,8 @@ int main(int argc, char** argv) {
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");
   demo_cmd->add_option("--seed", demo.seed, "Seed of the scene's landmarks, depth noise and candidates");
-  demo_cmd->add_option("--candidates", demo.candidates, "Candidates per plan")->check(CLI::PositiveNumber);
+  demo_cmd->add_option("--candidates", demo.candidates, "Candidates per plan")
+      ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
   demo_cmd->add_option("--png", demo.png, "Where to write the overlay (\"\" for none)");
   demo_cmd->add_option("--write-frame", demo.write_frame,
                        "Also write the frame (indoor light) as DIR/frame.json + DIR/depth.png, for `paplan plan`");
@@ -97,7 +98,8 @@ int main(int argc, char** argv) {
   VerifyOptions verify;
   auto* verify_cmd = app.add_subcommand("verify", "Compare pyramid collision verdicts with Embree on sampled candidates");
   verify_cmd->add_option("frame", verify.frame_path, "FRAME.json")->required();
-  verify_cmd->add_option("--candidates", verify.candidates, "Number of candidates (SPEC §2 sampling)");
+  verify_cmd->add_option("--candidates", verify.candidates, "Number of candidates (SPEC §2 sampling)")
+      ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
   verify_cmd->add_option("--seed", verify.seed, "Seed of the candidate sampler");
   verify_cmd->add_option("--backend", verify.backend, "scalar|simd|cuda (accepted; collision checking has one implementation)");
 
