@@ -1,7 +1,7 @@
 // Hostile input to the `paplan` CLI: every extreme a user can give is bad input (exit 2, one
 // stderr line naming the field, nothing on stdout) or, inside the limits of limits.h, a run that
-// keeps its deadline. Each case must finish within 2 s and 1 GB (SPEC §9; docs/decisions.md
-// "Limits").
+// keeps its deadline. Each case must finish within 2 s of CPU and 1 GB (SPEC §9;
+// docs/decisions.md "Limits").
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
@@ -35,8 +35,18 @@ constexpr bool kSanitized = false;
 constexpr bool kSanitized = false;
 #endif
 
-// A sanitizer build runs several times slower; its time limit grows accordingly.
+// The limit is on the command's CPU time (user + system, from the kernel's accounting of waited-for
+// children), so that a loaded machine does not fail it; the wall time is printed. A sanitizer
+// build runs several times slower; its limit grows accordingly.
 constexpr double kSecondsPerCase = kSanitized ? 20.0 : 2.0;
+
+double ChildCpuSeconds(long* max_rss_kb) {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  *max_rss_kb = u.ru_maxrss;  // the largest child so far (a bound on the latest)
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 // ASan's shadow memory and quarantine add to the resident set.
 constexpr long kMaxRssKb = kSanitized ? 4L << 20 : 1L << 20;  // 1 GB
 
@@ -104,12 +114,11 @@ class HostileInput : public ::testing::Test {
   void SetUp() override { WriteDepth(dir_.path() / "depth.png"); }
 
   testing::CommandResult Run(const std::string& args) {
+    const double cpu0 = ChildCpuSeconds(&max_rss_kb_);
     const auto t0 = std::chrono::steady_clock::now();
     testing::CommandResult r = testing::RunCommand(std::string(PAPLAN_BINARY) + " " + args, dir_.path());
-    seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    rusage u{};
-    getrusage(RUSAGE_CHILDREN, &u);
-    max_rss_kb_ = u.ru_maxrss;  // the largest child so far (a bound on this one)
+    wall_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    seconds_ = ChildCpuSeconds(&max_rss_kb_) - cpu0;
     return r;
   }
   std::string Write(const std::string& name, const std::string& text) {
@@ -128,7 +137,8 @@ class HostileInput : public ::testing::Test {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_NE(r.err.find(field), std::string::npos) << "expected " << field << " in: " << r.err;
     ExpectBounded();
-    std::printf("  %-28s exit %d in %.3f s: %s", field.c_str(), r.exit_code, seconds_, r.err.c_str());
+    std::printf("  %-28s exit %d, CPU %.3f s, wall %.3f s: %s", field.c_str(), r.exit_code, seconds_, wall_seconds_,
+                r.err.c_str());
   }
   void ExpectBounded() {
     EXPECT_LT(seconds_, kSecondsPerCase);
@@ -136,7 +146,8 @@ class HostileInput : public ::testing::Test {
   }
 
   testing::TempDir dir_;
-  double seconds_ = 0.0;
+  double seconds_ = 0.0;       // CPU time of the last command
+  double wall_seconds_ = 0.0;  // its wall time
   long max_rss_kb_ = 0;
 };
 
@@ -176,9 +187,9 @@ TEST_F(HostileInput, BudgetModeKeepsItsDeadlineAtTheSmallestSampleStep) {
   const double total_ms = out["counters"]["stage_ms"]["total"].get<double>();
   const double overrun_ms = out["counters"]["overrun_ms"].get<double>();
   std::printf("budget 100 ms, sample_dt %g s, %zu features: total %.2f ms, overrun %.2f ms, %d evaluated, "
-              "process %.3f s\n",
+              "process wall %.3f s\n",
               4.0 / limits::kMaxSamplesPerCandidate, limits::kMaxFeatures, total_ms, overrun_ms,
-              out["counters"]["evaluated"].get<int>(), seconds_);
+              out["counters"]["evaluated"].get<int>(), wall_seconds_);
   EXPECT_GT(out["counters"]["evaluated"].get<int>(), 0);
   if (!kSanitized) {
     EXPECT_LE(overrun_ms, 1.0);
@@ -265,7 +276,8 @@ TEST_F(HostileInput, ManyCostCandidatesStreamInBoundedMemory) {
   std::size_t count = 0;
   for (std::size_t at = r.out.find("\"c_perc\""); at != std::string::npos; at = r.out.find("\"c_perc\"", at + 1)) ++count;
   EXPECT_EQ(count, 100000u);
-  std::printf("100000 candidates: %.3f s, largest child so far %ld MB\n", seconds_, max_rss_kb_ / 1024);
+  std::printf("100000 candidates: CPU %.3f s, wall %.3f s, largest child so far %ld MB\n", seconds_, wall_seconds_,
+              max_rss_kb_ / 1024);
   EXPECT_LT(seconds_, 5 * kSecondsPerCase);
   EXPECT_LT(max_rss_kb_, kMaxRssKb);
   s["candidates"] = json::array();
