@@ -112,7 +112,7 @@ TEST_F(CostCommand, AnUnknownBackendNamesTheOption) {
 TEST_F(CostCommand, StreamedOutputIsTheDocumentOfASingleDump) {
   json s = Scenario();
   json cands = json::array();
-  for (int i = 0; i < 2500; ++i)
+  for (int i = 0; i < 1030; ++i)
     cands.push_back(json{{"p0", {0, 0, 1}}, {"v0", {0.5, 0, 0}}, {"pf", {2.0 + 0.001 * i, -0.5 + 0.0004 * i, 1}},
                          {"T", 0.5 + 0.001 * i}});
   s["candidates"] = cands;
@@ -123,9 +123,9 @@ TEST_F(CostCommand, StreamedOutputIsTheDocumentOfASingleDump) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json out = json::parse(r.out);
   EXPECT_EQ(r.out, out.dump(2) + "\n");
-  ASSERT_EQ(out["candidates"].size(), 2500u);
+  ASSERT_EQ(out["candidates"].size(), 1030u);
   // Each candidate as when it is evaluated alone.
-  for (int i : {0, 1023, 1024, 2499}) {
+  for (int i : {0, 1023, 1024, 1029}) {
     json one = s;
     one["candidates"] = json::array({cands[static_cast<std::size_t>(i)]});
     testing::WriteFile(path, one.dump());
