@@ -81,7 +81,7 @@ InputFeasibility CheckInputFeasibility(const Trajectory& traj, const InputLimits
 }
 
 double MaxSpeed(const Trajectory& traj) {
-  Polynomial vv, va;
+  Polynomial va;
   for (int i = 0; i < 3; ++i) {
     const Polynomial v = traj.Axis(i, 1);
     va = va + v * v.Derivative();
