@@ -168,8 +168,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
         "min_visible_features", c.perception.min_visible_features, 1, static_cast<long long>(limits::kMaxFeatures)));
     c.yaw_hold_radius = o.Number("yaw_hold_radius", c.yaw_hold_radius, 0.0, limits::kMaxPosition);
     c.goal_tolerance = o.PositiveNumber("goal_tolerance", c.goal_tolerance, limits::kMaxPosition);
-    c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0));
-    if (c.goal_candidates > 64) o.Fail("goal_candidates", "must be <= 64 (one batch)");
+    c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0, 64));  // one batch
     return c;
   });
 }

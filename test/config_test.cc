@@ -140,6 +140,8 @@ TEST(PlannerConfig, BoundsAreErrorsNamingTheField) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"v_max": 1e9})")).status(), "planner.v_max");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"min_visible_features": 100000})")).status(),
                    "planner.min_visible_features");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"goal_candidates": 4294967297})")).status(),
+                   "planner.goal_candidates");
   // At the bound itself: T_max / sample_dt samples exactly.
   const auto c = ParsePlannerConfig(Parse(R"({"T_range": [1, 4], "sample_dt": 0.02, "threads": 256})"));
   ASSERT_TRUE(c.ok()) << c.status().message();
