@@ -114,6 +114,25 @@ void PngError(png_structp png, png_const_charp msg) {
 }
 void PngWarning(png_structp, png_const_charp) {}
 
+// The libpng calls under setjmp, in a frame that holds no C++ object (longjmp skips no
+// destructor and clobbers nothing): false when libpng reported an error.
+bool ReadPngRows(png_structp png, png_infop info, std::FILE* file, png_bytepp rows, png_uint_32 width,
+                 png_uint_32 height) {
+  if (setjmp(png_jmpbuf(png))) return false;
+  png_init_io(png, file);
+  png_set_user_limits(png, static_cast<png_uint_32>(limits::kMaxImageWidth),
+                      static_cast<png_uint_32>(limits::kMaxImageHeight));
+  png_read_info(png, info);
+  if (png_get_image_width(png, info) != width || png_get_image_height(png, info) != height ||
+      png_get_bit_depth(png, info) != 16 || png_get_color_type(png, info) != PNG_COLOR_TYPE_GRAY)
+    png_error(png, "the header changed while reading");
+  png_set_swap(png);  // PNG stores 16-bit samples big-endian
+  png_read_update_info(png, info);
+  png_read_image(png, rows);
+  png_read_end(png, nullptr);
+  return true;
+}
+
 // Decodes a 16-bit greyscale PNG whose header was checked into a 16UC1 Mat (already sized).
 bool DecodePng16(std::FILE* file, cv::Mat* mat, std::string* error) {
   PngErrors errors;
@@ -125,25 +144,11 @@ bool DecodePng16(std::FILE* file, cv::Mat* mat, std::string* error) {
   png_infop info = png_create_info_struct(png);
   std::vector<png_bytep> rows(static_cast<std::size_t>(mat->rows));
   for (int v = 0; v < mat->rows; ++v) rows[static_cast<std::size_t>(v)] = mat->ptr<png_byte>(v);
-  if (info == nullptr || setjmp(png_jmpbuf(png))) {
-    *error = errors.message.empty() ? "cannot decode the PNG" : errors.message;
-    png_destroy_read_struct(&png, info != nullptr ? &info : nullptr, nullptr);
-    return false;
-  }
-  png_init_io(png, file);
-  png_set_user_limits(png, static_cast<png_uint_32>(limits::kMaxImageWidth),
-                      static_cast<png_uint_32>(limits::kMaxImageHeight));
-  png_read_info(png, info);
-  if (png_get_image_width(png, info) != static_cast<png_uint_32>(mat->cols) ||
-      png_get_image_height(png, info) != static_cast<png_uint_32>(mat->rows) || png_get_bit_depth(png, info) != 16 ||
-      png_get_color_type(png, info) != PNG_COLOR_TYPE_GRAY)
-    png_error(png, "the header changed while reading");
-  png_set_swap(png);  // PNG stores 16-bit samples big-endian
-  png_read_update_info(png, info);
-  png_read_image(png, rows.data());
-  png_read_end(png, nullptr);
-  png_destroy_read_struct(&png, &info, nullptr);
-  return true;
+  const bool ok = info != nullptr && ReadPngRows(png, info, file, rows.data(), static_cast<png_uint_32>(mat->cols),
+                                                 static_cast<png_uint_32>(mat->rows));
+  png_destroy_read_struct(&png, info != nullptr ? &info : nullptr, nullptr);
+  if (!ok) *error = errors.message.empty() ? "cannot decode the PNG" : errors.message;
+  return ok;
 }
 
 std::string PngTypeName(int bit_depth, int color_type) {
