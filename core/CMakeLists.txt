@@ -1,3 +1,6 @@
+# libpng directly for depth PNGs: the header is checked before decoding, and its messages
+# become the error instead of stderr lines (depth_image.h).
+find_package(PNG REQUIRED)
 add_library(paplan_core
   camera.cc
   candidate_batch.cc
@@ -19,7 +22,7 @@ target_include_directories(paplan_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(paplan_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE opencv_core opencv_imgcodecs $<BUILD_INTERFACE:paplan_warnings>)
+  PRIVATE opencv_core opencv_imgcodecs PNG::PNG $<BUILD_INTERFACE:paplan_warnings>)
 set_target_properties(paplan_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
 
 install(TARGETS paplan_core EXPORT paplanTargets)

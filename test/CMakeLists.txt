@@ -118,3 +118,14 @@ else()
   add_test(NAME ros_node_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
   set_tests_properties(ros_node_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# Reliability: hostile CLI input (limits.h), and seeded scenes that are the same on every compiler.
+paplan_test(hostile_input_test opencv_core opencv_imgcodecs)
+add_dependencies(hostile_input_test paplan)
+paplan_test(planner_scenes_test)
+
+# libFuzzer targets (clang only): test/fuzz/README.md.
+option(PAPLAN_FUZZ "Build the libFuzzer targets of test/fuzz (needs clang)" OFF)
+if(PAPLAN_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -32,6 +32,8 @@ packages=(
   libboost1.74-dev libboost-atomic1.74-dev libboost-chrono1.74-dev libboost-filesystem1.74-dev
   libboost-system1.74-dev libboost-thread1.74-dev
   libroscpp4d libroscpp-serialization0d librosconsole3d librostime1d libxmlrpcpp3d
+  libpng-dev
+  clang libclang-rt-14-dev llvm
 )
 
 missing=()

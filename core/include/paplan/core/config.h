@@ -1,8 +1,9 @@
 // Configuration with the SPEC §10 defaults, and its JSON form (SPEC §9).
 //
 // Every parser returns Expected<T>; its error names the field, e.g. "planner.v_max: must be
-// > 0, got -1". Unknown fields are errors too, so that a typo does not silently fall back to a
-// default. See docs/input_formats.md for which fields are required.
+// in (0, 100], got -1". Unknown fields are errors too, so that a typo does not silently fall
+// back to a default. Every size and magnitude is bounded (limits.h, docs/decisions.md
+// "Limits"). See docs/input_formats.md for which fields are required.
 #pragma once
 
 #include <cstdint>
@@ -87,5 +88,8 @@ Expected<PerceptionConfig> ParsePerception(const nlohmann::json& j, const std::s
 Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::string& path = "planner");
 Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::string& path = "features");
 Expected<CostScenario> ParseCostScenario(const nlohmann::json& j);
+// Reads SCENARIO.json with its candidates parsed one by one as the file is parsed (memory does
+// not hold the candidates' JSON); the same checks and errors as ParseCostScenario.
+Expected<CostScenario> LoadCostScenario(const std::string& path);
 
 }  // namespace paplan::core
