@@ -87,24 +87,26 @@ nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<sche
   return out;
 }
 
+nlohmann::json CandidateJson(const scheduler::CandidateCost& c) {
+  nlohmann::json jc;
+  jc["c_perc"] = NumberOrNull(c.c_perc);
+  jc["c_speed"] = c.c_speed;
+  jc["samples"] = nlohmann::json::array();
+  for (const auto& s : c.samples) {
+    nlohmann::json js;
+    js["t"] = s.t;
+    js["visible"] = s.visible;
+    js["pos_std"] = s.degenerate ? nlohmann::json(nullptr)
+                                 : nlohmann::json::array({s.pos_std.x(), s.pos_std.y(), s.pos_std.z()});
+    jc["samples"].push_back(std::move(js));
+  }
+  return jc;
+}
+
 nlohmann::json CostJson(const std::vector<scheduler::CandidateCost>& costs) {
   nlohmann::json out;
   out["candidates"] = nlohmann::json::array();
-  for (const auto& c : costs) {
-    nlohmann::json jc;
-    jc["c_perc"] = NumberOrNull(c.c_perc);
-    jc["c_speed"] = c.c_speed;
-    jc["samples"] = nlohmann::json::array();
-    for (const auto& s : c.samples) {
-      nlohmann::json js;
-      js["t"] = s.t;
-      js["visible"] = s.visible;
-      js["pos_std"] = s.degenerate ? nlohmann::json(nullptr)
-                                   : nlohmann::json::array({s.pos_std.x(), s.pos_std.y(), s.pos_std.z()});
-      jc["samples"].push_back(std::move(js));
-    }
-    out["candidates"].push_back(std::move(jc));
-  }
+  for (const auto& c : costs) out["candidates"].push_back(CandidateJson(c));
   return out;
 }
 

@@ -58,7 +58,8 @@ nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<sche
                         kernels::Backend backend);
 
 // The `paplan cost` output: {"candidates": [{"c_perc", "c_speed", "samples": [{"t", "visible",
-// "pos_std"}]}]} (SPEC §9; null for +∞ and for a degenerate pose).
+// "pos_std"}]}]} (SPEC §9; null for +∞ and for a degenerate pose), and one of its candidates.
+nlohmann::json CandidateJson(const scheduler::CandidateCost& c);
 nlohmann::json CostJson(const std::vector<scheduler::CandidateCost>& costs);
 
 // The --backend flag: "" picks the fastest available (SPEC §9); a name that is not one of

@@ -20,22 +20,6 @@ namespace {
 // candidate's start (perception_kernels.h); a multiple of every SIMD width.
 constexpr std::size_t kChunk = 1024;
 
-nlohmann::json CandidateJson(const scheduler::CandidateCost& c) {
-  nlohmann::json jc;
-  jc["c_perc"] = NumberOrNull(c.c_perc);
-  jc["c_speed"] = c.c_speed;
-  jc["samples"] = nlohmann::json::array();
-  for (const auto& s : c.samples) {
-    nlohmann::json js;
-    js["t"] = s.t;
-    js["visible"] = s.visible;
-    js["pos_std"] = s.degenerate ? nlohmann::json(nullptr)
-                                 : nlohmann::json::array({s.pos_std.x(), s.pos_std.y(), s.pos_std.z()});
-    jc["samples"].push_back(std::move(js));
-  }
-  return jc;
-}
-
 // Writes one element of the top-level "candidates" array as dump(2) of the whole document
 // would: its lines indented by two levels.
 void WriteElement(const nlohmann::json& j, bool first) {

@@ -22,7 +22,7 @@ packages=(
   libopencv-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libhwy-dev
   # The shared libraries that the built programs load (Debian 12 names).
-  libstdc++6 libembree3-3 libtbb12 libhwy1 libbenchmark1debian
+  libstdc++6 libembree3-3 libtbb12 libhwy1 libbenchmark1debian libpng16-16
   libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406
   pybind11-dev python3-pybind11 python3-dev python3-numpy
   libroscpp-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-msgs-dev

@@ -135,7 +135,7 @@ class CostTest(unittest.TestCase):
 
     def test_bad_scenario_names_the_field(self):
         bad = dict(self.SCENARIO, candidates=[{"p0": [0, 0, 1.2], "pf": [3, 0, 1.2], "T": -1.0}])
-        with self.assertRaisesRegex(ValueError, r"^candidates\[0\]\.T: must be > 0"):
+        with self.assertRaisesRegex(ValueError, r"^candidates\[0\]\.T: must be in \(0, 60\]"):
             paplan.cost(bad)
 
 
