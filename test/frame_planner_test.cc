@@ -369,12 +369,7 @@ TEST(FramePlanner, GoalCandidatesEndAtAGoalWithinReach) {
 // The frame's verifier mesh is capped below the candidates' reach; a chosen trajectory that
 // goes deeper is verified on the full mesh instead, with the full mesh's verdict.
 TEST(FrameCollisionStage, VerifiesDeepTrajectoriesOnTheFullMesh) {
-  core::Camera cam;  // the RAPPIDS planning camera, forward mount
-  cam.width = 160;
-  cam.height = 120;
-  cam.fx = cam.fy = 96.66;
-  cam.cx = 80;
-  cam.cy = 60;
+  const core::Camera cam = testing::RappidsPlanningCamera();
   const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 7.0f; });
   core::VehicleState at_origin;
   core::PlannerConfig cfg;  // depth_max 4 m: the mesh is capped at 5.46 m
@@ -399,12 +394,7 @@ namespace {
 // SeesObstacle is evidence, not a verdict: a trajectory into a wall is seen to hit it, one that
 // leaves the field of view into unseen space fails Verify but is not seen to hit anything.
 TEST(FrameCollisionStage, SeesAnObstacleOnlyWhereTheImageMeasuresOne) {
-  core::Camera cam;
-  cam.width = 160;
-  cam.height = 120;
-  cam.fx = cam.fy = 96.66;
-  cam.cx = 80;
-  cam.cy = 60;
+  const core::Camera cam = testing::RappidsPlanningCamera();
   const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 7.0f; });
   core::VehicleState at_origin;
   core::PlannerConfig cfg;
@@ -432,12 +422,8 @@ namespace {
 // deterministic mode stays bit-identical on 1 and 2 threads.
 TEST(FramePlanner, TheEmbreeSecondOpinionRescuesConservativeRejections) {
   FrameInput in = testing::RoomScene(9);
-  core::Camera& cam = in.camera;
-  cam.width = 160;
-  cam.height = 120;
-  cam.fx = cam.fy = 96.66;
-  cam.cx = 80;
-  cam.cy = 60;
+  in.camera = testing::RappidsPlanningCamera();
+  const core::Camera& cam = in.camera;
   const core::DepthImage wall = testing::SceneFromFunction(cam, [](int, int) { return 8.0f; });
   in.config.candidates = 512;
   auto plan = [&](int rescue, int threads) {

@@ -16,24 +16,10 @@ struct WallFrame {
 
 WallFrame MakeWallFrame(std::uint64_t seed) {
   WallFrame f{testing::RoomScene(seed), {}};
-  core::Camera& cam = f.in.camera;
-  cam.width = 160;
-  cam.height = 120;
-  cam.fx = cam.fy = 96.66;
-  cam.cx = 80;
-  cam.cy = 60;
-  f.depth = testing::SceneFromFunction(cam, [](int, int) { return 8.0f; });
+  f.in.camera = testing::RappidsPlanningCamera();
+  f.depth = testing::SceneFromFunction(f.in.camera, [](int, int) { return 8.0f; });
   f.in.config.candidates = 256;
   return f;
-}
-
-// The state of the followed incumbent at time t (perfect tracking).
-void FollowTo(const Incumbent& inc, double t, FrameData* frame) {
-  const core::Trajectory tr = inc.trajectory();
-  const double e = t - inc.t_start;
-  frame->state.p = tr.Position(e);
-  frame->state.v = tr.Velocity(e);
-  frame->state.a = tr.Acceleration(e);
 }
 
 void ExpectSameChoice(const FrameResult& a, const FrameResult& b) {
@@ -96,7 +82,7 @@ TEST(PlannerSession, StepsKeepTheIncumbentAcrossFramesLikeTheRecedingHorizonPlan
     ASSERT_TRUE(session.incumbent().has_value());
     EXPECT_EQ(session.incumbent()->choice.id, reference.incumbent()->choice.id);
     t += 1.0 / 15.0;
-    FollowTo(*session.incumbent(), t, &frame);
+    testing::FollowTo(session.incumbent()->trajectory(), session.incumbent()->t_start, t, &frame);
   }
 }
 

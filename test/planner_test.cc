@@ -11,13 +11,9 @@ namespace {
 using testing::RoomScene;
 using testing::WallStage;
 
-// The state of the followed trajectory at time t (perfect tracking).
+// The state of the followed incumbent at time t (perfect tracking).
 void FollowTo(const Incumbent& inc, double t, FrameInput* in) {
-  const core::Trajectory tr = inc.trajectory();
-  const double e = t - inc.t_start;
-  in->state.p = tr.Position(e);
-  in->state.v = tr.Velocity(e);
-  in->state.a = tr.Acceleration(e);
+  testing::FollowTo(inc.trajectory(), inc.t_start, t, in);
 }
 
 TEST(RecedingHorizon, FirstFrameAdoptsTheBestCandidate) {

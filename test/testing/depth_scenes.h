@@ -12,6 +12,17 @@ namespace paplan::testing {
 
 // A depth image drawn by a function of the pixel (u, v), in metres (0 = invalid), read under
 // the given invalid-depth policy.
+// RAPPIDS's 160×120 planning camera (f = 96.66 px, centred), forward mount.
+inline core::Camera RappidsPlanningCamera() {
+  core::Camera cam;
+  cam.width = 160;
+  cam.height = 120;
+  cam.fx = cam.fy = 96.66;
+  cam.cx = 80;
+  cam.cy = 60;
+  return cam;
+}
+
 inline core::DepthImage SceneFromFunction(const core::Camera& cam, const std::function<float(int, int)>& depth,
                                           core::InvalidDepthPolicy policy = core::InvalidDepthPolicy::kMaxRange) {
   std::vector<float> raw(static_cast<std::size_t>(cam.width) * cam.height);

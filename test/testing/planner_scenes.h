@@ -44,6 +44,14 @@ inline scheduler::FrameInput RoomScene(std::uint64_t seed, double forward_speed 
   return in;
 }
 
+// The state on traj, started at t_start, at time t (perfect tracking).
+inline void FollowTo(const core::Trajectory& traj, double t_start, double t, scheduler::FrameData* frame) {
+  const double e = t - t_start;
+  frame->state.p = traj.Position(e);
+  frame->state.v = traj.Velocity(e);
+  frame->state.a = traj.Acceleration(e);
+}
+
 // Obstacle: the half-space x ≥ wall_x. Free when max x(t) + radius < wall_x, found exactly from
 // the roots of ẋ. Thread-safe; counts its calls.
 class WallStage final : public scheduler::CollisionStage {
