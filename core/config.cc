@@ -116,6 +116,15 @@ Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::st
   return Guard<std::vector<Vec3>>([&] { return ReadFeatures(j, path); });
 }
 
+const char* ToString(BlindZone b) { return b == BlindZone::kMemory ? "memory" : "unchecked"; }
+
+bool ParseBlindZone(const std::string& s, BlindZone* out) {
+  if (s == "memory") *out = BlindZone::kMemory;
+  else if (s == "unchecked") *out = BlindZone::kUnchecked;
+  else return false;
+  return true;
+}
+
 Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::string& path) {
   return Guard<PlannerConfig>([&] {
     const JsonObject o(j, path);
@@ -123,7 +132,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
                      "radius_plan", "min_check_depth", "invalid_depth", "invalid_depth_m", "max_range_m",
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
-                     "edge_margin_px", "goal_candidates", "rescue_candidates"});
+                     "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
+                     "memory_keyframe_m", "memory_drift_per_m", "launch_clearance"});
     PlannerConfig c;
     c.k_perc = o.Number("k_perc", c.k_perc, 0.0, limits::kMaxKPerc);
     c.seed = o.Unsigned("seed", 0);
@@ -172,6 +182,14 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     c.goal_tolerance = o.PositiveNumber("goal_tolerance", c.goal_tolerance, limits::kMaxPosition);
     c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0, 64));  // one batch
     c.rescue_candidates = static_cast<int>(o.Integer("rescue_candidates", c.rescue_candidates, 0, 1024));
+    const std::string blind = o.String("blind_zone", ToString(c.blind_zone));
+    if (!ParseBlindZone(blind, &c.blind_zone)) o.Fail("blind_zone", "expected memory or unchecked, got \"" + blind + "\"");
+    c.memory.frames = static_cast<int>(o.Integer("memory_frames", c.memory.frames, 0, limits::kMaxMemoryFrames));
+    c.memory.keyframe_distance = o.PositiveNumber("memory_keyframe_m", c.memory.keyframe_distance, limits::kMaxPosition);
+    c.memory.drift_per_m = o.Number("memory_drift_per_m", c.memory.drift_per_m, 0.0, 1.0);
+    c.memory.launch_clearance = o.Number("launch_clearance", c.memory.launch_clearance, 0.0, limits::kMaxPosition);
+    c.memory.has_floor = c.has_floor;
+    c.memory.z_floor = c.z_floor;
     return c;
   });
 }

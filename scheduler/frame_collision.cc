@@ -15,7 +15,8 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
                                                                                  const core::Camera& camera,
                                                                                  const core::VehicleState& capture,
                                                                                  const core::PlannerConfig& config,
-                                                                                 kernels::DepthMeshCache* mesh_cache) {
+                                                                                 kernels::DepthMeshCache* mesh_cache,
+                                                                                 const core::FrameMemory* memory) {
   if (const core::Status st = kernels::DepthMesh::CheckInput(depth, camera); !st.ok()) return st;
   std::unique_ptr<FrameCollisionStage> s(new FrameCollisionStage());
   const bool deterministic = DeterministicMode(config);
@@ -35,6 +36,14 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
   s->R_WC_ = capture.R_WB * camera.R_BC;
   s->t_WC_ = capture.p + capture.R_WB * camera.t_BC;
   s->set_->SetCameraPose(s->R_WC_, s->t_WC_);
+  s->min_check_depth_ = config.min_check_depth;
+  s->check_blind_zone_ = config.blind_zone == core::BlindZone::kMemory;
+  if (memory == nullptr) {
+    s->own_memory_ = std::make_unique<core::FrameMemory>(config.memory);
+    s->own_memory_->Add(depth, camera, s->R_WC_, s->t_WC_);
+    memory = s->own_memory_.get();
+  }
+  s->memory_ = memory;
   return s;
 }
 
@@ -43,7 +52,10 @@ FrameCollisionStage::~FrameCollisionStage() {
 }
 
 bool FrameCollisionStage::IsFree(const core::Trajectory& traj, std::uint64_t tag) {
-  return set_->CheckWorld(traj, tag).free;
+  if (!set_->CheckWorld(traj, tag).free) return false;
+  if (BlindZoneFree(traj)) return true;
+  blind_zone_rejections_.fetch_add(1, std::memory_order_relaxed);
+  return false;
 }
 
 double FrameCollisionStage::PrepareVerifier() {
@@ -75,6 +87,18 @@ bool FrameCollisionStage::Verify(const core::Trajectory& traj) {
     mesh = full_mesh_.get();
   }
   return mesh->CheckTrajectory(traj_C, radius_plan_, radius_plan_ / 4.0).free_within_tolerance();
+}
+
+bool FrameCollisionStage::BlindZoneFree(const core::Trajectory& traj) {
+  if (!check_blind_zone_) return true;
+  const core::Mat3 R_CW = R_WC_.transpose();
+  return memory_->TrajectoryFree(traj, radius_plan_, [&](const core::Vec3& p_W) {
+    return (R_CW * (p_W - t_WC_)).z() < min_check_depth_;
+  });
+}
+
+bool FrameCollisionStage::RememberedFree(const core::Trajectory& traj) {
+  return memory_->TrajectoryFree(traj, radius_plan_, [](const core::Vec3&) { return true; });
 }
 
 bool FrameCollisionStage::SeesObstacle(const core::Trajectory& traj) {

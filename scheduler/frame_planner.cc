@@ -64,7 +64,7 @@ struct TopK : BestList<Better> {
   double entry() const { return full() ? items.back().c_tot : std::numeric_limits<double>::infinity(); }
 };
 
-// Colliding candidates kept for the Embree second opinion (PlannerConfig::rescue_candidates).
+// Colliding candidates kept for the second opinion (PlannerConfig::rescue_candidates).
 using RescueList = BestList<FasterToGoal>;
 
 // Adds the wall time of its scope to *ms (a stage's CPU time on this thread).
@@ -325,9 +325,11 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
   total->stage_ms.verifier_build_ms += verifier_ms;
 }
 
-// The Embree second opinion (PlannerConfig::rescue_candidates): the kept colliding candidates,
+// The second opinion (PlannerConfig::rescue_candidates): the kept colliding candidates,
 // fastest to the goal first, while they could still enter the top list (c_tot ≥ c_speed, since
-// c_perc ≥ 0). One that the frame's mesh verifies is scored like any candidate; its count moves
+// c_perc ≥ 0). One that the frame's Embree mesh verifies (with its blind zone clear), or that
+// the frame memory clears on its own (it leaves the view where an earlier frame saw free
+// space), is scored like any candidate; its count moves
 // from colliding to evaluated (or perception_degenerate). In candidate order in both modes, so
 // deterministic mode stays deterministic.
 void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend backend, const RescueList& rescue,
@@ -339,7 +341,9 @@ void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend ba
   core::CandidateBatch batch(in.config.yaw_policy(in.goal));
   for (const Choice& c : rescue.items) {
     if (c.c_speed >= top->entry()) break;
-    if (!collision.Verify(c.trajectory())) continue;
+    const core::Trajectory traj = c.trajectory();
+    const bool mesh_free = in.config.safety_net && collision.Verify(traj) && collision.BlindZoneFree(traj);
+    if (!mesh_free && !collision.RememberedFree(traj)) continue;
     batch.Reset(in.config.yaw_policy(in.goal));
     batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id);
     if (run.use_perception()) {
@@ -471,7 +475,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   tbb::task_arena arena(threads);
   FrameResult result;
   TopK top;
-  RescueList rescue(cfg.safety_net ? cfg.rescue_candidates : 0);
+  RescueList rescue(cfg.rescue_candidates);
 
   const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
                                                  std::chrono::duration<double, std::milli>(BudgetMs(cfg, margin_ms)));
@@ -490,12 +494,19 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (cfg.safety_net) result.counters.stage_ms.verifier_build_ms += collision.PrepareVerifier();  // 0 if built
   const auto t0 = Clock::now();
   Rescue(in, collision, backend, rescue, &top, &result);
+  // Every listed candidate passed IsFree (its blind zone included) or the second opinion.
   for (const Choice& c : top.items) {
-    if (!cfg.safety_net || collision.Verify(c.trajectory())) {
+    const core::Trajectory traj = c.trajectory();
+    if (!cfg.safety_net || collision.Verify(traj)) {
       result.best = c;
       break;
     }
     ++result.counters.safety_net_rejections;
+    if (collision.RememberedFree(traj)) {  // what the mesh does not see, the memory saw free
+      ++result.counters.memory_accepts;
+      result.best = c;
+      break;
+    }
   }
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
@@ -507,6 +518,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   }
   result.counters.stage_ms.verify_ms = MsSince(t0);
   result.counters.pyramids = collision.pyramids();
+  result.counters.blind_zone_rejections = collision.blind_zone_rejections();
   const auto end = Clock::now();
   result.counters.stage_ms.total_ms = std::chrono::duration<double, std::milli>(end - start).count();
   result.counters.finalize_ms = std::chrono::duration<double, std::milli>(end - search_end).count();

@@ -33,13 +33,41 @@ Choice StopCandidate(const core::VehicleState& state, double yaw, double T) {
 
 namespace {
 
+// The collision verdict for what the search does not produce (the incumbent's rest, the stops):
+// the frame's pyramids with the blind zone cleared by the memory, or, for a trajectory the
+// current view does not hold, the memory alone (docs/scheduler.md, "Safety of the receding
+// horizon"). Verify: the Embree mesh, or the memory again for what the mesh cannot see.
+class CheckedOrRemembered final : public CollisionStage {
+ public:
+  explicit CheckedOrRemembered(CollisionStage& frame) : frame_(frame) {}
+  bool IsFree(const core::Trajectory& traj, std::uint64_t tag) override {
+    remembered_ = false;
+    if (frame_.IsFree(traj, tag)) return true;
+    remembered_ = frame_.RememberedFree(traj);
+    return remembered_;
+  }
+  bool Verify(const core::Trajectory& traj) override {
+    return remembered_ || frame_.Verify(traj) || frame_.RememberedFree(traj);
+  }
+  double PrepareVerifier() override { return frame_.PrepareVerifier(); }
+  long long pyramids() const override { return frame_.pyramids(); }
+  // The last IsFree passed on the memory alone.
+  bool remembered() const { return remembered_; }
+
+ private:
+  CollisionStage& frame_;
+  bool remembered_ = false;
+};
+
 // The gentlest stop from the frame's state (the longest of kStopDurations) that passes
-// feasibility and the pyramids and, with the safety net on, the Embree verification: every
+// feasibility and the collision check (CheckedOrRemembered) and, with the safety net on, the
+// verification: every
 // verified stop is safe on this frame, and a gentler one keeps the body rates, and so the
 // VIO's blur, low (the shortest stops reach several rad/s). Perception plays no part: a stop is taken for its
 // safety, so it is evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
-core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& collision,
+core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& frame,
                                                    kernels::Backend backend) {
+  CheckedOrRemembered collision(frame);
   FrameInput stop_in = in;
   stop_in.config.k_perc = 0.0;
   for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it) {
@@ -82,12 +110,22 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
       spec.yaw0 = in.yaw;
       spec.id = incumbent_->choice.id;
       Choice rest;
-      const auto stage = EvaluateOne(in, collision, backend, spec, &rest);
+      CheckedOrRemembered checked(collision);
+      const auto stage = EvaluateOne(in, checked, backend, spec, &rest);
       if (!stage.ok()) return stage.status();
       r.incumbent_verified = *stage == core::Stage::kEvaluated;
+      // Safe to go on flying: feasible and cleared, whatever its perception verdict.
+      r.incumbent_clear = r.incumbent_verified || *stage == core::Stage::kPerceptionDegenerate;
+      r.incumbent_remembered = r.incumbent_clear && checked.remembered();
       r.incumbent_rest = rest;
     }
   }
+
+  // The way to stop, held every frame: from the current state, verified on this frame and the
+  // memory. Found before the search, inside the frame's time.
+  auto stop = VerifiedStop(in, collision, backend);
+  if (!stop.ok()) return stop.status();
+  r.stop = *stop;
 
   auto frame = PlanFrame(in, collision, backend, start, margin_.ms());
   if (!frame.ok()) return frame.status();
@@ -95,25 +133,27 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
   if (!DeterministicMode(in.config)) ObserveFrame(r.frame.counters);
   const bool have_candidate = r.frame.best.has_value();
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
-    incumbent_ = Incumbent{*r.frame.best, t_now};
+    incumbent_ = Incumbent{*r.frame.best, t_now, in.odometer};
     r.switched = true;
   } else if (!have_candidate && !r.incumbent_verified) {
-    // Brake when the frame sees an obstacle on the incumbent's rest. A rest that fails only
-    // because the view does not cover it was verified when it was chosen and is still free in a
-    // static world: keep it (docs/scheduler.md). A vehicle at rest has nothing to brake.
-    std::optional<Choice> stop;
-    if (r.incumbent_rest && collision.SeesObstacle(r.incumbent_rest->trajectory())) {
-      r.obstacle_seen = true;
-      auto found = VerifiedStop(in, collision, backend);
-      if (!found.ok()) return found.status();
-      stop = *found;
+    // Nothing this frame and its memory clear is left to fly: stop on the held stop. Only when
+    // no stop clears either, keep following the incumbent (it ends at rest, and was cleared
+    // when chosen) and report it (docs/scheduler.md). An incumbent that is clear but
+    // perception-degenerate (too few features along it) is kept: that is no danger.
+    // A rest that is not cleared only because the view and the memory no longer cover it was
+    // cleared when chosen; in a static world it stays free while the estimate's drift since
+    // then is within the margin between the planning and the true radius.
+    if (r.incumbent_rest && !r.incumbent_clear) {
+      r.obstacle_seen = collision.SeesObstacle(r.incumbent_rest->trajectory());
+      const double drift = in.config.memory.drift_per_m * (in.odometer - incumbent_->odometer);
+      r.certificate_held = !r.obstacle_seen && drift < in.config.radius_plan - in.config.radius_true;
     }
-    if (stop) {
-      incumbent_ = Incumbent{*stop, t_now};
+    if (r.stop && !r.incumbent_clear && !r.certificate_held) {
+      incumbent_ = Incumbent{*r.stop, t_now, in.odometer};
       r.switched = true;
       r.status = StepStatus::kBraking;
     } else {
-      r.status = StepStatus::kNoSolution;  // keep following the incumbent: it ends at rest
+      r.status = StepStatus::kNoSolution;
     }
   }
   return r;

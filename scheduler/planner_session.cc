@@ -3,7 +3,12 @@
 namespace paplan::scheduler {
 
 PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backend backend)
-    : config_(config), backend_(backend) {}
+    : config_(config), backend_(backend), memory_(config.memory) {}
+
+void PlannerSession::Reset() {
+  planner_.Reset();
+  memory_.Reset();
+}
 
 // The collision stage gives its mesh back to mesh_cache_: destroy it first.
 PlannerSession::~PlannerSession() { collision_.reset(); }
@@ -15,7 +20,11 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
   static_cast<FrameData&>(in) = frame;
   in.config = config_;
   const auto t0 = Clock::now();
-  auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_);
+  if (const core::Status st = kernels::DepthMesh::CheckInput(depth, frame.camera); !st.ok()) return st;
+  const core::Mat3 R_WC = frame.state.R_WB * frame.camera.R_BC;
+  memory_.Add(depth, frame.camera, R_WC, frame.state.p + frame.state.R_WB * frame.camera.t_BC);
+  in.odometer = memory_.odometer();
+  auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_, &memory_);
   if (!stage.ok()) return stage.status();
   collision_ = std::move(stage).value();
   ++frames_;

@@ -44,9 +44,11 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       inc.choice.T = tr.duration();
       inc.choice.yaw0 = req.estimated_yaw;
       inc.t_start = req.time_s;
+      // The vehicle flies what the session chose: it was cleared where the session's own was.
+      inc.odometer = session->incumbent() ? session->incumbent()->odometer : session->memory().odometer();
       session->SetIncumbent(inc);
     } else {
-      session->Reset();
+      session->ClearIncumbent();
     }
 
     auto step = session->Step(in, req.depth, req.time_s);
@@ -56,10 +58,12 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       const scheduler::Counters& c = step->frame.counters;
       std::fprintf(stderr,
                    "plan: frame %d t %.2f s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
-                   "degenerate %lld evaluated %lld pyramids %lld, mesh %.3f ms, frame %.2f ms%s\n",
+                   "degenerate %lld evaluated %lld pyramids %lld, rejected: safety net %lld blind zone %lld, "
+                   "memory accepts %lld rescued %lld, keyframes %d, mesh %.3f ms, frame %.2f ms%s\n",
                    req.frame, req.time_s, scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated(),
                    c.pruned(), c.infeasible(), c.colliding(), c.perception_degenerate(), c.evaluated(), c.pyramids,
-                   c.stage_ms.verifier_build_ms, c.stage_ms.total_ms, step->switched ? ", switched" : "");
+                   c.safety_net_rejections, c.blind_zone_rejections, c.memory_accepts, c.rescued,
+                   session->memory().keyframes(), c.stage_ms.verifier_build_ms, c.stage_ms.total_ms, step->switched ? ", switched" : "");
     }
     sim::PlanResult out;
     out.status = scheduler::ToString(step->status);

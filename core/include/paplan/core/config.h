@@ -17,11 +17,20 @@
 #include "paplan/core/depth_image.h"
 #include "paplan/core/feasibility.h"
 #include "paplan/core/flatness.h"
+#include "paplan/core/frame_memory.h"
 #include "paplan/core/status.h"
 
 namespace paplan::core {
 
 inline constexpr double kFrameRateHz = 15.0;
+
+// What checks the part of a trajectory that the frame's pyramids and mesh leave out (nearer
+// than min_check_depth): the frame memory (frame_memory.h, docs/scheduler.md "The blind zone"),
+// or nothing, as RAPPIDS does (for comparison only: it lets a trajectory pass beside an
+// obstacle that the camera no longer sees).
+enum class BlindZone { kMemory, kUnchecked };
+const char* ToString(BlindZone b);
+bool ParseBlindZone(const std::string& s, BlindZone* out);
 
 struct PerceptionConfig {
   double sample_dt = 1.0 / kFrameRateHz;  // s, Δt between cost samples
@@ -57,6 +66,8 @@ struct PlannerConfig {
   // win are checked on the frame's Embree mesh, and those it verifies are scored and may be
   // chosen. 0 (the default) turns it off; it needs the safety net's mesh (safety_net).
   int rescue_candidates = 0;
+  BlindZone blind_zone = BlindZone::kMemory;
+  FrameMemoryConfig memory;  // its floor is z_floor (when has_floor)
 
   // The frame's yaw policy: yaw_mode towards `goal`, with yaw_hold_radius.
   YawPolicy yaw_policy(const Vec3& goal) const {

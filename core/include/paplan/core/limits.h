@@ -39,6 +39,8 @@ inline constexpr int kMaxSamplesPerCandidate = 200;
 inline constexpr double kMaxDuration = 60.0;
 // Worker threads (planner.threads, --threads).
 inline constexpr long long kMaxThreads = 256;
+// Remembered depth frames (planner.memory_frames): each holds a copy of its image.
+inline constexpr long long kMaxMemoryFrames = 64;
 // Budget mode's planner.budget_ms (ms).
 inline constexpr double kMaxBudgetMs = 60'000.0;
 

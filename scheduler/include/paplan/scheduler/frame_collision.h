@@ -9,7 +9,10 @@
 // Frames: the depth image was captured by `camera` at the vehicle state `capture` (world
 // frame); candidates arrive in the world frame and are mapped into that camera frame. The
 // safety net verifies a chosen trajectory with the planning radius, sampled at ≤ r/4 spacing,
-// within the SPEC §5 tolerance max(1 cm, Z/f).
+// within the SPEC §5 tolerance max(1 cm, Z/f). What both leave out, nearer than
+// min_check_depth, is checked against a frame memory (core/frame_memory.h): the session's, which
+// holds this frame as its current view, or, when none is given, one of this frame alone (as if
+// the vehicle had just been launched here, with its launch ball).
 #pragma once
 
 #include <atomic>
@@ -19,6 +22,7 @@
 #include "paplan/core/candidate_sampler.h"
 #include "paplan/core/collision_checker.h"
 #include "paplan/core/config.h"
+#include "paplan/core/frame_memory.h"
 #include "paplan/kernels/depth_mesh.h"
 #include "paplan/scheduler/stages.h"
 
@@ -36,9 +40,11 @@ class FrameCollisionStage final : public CollisionStage {
                                                                      const core::Camera& camera,
                                                                      const core::VehicleState& capture,
                                                                      const core::PlannerConfig& config,
-                                                                     kernels::DepthMeshCache* mesh_cache = nullptr);
+                                                                     kernels::DepthMeshCache* mesh_cache = nullptr,
+                                                                     const core::FrameMemory* memory = nullptr);
   ~FrameCollisionStage() override;
 
+  // The pyramids, then the blind zone on the memory (BlindZoneFree).
   bool IsFree(const core::Trajectory& traj, std::uint64_t tag) override;
   bool DeterministicInParallel() const override { return deterministic_; }
   void EndBatch() override { set_->Publish(); }
@@ -47,6 +53,10 @@ class FrameCollisionStage final : public CollisionStage {
   // ≤ r/4 spacing, in front of the camera by more than r), by brute force over each sample's
   // image footprint. Invalid pixels count as the invalid-depth policy made them.
   bool SeesObstacle(const core::Trajectory& traj) override;
+  // Samples (≤ r/4 apart) nearer than min_check_depth in this camera's frame have free balls of
+  // the planning radius in the memory; always true with blind_zone = unchecked.
+  bool BlindZoneFree(const core::Trajectory& traj) override;
+  bool RememberedFree(const core::Trajectory& traj) override;
   // Builds the Embree mesh once (thread-safe; later calls wait for the first). An Embree
   // failure makes every Verify fail, so the frame has no verified choice. Runs the build under
   // an isolated TBB context (kernels/depth_mesh.h).
@@ -54,6 +64,7 @@ class FrameCollisionStage final : public CollisionStage {
   // How many Verify calls needed the full mesh (a trajectory deeper than the capped mesh).
   long long full_mesh_verifications() const { return full_mesh_uses_.load(); }
   long long pyramids() const override { return set_->size(); }
+  long long blind_zone_rejections() const override { return blind_zone_rejections_.load(); }
 
   const core::PyramidSet& pyramid_set() const { return *set_; }
   // The camera pose at capture, world frame.
@@ -71,11 +82,16 @@ class FrameCollisionStage final : public CollisionStage {
   std::once_flag full_mesh_once_;
   std::unique_ptr<kernels::DepthMesh> full_mesh_;
   std::atomic<long long> full_mesh_uses_{0};
+  std::atomic<long long> blind_zone_rejections_{0};
   kernels::DepthMeshCache* mesh_cache_ = nullptr;
   core::Mat3 R_WC_;
   core::Vec3 t_WC_;
   double radius_plan_ = 0.46;
+  double min_check_depth_ = 1.0;
+  bool check_blind_zone_ = true;
   bool deterministic_ = false;
+  std::unique_ptr<core::FrameMemory> own_memory_;  // when Create was given none
+  const core::FrameMemory* memory_ = nullptr;
 };
 
 }  // namespace paplan::scheduler

@@ -61,6 +61,7 @@ struct FrameData {
 // What one frame is planned from: its data and the planner's configuration.
 struct FrameInput : FrameData {
   core::PlannerConfig config;
+  double odometer = 0.0;  // m, the estimated path flown so far (PlannerSession: its frame memory's)
 };
 
 // The frame data of a parsed FRAME.json (SPEC §9); its `planner` block is the configuration.
@@ -107,7 +108,9 @@ struct Counters {
   long long pyramids = 0;
   long long batches = 0;
   long long safety_net_rejections = 0;  // chosen candidates that failed the Embree verification
-  long long rescued = 0;  // pyramid rejections that the Embree second opinion verified (counted as decided there)
+  long long rescued = 0;  // pyramid rejections that the second opinion verified (counted as decided there)
+  long long blind_zone_rejections = 0;  // passed the pyramids, but the memory did not clear their part nearer than min_check_depth (counted as colliding)
+  long long memory_accepts = 0;  // choices the mesh did not verify and the frame memory cleared on its own
   long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
   bool deadline_hit = false;            // budget mode stopped at the deadline
   StageTimes stage_ms;

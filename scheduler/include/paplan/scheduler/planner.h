@@ -2,15 +2,19 @@
 //
 // Each step (1) detects the goal (within goal_tolerance), (2) re-evaluates the incumbent, the
 // rest of the trajectory being followed, from the current time on the new frame's pyramids and
-// features, (3) plans the frame and (4) switches only to a strictly lower c_tot. If no
-// candidate is free, the incumbent's rest no longer verifies on this frame and the frame sees
-// an obstacle on it (CollisionStage::SeesObstacle), (5) it brakes:
-// it switches to the gentlest stopping trajectory from the current state (StopCandidate, the
-// longest of kStopDurations) that passes feasibility, the pyramids and the safety net of this
-// frame, and reports kBraking.
-// Only when no stop verifies either does it keep following the incumbent, which ends at rest
-// and was verified when it was chosen (recursive feasibility), and report kNoSolution. The
-// argument for these rules is in docs/scheduler.md ("Safety of the receding horizon").
+// features, its blind zone (nearer than min_check_depth) on the frame memory, or, when the
+// current view does not hold it, on the frame memory alone (core/frame_memory.h); (3) finds
+// the way to stop it holds this frame: the gentlest stopping trajectory from the current state
+// (StopCandidate, the longest of kStopDurations) that passes feasibility and the same check;
+// (4) plans the frame and switches only to a strictly lower c_tot. (5) If no candidate is free
+// and the incumbent's rest is no longer feasible and cleared, it brakes — switches to the held
+// stop and reports kBraking — when the frame measures an obstacle on the rest
+// (CollisionStage::SeesObstacle) or when the drift bound since the rest was cleared
+// (memory.drift_per_m × the path flown since) has used up the margin radius_plan −
+// radius_true; otherwise the space it was cleared in is still free and it is kept. Only when no stop passes either does it keep following the incumbent,
+// which ends at rest and was cleared when it was chosen (recursive feasibility), and report
+// kNoSolution. The argument for these rules is in docs/scheduler.md ("Safety of the receding
+// horizon").
 //
 // Times are seconds on the caller's clock (e.g. simulation time). The rest of a min-jerk
 // trajectory to rest is itself the min-jerk trajectory from the current state to the same end
@@ -31,6 +35,7 @@ const char* ToString(StepStatus s);
 struct Incumbent {
   Choice choice;         // the trajectory as planned, from its own start
   double t_start = 0.0;  // caller time at which it started
+  double odometer = 0.0; // FrameInput::odometer on the frame that cleared it
   core::Trajectory trajectory() const { return choice.trajectory(); }
 };
 
@@ -38,8 +43,12 @@ struct StepResult {
   StepStatus status = StepStatus::kOk;
   bool switched = false;                    // a new candidate replaced the incumbent
   bool incumbent_verified = false;          // the incumbent's rest passed every stage on this frame
-  bool obstacle_seen = false;               // the frame sees an obstacle on the incumbent's rest (it brakes)
+  bool incumbent_clear = false;             // the rest is feasible and cleared (its perception may be degenerate)
+  bool incumbent_remembered = false;        // ... cleared on the frame memory alone (it left the checked view)
+  bool obstacle_seen = false;               // the frame measures an obstacle on the rest (evidence against it)
+  bool certificate_held = false;            // not cleared, but the drift since it was cleared is within the margin
   std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
+  std::optional<Choice> stop;               // the gentlest verified stop from the frame's state (none: no stop clears)
   FrameResult frame;                        // the frame's search
 };
 

@@ -4,6 +4,8 @@
 // - the receding-horizon state (the incumbent, RecedingHorizonPlanner in planner.h);
 // - the collision stage of the last frame (RAPPIDS pyramids + Embree mesh, frame_collision.h),
 //   kept until the next frame begins, so a caller can inspect it (last_collision());
+// - the frame memory (core/frame_memory.h): the recent depth frames with their poses, which
+//   check what the current frame cannot see (nearer than min_check_depth, beside the camera);
 // - the Embree mesh storage (kernels::DepthMeshCache): every frame of a flight has the same
 //   size, so the safety net's mesh is rebuilt in place instead of allocated;
 // - the budget-mode margin (MeasuredMargin), measured over the last frames; the first frame,
@@ -67,8 +69,12 @@ class PlannerSession {
   const std::optional<Incumbent>& incumbent() const { return planner_.incumbent(); }
   // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
   void SetIncumbent(const Incumbent& incumbent) { planner_.SetIncumbent(incumbent); }
-  // Forgets the incumbent (a new flight); the mesh storage and the margin stay.
-  void Reset() { planner_.Reset(); }
+  // A new flight: forgets the incumbent and the frame memory (the next frame places the launch
+  // ball); the mesh storage and the margin stay.
+  void Reset();
+  // Forgets the incumbent only (the vehicle hovers and follows nothing).
+  void ClearIncumbent() { planner_.Reset(); }
+  const core::FrameMemory& memory() const { return memory_; }
   // The budget-mode margin in use (MeasuredMargin).
   double margin_ms() const { return planner_.margin_ms(); }
   // The collision stage of the last frame, until the next one begins (nullptr before).
@@ -81,6 +87,7 @@ class PlannerSession {
   core::PlannerConfig config_;
   kernels::Backend backend_;
   RecedingHorizonPlanner planner_;
+  core::FrameMemory memory_;
   kernels::DepthMeshCache mesh_cache_;
   std::unique_ptr<FrameCollisionStage> collision_;
   long long frames_ = 0;  // frames begun

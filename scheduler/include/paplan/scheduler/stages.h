@@ -20,8 +20,8 @@ namespace paplan::scheduler {
 class CollisionStage {
  public:
   virtual ~CollisionStage() = default;
-  // Whether the world-frame trajectory stays in free space (the exact pyramid test). tag is
-  // the candidate index.
+  // Whether the world-frame trajectory stays in free space (the exact pyramid test, and the
+  // blind zone on the frame memory). tag is the candidate index.
   virtual bool IsFree(const core::Trajectory& traj, std::uint64_t tag = 0) = 0;
   virtual bool DeterministicInParallel() const { return false; }
   virtual void EndBatch() {}
@@ -33,11 +33,21 @@ class CollisionStage {
   // was not called. Returns the wall time it took in ms (0 when already prepared).
   virtual double PrepareVerifier() { return 0.0; }
   // Whether the frame sees an obstacle on the trajectory: a measured point within the planning
-  // radius of it. Unlike a failed IsFree or Verify (which also fail for what the view does not
-  // cover), this is evidence against a trajectory that an earlier frame verified; the receding
-  // horizon brakes only on it (docs/scheduler.md, "Safety of the receding horizon"). The
-  // default, for stages without measurements, is !IsFree.
+  // radius of it. Unlike a failed IsFree (which also fails for what the view does not cover),
+  // this is evidence against a trajectory that an earlier frame cleared; the receding horizon
+  // brakes on it (docs/scheduler.md, "Safety of the receding horizon"). The default, for
+  // stages without measurements, is !IsFree.
   virtual bool SeesObstacle(const core::Trajectory& traj) { return !IsFree(traj); }
+  // The blind zone (docs/scheduler.md): whether the parts of traj that the pyramids and Verify
+  // leave out, nearer to the camera than min_check_depth, are free by the frame memory
+  // (core/frame_memory.h). Stages without a blind zone return true.
+  virtual bool BlindZoneFree(const core::Trajectory&) { return true; }
+  // Whether every part of traj is free by the frame memory alone (the current view and the
+  // remembered frames): the check for a trajectory that leaves the current view. Stages
+  // without a memory return false.
+  virtual bool RememberedFree(const core::Trajectory&) { return false; }
+  // Trajectories that passed the pyramids but not the blind zone, this frame.
+  virtual long long blind_zone_rejections() const { return 0; }
   // Pyramids built so far for this frame.
   virtual long long pyramids() const = 0;
 };
