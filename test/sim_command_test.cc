@@ -80,12 +80,27 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--planner clever" + out, "--planner"},
            {"--runs 0" + out, "--runs"},
            {"--world plane", "--out"},
-           {"--backend gpu" + out, "--backend"}}) {
+           {"--backend gpu" + out, "--backend"},
+           {"--budget-ms 0" + out, "--budget-ms"},
+           {"--budget-ms nan" + out, "--budget-ms"},
+           {"--budget-ms 40 --candidates 100" + out, "--budget-ms"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << args;
     EXPECT_NE(r.err.find(field), std::string::npos) << args << ": " << r.err;
   }
+}
+
+// Budget mode in the closed loop: each frame planned to a wall-clock budget (what a robot
+// runs), not to a fixed candidate count.
+TEST_F(SimCommand, FliesInBudgetMode) {
+  const auto out = dir_.path() / "budget";
+  const auto r = Sim("--world plane --runs 1 --seed 2 --budget-ms 40 --max-duration-s 4 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json metrics = json::parse(testing::ReadFile(out / "metrics.json"));
+  ASSERT_EQ(metrics["runs"].size(), 1u);
+  EXPECT_GT(metrics["runs"][0]["frames"].get<int>(), 10);
+  EXPECT_EQ(metrics["summary"]["collisions"], 0);
 }
 
 }  // namespace

@@ -41,6 +41,7 @@ struct SimCommandOptions {
   unsigned long long world_seed = 1;
   std::string out;
   long long candidates = 3000;    // per frame, deterministic mode (docs/simulator.md)
+  double budget_ms = 0.0;         // > 0: budget mode instead, to this per-frame budget
   int threads = 0;                // 0: all cores
   double max_duration_s = 0.0;    // 0: the simulator's default
   bool verbose = false;           // per-frame planner counters on stderr

@@ -84,8 +84,12 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--seed", simo.seed, "Seed of the runs");
   sim_cmd->add_option("--world-seed", simo.world_seed, "Seed of the world's landmarks and trees");
   sim_cmd->add_option("--out", simo.out, "Output directory")->required();
-  sim_cmd->add_option("--candidates", simo.candidates, "Candidates per frame (deterministic mode)")
-      ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
+  auto* sim_candidates = sim_cmd->add_option("--candidates", simo.candidates, "Candidates per frame (deterministic mode)")
+                             ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
+  sim_cmd->add_option("--budget-ms", simo.budget_ms,
+                      "Plan each frame in budget mode, to this wall-clock budget in ms (not deterministic)")
+      ->check(FiniteIn(0.0, limits::kMaxBudgetMs, true))
+      ->excludes(sim_candidates);
   sim_cmd->add_option("--threads", simo.threads, "Worker threads (0 = all cores)")->check(threads_range);
   sim_cmd->add_option("--max-duration-s", simo.max_duration_s, "Flight time limit per run")
       ->check(FiniteIn(0.0, 3600.0, true));

@@ -105,6 +105,7 @@ int RunSim(const SimCommandOptions& opt) {
   popt.backend = backend;
   popt.config.candidates = opt.candidates;
   popt.config.threads = opt.threads;
+  popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
 
   if (!opt.exposure_sweep_given) {
