@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <opencv2/core.hpp>
 
@@ -172,6 +173,132 @@ TEST(SimDepthCamera, ConvertsToMillimetresAndToTheCoreImage) {
     }
   EXPECT_EQ(img.invalid_count(), invalid);
   EXPECT_GT(invalid, 0);
+}
+
+// --- the named sensor models -------------------------------------------------------------
+
+TEST(SimDepthCamera, TheNamedSensorModelsAndABadName) {
+  const DepthCameraOptions d = DepthSensorModel("default").value(), plain;
+  EXPECT_EQ(d.noise_coeff_per_m, plain.noise_coeff_per_m);
+  EXPECT_EQ(d.dropout_rate, plain.dropout_rate);
+  EXPECT_EQ(d.stereo_baseline_m, 0.0) << "the default has no stereo holes";
+  const DepthCameraOptions ideal = DepthSensorModel("ideal").value();
+  EXPECT_EQ(ideal.noise_coeff_per_m, 0.0);
+  EXPECT_EQ(ideal.dropout_rate, 0.0);
+  const DepthCameraOptions d435 = DepthSensorModel("d435").value();
+  EXPECT_EQ(d435.model, "d435");
+  EXPECT_EQ(d435.noise_coeff_per_m, 0.005);
+  EXPECT_EQ(d435.stereo_baseline_m, 0.05);
+  EXPECT_EQ(d435.min_range_m, 0.3);
+  EXPECT_TRUE(d435.Validate().ok());
+  const auto bad = DepthSensorModel("kinect");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("default|ideal|d435"), std::string::npos) << bad.status().message();
+  DepthCameraOptions neg = d435;
+  neg.stereo_baseline_m = -0.1;
+  EXPECT_NE(neg.Validate().message().find("stereo_baseline_m"), std::string::npos);
+}
+
+// On a flat wall that fills the view there is no discontinuity: the D435 model loses only its
+// random drop-outs, and its noise is unbiased with σ = 0.005 Z² (4.5 cm at 3 m).
+TEST(SimDepthCamera, TheD435ModelOnAFlatWallHasStereoNoiseAndNoHoles) {
+  const DepthCameraOptions o = DepthSensorModel("d435").value();
+  Mat3 R_WC;
+  ForwardCamera(o, 0.0, &R_WC);
+  const double Z = 3.0;
+  double sum = 0.0, sum2 = 0.0;
+  int valid = 0, total = 0;
+  for (std::uint64_t seed : {11u, 12u, 13u}) {  // three frames: 57,600 pixels
+    const DepthFrame f = RenderDepth(WallAt(Z), o, R_WC, Vec3::Zero(), seed);
+    for (float z : f.metres) {
+      ++total;
+      if (z == 0.0f) continue;
+      ++valid;
+      sum += z - Z;
+      sum2 += (z - Z) * (z - Z);
+    }
+  }
+  const double mean = sum / valid, sd = std::sqrt(sum2 / valid - mean * mean);
+  std::printf("d435 on a wall at %.1f m: %d of %d valid, bias %.2e m, σ %.4f m (model %.4f)\n", Z, valid, total, mean,
+              sd, 0.005 * Z * Z);
+  EXPECT_NEAR(static_cast<double>(valid) / total, 0.99, 4.0 * std::sqrt(0.01 * 0.99 / total)) << "seeds 11-13";
+  EXPECT_NEAR(mean, 0.0, 4.0 * 0.045 / std::sqrt(valid));
+  EXPECT_NEAR(sd / (0.005 * Z * Z), 1.0, 0.02);
+  // Nearer than the minimum range, nothing is valid.
+  for (float z : RenderDepth(WallAt(0.25), o, R_WC, Vec3::Zero(), 1).metres) ASSERT_EQ(z, 0.0f);
+}
+
+// A box 1 m ahead of a wall at 8 m: the disparity jumps by f b (1/1 − 1/8) = 4.2 px at the box's
+// silhouette. Every pixel is checked against an analytic oracle: invalid exactly when it is in
+// the stereo shadow (the segment from the second imager to its point enters the box) or within
+// 1 px of a pixel whose disparity differs by more than 0.5 px.
+TEST(SimDepthCamera, TheD435ModelHasHolesAtEdgesAndInTheStereoShadow) {
+  DepthCameraOptions o = DepthSensorModel("d435").value();
+  o.noise_coeff_per_m = 0.0;
+  o.dropout_rate = 0.0;
+  World w("box before wall");
+  Box box;
+  box.center = Vec3(1.25, 0.0, 0.0);
+  box.half = Vec3(0.25, 0.3, 3.0);
+  w.AddBox(box, 0.0, "box");
+  w.AddPlane(VerticalPlane(Vec3(8.0, 0.0, 0.0), -Vec3::UnitX(), 100.0, 100.0), 0.0, "wall");
+  ASSERT_TRUE(w.Build(1).ok());
+  Mat3 R_WC;
+  ForwardCamera(o, 0.0, &R_WC);
+  const Vec3 t_WC = Vec3::Zero(), t_WR = t_WC + o.stereo_baseline_m * R_WC.col(0);
+  const DepthFrame f = RenderDepth(w, o, R_WC, t_WC, 1);
+  const core::Camera& cam = o.camera;
+  const double fb = cam.fx * o.stereo_baseline_m;
+
+  auto truth = [&](int u, int v) {  // analytic depth: the box's front face or the wall
+    const Vec3 d = R_WC * Vec3((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+    return std::isfinite(testing::RayBoxEntry(box, t_WC, d)) ? 1.0 : 8.0;
+  };
+  int mismatches = 0, shadowed = 0, edges = 0;
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) {
+      const double z = truth(u, v);
+      const Vec3 X = t_WC + z * (R_WC * Vec3((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0));
+      const double len = (X - t_WR).norm();
+      const bool shadow = std::isfinite(testing::RayBoxEntry(box, t_WR, X - t_WR, 1.0 - 0.02 / len));
+      bool edge = false;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+          const int uu = u + du, vv = v + dv;
+          if (uu >= 0 && vv >= 0 && uu < cam.width && vv < cam.height)
+            edge = edge || std::abs(fb / z - fb / truth(uu, vv)) > 0.5;
+        }
+      shadowed += shadow && !edge ? 1 : 0;
+      edges += edge ? 1 : 0;
+      const bool expect_valid = !shadow && !edge;
+      if (expect_valid != (f.at(u, v) > 0.0f)) ++mismatches;
+      if (expect_valid) {
+        EXPECT_NEAR(f.at(u, v), z, 1e-4 * z) << u << "," << v;
+      }
+    }
+  std::printf("edge holes %d px, stereo shadow beyond them %d px, mismatches %d\n", edges, shadowed, mismatches);
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_GE(edges, 2 * 2 * cam.height) << "both silhouettes, 2 px each, in every row";
+  // The shadow lies on the side away from the second imager (x_C, larger u): in the middle row,
+  // the invalid band left of the box is the 4.2 px jump wide, the one right of it 1 px.
+  const int v = cam.height / 2;
+  int first_box = -1, last_box = -1;
+  for (int u = 0; u < cam.width; ++u)
+    if (truth(u, v) == 1.0) {
+      last_box = u;
+      if (first_box < 0) first_box = u;
+    }
+  ASSERT_GT(first_box, 10);
+  ASSERT_LT(last_box, cam.width - 10);
+  int left = 0, right = 0;
+  for (int u = first_box - 1; u >= 0 && f.at(u, v) == 0.0f; --u) ++left;
+  for (int u = last_box + 1; u < cam.width && f.at(u, v) == 0.0f; ++u) ++right;
+  EXPECT_EQ(f.at(first_box, v), 0.0f);
+  EXPECT_EQ(f.at(last_box, v), 0.0f);
+  EXPECT_GT(f.at(first_box + 2, v), 0.0f);
+  EXPECT_EQ(right, 1);
+  EXPECT_GE(left, 4);
+  EXPECT_LE(left, 5);
 }
 
 }  // namespace
