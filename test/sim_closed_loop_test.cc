@@ -407,5 +407,74 @@ TEST(SimClosedLoop, OutcomesFollowTheOkFlagAndTheStatus) {
   EXPECT_STREQ(ToString(PlanOutcome::kIncumbentKept), "incumbent_kept");
 }
 
+// --- planning latency ---------------------------------------------------------------------
+
+// Plans A (2 m ahead in 3 s) at frame 0 and, when turn_at >= 0, B (1 m ahead and 1.5 m to the
+// left in 2 s) at frame turn_at; nothing else.
+PlannerFn TwoPlans(int turn_at) {
+  return [turn_at](const PlanRequest& q) {
+    PlanResult p;
+    const core::VehicleState& s = q.estimated_state;
+    if (q.frame == 0) {
+      p.ok = true;
+      p.trajectory = core::Trajectory::MinJerk(s.p, s.v, s.a, s.p + Vec3(2.0, 0.0, 0.0), 3.0);
+    } else if (q.frame == turn_at) {
+      p.ok = true;
+      p.trajectory = core::Trajectory::MinJerk(s.p, s.v, s.a, s.p + Vec3(1.0, 1.5, 0.0), 2.0);
+    }
+    return p;
+  };
+}
+
+RunResult Fly(const World& w, int latency, const PlannerFn& planner) {
+  SimOptions o = ShortOptions(w);
+  o.max_duration_s = 2.0;
+  o.latency_frames = latency;
+  return RunOnce(w, o, planner, 0).value();
+}
+
+TEST(SimClosedLoop, WithOneFrameOfLatencyAPlanStartsOneFramePeriodLater) {
+  const World w = MakeWorld("plane").value();
+  const RunResult now = Fly(w, 0, TwoPlans(-1)), late = Fly(w, 1, TwoPlans(-1));
+  ASSERT_EQ(now.frames.size(), late.frames.size());
+  EXPECT_LT((late.frames[1].p_true - w.start).norm(), 1e-12) << "still at rest at frame 1";
+  EXPECT_GT((now.frames[1].p_true - w.start).norm(), 1e-4);  // min-jerk from rest: 0.2 mm
+  double worst = 0.0;
+  for (std::size_t k = 0; k + 1 < now.frames.size(); ++k)
+    worst = std::max(worst, (late.frames[k + 1].p_true - now.frames[k].p_true).norm());
+  EXPECT_LT(worst, 1e-12) << "the same flight, one frame period later";
+  EXPECT_NEAR(now.metrics.path_length_m - late.metrics.path_length_m,
+              (now.frames.back().p_true - now.frames[now.frames.size() - 2].p_true).norm(), 1e-9);
+  EXPECT_EQ(late.metrics.plans.new_plan, 1) << "counted at the frame it was planned";
+}
+
+TEST(SimClosedLoop, DuringTheLatencyTheVehicleFliesTheOldPlan) {
+  const World w = MakeWorld("plane").value();
+  const int turn = 6;
+  for (int latency : {0, 1, 3}) {
+    SCOPED_TRACE("latency " + std::to_string(latency));
+    const RunResult straight = Fly(w, latency, TwoPlans(-1)), turned = Fly(w, latency, TwoPlans(turn));
+    // B is planned at frame 6 and starts at frame 6 + latency: until then (and at that frame,
+    // where the reference is continuous) the two flights are the same; one frame later they
+    // are not.
+    const std::size_t starts = turn + latency;
+    ASSERT_GT(straight.frames.size(), starts + 1);
+    for (std::size_t k = 0; k <= starts; ++k)
+      EXPECT_LT((turned.frames[k].p_true - straight.frames[k].p_true).norm(), 1e-12) << "frame " << k;
+    EXPECT_GT(turned.frames[starts + 1].p_true.y() - straight.frames[starts + 1].p_true.y(), 1e-4);
+  }
+}
+
+TEST(SimClosedLoop, LatencyOutsideZeroToFifteenFramesIsRejected) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  for (int bad : {-1, 16}) {
+    o.latency_frames = bad;
+    const Status s = o.Validate();
+    EXPECT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.message().find("latency_frames"), std::string::npos) << s.message();
+  }
+}
+
 }  // namespace
 }  // namespace paplan::sim

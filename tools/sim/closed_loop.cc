@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <exception>
 #include <limits>
 #include <utility>
@@ -31,6 +32,8 @@ Status SimOptions::Validate() const {
   if (!(stall_speed_m_s >= 0.0)) return Status::InvalidArgument("stall_speed_m_s: must be >= 0");
   if (!(radius_true_m >= 0.0)) return Status::InvalidArgument("radius_true_m: must be >= 0");
   if (!(k_perc >= 0.0 && std::isfinite(k_perc))) return Status::InvalidArgument("k_perc: must be finite and >= 0");
+  if (latency_frames < 0 || latency_frames > 15)
+    return Status::InvalidArgument("latency_frames: must be in [0, 15], got " + std::to_string(latency_frames));
   if (!(features.camera.exposure_s >= 0.0))
     return Status::InvalidArgument("exposure: must be >= 0 s, got " + std::to_string(features.camera.exposure_s));
   for (const Status& s : {depth.Validate(), features.Validate(), vio.Validate(), vehicle.Validate()})
@@ -109,6 +112,8 @@ class Flight {
     rec.t = t;
     rec.p_true = state.position;
     rec.p_est = est.p_WB;
+    rec.R_true = state.R_WB;
+    rec.R_est = est.R_WB;
     rec.yaw_true = state.yaw;
     rec.yaw_est = est.yaw;
     rec.features_in_fov = static_cast<int>(s.features.observations.size());
@@ -116,11 +121,13 @@ class Flight {
     rec.map_size = est.map_size;
     rec.has_pos_std = est.has_pos_std;
     rec.pos_std_m = est.has_pos_std ? est.PosStdMean() : kNaN;
+    rec.omega = state.omega;
     rec.angular_velocity = state.omega.norm();
     rec.speed = state.velocity.norm();
     rec.vio = est.status;
 
     RunMetrics& m = result_.metrics;
+    rec.path_length_m = m.path_length_m;
     ++m.frames;
     features_sum_ += rec.features_in_fov;
     if (est.has_pos_std) {
@@ -210,7 +217,11 @@ class Flight {
       if (!(plan.trajectory.duration() > 0.0) || (plan.trajectory.Position(0.0) - est.p_WB).norm() > 1e-6)
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
-      vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.R_WB);
+      if (o_.latency_frames == 0) {
+        vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.R_WB);
+      } else {
+        pending_.push_back({k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB});
+      }
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
     return Status::Ok();
@@ -238,6 +249,15 @@ class Flight {
     return false;
   }
 
+  // With planning latency: the plans whose time has come at frame k start now.
+  void ApplyPending(int k) {
+    while (!pending_.empty() && pending_.front().frame <= k) {
+      const Pending& p = pending_.front();
+      vehicle_.Follow(p.trajectory, world_.goal, o_.yaw_hold_radius_m, p.R_WB_est, p.R_WB_true);
+      pending_.pop_front();
+    }
+  }
+
   void Keep(FrameRecord rec) { result_.frames.push_back(std::move(rec)); }
 
   // The run's means, once it has ended.
@@ -255,6 +275,13 @@ class Flight {
   struct Rest {
     double since = 0.0, path_length = 0.0, angular_integral = 0.0;
   };
+  // A plan waiting out the latency: the frame it starts at, and the estimated and true
+  // attitudes of the frame it was planned at (its frame's yaw offset).
+  struct Pending {
+    int frame = 0;
+    core::Trajectory trajectory;
+    Mat3 R_WB_est, R_WB_true;
+  };
 
   const World& world_;
   const SimOptions& o_;
@@ -269,6 +296,7 @@ class Flight {
   int pos_std_frames_ = 0;
   bool resting_ = true;
   Rest rest_;
+  std::deque<Pending> pending_;
 };
 
 }  // namespace
@@ -320,6 +348,7 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
   Flight flight(world, o, planner, run);
   for (int k = 0;; ++k) {
     const double t = flight.FrameTime(k);
+    flight.ApplyPending(k);
     const Flight::Sensing sensing = flight.Sense(k, t);
     FrameRecord rec = flight.Record(t, sensing);
     if (flight.Ends(t, sensing.estimate)) {

@@ -71,9 +71,14 @@ void Vehicle::UpdateState() {
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est) {
+  Follow(traj, goal, yaw_hold_radius, R_WB_est, state_.R_WB);
+}
+
+void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est,
+                     const Mat3& R_WB_true) {
   const Vec3 r_now = ReferenceAt(t_).p;
   const double yaw_est = core::YawOfAttitude(R_WB_est);
-  yaw_delta_ = WrapAngle(core::YawOfAttitude(state_.R_WB) - yaw_est);
+  yaw_delta_ = WrapAngle(core::YawOfAttitude(R_WB_true) - yaw_est);
   R_delta_ = RotZ(yaw_delta_);
   traj_ = traj;
   anchor_ = r_now - R_delta_ * traj.Position(0.0);

@@ -14,6 +14,10 @@
 //     frame. It is called at every depth frame and answers instantly (no latency is modelled).
 //  4. A new trajectory (PlanResult::ok) is handed to the vehicle (vehicle.h); otherwise the
 //     vehicle keeps flying the incumbent, which ends at rest. The frame counts by PlanOutcome.
+//     With latency_frames = L > 0 the planner's answer takes L frame periods: the trajectory
+//     planned from frame k's estimate becomes the vehicle's reference at t_{k+L}, from its
+//     start (Γ(0) at t_{k+L}, its start state the stale estimate of frame k), mapped into the
+//     true world by the yaw offset of frame k; meanwhile the vehicle flies the previous plan.
 //  5. The vehicle moves to t_{k+1} in `substeps` steps. At each step the true position is
 //     checked against the analytic world: World::Distance(p) <= radius_true_m is a collision
 //     and ends the run.
@@ -103,6 +107,9 @@ struct SimOptions {
   double stall_speed_m_s = 0.02;
   double radius_true_m = 0.26;    // SPEC §10
   double yaw_hold_radius_m = 0.3;
+  // Planning latency in frame periods (step 4 above): 0, the default, applies each plan at the
+  // frame it was planned at.
+  int latency_frames = 0;
   DepthCameraOptions depth;       // its rate_hz is the frame rate of the loop
   // Invalid pixels (sky, range limits, drop-outs) read as obstacles at max_range_m (SPEC §5's
   // `max_range`, "for sky and long range"). The SPEC default `occupied` would put a wall at
@@ -126,14 +133,17 @@ const char* ToString(EndReason r);
 struct FrameRecord {
   double t = 0.0;
   Vec3 p_true = Vec3::Zero(), p_est = Vec3::Zero();
+  Mat3 R_true = Mat3::Identity(), R_est = Mat3::Identity();  // R_WB, true and estimated
   double yaw_true = 0.0, yaw_est = 0.0;  // ψ (SPEC §3) of the true and the estimated attitude
   int features_in_fov = 0;     // features the VIO camera observed this frame
   int tracked = 0;             // PnP inliers
   int map_size = 0;
   bool has_pos_std = false;
   double pos_std_m = 0.0;      // mean of the three pos_std axes (SPEC §6, N = 1)
+  Vec3 omega = Vec3::Zero();   // true body rates ω_B, rad/s
   double angular_velocity = 0.0;  // ‖ω‖ true, rad/s
   double speed = 0.0;          // ‖v‖ true, m/s
+  double path_length_m = 0.0;  // true path flown before this frame (substep sum, as RunMetrics)
   VioStatus vio = VioStatus::kTracking;
   std::string plan_status;     // "" when the planner was not called this frame
 };

@@ -43,6 +43,11 @@ class Vehicle {
   // frame; the yaw follows YawProfile(traj, goal, ψ_est, yaw_hold_radius).
   void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
               const core::Mat3& R_WB_est);
+  // The same for a plan made earlier (planning latency): R_WB_est and R_WB_true are the estimated
+  // and the true attitude when it was planned, whose yaw offset maps it into the true world; it
+  // starts now, from Γ(0), at the current reference position.
+  void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
+              const core::Mat3& R_WB_est, const core::Mat3& R_WB_true);
   // Moves time forward to t (>= time()).
   void AdvanceTo(double t);
 
