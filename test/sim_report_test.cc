@@ -1,12 +1,17 @@
-// Tests of tools/sim/report.cc: metrics.json, report.md and the figures.
+// Tests of tools/sim/report.cc and tools/sim/figures.cc: metrics.json, report.md, and the
+// figures drawn by matplotlib (or a one-line warning without it).
 #include "sim/report.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "sim/worlds.h"
 
@@ -60,7 +65,7 @@ TEST(SimReport, PercentDifferenceIsRelativeToTheOriginal) {
   EXPECT_TRUE(std::isnan(PercentDifference(std::nan(""), 1.0)));
 }
 
-TEST(SimReport, MetricsJsonHoldsTheRunsAndTheIssuesSummaryFields) {
+TEST(SimReport, MetricsJsonHoldsTheRunsAndTheSummaryFields) {
   SimResult r = Result("indoor", "aware", 100.0, 0.1, 0.02, 1.0, 100.0, 1.3, 1);
   r.runs[1].metrics.mean_pos_std_m = std::nan("");
   const nlohmann::json j = MetricsDocument({r});
@@ -121,20 +126,99 @@ TEST(SimReport, TheReportHasThePaperStyleTableBesideThePapersNumbers) {
   EXPECT_EQ(one.find("no-solution frames"), std::string::npos);
 }
 
-TEST(SimReport, WritesMetricsReportAndFourFigures) {
+// The aware planner's traces apart from the agnostic one's, so that neither hides the other.
+std::vector<SimResult> TwoPlanners() {
+  SimResult aware = Result("box", "aware", 100.0, 0.15, 0.02, 0.7, 50.0, 2.2, 0);
+  for (RunResult& run : aware.runs)
+    for (FrameRecord& f : run.frames) {
+      f.p_true.y() += 1.0;
+      f.features_in_fov += 30;
+      f.pos_std_m += 0.01;
+      f.angular_velocity += 0.5;
+    }
+  return {Result("box", "agnostic", 0.0, 0.2, 0.03, 0.8, 45.0, 2.4, 0), aware};
+}
+
+// A fresh folder under the system temp dir, removed by the destructor.
+struct Folder {
+  explicit Folder(const std::string& name) : path(std::filesystem::temp_directory_path() / name) {
+    std::filesystem::remove_all(path);
+  }
+  ~Folder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  std::filesystem::path path;
+};
+
+std::string Read(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(SimReport, WritesMetricsRecordsReportAndFourMatplotlibFigures) {
   const World w = MakeWorld("box").value();
-  const std::string dir = (std::filesystem::temp_directory_path() / "paplan_sim_report_test").string();
-  std::filesystem::remove_all(dir);
-  const std::vector<SimResult> results{Result("box", "agnostic", 0.0, 0.2, 0.03, 0.8, 45.0, 2.4, 0),
-                                       Result("box", "aware", 100.0, 0.15, 0.02, 0.7, 50.0, 2.2, 0)};
-  ASSERT_TRUE(WriteSimOutputs(dir, w, results).ok());
-  std::ifstream f(std::filesystem::path(dir) / "metrics.json");
+  const Folder dir("paplan_sim_report_test");
+  Plotter plotter;  // /usr/bin/python3 with python3-matplotlib (tools/setup.sh installs it)
+  ASSERT_TRUE(WriteSimOutputs(dir.path.string(), w, TwoPlanners(), &plotter).ok());
+  ASSERT_EQ(plotter.warning(), "") << "tools/setup.sh installs python3-matplotlib";
+  std::ifstream f(dir.path / "metrics.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   EXPECT_EQ(j["runs"].size(), 8u);
-  EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::path(dir) / "report.md"));
-  for (const char* png : {"top_down.png", "features_in_view.png", "pos_std.png", "angular_velocity.png"})
-    EXPECT_FALSE(cv::imread((std::filesystem::path(dir) / png).string()).empty()) << png;
-  EXPECT_EQ(WriteSimOutputs("/proc/forbidden/x", w, results).code(), core::StatusCode::kInvalidArgument);
+  for (const char* file : {"frames.csv", "world.json", "report.md"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir.path / file)) << file;
+  const std::string md = Read(dir.path / "report.md");
+  for (const char* png : {"top_down.png", "features_in_view.png", "pos_std.png", "angular_velocity.png"}) {
+    const cv::Mat image = cv::imread((dir.path / png).string());
+    ASSERT_FALSE(image.empty()) << png;
+    EXPECT_GE(image.cols, 900) << png;
+    // Drawn, not blank: the planners' red and blue lines are there.
+    cv::Mat red, blue;
+    cv::inRange(image, cv::Scalar(0, 0, 150), cv::Scalar(90, 90, 255), red);
+    cv::inRange(image, cv::Scalar(120, 60, 0), cv::Scalar(255, 160, 80), blue);
+    EXPECT_GT(cv::countNonZero(red), 300) << png;  // more than the legend entry
+    EXPECT_GT(cv::countNonZero(blue), 300) << png;
+    EXPECT_NE(md.find(std::string("](") + png + ")"), std::string::npos) << png;
+  }
+  EXPECT_EQ(WriteSimOutputs("/proc/forbidden/x", w, TwoPlanners()).code(), core::StatusCode::kInvalidArgument);
+}
+
+TEST(SimReport, WithoutPythonOrMatplotlibThereIsOneWarningAndNoFigures) {
+  const World w = MakeWorld("box").value();
+  const Folder dir("paplan_sim_report_nopython"), fake("paplan_sim_report_fake_matplotlib");
+  {
+    Plotter plotter("/nonexistent/python3");
+    ASSERT_TRUE(WriteSimOutputs(dir.path.string(), w, TwoPlanners(), &plotter).ok());
+    EXPECT_NE(plotter.warning().find("/nonexistent/python3"), std::string::npos) << plotter.warning();
+    EXPECT_EQ(plotter.warning().find('\n'), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "top_down.png"));
+    EXPECT_TRUE(std::filesystem::exists(dir.path / "frames.csv"));
+    EXPECT_EQ(Read(dir.path / "report.md").find(".png"), std::string::npos) << "no figure is shown";
+    // After the first failure the plotter does not try again.
+    std::vector<std::string> written;
+    EXPECT_FALSE(plotter.Draw("run", dir.path.string(), &written));
+    EXPECT_TRUE(written.empty());
+  }
+  {
+    // A matplotlib that cannot be imported, found first on PYTHONPATH.
+    std::filesystem::create_directories(fake.path / "matplotlib");
+    std::ofstream(fake.path / "matplotlib" / "__init__.py") << "raise ImportError('no matplotlib here')\n";
+    const char* old = std::getenv("PYTHONPATH");
+    const std::string saved = old ? old : "";
+    setenv("PYTHONPATH", fake.path.c_str(), 1);
+    Plotter plotter;
+    const Status s = WriteSimOutputs(dir.path.string(), w, TwoPlanners(), &plotter);
+    if (old) {
+      setenv("PYTHONPATH", saved.c_str(), 1);
+    } else {
+      unsetenv("PYTHONPATH");
+    }
+    ASSERT_TRUE(s.ok());
+    EXPECT_NE(plotter.warning().find("matplotlib"), std::string::npos) << plotter.warning();
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "pos_std.png"));
+  }
 }
 
 }  // namespace

@@ -34,6 +34,8 @@ packages=(
   libroscpp4d libroscpp-serialization0d librosconsole3d librostime1d libxmlrpcpp3d
   libpng-dev
   clang libclang-rt-14-dev llvm
+  # The simulator's figures (tools/sim/plot_run.py, run by `paplan sim` with /usr/bin/python3).
+  python3 python3-matplotlib
 )
 
 missing=()

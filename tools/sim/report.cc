@@ -7,7 +7,7 @@
 #include <limits>
 #include <sstream>
 
-#include "sim/plot.h"
+#include "sim/records.h"
 
 namespace paplan::sim {
 
@@ -35,12 +35,6 @@ bool FindPair(const std::vector<SimResult>& results, const SimResult** original,
   return *original != nullptr && *proposed != nullptr;
 }
 
-std::string PlannerLabel(const SimResult& r) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "%s (k_perc %g)", r.options.planner.c_str(), r.options.k_perc);
-  return buf;
-}
-
 // "new / kept / braking / no solution / other" frame counts for a table cell.
 std::string PlanCountsCell(const PlanCounts& c) {
   return std::to_string(c.new_plan) + " / " + std::to_string(c.incumbent_kept) + " / " + std::to_string(c.braking) +
@@ -48,13 +42,6 @@ std::string PlanCountsCell(const PlanCounts& c) {
 }
 
 }  // namespace
-
-cv::Scalar PlannerColor(double k_perc, std::size_t index) {
-  if (k_perc == 0.0) return cv::Scalar(40, 40, 215);  // original: red
-  static const cv::Scalar kOthers[] = {cv::Scalar(190, 100, 20), cv::Scalar(30, 150, 30), cv::Scalar(160, 40, 160),
-                                       cv::Scalar(0, 140, 230)};
-  return kOthers[index % 4];
-}
 
 std::string FormatFixed(double v, int digits) {
   if (!std::isfinite(v)) return "n/a";
@@ -117,6 +104,8 @@ nlohmann::json ToJson(const SimResult& r) {
           {"k_perc", r.options.k_perc},
           {"exposure_ms", r.options.features.camera.exposure_s * 1e3},
           {"seed", r.options.seed},
+          {"depth_sensor", r.options.depth.model},
+          {"latency_frames", r.options.latency_frames},
           {"runs", runs},
           {"summary", ToJson(r.summary)}};
 }
@@ -167,7 +156,8 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
   md << "Closed-loop runs of `" << o.world << "` with " << o.runs << " run(s) per planner, exposure " << FormatFixed(o.features.camera.exposure_s * 1e3, 3) << " ms, σ_n " << FormatFixed(o.features.camera.sigma_px, 1)
      << " px. VIO camera " << o.features.camera.width << "×" << o.features.camera.height << " (f = "
      << FormatFixed(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
-     << " at " << FormatFixed(o.depth.rate_hz, 0) << " Hz; true radius " << FormatFixed(o.radius_true_m, 2)
+ << " at " << FormatFixed(o.depth.rate_hz, 0) << " Hz, sensor model `" << o.depth.model << "`; planning latency "
+     << o.latency_frames << " frame(s); true radius " << FormatFixed(o.radius_true_m, 2)
      << " m. The metrics are defined in docs/simulator.md; the means leave out the runs whose VIO failed, as the "
         "paper's do.\n\n";
 
@@ -243,68 +233,20 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
   return md.str();
 }
 
-Status WriteFigures(const std::string& dir, const World& world, const std::vector<SimResult>& results,
-                    std::vector<std::string>* written) {
-  namespace fs = std::filesystem;
-  std::vector<Series> paths, features, pos_std, angular;
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    const SimResult& r = results[i];
-    const cv::Scalar color = PlannerColor(r.options.k_perc, i);
-    for (std::size_t k = 0; k < r.runs.size(); ++k) {
-      const std::string label = k == 0 ? PlannerLabel(r) : "";
-      Series path{label, color, {}, {}}, feat{label, color, {}, {}}, sd{label, color, {}, {}}, w{label, color, {}, {}};
-      for (const FrameRecord& f : r.runs[k].frames) {
-        path.x.push_back(f.p_true.x());
-        path.y.push_back(f.p_true.y());
-        feat.x.push_back(f.t);
-        feat.y.push_back(f.features_in_fov);
-        sd.x.push_back(f.t);
-        sd.y.push_back(f.has_pos_std ? f.pos_std_m : kNaN);
-        w.x.push_back(f.t);
-        w.y.push_back(f.angular_velocity);
-      }
-      paths.push_back(path);
-      features.push_back(feat);
-      pos_std.push_back(sd);
-      angular.push_back(w);
-    }
-  }
-  const std::string name = world.name();
-  struct Figure {
-    const char* file;
-    Status status;
-  };
-  const Figure figs[] = {
-      {"top_down.png", PlotTopDown((fs::path(dir) / "top_down.png").string(), world,
-                                   name + ": true paths seen from above", paths)},
-      {"features_in_view.png", PlotTimeSeries((fs::path(dir) / "features_in_view.png").string(),
-                                              name + ": features in the field of view", "time [s]", "features", features)},
-      {"pos_std.png", PlotTimeSeries((fs::path(dir) / "pos_std.png").string(),
-                                     name + ": VIO position standard deviation", "time [s]", "pos. std [m]", pos_std)},
-      {"angular_velocity.png", PlotTimeSeries((fs::path(dir) / "angular_velocity.png").string(),
-                                              name + ": angular velocity |w|", "time [s]", "angular velocity [rad/s]",
-                                              angular)},
-  };
-  for (const Figure& f : figs) {
-    if (!f.status.ok()) return f.status;
-    if (written) written->push_back(f.file);
-  }
-  return Status::Ok();
-}
-
-Status WriteSimOutputs(const std::string& dir, const World& world, const std::vector<SimResult>& results) {
+Status WriteSimOutputs(const std::string& dir, const World& world, const std::vector<SimResult>& results,
+                       Plotter* plotter) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Status::InvalidArgument("out: cannot create directory " + dir + ": " + ec.message());
-  std::vector<std::string> figures;
-  Status s = WriteFigures(dir, world, results, &figures);
-  if (!s.ok()) return s;
+  if (Status s = WriteRecords(dir, world, results); !s.ok()) return s;
   {
     std::ofstream f(fs::path(dir) / "metrics.json");
     f << MetricsDocument(results).dump(2) << "\n";
     if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "metrics.json").string());
   }
+  std::vector<std::string> figures;
+  if (plotter != nullptr) plotter->Draw("run", dir, &figures);
   std::ofstream f(fs::path(dir) / "report.md");
   f << ReportMarkdown(results, figures);
   if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "report.md").string());

@@ -8,7 +8,6 @@
 #include <fstream>
 #include <sstream>
 
-#include "sim/plot.h"
 #include "sim/report.h"
 
 namespace paplan::sim {
@@ -83,7 +82,7 @@ nlohmann::json SweepDocument(const Sweep& sweep) {
           {"sweep", points}};
 }
 
-std::string SweepMarkdown(const Sweep& sweep) {
+std::string SweepMarkdown(const Sweep& sweep, bool with_plot) {
   std::ostringstream md;
   md << "# Exposure sweep: " << sweep.world << "\n\n";
   md << sweep.runs << " run(s) per planner and exposure, seed " << sweep.seed << ", world seed " << sweep.world_seed
@@ -99,48 +98,24 @@ std::string SweepMarkdown(const Sweep& sweep) {
          << FormatFixed(s.mean_features_in_fov, 1) << " | " << FormatFixed(s.mean_pos_std_m, 4) << " | " << s.vio_failures << " / "
          << s.runs << " | " << s.goal_reached << " / " << s.runs << " | " << s.stalled << " / " << s.runs << " |\n";
     }
-  md << "\n![angular velocity and speed against exposure](sweep.png)\n";
+  if (with_plot) md << "\n![angular velocity and speed against exposure](sweep.png)\n";
   return md.str();
 }
 
-Status PlotSweep(const std::string& path, const Sweep& sweep) {
-  std::vector<Series> angular, speed;
-  if (!sweep.points.empty()) {
-    const std::vector<SweepPlanner>& first = sweep.points.front().planners;
-    for (std::size_t i = 0; i < first.size(); ++i) {
-      char label[96];
-      std::snprintf(label, sizeof label, "%s (k_perc %g)", first[i].planner.c_str(), first[i].k_perc);
-      Series w{label, PlannerColor(first[i].k_perc, i), {}, {}}, v = w;
-      for (const SweepPoint& pt : sweep.points) {
-        if (i >= pt.planners.size()) continue;
-        w.x.push_back(pt.exposure_ms);
-        w.y.push_back(pt.planners[i].summary.mean_angular_velocity_rad_s);
-        v.x.push_back(pt.exposure_ms);
-        v.y.push_back(pt.planners[i].summary.mean_speed_m_s);
-      }
-      angular.push_back(std::move(w));
-      speed.push_back(std::move(v));
-    }
-  }
-  return PlotPanels(path, {{sweep.world + ": mean angular velocity against exposure", "exposure [ms] (log scale)",
-                            "angular velocity [rad/s]", angular, true, true},
-                           {sweep.world + ": mean speed against exposure", "exposure [ms] (log scale)", "speed [m/s]",
-                            speed, true, true}});
-}
-
-Status WriteSweepOutputs(const std::string& dir, const Sweep& sweep) {
+Status WriteSweepOutputs(const std::string& dir, const Sweep& sweep, Plotter* plotter) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Status::InvalidArgument("out: cannot create directory " + dir + ": " + ec.message());
-  if (Status s = PlotSweep((fs::path(dir) / "sweep.png").string(), sweep); !s.ok()) return s;
   {
     std::ofstream f(fs::path(dir) / "sweep.json");
     f << SweepDocument(sweep).dump(2) << "\n";
     if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "sweep.json").string());
   }
+  std::vector<std::string> figures;
+  const bool plotted = plotter != nullptr && plotter->Draw("sweep", dir, &figures) && !figures.empty();
   std::ofstream f(fs::path(dir) / "sweep.md");
-  f << SweepMarkdown(sweep);
+  f << SweepMarkdown(sweep, plotted);
   if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "sweep.md").string());
   return Status::Ok();
 }

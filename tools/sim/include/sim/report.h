@@ -1,5 +1,5 @@
 // The simulator's outputs (docs/simulator.md, "Metrics"): metrics.json, report.md with the
-// paper-style comparison table, and the PNG figures.
+// paper-style comparison table, the per-frame records (records.h) and the figures (figures.h).
 //
 // metrics.json for one planner: {"world", "planner", "k_perc", "exposure_ms", "seed",
 // "runs": [per-run metrics], "summary": {mean_final_pos_error_m, mean_pos_std_m,
@@ -17,9 +17,9 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
 
 #include "sim/closed_loop.h"
+#include "sim/figures.h"
 
 namespace paplan::sim {
 
@@ -33,10 +33,6 @@ nlohmann::json MetricsDocument(const std::vector<SimResult>& results);
 
 // v with `digits` decimals, "n/a" when it is not finite (the tables' number format).
 std::string FormatFixed(double v, int digits);
-
-// The figures' colour of the index-th planner (BGR): the agnostic one (k_perc 0) red, the others
-// from a palette.
-cv::Scalar PlannerColor(double k_perc, std::size_t index);
 
 // (proposed − original) / original in %, NaN when original is 0 or either is NaN.
 double PercentDifference(double original, double proposed);
@@ -57,12 +53,10 @@ bool PaperResults(const std::string& world, PaperTable* out);
 // report.md's text; figures are file names relative to the report.
 std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vector<std::string>& figures);
 
-// The four figures for the results into dir: top_down.png, features_in_view.png,
-// pos_std.png, angular_velocity.png. Adds the file names to *written.
-Status WriteFigures(const std::string& dir, const World& world, const std::vector<SimResult>& results,
-                    std::vector<std::string>* written);
-
-// metrics.json, report.md and the figures into dir (created if missing).
-Status WriteSimOutputs(const std::string& dir, const World& world, const std::vector<SimResult>& results);
+// Into dir (created if missing): metrics.json, frames.csv and world.json (records.h), then the
+// figures drawn by plotter (none when it is null or fails: see Plotter::warning()), then
+// report.md, which shows the figures that were drawn.
+Status WriteSimOutputs(const std::string& dir, const World& world, const std::vector<SimResult>& results,
+                       Plotter* plotter = nullptr);
 
 }  // namespace paplan::sim

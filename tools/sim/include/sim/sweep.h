@@ -8,8 +8,8 @@
 // DIR/sweep.md: one row per exposure and planner: exposure [ms], planner, mean angular velocity
 // [rad/s], mean speed [m/s], features in FOV, pos. std [m], VIO failures, and the goal / stalled
 // counts (means over the runs without a VIO failure, as in report.md).
-// DIR/sweep.png: mean angular velocity (top) and mean speed (bottom) against the exposure,
-// logarithmic x axis, one line per planner.
+// DIR/sweep.png (figures.h, drawn from sweep.json): mean angular velocity (top) and mean speed
+// (bottom) against the exposure, logarithmic x axis, one line per planner.
 #pragma once
 
 #include <cstdint>
@@ -20,6 +20,7 @@
 
 #include "paplan/core/status.h"
 #include "sim/closed_loop.h"
+#include "sim/figures.h"
 
 namespace paplan::sim {
 
@@ -54,10 +55,11 @@ struct Sweep {
 SweepPoint MakeSweepPoint(double exposure_ms, const std::vector<SimResult>& results);
 
 nlohmann::json SweepDocument(const Sweep& sweep);
-std::string SweepMarkdown(const Sweep& sweep);
-Status PlotSweep(const std::string& path, const Sweep& sweep);
+// with_plot: end with the sweep.png figure.
+std::string SweepMarkdown(const Sweep& sweep, bool with_plot = true);
 
-// sweep.json, sweep.md and sweep.png into dir (created if missing).
-Status WriteSweepOutputs(const std::string& dir, const Sweep& sweep);
+// sweep.json, then sweep.png drawn by plotter (none when it is null or fails), then sweep.md
+// (which shows sweep.png when it was drawn), into dir (created if missing).
+Status WriteSweepOutputs(const std::string& dir, const Sweep& sweep, Plotter* plotter = nullptr);
 
 }  // namespace paplan::sim
