@@ -2,7 +2,11 @@
 // same seed giving the same metrics, and bad options.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
 
 #include "testing/run_command.h"
 
@@ -40,8 +44,82 @@ TEST_F(SimCommand, FliesTheOpenWorldToTheGoalAndWritesTheReport) {
   const std::string report = testing::ReadFile(out / "report.md");
   EXPECT_NE(report.find("original"), std::string::npos);
   EXPECT_NE(report.find("proposed"), std::string::npos);
-  for (const char* png : {"top_down.png", "features_in_view.png", "pos_std.png", "angular_velocity.png"})
-    EXPECT_TRUE(std::filesystem::exists(out / png)) << png;
+  for (const char* png : {"top_down.png", "features_in_view.png", "pos_std.png", "angular_velocity.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / png)) << png;  // drawn by matplotlib
+    EXPECT_NE(report.find(std::string("(") + png + ")"), std::string::npos) << png;
+  }
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  // frames.csv: a row per frame of every run, the last row of each run giving its final error.
+  std::istringstream csv(testing::ReadFile(out / "frames.csv"));
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("planner,k_perc,run,frame,t_s,x_true_m", 0), 0u) << header;
+  std::vector<std::vector<double>> rows;  // the numeric columns 2.. of each row, no quoted fields here
+  while (std::getline(csv, line)) {
+    std::vector<double> row;
+    std::istringstream fields(line);
+    std::string field;
+    for (int c = 0; std::getline(fields, field, ','); ++c)
+      if (c >= 1 && c <= 10) row.push_back(std::stod(field));
+    rows.push_back(row);
+  }
+  std::size_t next = 0;
+  for (const json& run : metrics["runs"]) {
+    next += run["frames"].get<std::size_t>();
+    ASSERT_LE(next, rows.size());
+    const std::vector<double>& last = rows[next - 1];  // k_perc, run, frame, t, p_true, p_est
+    EXPECT_EQ(last[1], run["run"].get<double>());
+    EXPECT_EQ(last[2] + 1, run["frames"].get<double>());
+    const double error = std::sqrt(std::pow(last[7] - last[4], 2) + std::pow(last[8] - last[5], 2) +
+                                   std::pow(last[9] - last[6], 2));
+    EXPECT_NEAR(error, run["final_pos_error_m"].get<double>(), 1e-6);
+  }
+  EXPECT_EQ(next, rows.size());
+}
+
+// The fidelity options (docs/simulator.md): the D435 depth sensor and one frame of planning
+// latency fly, and metrics.json and report.md say which were used; the defaults are written too.
+TEST_F(SimCommand, TheDepthSensorAndTheLatencyAreOptionsThatTheOutputsName) {
+  const auto out = dir_.path() / "fidelity", plain = dir_.path() / "plain";
+  const auto r = Sim("--world plane --runs 1 --seed 3 --candidates 200 --max-duration-s 4 --depth-sensor d435 "
+                     "--latency-frames 1 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json metrics = json::parse(testing::ReadFile(out / "metrics.json"));
+  EXPECT_EQ(metrics["depth_sensor"], "d435");
+  EXPECT_EQ(metrics["latency_frames"], 1);
+  EXPECT_EQ(metrics["summary"]["collisions"], 0);
+  EXPECT_GT(metrics["runs"][0]["path_length_m"].get<double>(), 1.0);
+  EXPECT_NE(testing::ReadFile(out / "report.md").find("sensor model `d435`; planning latency 1 frame(s)"),
+            std::string::npos);
+  ASSERT_EQ(Sim("--world plane --runs 1 --seed 3 --candidates 200 --max-duration-s 4 --out '" + plain.string() + "'")
+                .exit_code,
+            0);
+  const json defaults = json::parse(testing::ReadFile(plain / "metrics.json"));
+  EXPECT_EQ(defaults["depth_sensor"], "default");
+  EXPECT_EQ(defaults["latency_frames"], 0);
+  EXPECT_NE(defaults["runs"][0]["path_length_m"], metrics["runs"][0]["path_length_m"]);
+}
+
+// Without matplotlib the flights and their data are written, with one warning line and no figures.
+TEST_F(SimCommand, WithoutPythonItWarnsOnceAndWritesEverythingButTheFigures) {
+  const auto out = dir_.path() / "nopython";
+  const auto r = testing::RunCommand("PAPLAN_SIM_PYTHON=/nonexistent/python3 " + std::string(PAPLAN_BINARY) +
+                                         " sim --world plane --compare --runs 1 --candidates 100 --max-duration-s 1 --out '" +
+                                         out.string() + "'",
+                                     dir_.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream err(r.err);
+  int warnings = 0;
+  for (std::string line; std::getline(err, line);)
+    if (line.find("warning") != std::string::npos) {
+      ++warnings;
+      EXPECT_NE(line.find("/nonexistent/python3"), std::string::npos) << line;
+    }
+  EXPECT_EQ(warnings, 1) << r.err;
+  for (const char* f : {"metrics.json", "frames.csv", "world.json", "report.md"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  EXPECT_FALSE(std::filesystem::exists(out / "top_down.png"));
+  EXPECT_NO_THROW(json::parse(r.out)) << "stdout is still the summary";
 }
 
 // The indoor room (docs/simulator.md, "Worlds") with the real planner: the box blocks the
@@ -80,6 +158,9 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--planner clever" + out, "--planner"},
            {"--runs 0" + out, "--runs"},
            {"--world plane", "--out"},
+           {"--depth-sensor kinect" + out, "--depth-sensor"},
+           {"--latency-frames 16" + out, "--latency-frames"},
+           {"--latency-frames -1" + out, "--latency-frames"},
            {"--backend gpu" + out, "--backend"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;

@@ -45,6 +45,9 @@ struct SimCommandOptions {
   double max_duration_s = 0.0;    // 0: the simulator's default
   bool verbose = false;           // per-frame planner counters on stderr
   std::string backend;
+  // Simulator fidelity (docs/simulator.md); the defaults are the simulator's original behaviour.
+  std::string depth_sensor = "default";  // sim::DepthSensorModel: default | ideal | d435
+  int latency_frames = 0;                // plans start this many frame periods after their frame
 };
 int RunSim(const SimCommandOptions& opt);
 

@@ -91,6 +91,9 @@ int main(int argc, char** argv) {
       ->check(FiniteIn(0.0, 3600.0, true));
   sim_cmd->add_flag("--verbose", simo.verbose, "Print the planner's counters for every frame");
   sim_cmd->add_option("--backend", simo.backend, "scalar|simd|cuda (default: the fastest available)");
+  sim_cmd->add_option("--depth-sensor", simo.depth_sensor, "Depth sensor model: default|ideal|d435 (docs/simulator.md)");
+  sim_cmd->add_option("--latency-frames", simo.latency_frames, "Planning latency in depth frames (default 0)")
+      ->check(CLI::Range(0, 15));
 
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");

@@ -10,6 +10,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "sim/closed_loop.h"
+#include "sim/figures.h"
 #include "sim/report.h"
 #include "sim/sweep.h"
 #include "sim/worlds.h"
@@ -38,6 +39,13 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.world_seed = opt.world_seed;
     if (exposure_ms >= 0.0) so.features.camera.exposure_s = exposure_ms * 1e-3;
     if (opt.max_duration_s > 0.0) so.max_duration_s = opt.max_duration_s;
+    // Fidelity options (RunSim has checked the names).
+    auto depth = sim::DepthSensorModel(opt.depth_sensor);
+    if (!depth.ok()) throw UsageError("--depth-sensor: " + depth.status().message());
+    depth->rate_hz = so.depth.rate_hz;
+    depth->camera = so.depth.camera;
+    so.depth = std::move(depth).value();
+    so.latency_frames = opt.latency_frames;
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
   }
@@ -98,6 +106,10 @@ int RunSim(const SimCommandOptions& opt) {
   if (!(std::isfinite(opt.max_duration_s) && opt.max_duration_s >= 0.0))
     throw UsageError("--max-duration-s: must be a finite number > 0");
   if (std::isnan(opt.exposure_ms)) throw UsageError("--exposure-ms: must be a finite number >= 0");
+  if (auto depth = sim::DepthSensorModel(opt.depth_sensor); !depth.ok())
+    throw UsageError("--depth-sensor: " + depth.status().message());
+  if (opt.latency_frames < 0 || opt.latency_frames > 15)
+    throw UsageError("--latency-frames: must be in [0, 15], got " + std::to_string(opt.latency_frames));
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
@@ -107,13 +119,22 @@ int RunSim(const SimCommandOptions& opt) {
   popt.config.threads = opt.threads;
   popt.verbose = opt.verbose;
 
+  // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one
+  // warning and no figures.
+  sim::Plotter plotter;
+  auto warn_once = [&plotter]() {
+    if (!plotter.warning().empty()) std::fprintf(stderr, "sim: warning: %s\n", plotter.warning().c_str());
+  };
+
   if (!opt.exposure_sweep_given) {
     const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms);
     CheckOutputFolder(opt.out);
     const std::vector<sim::SimResult> results = RunPlanners(*world, runs, popt, "");
-    const core::Status written = sim::WriteSimOutputs(opt.out, *world, results);
+    const core::Status written = sim::WriteSimOutputs(opt.out, *world, results, &plotter);
     if (!written.ok()) throw UsageError("--out: " + written.message());
-    std::fprintf(stderr, "sim: wrote %s/metrics.json, report.md and plots\n", opt.out.c_str());
+    std::fprintf(stderr, "sim: wrote %s/metrics.json, frames.csv, world.json, report.md%s\n", opt.out.c_str(),
+                 plotter.warning().empty() ? " and the figures" : "");
+    warn_once();
     PrintJson(sim::MetricsDocument(results)["summary"]);
     return 0;
   }
@@ -133,13 +154,15 @@ int RunSim(const SimCommandOptions& opt) {
     const std::vector<sim::SimResult> results = RunPlanners(*world, per_exposure[i], popt, prefix);
     sweep.points.push_back(sim::MakeSweepPoint(sweep_ms[i], results));
     const std::string dir = (std::filesystem::path(opt.out) / sweep.points.back().dir).string();
-    const core::Status written = sim::WriteSimOutputs(dir, *world, results);
+    const core::Status written = sim::WriteSimOutputs(dir, *world, results, &plotter);
     if (!written.ok()) throw UsageError("--out: " + written.message());
     std::fprintf(stderr, "sim: %swrote %s\n", prefix, dir.c_str());
   }
-  const core::Status written = sim::WriteSweepOutputs(opt.out, sweep);
+  const core::Status written = sim::WriteSweepOutputs(opt.out, sweep, &plotter);
   if (!written.ok()) throw UsageError("--out: " + written.message());
-  std::fprintf(stderr, "sim: wrote %s/sweep.json, sweep.md and sweep.png\n", opt.out.c_str());
+  std::fprintf(stderr, "sim: wrote %s/sweep.json, sweep.md%s\n", opt.out.c_str(),
+               plotter.warning().empty() ? " and sweep.png" : "");
+  warn_once();
   PrintJson(sim::SweepDocument(sweep));
   return 0;
 }
