@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 namespace paplan::sim {
 namespace {
@@ -201,6 +203,86 @@ TEST(SimVehicle, AnEstimateOffByAYawRotationFliesThePlanRotatedByExactlyThat) {
       }
     }
   }
+}
+
+// --- the rigid body ------------------------------------------------------------------------
+
+VehicleOptions RigidBody() {
+  VehicleOptions o;
+  o.rigid_body = true;
+  return o;
+}
+
+TEST(SimVehicle, TheRigidBodyHoversInPlaceWithoutAPlan) {
+  Vehicle v(RigidBody(), Vec3(1.0, 2.0, 1.2), 0.7);
+  v.AdvanceTo(5.0);
+  EXPECT_LT((v.state().position - Vec3(1.0, 2.0, 1.2)).norm(), 1e-9);
+  EXPECT_NEAR(v.state().yaw, 0.7, 1e-9);
+  EXPECT_NEAR(v.state().thrust, core::kGravity, 1e-9);
+}
+
+// A feasible min-jerk flight (3.3 m in 2.5 s, peak 2.6 m/s² and 2.5 m/s): the geometric
+// controller with 30 ms motor lag, integrated at 1 kHz, stays within 2 cm of it (7.5 mm
+// measured) and settles within 1 mm, inside SPEC §10's thrust and body-rate limits; its attitude
+// is the reference's within 5° (3.6° measured: the reference's body rates start with a step,
+// min-jerk from rest, and the rotors need their 30 ms to follow).
+TEST(SimVehicle, TheRigidBodyTracksAFeasibleMinJerkTrajectory) {
+  const Vec3 start(0.0, 0.0, 1.5), end(3.0, 1.0, 0.5);
+  const Trajectory traj = Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), end, 2.5);
+  // Facing the goal from the start, so that the yaw reference (SPEC §3: face the goal) has no step.
+  const double yaw0 = std::atan2(kGoal.y() - start.y(), kGoal.x() - start.x());
+  Vehicle rigid(RigidBody(), start, yaw0), perfect(VehicleOptions(), start, yaw0);
+  rigid.Follow(traj, kGoal, 0.3, RotZ(yaw0));
+  perfect.Follow(traj, kGoal, 0.3, RotZ(yaw0));
+  double worst = 0.0, worst_tilt = 0.0, max_rate = 0.0, min_f = 1e9, max_f = 0.0;
+  for (int i = 1; i <= 450; ++i) {  // 4.5 s in 10 ms
+    const double t = 0.01 * i;
+    rigid.AdvanceTo(t);
+    perfect.AdvanceTo(t);
+    const core::FlatState &s = rigid.state(), &r = perfect.state();
+    worst = std::max(worst, (s.position - r.position).norm());
+    const Eigen::AngleAxisd d(r.R_WB.transpose() * s.R_WB);
+    worst_tilt = std::max(worst_tilt, std::abs(d.angle()) * 180.0 / M_PI);
+    max_rate = std::max(max_rate, s.omega.norm());
+    min_f = std::min(min_f, s.thrust);
+    max_f = std::max(max_f, s.thrust);
+  }
+  std::printf("rigid body against the plan: max position error %.4f m, attitude %.2f deg, |w| <= %.2f rad/s, "
+              "thrust %.2f..%.2f m/s^2, final error %.5f m\n",
+              worst, worst_tilt, max_rate, min_f, max_f, (rigid.state().position - end).norm());
+  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(worst_tilt, 5.0);
+  EXPECT_LT((rigid.state().position - end).norm(), 0.001);
+  EXPECT_LT(rigid.state().velocity.norm(), 0.01);
+  EXPECT_LE(max_rate, 20.0);
+  EXPECT_GE(min_f, 5.0);
+  EXPECT_LE(max_f, 30.0);
+}
+
+// The state the sensors see is the body's own: its velocity is the derivative of its position
+// and its attitude's derivative is R Ω̂ (finite differences over 1 ms against the state).
+TEST(SimVehicle, TheRigidBodysStateIsConsistentWithItsOwnMotion) {
+  Vehicle v(RigidBody(), kStart, 0.0);
+  v.Follow(Aggressive(), kGoal, 0.3, Mat3::Identity());
+  v.AdvanceTo(0.7);
+  const core::FlatState a = v.state();
+  v.AdvanceTo(0.701);
+  const core::FlatState b = v.state();
+  EXPECT_LT(((b.position - a.position) / 0.001 - 0.5 * (a.velocity + b.velocity)).norm(), 1e-2);
+  const Mat3 dR = (b.R_WB - a.R_WB) / 0.001;
+  EXPECT_LT((dR - a.R_WB * core::Skew(0.5 * (a.omega + b.omega))).norm(), 0.05 * (1.0 + a.omega.norm()));
+  EXPECT_NEAR(b.yaw, core::YawOfAttitude(b.R_WB), 1e-12);
+  EXPECT_GT(TiltDeg(a.R_WB), 5.0) << "it tilts to accelerate";
+}
+
+TEST(SimVehicle, RigidBodyOptionsAreValidated) {
+  VehicleOptions o = RigidBody();
+  EXPECT_TRUE(o.Validate().ok());
+  o.rigid.step_s = 0.01;  // 100 Hz: below the 200 Hz the model needs
+  EXPECT_NE(o.Validate().message().find("step_s"), std::string::npos);
+  o = RigidBody();
+  o.rigid.thrust_max_m_s2 = 9.0;  // cannot hover
+  EXPECT_NE(o.Validate().message().find("thrust"), std::string::npos);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace paplan::sim {
 
@@ -14,17 +15,99 @@ Mat3 RotZ(double a) { return Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatri
 
 double WrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
+// The vector of a skew-symmetric matrix (the inverse of core::Skew).
+Vec3 Vee(const Mat3& S) { return Vec3(S(2, 1), S(0, 2), S(1, 0)); }
+
+Mat3 ExpSO3(const Vec3& w) {
+  const double a = w.norm();
+  if (a < 1e-12) return Mat3::Identity() + core::Skew(w);
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
 }  // namespace
+
+core::Status RigidBodyOptions::Validate() const {
+  auto bad = [](const char* field, const char* why) {
+    return core::Status::InvalidArgument(std::string("vehicle.rigid.") + field + ": " + why);
+  };
+  if (!(mass_kg > 0.0)) return bad("mass_kg", "must be > 0");
+  if (!(inertia_kg_m2.minCoeff() > 0.0)) return bad("inertia_kg_m2", "must be > 0 on every axis");
+  if (!(thrust_min_m_s2 >= 0.0 && thrust_max_m_s2 > core::kGravity && thrust_max_m_s2 > thrust_min_m_s2 &&
+        thrust_min_m_s2 < core::kGravity))
+    return bad("thrust_max_m_s2", "need 0 <= thrust_min < g < thrust_max");
+  if (!(omega_max_rad_s > 0.0)) return bad("omega_max_rad_s", "must be > 0");
+  if (!(motor_time_constant_s >= 0.0)) return bad("motor_time_constant_s", "must be >= 0");
+  if (!(k_x > 0.0 && k_v > 0.0 && k_R > 0.0 && k_omega > 0.0)) return bad("k_x", "the gains must be > 0");
+  if (!(step_s > 0.0 && step_s <= 1.0 / 200.0)) return bad("step_s", "must be in (0, 1/200] s");
+  return core::Status::Ok();
+}
 
 core::Status VehicleOptions::Validate() const {
   if (!(lag_s >= 0.0 && std::isfinite(lag_s))) return core::Status::InvalidArgument("vehicle.lag_s: must be >= 0");
   if (!(integration_step_s > 0.0)) return core::Status::InvalidArgument("vehicle.integration_step_s: must be > 0");
+  if (rigid_body) return rigid.Validate();
   return core::Status::Ok();
 }
 
 Vehicle::Vehicle(const VehicleOptions& options, const Vec3& start, double start_yaw)
     : options_(options), lag_p_(start), hold_p_(start), hold_yaw_(start_yaw) {
+  // The rigid body starts hovering at the start.
+  body_.p = start;
+  body_.v = body_.omega = body_.moment = Vec3::Zero();
+  body_.R = core::AttitudeFromAcceleration(Vec3::Zero(), start_yaw);
+  body_.thrust = core::kGravity;
+  previous_yaw_ = start_yaw;
   UpdateState();
+}
+
+void Vehicle::RigidStep(double t, double h) {
+  const RigidBodyOptions& o = options_.rigid;
+  const Reference r = ReferenceAt(t);
+  Body& b = body_;
+  const Vec3 e3 = Vec3::UnitZ();
+  const Mat3 J = o.inertia_kg_m2.asDiagonal();
+  // Position loop: the wanted specific force, its thrust along the body's z.
+  Vec3 A = -o.k_x * (b.p - r.p) - o.k_v * (b.v - r.v) + r.a + core::kGravity * e3;
+  A.z() = std::max(A.z(), 0.1 * core::kGravity);  // never ask to point the rotors down
+  const double f_cmd = std::clamp(A.dot(b.R * e3), o.thrust_min_m_s2, o.thrust_max_m_s2);
+  // Attitude loop on SO(3).
+  const Mat3 R_d = core::AttitudeFromAcceleration(A - core::kGravity * e3, r.yaw);
+  Mat3 R_ref;
+  Vec3 omega_d;
+  double f_ref;
+  core::AttitudeAndRates(r.a, r.j, r.yaw, r.yaw_rate, &R_ref, &omega_d, &f_ref);
+  if (omega_d.norm() > o.omega_max_rad_s) omega_d *= o.omega_max_rad_s / omega_d.norm();
+  const Mat3 RtRd = b.R.transpose() * R_d;
+  const Vec3 e_R = 0.5 * Vee(R_d.transpose() * b.R - RtRd);
+  const Vec3 omega_d_body = RtRd * omega_d;
+  const Vec3 e_omega = b.omega - omega_d_body;
+  const Vec3 M_cmd = o.mass_kg * (J * (-o.k_R * e_R - o.k_omega * e_omega) + b.omega.cross(J * b.omega) -
+                                  J * core::Skew(b.omega) * omega_d_body);
+  // Rotor lag (exact for a constant command over the step), then the rigid-body dynamics.
+  const double alpha = o.motor_time_constant_s > 0.0 ? 1.0 - std::exp(-h / o.motor_time_constant_s) : 1.0;
+  b.thrust += alpha * (f_cmd - b.thrust);
+  b.moment += alpha * (M_cmd - b.moment);
+  const Mat3 mJ = o.mass_kg * J;
+  const Vec3 omega_dot = mJ.inverse() * (b.moment - b.omega.cross(mJ * b.omega));
+  const Vec3 accel = b.thrust * (b.R * e3) - core::kGravity * e3;
+  b.omega += h * omega_dot;
+  b.R = b.R * ExpSO3(h * b.omega);
+  b.v += h * accel;
+  b.p += h * b.v;
+}
+
+void Vehicle::RigidState(double h) {
+  core::FlatState& s = state_;
+  const Body& b = body_;
+  s.position = b.p;
+  s.velocity = b.v;
+  s.acceleration = b.thrust * (b.R * Vec3::UnitZ()) - core::kGravity * Vec3::UnitZ();
+  s.jerk = h > 0.0 ? Vec3((s.acceleration - previous_acceleration_) / h) : Vec3::Zero();
+  s.R_WB = b.R;
+  s.omega = b.omega;
+  s.thrust = b.thrust;
+  s.yaw = core::YawOfAttitude(b.R);
+  s.yaw_rate = h > 0.0 ? WrapAngle(s.yaw - previous_yaw_) / h : 0.0;
 }
 
 Vehicle::Reference Vehicle::ReferenceAt(double t) const {
@@ -51,6 +134,12 @@ Vehicle::Reference Vehicle::ReferenceAt(double t) const {
 }
 
 void Vehicle::UpdateState() {
+  if (options_.rigid_body) {
+    RigidState(0.0);
+    state_.jerk = Vec3::Zero();
+    state_.yaw_rate = 0.0;
+    return;
+  }
   const Reference r = ReferenceAt(t_);
   core::FlatState& s = state_;
   if (options_.lag_s == 0.0) {
@@ -71,25 +160,38 @@ void Vehicle::UpdateState() {
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est) {
-  Follow(traj, goal, yaw_hold_radius, R_WB_est, state_.R_WB);
+  Follow(traj, goal, yaw_hold_radius, R_WB_est, state_.R_WB, 0.0);
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est,
-                     const Mat3& R_WB_true) {
+                     const Mat3& R_WB_true, double age_s) {
   const Vec3 r_now = ReferenceAt(t_).p;
   const double yaw_est = core::YawOfAttitude(R_WB_est);
   yaw_delta_ = WrapAngle(core::YawOfAttitude(R_WB_true) - yaw_est);
   R_delta_ = RotZ(yaw_delta_);
   traj_ = traj;
-  anchor_ = r_now - R_delta_ * traj.Position(0.0);
+  const double age = std::clamp(age_s, 0.0, traj.duration());
+  anchor_ = r_now - R_delta_ * traj.Position(age);
   yaw_profile_.emplace(traj, goal, yaw_est, yaw_hold_radius);
-  t0_ = t_;
+  t0_ = t_ - age;
   has_plan_ = true;
-  UpdateState();
+  if (!options_.rigid_body) UpdateState();  // a rigid body keeps its state: only its reference changes
 }
 
 void Vehicle::AdvanceTo(double t) {
   if (!(t > t_)) return;
+  if (options_.rigid_body) {
+    const int steps = std::max(1, static_cast<int>(std::ceil((t - t_) / options_.rigid.step_s - 1e-9)));
+    const double h = (t - t_) / steps;
+    for (int i = 0; i < steps; ++i) {
+      previous_acceleration_ = body_.thrust * (body_.R * Vec3::UnitZ()) - core::kGravity * Vec3::UnitZ();
+      previous_yaw_ = core::YawOfAttitude(body_.R);
+      RigidStep(t_ + i * h, h);
+    }
+    t_ = t;
+    RigidState(h);
+    return;
+  }
   if (options_.lag_s > 0.0) {
     const double tau = options_.lag_s;
     const int steps = std::max(1, static_cast<int>(std::ceil((t - t_) / options_.integration_step_s - 1e-9)));

@@ -16,6 +16,23 @@
 // Tracking: lag_s = 0 gives p = r exactly. lag_s = τ > 0 gives ṗ = (r − p)/τ, integrated by RK4
 // in steps of at most integration_step_s; then v = (r − p)/τ, a = (ṙ − v)/τ, j = (r̈ − a)/τ
 // exactly, and the attitude and body rates follow from (a, j, ψ, ψ̇) by flatness (SPEC §3).
+// Rigid body (rigid_body = true): instead of being put on the reference, the vehicle is a rigid
+// body flown by a geometric tracking controller (Lee, Leok, McClamroch, "Geometric tracking
+// control of a quadrotor UAV on SE(3)", CDC 2010) towards the same reference, integrated at
+// 1/rigid.step_s (1 kHz by default, at least 200 Hz). The controller, in the z-up world frame,
+// with e_x = p − r, e_v = v − ṙ:
+//   A = −k_x e_x − k_v e_v + r̈ + g e_3 (the wanted specific force), f_cmd = A · R e_3, clipped
+//   to [f_min, f_max] (SPEC §10, mass-normalised);
+//   R_d = the attitude of A with the reference yaw ψ (core::AttitudeFromAcceleration, the
+//   flatness yaw of SPEC §3); Ω_d the reference's flatness body rates, clipped to ω_max;
+//   e_R = ½ (R_dᵀR − RᵀR_d)^∨, e_Ω = Ω − RᵀR_d Ω_d;
+//   M_cmd = J(−k_R e_R − k_Ω e_Ω) + Ω × JΩ − J Ω̂ RᵀR_d Ω_d (Lee's law with gains k_R J, k_Ω J
+//   and without the Ω̇_d feed-forward).
+// The rotors lag: thrust and moment follow their commands through a first-order lag of
+// motor_time_constant_s (exact per step). Dynamics: v̇ = f R e_3 − g e_3, JΩ̇ = M − Ω × JΩ,
+// Ṙ = R Ω̂ (semi-implicit Euler, R ← R Exp(Ω h)). The state the sensors see is the body's: p,
+// v, a = f R e_3 − g e_3, R_WB, ω = Ω, ψ = YawOfAttitude(R_WB), jerk and ψ̇ by finite
+// difference over the last step.
 // Units: SI, world frame W.
 #pragma once
 
@@ -27,9 +44,27 @@
 
 namespace paplan::sim {
 
+// The rigid body's parameters (see above). The defaults: a 1 kg quadrotor with SPEC §10's
+// limits, 30 ms motor lag, position loop ω_n = 4 rad/s (ζ = 0.7), attitude loop 15 rad/s
+// (ζ = 0.7).
+struct RigidBodyOptions {
+  double mass_kg = 1.0;  // the thrust limits are per unit mass, so the mass only scales M and J
+  core::Vec3 inertia_kg_m2 = core::Vec3(0.005, 0.005, 0.009);  // diagonal of J
+  double thrust_min_m_s2 = 5.0, thrust_max_m_s2 = 30.0;  // f_min, f_max (SPEC §10)
+  double omega_max_rad_s = 20.0;                          // ω_max (SPEC §10)
+  double motor_time_constant_s = 0.03;
+  double k_x = 16.0, k_v = 5.6;         // 1/s², 1/s (per unit mass)
+  double k_R = 225.0, k_omega = 21.0;   // 1/s², 1/s (times J)
+  double step_s = 1e-3;                 // integration step, at most 1/200 s
+
+  core::Status Validate() const;
+};
+
 struct VehicleOptions {
   double lag_s = 0.0;                // 0: perfect tracking
   double integration_step_s = 1e-3;  // RK4 step for the lag
+  bool rigid_body = false;           // true: the rigid body and its controller (then lag_s is unused)
+  RigidBodyOptions rigid;
 
   core::Status Validate() const;
 };
@@ -43,11 +78,12 @@ class Vehicle {
   // frame; the yaw follows YawProfile(traj, goal, ψ_est, yaw_hold_radius).
   void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
               const core::Mat3& R_WB_est);
-  // The same for a plan made earlier (planning latency): R_WB_est and R_WB_true are the estimated
-  // and the true attitude when it was planned, whose yaw offset maps it into the true world; it
-  // starts now, from Γ(0), at the current reference position.
+  // The same for a plan made age_s ago (planning latency): R_WB_est and R_WB_true are the
+  // estimated and the true attitude when it was planned, whose yaw offset maps it into the true
+  // world. The vehicle joins it where its time stamp says, at Γ(age_s) now, re-anchored at the
+  // current reference position (so the position stays continuous).
   void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
-              const core::Mat3& R_WB_est, const core::Mat3& R_WB_true);
+              const core::Mat3& R_WB_est, const core::Mat3& R_WB_true, double age_s);
   // Moves time forward to t (>= time()).
   void AdvanceTo(double t);
 
@@ -72,6 +108,9 @@ class Vehicle {
   };
   Reference ReferenceAt(double t) const;
   void UpdateState();
+  // The rigid body: one controller and integration step of length h from time t.
+  void RigidStep(double t, double h);
+  void RigidState(double h);
 
   VehicleOptions options_;
   double t_ = 0.0;
@@ -88,6 +127,16 @@ class Vehicle {
   // Before the first plan.
   core::Vec3 hold_p_;
   double hold_yaw_;
+  // The rigid body: position, velocity, attitude, body rates, and the rotors' actual
+  // (lagged) specific thrust and moment.
+  struct Body {
+    core::Vec3 p, v, omega, moment;
+    core::Mat3 R;
+    double thrust = 0.0;
+  };
+  Body body_;
+  core::Vec3 previous_acceleration_ = core::Vec3::Zero();
+  double previous_yaw_ = 0.0;
 };
 
 }  // namespace paplan::sim
