@@ -433,18 +433,23 @@ RunResult Fly(const World& w, int latency, const PlannerFn& planner) {
   return RunOnce(w, o, planner, 0).value();
 }
 
+// The plan of frame 0 reaches the vehicle at frame 1: until then it rests at the start, and
+// from then on it flies the plan where its time stamp says, so its velocity is the plan's at
+// the same time and its position the start plus the plan's displacement since t_1.
 TEST(SimClosedLoop, WithOneFrameOfLatencyAPlanStartsOneFramePeriodLater) {
   const World w = MakeWorld("plane").value();
   const RunResult now = Fly(w, 0, TwoPlans(-1)), late = Fly(w, 1, TwoPlans(-1));
   ASSERT_EQ(now.frames.size(), late.frames.size());
-  EXPECT_LT((late.frames[1].p_true - w.start).norm(), 1e-12) << "still at rest at frame 1";
+  EXPECT_LT((late.frames[1].p_true - w.start).norm(), 1e-12) << "at the start until frame 1";
   EXPECT_GT((now.frames[1].p_true - w.start).norm(), 1e-4);  // min-jerk from rest: 0.2 mm
-  double worst = 0.0;
-  for (std::size_t k = 0; k + 1 < now.frames.size(); ++k)
-    worst = std::max(worst, (late.frames[k + 1].p_true - now.frames[k].p_true).norm());
-  EXPECT_LT(worst, 1e-12) << "the same flight, one frame period later";
-  EXPECT_NEAR(now.metrics.path_length_m - late.metrics.path_length_m,
-              (now.frames.back().p_true - now.frames[now.frames.size() - 2].p_true).norm(), 1e-9);
+  double worst_p = 0.0, worst_v = 0.0;
+  for (std::size_t k = 1; k < now.frames.size(); ++k) {
+    const Vec3 flown = now.frames[k].p_true - now.frames[1].p_true;  // the plan since t_1
+    worst_p = std::max(worst_p, (late.frames[k].p_true - w.start - flown).norm());
+    worst_v = std::max(worst_v, std::abs(late.frames[k].speed - now.frames[k].speed));
+  }
+  EXPECT_LT(worst_p, 1e-12);
+  EXPECT_LT(worst_v, 1e-12);
   EXPECT_EQ(late.metrics.plans.new_plan, 1) << "counted at the frame it was planned";
 }
 

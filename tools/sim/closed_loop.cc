@@ -220,7 +220,7 @@ class Flight {
       if (o_.latency_frames == 0) {
         vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.R_WB);
       } else {
-        pending_.push_back({k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB});
+        pending_.push_back({k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB});
       }
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
@@ -253,7 +253,8 @@ class Flight {
   void ApplyPending(int k) {
     while (!pending_.empty() && pending_.front().frame <= k) {
       const Pending& p = pending_.front();
-      vehicle_.Follow(p.trajectory, world_.goal, o_.yaw_hold_radius_m, p.R_WB_est, p.R_WB_true);
+      vehicle_.Follow(p.trajectory, world_.goal, o_.yaw_hold_radius_m, p.R_WB_est, p.R_WB_true,
+                      (k - p.planned_at) * dt_);
       pending_.pop_front();
     }
   }
@@ -275,9 +276,10 @@ class Flight {
   struct Rest {
     double since = 0.0, path_length = 0.0, angular_integral = 0.0;
   };
-  // A plan waiting out the latency: the frame it starts at, and the estimated and true
-  // attitudes of the frame it was planned at (its frame's yaw offset).
+  // A plan waiting out the latency: the frame it was planned at and the one it starts at, and
+  // the estimated and true attitudes of the frame it was planned at (its frame's yaw offset).
   struct Pending {
+    int planned_at = 0;
     int frame = 0;
     core::Trajectory trajectory;
     Mat3 R_WB_est, R_WB_true;

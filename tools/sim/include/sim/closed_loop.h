@@ -15,9 +15,10 @@
 //  4. A new trajectory (PlanResult::ok) is handed to the vehicle (vehicle.h); otherwise the
 //     vehicle keeps flying the incumbent, which ends at rest. The frame counts by PlanOutcome.
 //     With latency_frames = L > 0 the planner's answer takes L frame periods: the trajectory
-//     planned from frame k's estimate becomes the vehicle's reference at t_{k+L}, from its
-//     start (Γ(0) at t_{k+L}, its start state the stale estimate of frame k), mapped into the
-//     true world by the yaw offset of frame k; meanwhile the vehicle flies the previous plan.
+//     planned from frame k's estimate becomes the vehicle's reference at t_{k+L}, joined where
+//     its time stamp says (Γ(L/rate) at t_{k+L}, as a controller follows a time-stamped plan),
+//     mapped into the true world by the yaw offset of frame k; meanwhile the vehicle flies the
+//     previous plan.
 //  5. The vehicle moves to t_{k+1} in `substeps` steps. At each step the true position is
 //     checked against the analytic world: World::Distance(p) <= radius_true_m is a collision
 //     and ends the run.
