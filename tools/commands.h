@@ -48,6 +48,7 @@ struct SimCommandOptions {
   // Simulator fidelity (docs/simulator.md); the defaults are the simulator's original behaviour.
   std::string depth_sensor = "default";  // sim::DepthSensorModel: default | ideal | d435
   int latency_frames = 0;                // plans start this many frame periods after their frame
+  std::string vehicle = "perfect";       // perfect (tracks the plan exactly) | rigid (sim/vehicle.h)
 };
 int RunSim(const SimCommandOptions& opt);
 

@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--depth-sensor", simo.depth_sensor, "Depth sensor model: default|ideal|d435 (docs/simulator.md)");
   sim_cmd->add_option("--latency-frames", simo.latency_frames, "Planning latency in depth frames (default 0)")
       ->check(CLI::Range(0, 15));
+  sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
 
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");

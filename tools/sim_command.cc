@@ -46,6 +46,7 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     depth->camera = so.depth.camera;
     so.depth = std::move(depth).value();
     so.latency_frames = opt.latency_frames;
+    so.vehicle.rigid_body = opt.vehicle == "rigid";
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
   }
@@ -110,6 +111,8 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--depth-sensor: " + depth.status().message());
   if (opt.latency_frames < 0 || opt.latency_frames > 15)
     throw UsageError("--latency-frames: must be in [0, 15], got " + std::to_string(opt.latency_frames));
+  if (opt.vehicle != "perfect" && opt.vehicle != "rigid")
+    throw UsageError("--vehicle: expected perfect or rigid, got \"" + opt.vehicle + "\"");
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 

@@ -106,6 +106,7 @@ nlohmann::json ToJson(const SimResult& r) {
           {"seed", r.options.seed},
           {"depth_sensor", r.options.depth.model},
           {"latency_frames", r.options.latency_frames},
+          {"vehicle", r.options.vehicle.rigid_body ? "rigid" : "perfect"},
           {"runs", runs},
           {"summary", ToJson(r.summary)}};
 }
@@ -157,7 +158,8 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
      << " px. VIO camera " << o.features.camera.width << "×" << o.features.camera.height << " (f = "
      << FormatFixed(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
  << " at " << FormatFixed(o.depth.rate_hz, 0) << " Hz, sensor model `" << o.depth.model << "`; planning latency "
-     << o.latency_frames << " frame(s); true radius " << FormatFixed(o.radius_true_m, 2)
+     << o.latency_frames << " frame(s); vehicle " << (o.vehicle.rigid_body ? "rigid body" : "perfect tracking")
+     << "; true radius " << FormatFixed(o.radius_true_m, 2)
      << " m. The metrics are defined in docs/simulator.md; the means leave out the runs whose VIO failed, as the "
         "paper's do.\n\n";
 
