@@ -188,8 +188,6 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     c.memory.keyframe_distance = o.PositiveNumber("memory_keyframe_m", c.memory.keyframe_distance, limits::kMaxPosition);
     c.memory.drift_per_m = o.Number("memory_drift_per_m", c.memory.drift_per_m, 0.0, 1.0);
     c.memory.launch_clearance = o.Number("launch_clearance", c.memory.launch_clearance, 0.0, limits::kMaxPosition);
-    c.memory.has_floor = c.has_floor;
-    c.memory.z_floor = c.z_floor;
     return c;
   });
 }

@@ -39,7 +39,7 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
   s->min_check_depth_ = config.min_check_depth;
   s->check_blind_zone_ = config.blind_zone == core::BlindZone::kMemory;
   if (memory == nullptr) {
-    s->own_memory_ = std::make_unique<core::FrameMemory>(config.memory);
+    s->own_memory_ = std::make_unique<core::FrameMemory>(config.memory_config());
     s->own_memory_->Add(depth, camera, s->R_WC_, s->t_WC_);
     memory = s->own_memory_.get();
   }

@@ -3,7 +3,7 @@
 namespace paplan::scheduler {
 
 PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backend backend)
-    : config_(config), backend_(backend), memory_(config.memory) {}
+    : config_(config), backend_(backend), memory_(config.memory_config()) {}
 
 void PlannerSession::Reset() {
   planner_.Reset();

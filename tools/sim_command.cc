@@ -20,6 +20,9 @@ namespace paplan::tools {
 
 namespace {
 
+// The minimum height the simulator's planner flies at (planner z_floor), m: the ground is at 0.
+constexpr double kSimMinHeightM = 0.6;
+
 // The planners of one call, "original" (agnostic) first: label, k_perc.
 std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& opt) {
   if (opt.compare) return {{"agnostic", 0.0}, {"aware", 100.0}};
@@ -120,6 +123,11 @@ int RunSim(const SimCommandOptions& opt) {
   popt.backend = backend;
   popt.config.candidates = opt.candidates;
   popt.config.threads = opt.threads;
+  // Every world's ground is at z = 0: the planner keeps its trajectories above the SPEC §4
+  // minimum height, so that end points sampled from a camera pitched down by acceleration do
+  // not take the vehicle down to where its planning sphere meets the ground (docs/simulator.md).
+  popt.config.has_floor = true;
+  popt.config.z_floor = kSimMinHeightM;
   popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
 

@@ -67,7 +67,15 @@ struct PlannerConfig {
   // chosen. 0 (the default) turns it off; it needs the safety net's mesh (safety_net).
   int rescue_candidates = 0;
   BlindZone blind_zone = BlindZone::kMemory;
-  FrameMemoryConfig memory;  // its floor is z_floor (when has_floor)
+  FrameMemoryConfig memory;  // see memory_config()
+
+  // The frame memory's configuration, its launch ball cut at z_floor when there is one.
+  FrameMemoryConfig memory_config() const {
+    FrameMemoryConfig m = memory;
+    m.has_floor = has_floor;
+    m.z_floor = z_floor;
+    return m;
+  }
 
   // The frame's yaw policy: yaw_mode towards `goal`, with yaw_hold_radius.
   YawPolicy yaw_policy(const Vec3& goal) const {
