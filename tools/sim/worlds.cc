@@ -1,6 +1,8 @@
 #include "sim/worlds.h"
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "sim/random.h"
 
@@ -19,6 +21,10 @@ struct TreeField {
   double height;        // m
   double density;       // landmarks per m² of bark
   int attempts;         // rejection-sampling draws
+  // > 0: also keep this much bark-to-bark distance to every trunk placed here, m.
+  double gap = 0.0;
+  // > 0: stop once this many trunks are placed (before `attempts` runs out).
+  int count = 0;
 };
 
 // Trunks placed by rejection sampling (a Poisson-disc-like pattern) around the given fixed
@@ -26,7 +32,10 @@ struct TreeField {
 void AddTrees(World* w, const TreeField& f, std::vector<Vec2> placed, const std::vector<Vec3>& keep_clear,
               double keep_clear_radius, std::uint64_t seed) {
   Rng rng(seed);
-  for (int i = 0; i < f.attempts; ++i) {
+  // The radii of the trunks placed here, for f.gap (the fixed trunks only keep f.spacing).
+  std::vector<std::pair<Vec2, double>> sampled;
+  int added = 0;
+  for (int i = 0; i < f.attempts && (f.count <= 0 || added < f.count); ++i) {
     // y before x: the order gcc evaluated the two draws in when they were the two arguments of
     // one constructor call; kept so that the forests stay as they were (SimWorlds pins them).
     const double y = Uniform(rng, f.min.y(), f.max.y());
@@ -36,8 +45,12 @@ void AddTrees(World* w, const TreeField& f, std::vector<Vec2> placed, const std:
     bool ok = true;
     for (const Vec2& q : placed) ok = ok && (q - c).norm() >= f.spacing;
     for (const Vec3& k : keep_clear) ok = ok && (k.head<2>() - c).norm() >= keep_clear_radius;
+    if (f.gap > 0.0)
+      for (const auto& [q, rq] : sampled) ok = ok && (q - c).norm() >= rq + r + f.gap;
     if (!ok) continue;
     placed.push_back(c);
+    sampled.emplace_back(c, r);
+    ++added;
     Cylinder cyl;
     cyl.base = Vec3(c.x(), c.y(), 0.0);
     cyl.radius = r;
@@ -124,6 +137,33 @@ World Forest(std::uint64_t seed) {
   return w;
 }
 
+// A dense forest in the spirit of ethz-asl/forest_gen: about kDenseTreesPerM2 trunks per m² of
+// the field (x 2–23 m, y ±10 m), radii 0.2–0.5 m, rejection-sampled (Poisson-disc-like) with
+// at least 0.8 m of bark between any two trunks (the vehicle's 2 × 0.26 m fits, the planner's
+// 2 × 0.46 m not always), and none within 2 m of the start or the goal.
+constexpr double kDenseTreesPerM2 = 0.25;
+
+World ForestDense(std::uint64_t seed) {
+  World w("forest_dense");
+  const double field_end = 23.0, field_half = 10.0;
+  const double floor_end = 28.0;
+  const double floor_half = 0.5 * (floor_end + kGroundHalf);
+  w.AddPlane(HorizontalPlane(Vec3(0.5 * (floor_end - kGroundHalf), 0.0, 0.0), floor_half, kGroundHalf, true), 0.3,
+             "forest floor", false);
+  w.AddPlane(HorizontalPlane(Vec3(floor_end + 0.5 * kGroundHalf, 0.0, 0.0), 0.5 * kGroundHalf, kGroundHalf, true),
+             0.05, "grass", false);
+  TreeField trees{Vec2(2.0, -field_half), Vec2(field_end, field_half), 0.0, 0.2, 0.5, 10.0, 0.25, 20000};
+  trees.gap = 0.8;
+  trees.count = static_cast<int>(std::lround(kDenseTreesPerM2 * (field_end - 2.0) * 2.0 * field_half));
+  w.start = Vec3(0.0, 0.0, 1.5);
+  w.goal = Vec3(25.0, 0.0, 1.5);
+  AddTrees(&w, trees, {}, {w.start, w.goal}, 2.0, DeriveSeed(seed, 103));
+  w.default_exposure_s = 0.5e-3;
+  w.plot_min = Vec2(-2.0, -11.0);
+  w.plot_max = Vec2(27.0, 11.0);
+  return w;
+}
+
 // A textured ground plane with the goal 6 m ahead.
 World GroundPlane(const std::string& name) {
   World w(name);
@@ -174,6 +214,9 @@ const WorldEntry kWorlds[] = {
     {"forest", Forest,
      "30 m at 1.5 m height through random tree trunks (two fixed ones on the straight line); the floor has "
      "more features than the trunks; 0.5 ms exposure (cloudy)"},
+    {"forest_dense", ForestDense,
+     "25 m at 1.5 m height through a dense forest: 0.25 trunks/m² of radius 0.2–0.5 m, at least 0.8 m apart, "
+     "clear start and goal; the forest's floor and light (0.5 ms)"},
     {"plane", [](std::uint64_t) { return GroundPlane("plane"); }, "an open textured ground plane; goal 6 m ahead"},
     {"box", [](std::uint64_t) { return BoxWorld(); }, "the plane with one textured box in the way; goal 6 m ahead"},
     {"blank_wall", BlankWall,
