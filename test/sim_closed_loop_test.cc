@@ -321,6 +321,54 @@ TEST(SimClosedLoop, APlanMadeWhileTiltedIsFlownAsPlannedNotRotated) {
   EXPECT_LT(largest_yaw_error, 0.01) << "the VIO's yaw is the vehicle's ψ, up to its own error";
 }
 
+// SimOptions::yaw_mode is the rule the planner is asked for (PlanRequest::yaw_mode) and the
+// one the vehicle flies: with kFaceVelocity the true heading follows the true direction of
+// travel (here a diagonal, then a turn of 115° the other way) instead of facing the goal (+x).
+// The direction of travel is the central difference of the true positions of the frames.
+TEST(SimClosedLoop, AVelocityYawFlightHeadsAlongItsVelocity) {
+  const World w = MakeWorld("plane").value();
+  auto fly = [&](core::YawMode mode, double* along_velocity, double* off_velocity) {
+    SimOptions o = ShortOptions(w);
+    o.features.camera.exposure_s = 0.5e-3;
+    o.max_duration_s = 6.0;
+    o.yaw_mode = mode;
+    const PlannerFn scripted = [&](const PlanRequest& q) {
+      EXPECT_EQ(q.yaw_mode, mode);
+      PlanResult p;
+      const core::VehicleState& e = q.estimated_state;
+      if (q.frame == 0 || q.frame == 30) {
+        p.ok = true;
+        const Vec3 to = q.frame == 0 ? Vec3(2.5, 2.5, 0.0) : Vec3(1.0, -3.0, 0.0);
+        p.trajectory = core::Trajectory::MinJerk(e.p, e.v, e.a, e.p + to, 3.0);
+      } else {
+        p.status = "kept";
+      }
+      return p;
+    };
+    const RunResult r = RunOnce(w, o, scripted, 0).value();
+    ASSERT_FALSE(r.metrics.vio_failure);
+    ASSERT_GT(r.frames.size(), 70u) << ToString(r.metrics.end_reason);
+    *along_velocity = 0.0;
+    *off_velocity = 0.0;
+    int moving = 0;
+    for (std::size_t k = 1; k + 1 < r.frames.size(); ++k) {
+      const Vec3 d = r.frames[k + 1].p_true - r.frames[k - 1].p_true;
+      if (r.frames[k].speed < 0.5) continue;
+      ++moving;
+      const double error = std::abs(std::remainder(r.frames[k].yaw_true - std::atan2(d.y(), d.x()), 2 * M_PI));
+      *along_velocity = std::max(*along_velocity, error);
+      *off_velocity += error;
+    }
+    ASSERT_GT(moving, 50);
+    *off_velocity /= moving;
+  };
+  double largest = 0.0, mean = 0.0;
+  fly(core::YawMode::kFaceVelocity, &largest, &mean);
+  EXPECT_LT(largest, 0.05) << "the heading follows the velocity";
+  fly(core::YawMode::kFaceGoal, &largest, &mean);
+  EXPECT_GT(mean, 0.5) << "the goal rule faces the goal, not the velocity";
+}
+
 // Each planned frame is counted by what the planner did (closed_loop.h, PlanOutcome), not as
 // "ok" or "failed": a kept incumbent is not a missing solution, and a braking trajectory is
 // flown but is no new plan.

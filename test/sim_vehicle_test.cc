@@ -203,5 +203,39 @@ TEST(SimVehicle, AnEstimateOffByAYawRotationFliesThePlanRotatedByExactlyThat) {
   }
 }
 
+// With the velocity rule (core/yaw_policy.h) the flown yaw is the planned one: held at the
+// current yaw while the plan is slower than the rule's minimum speed, then the direction of
+// travel, plus the VIO's yaw offset, as with the goal rule.
+TEST(SimVehicle, FliesTheVelocityYawRuleItIsGiven) {
+  Vehicle v(VehicleOptions(), kStart, 0.0);
+  const double yaw_est = -0.1;  // true yaw 0: the flown yaw is the planned one + 0.1 rad
+  // Diagonally backwards, 2 rad away from the goal's direction (about +x).
+  const Trajectory traj = Trajectory::MinJerk(kStart, Vec3::Zero(), Vec3::Zero(), kStart + Vec3(-2.0, 3.0, 0.0), 3.0);
+  core::YawPolicy policy = core::FaceGoal(kGoal);
+  policy.mode = core::YawMode::kFaceVelocity;
+  v.Follow(traj, policy, RotZ(yaw_est));
+  const core::YawProfile planned(traj, policy, yaw_est);
+  int moving = 0;
+  for (double t = 0.05; t < 3.0; t += 0.05) {
+    v.AdvanceTo(t);
+    double yaw = 0.0, rate = 0.0;
+    planned.Evaluate(traj, t, &yaw, &rate);
+    EXPECT_NEAR(std::remainder(v.state().yaw - (yaw + 0.1), 2 * M_PI), 0.0, 1e-12) << t;
+    const Vec3& vel = v.state().velocity;
+    if (vel.head<2>().norm() < core::kDefaultYawMinSpeed + 0.05) {
+      if (t < 1.5) EXPECT_NEAR(std::remainder(v.state().yaw, 2 * M_PI), 0.0, 1e-12) << "held at the start's yaw, t " << t;
+      continue;
+    }
+    ++moving;
+    // The flown velocity is the plan's rotated by the same 0.1 rad: the heading follows it.
+    EXPECT_NEAR(std::remainder(v.state().yaw - std::atan2(vel.y(), vel.x()), 2 * M_PI), 0.0, 1e-9) << t;
+    EXPECT_GT(std::abs(std::remainder(v.state().yaw - std::atan2(kGoal.y() - v.state().position.y(),
+                                                                 kGoal.x() - v.state().position.x()), 2 * M_PI)),
+              0.5)
+        << "not the goal rule, t " << t;
+  }
+  EXPECT_GT(moving, 40);
+}
+
 }  // namespace
 }  // namespace paplan::sim

@@ -188,6 +188,7 @@ class Flight {
     req.vio_landmarks = vio_.Landmarks();
     req.k_perc = o_.k_perc;
     req.yaw_hold_radius = o_.yaw_hold_radius_m;
+    req.yaw_mode = o_.yaw_mode;
     req.seed = DeriveSeed(DeriveSeed(seed, kPlannerStream), k);
     req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent);
     return req;
@@ -210,7 +211,9 @@ class Flight {
       if (!(plan.trajectory.duration() > 0.0) || (plan.trajectory.Position(0.0) - est.p_WB).norm() > 1e-6)
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
-      vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.R_WB);
+      core::YawPolicy yaw = core::FaceGoal(world_.goal, o_.yaw_hold_radius_m);
+      yaw.mode = o_.yaw_mode;
+      vehicle_.Follow(plan.trajectory, yaw, est.R_WB);
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
     return Status::Ok();

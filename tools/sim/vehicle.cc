@@ -71,13 +71,17 @@ void Vehicle::UpdateState() {
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est) {
+  Follow(traj, core::FaceGoal(goal, yaw_hold_radius), R_WB_est);
+}
+
+void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const Mat3& R_WB_est) {
   const Vec3 r_now = ReferenceAt(t_).p;
   const double yaw_est = core::YawOfAttitude(R_WB_est);
   yaw_delta_ = WrapAngle(core::YawOfAttitude(state_.R_WB) - yaw_est);
   R_delta_ = RotZ(yaw_delta_);
   traj_ = traj;
   anchor_ = r_now - R_delta_ * traj.Position(0.0);
-  yaw_profile_.emplace(traj, goal, yaw_est, yaw_hold_radius);
+  yaw_profile_.emplace(traj, yaw, yaw_est);
   t0_ = t_;
   has_plan_ = true;
   UpdateState();

@@ -32,6 +32,7 @@
 #include "paplan/core/candidate_sampler.h"
 #include "paplan/core/depth_image.h"
 #include "paplan/core/trajectory.h"
+#include "paplan/core/yaw_policy.h"
 #include "sim/depth_camera.h"
 #include "sim/feature_sensor.h"
 #include "sim/vehicle.h"
@@ -57,6 +58,7 @@ struct PlanRequest {
   std::vector<Vec3> vio_landmarks;   // the VIO's map: its own triangulations, not the truth
   double k_perc = 100.0;             // 100: perception-aware, 0: agnostic (SPEC §7)
   double yaw_hold_radius = 0.3;      // m (SPEC §3); the vehicle yaws by this rule
+  core::YawMode yaw_mode = core::YawMode::kFaceGoal;  // the yaw rule planned and flown (core/yaw_policy.h)
   std::uint64_t seed = 0;            // for the planner's sampling this frame
   bool has_incumbent = false;
   core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
@@ -103,6 +105,10 @@ struct SimOptions {
   double stall_speed_m_s = 0.02;
   double radius_true_m = 0.26;    // SPEC §10
   double yaw_hold_radius_m = 0.3;
+  // The yaw rule (core/yaw_policy.h) the planner is asked to plan with and the vehicle flies:
+  // kFaceGoal (SPEC §3) or kFaceVelocity, with yaw_hold_radius_m and the rule's default
+  // minimum speed.
+  core::YawMode yaw_mode = core::YawMode::kFaceGoal;
   DepthCameraOptions depth;       // its rate_hz is the frame rate of the loop
   // Invalid pixels (sky, range limits, drop-outs) read as obstacles at max_range_m (SPEC §5's
   // `max_range`, "for sky and long range"). The SPEC default `occupied` would put a wall at

@@ -2,7 +2,7 @@
 // perfectly by default or through a first-order lag.
 //
 // The planner plans in the VIO's frame: from the ESTIMATED state, towards the goal, with the
-// yaw facing the goal (SPEC §3). The flight controller makes the vehicle execute that motion
+// yaw of its yaw rule (core/yaw_policy.h: facing the goal, SPEC §3, or the velocity). The flight controller makes the vehicle execute that motion
 // from where it truly is, so the vehicle's reference is the plan moved rigidly into the true
 // world: r(t) = R_δ (Γ(t − t0) − Γ(0)) + r⁻(t0), where t0 is the planning time, r⁻(t0) is
 // where the previous reference was at t0 (the reference stays continuous) and R_δ is the yaw
@@ -24,6 +24,7 @@
 #include "paplan/core/flatness.h"
 #include "paplan/core/status.h"
 #include "paplan/core/trajectory.h"
+#include "paplan/core/yaw_policy.h"
 
 namespace paplan::sim {
 
@@ -43,6 +44,9 @@ class Vehicle {
   // frame; the yaw follows YawProfile(traj, goal, ψ_est, yaw_hold_radius).
   void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
               const core::Mat3& R_WB_est);
+  // The same with any yaw rule (core::YawPolicy, its goal in the estimate's frame): the yaw
+  // follows YawProfile(traj, yaw, ψ_est), as the planner that planned traj with that rule.
+  void Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const core::Mat3& R_WB_est);
   // Moves time forward to t (>= time()).
   void AdvanceTo(double t);
 
