@@ -73,6 +73,24 @@ TEST_F(SimCommand, TheSameSeedGivesTheSameMetrics) {
   EXPECT_EQ(testing::ReadFile(a / "metrics.json"), testing::ReadFile(b / "metrics.json"));
 }
 
+// --v-max is the planner's speed limit and --yaw-mode the rule planned and flown: the same
+// open flight is slower than v_max with it and faster without (the default planner.v_max is
+// 5 m/s), and the progress line names both.
+TEST_F(SimCommand, TheSpeedLimitAndTheYawRuleReachThePlannerAndTheVehicle) {
+  const std::string args = "--world plane --planner agnostic --runs 1 --seed 3 --candidates 200 --max-duration-s 15";
+  const auto slow = dir_.path() / "slow", fast = dir_.path() / "fast";
+  const auto r = Sim(args + " --v-max 1.5 --yaw-mode velocity --out '" + slow.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("yaw velocity, v_max 1.5 m/s"), std::string::npos) << r.err;
+  ASSERT_EQ(Sim(args + " --out '" + fast.string() + "'").exit_code, 0);
+  const json s = json::parse(testing::ReadFile(slow / "metrics.json"));
+  const json f = json::parse(testing::ReadFile(fast / "metrics.json"));
+  EXPECT_EQ(s["runs"][0]["collision"], false);
+  EXPECT_GT(s["runs"][0]["path_length_m"].get<double>(), 3.0);
+  EXPECT_LE(s["runs"][0]["mean_speed_m_s"].get<double>(), 1.5);
+  EXPECT_GT(f["runs"][0]["mean_speed_m_s"].get<double>(), 1.5);
+}
+
 TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
   const std::string out = " --out '" + (dir_.path() / "x").string() + "'";
   for (const auto& [args, field] : std::vector<std::pair<std::string, std::string>>{
@@ -80,7 +98,10 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--planner clever" + out, "--planner"},
            {"--runs 0" + out, "--runs"},
            {"--world plane", "--out"},
-           {"--backend gpu" + out, "--backend"}}) {
+           {"--backend gpu" + out, "--backend"},
+           {"--yaw-mode sideways" + out, "--yaw-mode"},
+           {"--v-max 0" + out, "--v-max"},
+           {"--v-max nan" + out, "--v-max"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << args;

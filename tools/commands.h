@@ -45,6 +45,8 @@ struct SimCommandOptions {
   double max_duration_s = 0.0;    // 0: the simulator's default
   bool verbose = false;           // per-frame planner counters on stderr
   std::string backend;
+  std::string yaw_mode = "goal";  // goal|velocity: the yaw rule planned and flown (core/yaw_policy.h)
+  double v_max = 0.0;             // m/s; 0: the planner config's default (planner.v_max)
 };
 int RunSim(const SimCommandOptions& opt);
 

@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
 
   SimCommandOptions simo;
   auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
-  sim_cmd->add_option("--world", simo.world, "indoor|road|forest (or a test world)");
+  sim_cmd->add_option("--world", simo.world, "indoor|road|forest|forest_dense (or a test world)");
   sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
   auto* exposure_opt =
@@ -91,6 +91,9 @@ int main(int argc, char** argv) {
       ->check(FiniteIn(0.0, 3600.0, true));
   sim_cmd->add_flag("--verbose", simo.verbose, "Print the planner's counters for every frame");
   sim_cmd->add_option("--backend", simo.backend, "scalar|simd|cuda (default: the fastest available)");
+  sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity: the yaw rule planned and flown (default goal)");
+  sim_cmd->add_option("--v-max", simo.v_max, "The planner's speed limit, m/s (default: planner.v_max)")
+      ->check(FiniteIn(0.0, limits::kMaxVelocity, true));
 
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");

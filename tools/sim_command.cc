@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_common.h"
+#include "paplan/core/yaw_policy.h"
 #include "commands.h"
 #include "sim/closed_loop.h"
 #include "sim/report.h"
@@ -27,7 +28,8 @@ std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& op
 
 // The options of every planner's runs, validated before anything runs or is written.
 // exposure_ms < 0: the world's light level.
-std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimCommandOptions& opt, double exposure_ms) {
+std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimCommandOptions& opt, double exposure_ms,
+                                        core::YawMode yaw_mode) {
   std::vector<sim::SimOptions> out;
   for (const auto& [label, k_perc] : Planners(opt)) {
     sim::SimOptions so = sim::DefaultSimOptions(world);
@@ -38,6 +40,7 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.world_seed = opt.world_seed;
     if (exposure_ms >= 0.0) so.features.camera.exposure_s = exposure_ms * 1e-3;
     if (opt.max_duration_s > 0.0) so.max_duration_s = opt.max_duration_s;
+    so.yaw_mode = yaw_mode;
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
   }
@@ -48,9 +51,9 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
                                         const SimPlannerOptions& popt, const std::string& prefix) {
   std::vector<sim::SimResult> results;
   for (const sim::SimOptions& so : runs) {
-    std::fprintf(stderr, "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, %d run(s), seed %llu\n", prefix.c_str(),
-                 so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3, so.runs,
-                 static_cast<unsigned long long>(so.seed));
+    std::fprintf(stderr, "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s, v_max %g m/s, %d run(s), seed %llu\n",
+                 prefix.c_str(), so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3,
+                 core::ToString(so.yaw_mode), popt.config.v_max, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
     });
@@ -98,6 +101,10 @@ int RunSim(const SimCommandOptions& opt) {
   if (!(std::isfinite(opt.max_duration_s) && opt.max_duration_s >= 0.0))
     throw UsageError("--max-duration-s: must be a finite number > 0");
   if (std::isnan(opt.exposure_ms)) throw UsageError("--exposure-ms: must be a finite number >= 0");
+  core::YawMode yaw_mode = core::YawMode::kFaceGoal;
+  if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
+    throw UsageError("--yaw-mode: expected goal or velocity, got \"" + opt.yaw_mode + "\"");
+  if (!(std::isfinite(opt.v_max) && opt.v_max >= 0.0)) throw UsageError("--v-max: must be a finite number > 0");
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
@@ -106,9 +113,10 @@ int RunSim(const SimCommandOptions& opt) {
   popt.config.candidates = opt.candidates;
   popt.config.threads = opt.threads;
   popt.verbose = opt.verbose;
+  if (opt.v_max > 0.0) popt.config.v_max = opt.v_max;
 
   if (!opt.exposure_sweep_given) {
-    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms);
+    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms, yaw_mode);
     CheckOutputFolder(opt.out);
     const std::vector<sim::SimResult> results = RunPlanners(*world, runs, popt, "");
     const core::Status written = sim::WriteSimOutputs(opt.out, *world, results);
@@ -120,7 +128,7 @@ int RunSim(const SimCommandOptions& opt) {
 
   // The sweep: every exposure's options are checked before the first flight.
   std::vector<std::vector<sim::SimOptions>> per_exposure;
-  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms));
+  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms, yaw_mode));
   CheckOutputFolder(opt.out);
   sim::Sweep sweep;
   sweep.world = opt.world;

@@ -1,6 +1,8 @@
 #include "sim_planner.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -25,6 +27,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     cfg.k_perc = req.k_perc;
     cfg.seed = req.seed;
     cfg.yaw_hold_radius = req.yaw_hold_radius;
+    cfg.yaw_mode = req.yaw_mode;
     scheduler::FrameData in;
     in.camera = req.depth_camera;
     in.vio_camera = req.vio_camera;
@@ -54,11 +57,23 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
 
     if (options.verbose) {
       const scheduler::Counters& c = step->frame.counters;
+      // The nearest valid depth in the image, and in its central third (what is straight ahead).
+      double nearest = std::numeric_limits<double>::infinity(), ahead = nearest;
+      const int w = req.depth.width(), h = req.depth.height();
+      for (int v = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u) {
+          if (!req.depth.valid(u, v)) continue;
+          const double z = req.depth.at(u, v);
+          nearest = std::min(nearest, z);
+          if (3 * u >= w && 3 * u < 2 * w && 3 * v >= h && 3 * v < 2 * h) ahead = std::min(ahead, z);
+        }
       std::fprintf(stderr,
-                   "plan: frame %d t %.2f s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
-                   "degenerate %lld evaluated %lld pyramids %lld, mesh %.3f ms, frame %.2f ms%s\n",
-                   req.frame, req.time_s, scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated(),
+                   "plan: frame %d t %.2f s at (%.2f, %.2f, %.2f) %.2f m/s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
+                   "degenerate %lld evaluated %lld pyramids %lld, nearest depth %.2f m (ahead %.2f m), mesh %.3f ms, frame %.2f ms%s\n",
+                   req.frame, req.time_s, req.estimated_state.p.x(), req.estimated_state.p.y(),
+                   req.estimated_state.p.z(), req.estimated_state.v.norm(), scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated(),
                    c.pruned(), c.infeasible(), c.colliding(), c.perception_degenerate(), c.evaluated(), c.pyramids,
+                   nearest, ahead,
                    c.stage_ms.verifier_build_ms, c.stage_ms.total_ms, step->switched ? ", switched" : "");
     }
     sim::PlanResult out;
