@@ -83,6 +83,13 @@ add_test(NAME ClosedLoopSweep
 set_tests_properties(ClosedLoopSweep PROPERTIES TIMEOUT 180
   ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=2")
 
+# The same with the yaw rule and a speed sweep: the "Success against speed" table, one row per v_max.
+add_test(NAME ClosedLoopSweepSpeed
+  COMMAND bash -c "rm -rf sweep_speed && bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep_speed && grep -q '### Success against speed' sweep_speed/summary.md && grep -q '| plane | aware | 300 | velocity | 1.5 | 1 |' sweep_speed/summary.md && grep -q '| plane | aware | 300 | velocity | 3 | 1 |' sweep_speed/summary.md && test -f sweep_speed/plane_ws1_aware_c300_yvelocity_v3.params.json"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(ClosedLoopSweepSpeed PROPERTIES TIMEOUT 180
+  ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=1;YAW_MODES=velocity;VMAXES=1.5 3")
+
 # The streaming planner `paplan run` and the Python module (README "Interfaces").
 paplan_test(run_command_test opencv_core opencv_imgcodecs)
 add_dependencies(run_command_test paplan)
