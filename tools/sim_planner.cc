@@ -68,10 +68,10 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
           if (3 * u >= w && 3 * u < 2 * w && 3 * v >= h && 3 * v < 2 * h) ahead = std::min(ahead, z);
         }
       std::fprintf(stderr,
-                   "plan: frame %d t %.2f s at (%.2f, %.2f, %.2f) %.2f m/s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
+                   "plan: frame %d t %.2f s at (%.2f, %.2f, %.2f) yaw %.2f %.2f m/s: %s, %zu landmarks, generated %lld pruned %lld infeasible %lld colliding %lld "
                    "degenerate %lld evaluated %lld pyramids %lld, nearest depth %.2f m (ahead %.2f m), mesh %.3f ms, frame %.2f ms%s\n",
                    req.frame, req.time_s, req.estimated_state.p.x(), req.estimated_state.p.y(),
-                   req.estimated_state.p.z(), req.estimated_state.v.norm(), scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated(),
+                   req.estimated_state.p.z(), req.estimated_yaw, req.estimated_state.v.norm(), scheduler::ToString(step->status), req.vio_landmarks.size(), c.generated(),
                    c.pruned(), c.infeasible(), c.colliding(), c.perception_degenerate(), c.evaluated(), c.pyramids,
                    nearest, ahead,
                    c.stage_ms.verifier_build_ms, c.stage_ms.total_ms, step->switched ? ", switched" : "");
