@@ -223,7 +223,9 @@ TEST(SimVehicle, FliesTheVelocityYawRuleItIsGiven) {
     EXPECT_NEAR(std::remainder(v.state().yaw - (yaw + 0.1), 2 * M_PI), 0.0, 1e-12) << t;
     const Vec3& vel = v.state().velocity;
     if (vel.head<2>().norm() < core::kDefaultYawMinSpeed + 0.05) {
-      if (t < 1.5) EXPECT_NEAR(std::remainder(v.state().yaw, 2 * M_PI), 0.0, 1e-12) << "held at the start's yaw, t " << t;
+      if (t < 1.5) {
+        EXPECT_NEAR(std::remainder(v.state().yaw, 2 * M_PI), 0.0, 1e-12) << "held at the start's yaw, t " << t;
+      }
       continue;
     }
     ++moving;

@@ -6,20 +6,23 @@
 # closed-loop claim is such a count, never one flight.
 #
 #   tools/closed_loop_sweep.sh OUT_DIR
-#   WORLDS="indoor road forest" WORLD_SEEDS="1 2 3" PLANNERS="aware agnostic" \
+#   WORLDS="indoor road forest forest_dense" WORLD_SEEDS="1 2 3" PLANNERS="aware agnostic" \
 #   CANDIDATES="3000 20000" RUNS=10 SEED=1 tools/closed_loop_sweep.sh OUT_DIR
 #   YAW_MODES="goal velocity" tools/closed_loop_sweep.sh OUT_DIR   # paplan sim --yaw-mode
 #   VMAXES="2 3 5" PLANNERS=aware tools/closed_loop_sweep.sh OUT_DIR  # paplan sim --v-max
 #
-# YAW_MODES and VMAXES are unset by default: paplan sim's own defaults (the goal rule, the
-# planner config's v_max), and the folders keep their names. When set, each value is flown and
-# the folder names end in _y<mode> and _v<v_max>.
+# WORLDS defaults to the paper's three worlds and forest_dense (docs/simulator.md, "Worlds"; its
+# runs mostly stall early, and it adds about a third to the time). YAW_MODES and VMAXES are unset
+# by default: paplan sim's own defaults (the goal rule, the planner config's v_max), and the
+# folders keep their names. When set, each value is flown and the folder names end in _y<mode>
+# and _v<v_max>.
 #
 # Writes OUT_DIR/<world>_ws<seed>_<planner>_c<candidates>[_y<mode>][_v<v_max>]/ (paplan sim's
 # own outputs, with <folder>.params.json naming its settings) and OUT_DIR/summary.md, which it
 # also prints: one row per world, planner, candidate count (and yaw rule and v_max when they
-# are swept), summed over world seeds; with VMAXES also "Success against speed", one row per v_max in each world,
-# planner and yaw rule (success = goal reached; the outcome shares and the mean speed).
+# are swept), summed over world seeds; with VMAXES also "Success against speed", one row per
+# v_max in each world, planner and yaw rule (success = goal reached; the outcome shares and the
+# mean speed).
 # Progress goes to stderr. PAPLAN (default build/tools/paplan) is the binary.
 set -euo pipefail
 
@@ -30,7 +33,7 @@ fi
 out=$1
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 paplan=${PAPLAN:-$root/build/tools/paplan}
-worlds=${WORLDS:-indoor road forest}
+worlds=${WORLDS:-indoor road forest forest_dense}
 world_seeds=${WORLD_SEEDS:-1 2 3}
 planners=${PLANNERS:-aware agnostic}
 candidates=${CANDIDATES:-3000}
