@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_common.h"
-#include "paplan/core/yaw_policy.h"
 #include "commands.h"
+#include "paplan/core/yaw_policy.h"
 #include "sim/closed_loop.h"
 #include "sim/report.h"
 #include "sim/sweep.h"
