@@ -50,6 +50,8 @@ struct SimCommandOptions {
   std::string depth_sensor = "default";  // sim::DepthSensorModel: default | ideal | d435
   int latency_frames = 0;                // plans start this many frame periods after their frame
   std::string vehicle = "perfect";       // perfect (tracks the plan exactly) | rigid (sim/vehicle.h)
+  std::string yaw_mode = "goal";  // goal|velocity: the yaw rule planned and flown (core/yaw_policy.h)
+  double v_max = 0.0;             // m/s; 0: the planner config's default (planner.v_max)
 };
 int RunSim(const SimCommandOptions& opt);
 

@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
 
   SimCommandOptions simo;
   auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
-  sim_cmd->add_option("--world", simo.world, "indoor|road|forest (or a test world)");
+  sim_cmd->add_option("--world", simo.world, "indoor|road|forest|forest_dense (or a test world)");
   sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
   auto* exposure_opt =
@@ -99,6 +99,9 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--latency-frames", simo.latency_frames, "Planning latency in depth frames (default 0)")
       ->check(CLI::Range(0, 15));
   sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
+  sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity: the yaw rule planned and flown (default goal)");
+  sim_cmd->add_option("--v-max", simo.v_max, "The planner's speed limit, m/s (default: planner.v_max)")
+      ->check(FiniteIn(0.0, limits::kMaxVelocity, true));
 
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");

@@ -9,6 +9,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "paplan/core/yaw_policy.h"
 #include "sim/closed_loop.h"
 #include "sim/figures.h"
 #include "sim/report.h"
@@ -31,7 +32,8 @@ std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& op
 
 // The options of every planner's runs, validated before anything runs or is written.
 // exposure_ms < 0: the world's light level.
-std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimCommandOptions& opt, double exposure_ms) {
+std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimCommandOptions& opt, double exposure_ms,
+                                        core::YawMode yaw_mode) {
   std::vector<sim::SimOptions> out;
   for (const auto& [label, k_perc] : Planners(opt)) {
     sim::SimOptions so = sim::DefaultSimOptions(world);
@@ -50,6 +52,7 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.depth = std::move(depth).value();
     so.latency_frames = opt.latency_frames;
     so.vehicle.rigid_body = opt.vehicle == "rigid";
+    so.yaw_mode = yaw_mode;
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
   }
@@ -60,9 +63,9 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
                                         const SimPlannerOptions& popt, const std::string& prefix) {
   std::vector<sim::SimResult> results;
   for (const sim::SimOptions& so : runs) {
-    std::fprintf(stderr, "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, %d run(s), seed %llu\n", prefix.c_str(),
-                 so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3, so.runs,
-                 static_cast<unsigned long long>(so.seed));
+    std::fprintf(stderr, "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s, v_max %g m/s, %d run(s), seed %llu\n",
+                 prefix.c_str(), so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3,
+                 core::ToString(so.yaw_mode), popt.config.v_max, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
     });
@@ -116,6 +119,10 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--latency-frames: must be in [0, 15], got " + std::to_string(opt.latency_frames));
   if (opt.vehicle != "perfect" && opt.vehicle != "rigid")
     throw UsageError("--vehicle: expected perfect or rigid, got \"" + opt.vehicle + "\"");
+  core::YawMode yaw_mode = core::YawMode::kFaceGoal;
+  if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
+    throw UsageError("--yaw-mode: expected goal or velocity, got \"" + opt.yaw_mode + "\"");
+  if (!(std::isfinite(opt.v_max) && opt.v_max >= 0.0)) throw UsageError("--v-max: must be a finite number > 0");
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
@@ -130,6 +137,7 @@ int RunSim(const SimCommandOptions& opt) {
   popt.config.z_floor = kSimMinHeightM;
   popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
+  if (opt.v_max > 0.0) popt.config.v_max = opt.v_max;
 
   // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one
   // warning and no figures.
@@ -139,7 +147,7 @@ int RunSim(const SimCommandOptions& opt) {
   };
 
   if (!opt.exposure_sweep_given) {
-    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms);
+    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms, yaw_mode);
     CheckOutputFolder(opt.out);
     const std::vector<sim::SimResult> results = RunPlanners(*world, runs, popt, "");
     const core::Status written = sim::WriteSimOutputs(opt.out, *world, results, &plotter);
@@ -153,7 +161,7 @@ int RunSim(const SimCommandOptions& opt) {
 
   // The sweep: every exposure's options are checked before the first flight.
   std::vector<std::vector<sim::SimOptions>> per_exposure;
-  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms));
+  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms, yaw_mode));
   CheckOutputFolder(opt.out);
   sim::Sweep sweep;
   sweep.world = opt.world;

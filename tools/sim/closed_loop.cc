@@ -195,6 +195,7 @@ class Flight {
     req.vio_landmarks = vio_.Landmarks();
     req.k_perc = o_.k_perc;
     req.yaw_hold_radius = o_.yaw_hold_radius_m;
+    req.yaw_mode = o_.yaw_mode;
     req.seed = DeriveSeed(DeriveSeed(seed, kPlannerStream), k);
     req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent);
     return req;
@@ -218,7 +219,7 @@ class Flight {
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
       if (o_.latency_frames == 0) {
-        vehicle_.Follow(plan.trajectory, world_.goal, o_.yaw_hold_radius_m, est.R_WB);
+        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB);
       } else {
         pending_.push_back({k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB});
       }
@@ -253,13 +254,19 @@ class Flight {
   void ApplyPending(int k) {
     while (!pending_.empty() && pending_.front().frame <= k) {
       const Pending& p = pending_.front();
-      vehicle_.Follow(p.trajectory, world_.goal, o_.yaw_hold_radius_m, p.R_WB_est, p.R_WB_true,
-                      (k - p.planned_at) * dt_);
+      vehicle_.Follow(p.trajectory, YawRule(), p.R_WB_est, p.R_WB_true, (k - p.planned_at) * dt_);
       pending_.pop_front();
     }
   }
 
   void Keep(FrameRecord rec) { result_.frames.push_back(std::move(rec)); }
+
+  // The yaw rule the vehicle flies: the one it asked the planner to plan with.
+  core::YawPolicy YawRule() const {
+    core::YawPolicy yaw = core::FaceGoal(world_.goal, o_.yaw_hold_radius_m);
+    yaw.mode = o_.yaw_mode;
+    return yaw;
+  }
 
   // The run's means, once it has ended.
   RunResult Finish() && {

@@ -160,10 +160,19 @@ void Vehicle::UpdateState() {
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est) {
-  Follow(traj, goal, yaw_hold_radius, R_WB_est, state_.R_WB, 0.0);
+  Follow(traj, core::FaceGoal(goal, yaw_hold_radius), R_WB_est, state_.R_WB, 0.0);
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_hold_radius, const Mat3& R_WB_est,
+                     const Mat3& R_WB_true, double age_s) {
+  Follow(traj, core::FaceGoal(goal, yaw_hold_radius), R_WB_est, R_WB_true, age_s);
+}
+
+void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const Mat3& R_WB_est) {
+  Follow(traj, yaw, R_WB_est, state_.R_WB, 0.0);
+}
+
+void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const Mat3& R_WB_est,
                      const Mat3& R_WB_true, double age_s) {
   const Vec3 r_now = ReferenceAt(t_).p;
   const double yaw_est = core::YawOfAttitude(R_WB_est);
@@ -172,7 +181,7 @@ void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_
   traj_ = traj;
   const double age = std::clamp(age_s, 0.0, traj.duration());
   anchor_ = r_now - R_delta_ * traj.Position(age);
-  yaw_profile_.emplace(traj, goal, yaw_est, yaw_hold_radius);
+  yaw_profile_.emplace(traj, yaw, yaw_est);
   t0_ = t_ - age;
   has_plan_ = true;
   if (!options_.rigid_body) UpdateState();  // a rigid body keeps its state: only its reference changes
