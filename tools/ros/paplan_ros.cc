@@ -4,7 +4,8 @@
 //   depth        sensor_msgs/Image, 16UC1 (millimetres, times ~depth_scale_m) or 32FC1 (metres)
 //   camera_info  sensor_msgs/CameraInfo: fx, fy, cx, cy (K), width, height of the depth camera
 //   odometry     nav_msgs/Odometry: pose (p, q_WB) in the world, twist in the body frame
-//                (child_frame_id, as REP 105 says); the acceleration is taken as zero
+//                (child_frame_id, as REP 105 says). Odometry carries no acceleration: the node
+//                estimates it (see AccelerationEstimate below)
 //   landmarks    sensor_msgs/PointCloud2 (x, y, z float32): the VIO's features, world frame
 //   goal         geometry_msgs/PoseStamped: its position
 // Publishes, after every planned frame:
@@ -17,7 +18,9 @@
 // Parameters (private): ~planner/<name> with the FRAME.json `planner` names (k_perc, budget_ms,
 // candidates, radius_plan, ...; SPEC §10 defaults), ~camera/<name> for the camera fields that
 // CameraInfo does not carry (exposure_s, sigma_px, R_BC, t_BC, z_min, z_max), ~depth_scale_m
-// (1e-3), ~backend ("" = fastest), ~frame_id ("world"), ~period_s (1/15: the frame period).
+// (1e-3), ~backend ("" = fastest), ~frame_id ("world"), ~period_s (1/15: the frame period),
+// ~estimate_acceleration (true; false: the acceleration is taken as zero), ~acceleration_tau_s
+// (0.1: the time constant of its low-pass filter, s; 0: the raw difference).
 // A bad parameter ends the node with one line naming it (e.g. "~planner.radius_plan: ...").
 // A bad message (wrong encoding, a size that does not match its header, non-finite odometry)
 // is logged and skipped ("rejected"); a depth frame older than the odometry by more than one
@@ -34,6 +37,7 @@
 #include <std_msgs/String.h>
 #include <trajectory_msgs/MultiDOFJointTrajectory.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -83,6 +87,45 @@ json ParamObject(const ros::NodeHandle& nh, const std::string& name) {
 
 bool Finite(const core::Vec3& v) { return v.allFinite(); }
 
+// The vehicle's acceleration in the world frame, from the odometry's velocities: the finite
+// difference of the world-frame velocity over consecutive messages, a_k = (v_k − v_{k−1}) / Δt,
+// low-pass filtered to the first order with time constant tau: a ← a + (1 − e^(−Δt/tau)) (a_k − a),
+// the filter's exact response to a_k held over Δt, so the same tau holds at any odometry rate
+// (tau = 0: the raw difference). A constant acceleration is estimated
+// exactly from the second message on: the filter starts at the first difference, not at zero.
+// The planner starts every candidate at this acceleration (SPEC §2: a min-jerk trajectory from
+// (p, v, a)), so a zero guess is a jump in the commanded thrust whenever the vehicle
+// accelerates. A message whose stamp does not advance is left out of the difference; after a gap
+// of more than kMaxGapS the estimate restarts (a difference across a dropout is not the
+// acceleration of either end), and until then it is zero.
+class AccelerationEstimate {
+ public:
+  static constexpr double kMaxGapS = 0.5;
+
+  explicit AccelerationEstimate(double tau_s) : tau_s_(tau_s) {}
+
+  // The estimate after the velocity v_W at time t (s).
+  core::Vec3 Update(double t, const core::Vec3& v_W) {
+    if (last_t_ && t <= *last_t_) return a_.value_or(core::Vec3::Zero());
+    if (last_t_ && t - *last_t_ <= kMaxGapS) {
+      const double dt = t - *last_t_;
+      const core::Vec3 raw = (v_W - last_v_) / dt;
+      a_ = a_ ? core::Vec3(*a_ + (1.0 - std::exp(-dt / tau_s_)) * (raw - *a_)) : raw;
+    } else {
+      a_.reset();
+    }
+    last_t_ = t;
+    last_v_ = v_W;
+    return a_.value_or(core::Vec3::Zero());
+  }
+
+ private:
+  double tau_s_;
+  std::optional<double> last_t_;
+  core::Vec3 last_v_ = core::Vec3::Zero();
+  std::optional<core::Vec3> a_;
+};
+
 class Node {
  public:
   Node(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
@@ -92,11 +135,17 @@ class Node {
     pnh.param("depth_scale_m", depth_scale_m_, 1e-3);
     pnh.param("frame_id", frame_id_, std::string("world"));
     pnh.param("period_s", period_s_, 1.0 / 15.0);
+    pnh.param("estimate_acceleration", estimate_acceleration_, true);
+    double tau_s = 0.1;
+    pnh.param("acceleration_tau_s", tau_s, tau_s);
     std::string backend;
     pnh.param("backend", backend, std::string());
     if (!(std::isfinite(depth_scale_m_) && depth_scale_m_ > 0.0))
       throw tools::UsageError("~depth_scale_m: must be a finite number > 0");
     if (!(std::isfinite(period_s_) && period_s_ > 0.0)) throw tools::UsageError("~period_s: must be a finite number > 0");
+    if (!(std::isfinite(tau_s) && tau_s >= 0.0))
+      throw tools::UsageError("~acceleration_tau_s: must be a finite number >= 0");
+    acceleration_.emplace(tau_s);
     backend_ = tools::ResolveBackend(backend);
     session_ = std::make_unique<scheduler::PlannerSession>(config_, backend_);
 
@@ -108,8 +157,9 @@ class Node {
     subs_.push_back(nh.subscribe("landmarks", 1, &Node::OnLandmarks, this));
     subs_.push_back(nh.subscribe("goal", 1, &Node::OnGoal, this));
     subs_.push_back(nh.subscribe("depth", 1, &Node::OnDepth, this));
-    ROS_INFO("paplan_ros: backend %s, %s mode", kernels::ToString(backend_),
-             scheduler::DeterministicMode(config_) ? "deterministic" : "budget");
+    ROS_INFO("paplan_ros: backend %s, %s mode, acceleration %s", kernels::ToString(backend_),
+             scheduler::DeterministicMode(config_) ? "deterministic" : "budget",
+             estimate_acceleration_ ? "from the odometry's twist" : "taken as zero");
   }
 
  private:
@@ -144,9 +194,11 @@ class Node {
     st.p = pos;
     st.R_WB = quat.normalized().toRotationMatrix();
     st.v = st.R_WB * v_B;  // the twist is in the body frame
-    st.a = core::Vec3::Zero();
+    const double t = m.header.stamp.toSec();
+    const core::Vec3 a = acceleration_->Update(t, st.v);
+    st.a = estimate_acceleration_ ? a : core::Vec3::Zero();
     state_ = st;
-    odometry_stamp_ = m.header.stamp.toSec();
+    odometry_stamp_ = t;
   }
 
   void OnLandmarks(const sensor_msgs::PointCloud2& m) {
@@ -278,6 +330,8 @@ class Node {
   core::PlannerConfig config_;
   json camera_params_;
   double depth_scale_m_ = 1e-3, period_s_ = 1.0 / 15.0;
+  bool estimate_acceleration_ = true;
+  std::optional<AccelerationEstimate> acceleration_;
   std::string frame_id_;
   kernels::Backend backend_ = kernels::Backend::kScalar;
   std::unique_ptr<scheduler::PlannerSession> session_;

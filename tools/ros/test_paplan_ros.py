@@ -1,69 +1,60 @@
 """paplan_ros end to end (ctest ros_node_test): starts its own rosmaster on a free port, runs the
-node, publishes a few frames with rospy, expects one plan per frame, and checks that bad
-messages (wrong encoding, a size mismatch, NaN odometry) are logged and skipped.
+node, publishes a few frames with rospy, expects one plan per frame, checks that bad messages
+(wrong encoding, a size mismatch, NaN odometry) are logged and skipped, and that the node's
+acceleration estimate (the finite difference of the odometry's twist) recovers a constant
+acceleration, and is zero when ~estimate_acceleration is off.
 
 Usage: test_paplan_ros.py PAPLAN_ROS_BINARY
 """
 import json
 import os
-import socket
 import subprocess
 import sys
-import tempfile
 import time
 import unittest
-import warnings
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import ros_testing  # noqa: E402
 
 NODE = sys.argv.pop(1) if len(sys.argv) > 1 else "paplan_ros"
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+PLANNER = {"candidates": 300, "seed": 7, "invalid_depth": "max_range"}
 
 
 class RosNodeTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        warnings.simplefilter("ignore", ResourceWarning)  # rospy's XML-RPC sockets
-        warnings.simplefilter("ignore", DeprecationWarning)
-        cls.port = free_port()
-        os.environ["ROS_MASTER_URI"] = "http://127.0.0.1:%d" % cls.port
-        os.environ["ROS_IP"] = "127.0.0.1"
-        os.environ["ROS_HOME"] = tempfile.mkdtemp(prefix="paplan_ros_")
-        cls.master = subprocess.Popen([sys.executable, "-c", "import rosmaster; rosmaster.rosmaster_main()",
-                                       "--core", "-p", str(cls.port)],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        import rosgraph
-        for _ in range(100):
-            if rosgraph.is_master_online():
-                break
-            time.sleep(0.1)
-        else:
-            raise RuntimeError("rosmaster did not start")
+        cls.master = ros_testing.Master()
         import rospy
-        rospy.set_param("/paplan_ros/planner", {"candidates": 300, "seed": 7, "invalid_depth": "max_range"})
-        cls.log = open(os.path.join(os.environ["ROS_HOME"], "node.log"), "w+")
+        rospy.set_param("/paplan_ros/planner", PLANNER)
+        cls.log = open(os.path.join(cls.master.home, "node.log"), "w+")
         cls.node = subprocess.Popen([NODE], stdout=cls.log, stderr=subprocess.STDOUT)
+        cls.extra_nodes = []
         rospy.init_node("paplan_ros_test", anonymous=True, disable_signals=True)
 
     @classmethod
     def tearDownClass(cls):
         import rospy
         rospy.signal_shutdown("done")
-        for p in (cls.node, cls.master):
-            p.terminate()
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        for p in [cls.node] + cls.extra_nodes:
+            ros_testing.stop(p)
+        cls.master.stop()
         cls.log.close()
 
     def node_log(self):
-        self.log.flush()
-        with open(self.log.name) as f:
-            return f.read()
+        return ros_testing.read_log(self.log)
+
+    def start_node(self, ns, params):
+        """Another node, in namespace ns (topics /ns/depth, ...), with private parameters params."""
+        import rospy
+        for k, v in params.items():
+            rospy.set_param("/%s/paplan_ros/%s" % (ns, k), v)
+        log = open(os.path.join(self.master.home, ns + ".log"), "w+")
+        self.addCleanup(log.close)
+        node = subprocess.Popen([NODE, "__ns:=/" + ns], stdout=log, stderr=subprocess.STDOUT)
+        self.extra_nodes.append(node)
+        return node, log
 
     def test_plans_every_frame_and_skips_bad_messages(self):
         import numpy as np
@@ -168,6 +159,60 @@ class RosNodeTest(unittest.TestCase):
         log = self.node_log()
         for needle in ('encoding "rgb8"', "does not match its 1000 bytes", "odometry: non-finite", "dropped"):
             self.assertIn(needle, log)
+
+    def test_estimates_a_constant_acceleration_from_the_twist_and_can_take_it_as_zero(self):
+        import rospy
+        from geometry_msgs.msg import PoseStamped
+        from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+        from std_msgs.msg import String
+        from nav_msgs.msg import Odometry
+
+        # A constant world-frame acceleration, the body yawed by 0.4 rad (so that the body-frame
+        # twist is not the world velocity), odometry at 100 Hz for 0.3 s, then a depth frame.
+        a_W = np.array([0.8, 0.3, -0.2])
+        v0, p0, yaw = np.array([0.5, 0.0, 0.0]), np.array([0.0, 0.0, 1.5]), 0.4
+        q_WB = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        R_BW = np.array([[np.cos(yaw), np.sin(yaw), 0.0], [-np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        info, landmarks, depth_mm = ros_testing.synthetic_scene()
+        runs = {}
+        for ns, estimate in (("accel", True), ("accel_off", False)):
+            node, log = self.start_node(ns, {"planner": PLANNER, "estimate_acceleration": estimate})
+            counters = []
+            rospy.Subscriber("/%s/counters" % ns, String, lambda m, c=counters: c.append(json.loads(m.data)))
+            pubs = {
+                "camera_info": rospy.Publisher("/%s/camera_info" % ns, CameraInfo, queue_size=1, latch=True),
+                "odometry": rospy.Publisher("/%s/odometry" % ns, Odometry, queue_size=100),
+                "landmarks": rospy.Publisher("/%s/landmarks" % ns, PointCloud2, queue_size=1, latch=True),
+                "goal": rospy.Publisher("/%s/goal" % ns, PoseStamped, queue_size=1, latch=True),
+                "depth": rospy.Publisher("/%s/depth" % ns, Image, queue_size=1),
+            }
+            self.assertTrue(ros_testing.wait_for_subscribers(pubs.values()), ros_testing.read_log(log))
+            pubs["camera_info"].publish(info)
+            pubs["landmarks"].publish(ros_testing.point_cloud(landmarks))
+            goal = PoseStamped()
+            goal.pose.position.x, goal.pose.position.z = 10.0, 1.5
+            pubs["goal"].publish(goal)
+            t0 = 200.0
+            for k in range(31):
+                s = k / 100.0
+                v_W = v0 + a_W * s
+                pubs["odometry"].publish(ros_testing.odometry(t0 + s, p0 + v0 * s + 0.5 * a_W * s * s, q_WB,
+                                                              R_BW @ v_W))
+                time.sleep(0.01)
+            time.sleep(0.3)  # every odometry message is in before the frame
+            pubs["depth"].publish(ros_testing.depth_image(t0 + 0.3, depth_mm))
+            self.assertTrue(ros_testing.wait_until(lambda: len(counters) >= 1, 30), ros_testing.read_log(log))
+            self.assertIsNone(node.poll(), ros_testing.read_log(log))
+            runs[ns] = counters[0]
+        on, off = runs["accel"], runs["accel_off"]
+        for out in (on, off):
+            self.assertEqual(out["status"], "ok", out)
+            self.assertEqual(out["step"], "new_plan", out)
+        # The candidates start at the state's acceleration: a0 of the choice.
+        np.testing.assert_allclose(on["best"]["a0"], a_W, atol=1e-6)
+        np.testing.assert_allclose(on["best"]["v0"], v0 + a_W * 0.3, atol=1e-9)
+        self.assertEqual(off["best"]["a0"], [0.0, 0.0, 0.0])
+        np.testing.assert_allclose(off["best"]["v0"], v0 + a_W * 0.3, atol=1e-9)
 
 
 if __name__ == "__main__":
