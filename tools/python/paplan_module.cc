@@ -5,6 +5,7 @@
 //   planner = paplan.Planner({"budget_ms": 60})               # the FRAME.json `planner` block
 //   out = planner.plan(depth, camera, state, goal, landmarks)   # == `paplan plan` output
 //   out = planner.step(depth, camera, state, goal, landmarks, t)  # == one `paplan run` line
+//   planner.verify(depth, camera, state, out["best"])         # Embree's verdict on a trajectory
 //   paplan.cost(scenario)                                       # == `paplan cost` output
 //   paplan.sim(world="indoor", planner="aware", runs=1, seed=1) # the simulator's metrics.json
 //
@@ -30,6 +31,7 @@
 #include "paplan/core/config.h"
 #include "paplan/core/frame.h"
 #include "paplan/core/json_reader.h"
+#include "paplan/kernels/depth_mesh.h"
 #include "paplan/scheduler/cost_evaluation.h"
 #include "paplan/scheduler/planner_session.h"
 #include "sim/closed_loop.h"
@@ -174,6 +176,45 @@ class Planner {
     return FromJson(tools::StepJson(step, session_->incumbent(), t, backend_));
   }
 
+  // Embree's verdict on a trajectory (a `best` or `incumbent` dict: p0, v0, a0, pf, T, world
+  // frame) against the depth image taken by `camera` at `state`, as the planner's safety net
+  // checks its choice (frame_collision.h): the depth mesh of the whole image, the planning
+  // radius, samples at most radius_plan/4 apart along the path, within the soundness tolerance.
+  py::object Verify(const py::array& depth, const py::object& camera, const py::object& state,
+                    const py::object& trajectory, double depth_scale_m) const {
+    const core::Camera cam = Value(core::ParseCamera(ToJson(camera, "camera"), "camera"));
+    double yaw = 0.0;
+    const core::VehicleState st = Value(core::ParseState(ToJson(state, "state"), "state", &yaw));
+    core::Trajectory traj;
+    try {
+      const json j = ToJson(trajectory, "trajectory");
+      const core::JsonObject o(j, "trajectory");
+      const double T = o.Number("T");
+      if (!(std::isfinite(T) && T > 0.0)) o.Fail("T", "must be a finite number > 0");
+      traj = core::Trajectory::MinJerk(o.Vector3("p0"), o.Vector3("v0"), o.Vector3("a0"), o.Vector3("pf"), T);
+    } catch (const core::FieldError& e) {
+      Fail(e.what());
+    }
+    if (!(std::isfinite(depth_scale_m) && depth_scale_m > 0.0)) Fail("depth_scale_m: must be a finite number > 0");
+    const core::PlannerConfig& config = session_->config();
+    const core::DepthImage image = ReadDepth(depth, depth_scale_m, cam, config.depth);
+    kernels::TrajectoryCheck check;
+    {
+      py::gil_scoped_release release;
+      kernels::DepthMeshParams params;
+      params.min_check_depth = config.min_check_depth;
+      auto mesh = kernels::DepthMesh::Build(image, cam, params);
+      if (!mesh.ok()) throw std::runtime_error(mesh.status().message());
+      const core::Mat3 R_WC = st.R_WB * cam.R_BC;
+      const core::Vec3 t_WC = st.p + st.R_WB * cam.t_BC;
+      check = (*mesh)->CheckTrajectory(traj.Transformed(R_WC.transpose(), t_WC), config.radius_plan,
+                                       config.radius_plan / 4.0);
+    }
+    return FromJson(json{{"free", check.free_within_tolerance()},
+                         {"samples", check.samples},
+                         {"max_violation_m", check.max_violation_m}});
+  }
+
   void Reset() {
     session_->Reset();
     last_t_.reset();
@@ -280,6 +321,10 @@ PYBIND11_MODULE(paplan, m) {
            py::arg("vio_camera") = py::none(),
            "One receding-horizon step at capture time t (s, non-decreasing): one `paplan run` output line as a "
            "dict (status, step, switched, t, best, counters, incumbent, backend).")
+      .def("verify", &Planner::Verify, py::arg("depth"), py::arg("camera"), py::arg("state"), py::arg("trajectory"),
+           py::kw_only(), py::arg("depth_scale_m") = 1e-3,
+           "Embree's verdict on a trajectory dict (p0, v0, a0, pf, T: a `best` or `incumbent`) against the depth "
+           "image taken at `state`, as the safety net checks a choice: {free, samples, max_violation_m}.")
       .def("reset", &Planner::Reset, "Forgets the incumbent (a new flight).")
       .def_property_readonly("margin_ms", &Planner::margin_ms, "The budget-mode margin in use, ms.")
       .def_property_readonly("backend", &Planner::backend);

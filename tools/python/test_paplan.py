@@ -85,6 +85,25 @@ class PlannerTest(unittest.TestCase):
         planner.reset()  # a new flight: the clock may start again
         self.assertEqual(planner.step(depth_mm(), CAMERA, state(), GOAL, landmarks(), 0.0)["step"], "new_plan")
 
+    def test_verify_passes_the_choice_and_fails_a_trajectory_through_the_pillar(self):
+        planner = paplan.Planner(CONFIG)
+        out = planner.plan(depth_mm(), CAMERA, state(), GOAL, landmarks())
+        verdict = planner.verify(depth_mm(), CAMERA, state(), out["best"])
+        self.assertTrue(verdict["free"], verdict)
+        self.assertGreater(verdict["samples"], 0)
+        # Straight into the pillar at x = 3 m: its samples beyond 2.5 m are within radius_plan.
+        through = {"p0": [0, 0, 1.5], "v0": [0.5, 0, 0], "a0": [0, 0, 0], "pf": [3.2, 0, 1.5], "T": 3.0}
+        verdict = planner.verify(depth_mm(), CAMERA, state(), through)
+        self.assertFalse(verdict["free"], verdict)
+        self.assertGreater(verdict["max_violation_m"], 0.1)
+        # The same image in metres: the same verdict.
+        metres = planner.verify(depth_mm().astype(np.float32) * 1e-3, CAMERA, state(), through)
+        self.assertEqual(metres["free"], verdict["free"])
+        with self.assertRaisesRegex(ValueError, r"^trajectory\.T: must be a finite number > 0"):
+            planner.verify(depth_mm(), CAMERA, state(), dict(through, T=0.0))
+        with self.assertRaisesRegex(ValueError, r"^trajectory\.pf: missing required field"):
+            planner.verify(depth_mm(), CAMERA, state(), {k: v for k, v in through.items() if k != "pf"})
+
     def test_goal_reached(self):
         out = paplan.Planner(CONFIG).step(depth_mm(), CAMERA, state(), [0.1, 0.0, 1.5], landmarks(), 0.0)
         self.assertEqual(out["status"], "goal_reached")
