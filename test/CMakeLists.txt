@@ -99,15 +99,26 @@ else()
   set_tests_properties(python_module_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
-# The ROS 1 node (tools/ros): its own rosmaster on a free port, rospy publishers.
+# The ROS 1 node (tools/ros): its own rosmaster on a free port, rospy publishers. ros_node_test
+# runs the node directly; ros_launch_test runs it through roslaunch and the launch file on the
+# real kitchen sequence, checking the plans with the Python module's Embree verifier.
 set(_ros_skip "")
+set(_ros_launch_skip "")
 if(NOT TARGET paplan_ros)
   set(_ros_skip "roscpp or the ROS message headers were not found when configuring")
+  set(_ros_launch_skip "${_ros_skip}")
 else()
   execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rospy, rosmaster, rosgraph, numpy"
                   RESULT_VARIABLE _ros_py OUTPUT_QUIET ERROR_QUIET)
   if(NOT _ros_py EQUAL 0)
     set(_ros_skip "${PYTHON_EXECUTABLE} cannot import rospy, rosmaster and numpy (python3-rospy, python3-rosmaster)")
+  endif()
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rospy, rosmaster, roslaunch, numpy, scipy, cv2"
+                  RESULT_VARIABLE _ros_launch_py OUTPUT_QUIET ERROR_QUIET)
+  if(NOT TARGET paplan_python)
+    set(_ros_launch_skip "the Python module paplan is not built (pybind11-dev, python3-pybind11)")
+  elseif(NOT _ros_launch_py EQUAL 0)
+    set(_ros_launch_skip "${PYTHON_EXECUTABLE} cannot import roslaunch, scipy and cv2 (python3-roslaunch, python3-scipy, python3-opencv)")
   endif()
 endif()
 if(_ros_skip STREQUAL "")
@@ -117,6 +128,16 @@ if(_ros_skip STREQUAL "")
 else()
   add_test(NAME ros_node_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
   set_tests_properties(ros_node_test PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+if(_ros_launch_skip STREQUAL "")
+  add_test(NAME ros_launch_test
+           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_launch.py
+                   $<TARGET_FILE:paplan_ros> ${PAPLAN_DATA_DIR})
+  set_tests_properties(ros_launch_test PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>")
+else()
+  add_test(NAME ros_launch_test COMMAND sh -c "echo 'skipped: ${_ros_launch_skip}'; exit 77")
+  set_tests_properties(ros_launch_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # Reliability: hostile CLI input (limits.h), and seeded scenes that are the same on every compiler.

@@ -28,6 +28,9 @@ packages=(
   libroscpp-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-msgs-dev
   python3-rospy python3-rosmaster python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-msgs
   python3-trajectory-msgs
+  # ros_launch_test: roslaunch runs the node from its launch file; the kitchen frames are read
+  # with OpenCV and the poses turned into quaternions with SciPy.
+  python3-roslaunch python3-opencv python3-scipy
   # What the ROS node's build finds (roscpp's Boost configs) and loads.
   libboost1.74-dev libboost-atomic1.74-dev libboost-chrono1.74-dev libboost-filesystem1.74-dev
   libboost-system1.74-dev libboost-thread1.74-dev

@@ -24,6 +24,10 @@ if(_ros_found AND PAPLAN_ROS_INCLUDE_DIR AND PAPLAN_ROS_MSGS_DIR AND PAPLAN_ROS_
   target_include_directories(paplan_ros SYSTEM PRIVATE ${PAPLAN_ROS_INCLUDE_DIR} ${PAPLAN_ROS_MSGS_DIR})
   target_link_libraries(paplan_ros PRIVATE paplan_cli paplan::scheduler opencv_core ${_ros_paths}
                         Boost::system Boost::thread Boost::chrono Boost::filesystem paplan_warnings)
+  # The ROS package beside the node (package.xml, launch/), so that roslaunch finds both with
+  # ROS_PACKAGE_PATH=${CMAKE_CURRENT_BINARY_DIR}.
+  configure_file(package.xml ${CMAKE_CURRENT_BINARY_DIR}/package.xml COPYONLY)
+  configure_file(launch/paplan_ros.launch ${CMAKE_CURRENT_BINARY_DIR}/launch/paplan_ros.launch COPYONLY)
   message(STATUS "paplan: roscpp found, building paplan_ros")
 else()
   message(STATUS "paplan: roscpp or the ROS message headers not found, paplan_ros is not built")

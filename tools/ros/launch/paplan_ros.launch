@@ -1,7 +1,18 @@
 <!-- paplan_ros: the planner as a ROS 1 node (tools/ros/paplan_ros.cc). Remap the five inputs to
-     your drivers' topics; planner settings are the FRAME.json `planner` names (SPEC §10). -->
+     your drivers' topics; planner settings are the FRAME.json `planner` names (SPEC §10).
+     The arguments override the settings most often changed per vehicle, e.g.
+       roslaunch paplan paplan_ros.launch radius_plan:=0.26 budget_ms:=50
+     (ROS_PACKAGE_PATH must hold the package: build/tools/ros, where the build puts package.xml,
+     this file and the node; ros_launch_test runs it so). -->
 <launch>
-  <node name="paplan_ros" pkg="paplan" type="paplan_ros" launch-prefix="" output="screen">
+  <arg name="budget_ms" default="60"/>
+  <arg name="k_perc" default="100"/>
+  <arg name="radius_plan" default="0.46"/>
+  <arg name="invalid_depth" default="max_range"/>
+  <arg name="threads" default="0"/>
+  <arg name="seed" default="0"/>
+  <arg name="estimate_acceleration" default="true"/>
+  <node name="paplan_ros" pkg="paplan" type="paplan_ros" output="screen" required="true">
     <remap from="depth" to="/camera/depth/image_rect_raw"/>
     <remap from="camera_info" to="/camera/depth/camera_info"/>
     <remap from="odometry" to="/vio/odometry"/>
@@ -11,12 +22,14 @@
     <param name="frame_id" value="world"/>
     <param name="depth_scale_m" value="0.001"/>
     <param name="period_s" value="0.0667"/>
-    <rosparam param="planner">
-      budget_ms: 60
-      k_perc: 100
-      radius_plan: 0.46
-      invalid_depth: max_range
-    </rosparam>
+    <param name="estimate_acceleration" value="$(arg estimate_acceleration)"/>
+    <param name="acceleration_tau_s" value="0.1"/>
+    <param name="planner/budget_ms" value="$(arg budget_ms)"/>
+    <param name="planner/k_perc" value="$(arg k_perc)"/>
+    <param name="planner/radius_plan" value="$(arg radius_plan)"/>
+    <param name="planner/invalid_depth" value="$(arg invalid_depth)"/>
+    <param name="planner/threads" value="$(arg threads)"/>
+    <param name="planner/seed" value="$(arg seed)"/>
     <rosparam param="camera">
       exposure_s: 0.008
       sigma_px: 3

@@ -1,0 +1,256 @@
+"""paplan_ros through roslaunch on the real kitchen sequence (ctest ros_launch_test).
+
+Starts its own rosmaster on a free port, then runs the README's roslaunch line ("ROS 1 node"
+section) as written, from a directory whose build/ is the node's build tree:
+`ROS_PACKAGE_PATH=$PWD/build/tools/ros roslaunch paplan paplan_ros.launch radius_plan:=0.26 ...`
+(the build puts package.xml and launch/ beside the node), so the launch file's remappings and
+parameters are the ones under test; the launch arguments the kitchen needs are the frame
+benchmark's real-frame settings, as in run_command_test's kitchen stream. Then it publishes, on the
+launch file's topics, the 50 frames of test/data/rgbd-frames with their recorded poses
+(odometry: pose and body-frame twist from central differences at 30 Hz), 150 landmarks lifted
+from each depth image, and the goal 5 m ahead of the first camera, one frame after the plan of
+the one before (the node's depth queue holds one frame). It checks:
+  - one `counters` line per frame, at the frame's time, in the launch file's budget mode;
+  - planned (status ok) from an early frame on, on most frames;
+  - within budget: the warm frames' overrun past budget_ms stays small (printed);
+  - every new plan is collision-free by Embree (paplan.Planner.verify, the depth mesh of the
+    frame it was planned on) and the incumbent published on `trajectory` starts at its frame;
+  - bad messages (wrong encoding, a size mismatch, NaN odometry) are logged and skipped, and the
+    next good frame is planned;
+and stops roslaunch (SIGINT, as Ctrl-C) and the master.
+
+Usage: test_paplan_ros_launch.py PAPLAN_ROS_BINARY DATA_DIR
+  (PYTHONPATH: the paplan module; PAPLAN_README: the README, default ../../README.md from here)
+"""
+import json
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import ros_testing  # noqa: E402
+
+NODE = sys.argv.pop(1) if len(sys.argv) > 1 else "paplan_ros"
+DATA_DIR = sys.argv.pop(1) if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "../../test/data")
+FIRST, END = 150, 200  # frames [FIRST, END)
+RATE_HZ = 30.0
+BUDGET_MS = 60.0  # the launch file's default
+README = os.environ.get("PAPLAN_README", os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../README.md"))
+# The forward mount (core/camera.cc ForwardCameraRotation): columns are the camera axes in B.
+R_BC = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+FX = FY = 585.0
+CX, CY, W, H = 320.0, 240.0, 640, 480
+
+
+def kitchen_frames():
+    """The 50 frames: depth (uint16 mm), R_WB, p, v (world), landmarks, and the goal. The dataset's
+    world has the axes of a level camera (x right, y down, z forward); it is turned into a z-up
+    world by R_BC, as run_command_test's KitchenStream does."""
+    import cv2
+    rgbd = os.path.join(DATA_DIR, "rgbd-frames")
+    R, p, depth = [], [], []
+    for k in range(FIRST, END):
+        m = np.loadtxt(os.path.join(rgbd, "frame-%06d.pose.txt" % k))
+        R_WC = R_BC @ m[:3, :3]
+        R.append(R_WC @ R_BC.T)
+        p.append(R_BC @ m[:3, 3])  # t_BC = 0
+        d = cv2.imread(os.path.join(rgbd, "frame-%06d.depth.png" % k), cv2.IMREAD_UNCHANGED)
+        if d is None or d.dtype != np.uint16 or d.shape != (H, W):
+            raise RuntimeError("frame %d: not a %dx%d 16-bit depth image" % (k, W, H))
+        depth.append(d)
+    n = len(p)
+    frames = []
+    for i in range(n):
+        lo, hi = max(0, i - 1), min(n - 1, i + 1)
+        v = (p[hi] - p[lo]) * (RATE_HZ / (hi - lo))
+        # 150 landmarks at random pixels with depth in (0.3, 10) m, seeded by the frame number.
+        rng = np.random.default_rng(FIRST + i)
+        metres = depth[i].astype(np.float64) * 1e-3
+        us, vs = rng.integers(0, W, 20000), rng.integers(0, H, 20000)
+        z = metres[vs, us]
+        keep = (z > 0.3) & (z < 10.0)
+        us, vs, z = us[keep][:150], vs[keep][:150], z[keep][:150]
+        x_C = np.stack([(us - CX) / FX * z, (vs - CY) / FY * z, z], axis=1)
+        landmarks = x_C @ (R[i] @ R_BC).T + p[i]
+        frames.append({"t": 100.0 + i / RATE_HZ, "depth": depth[i], "R_WB": R[i], "p": p[i], "v": v,
+                       "landmarks": landmarks})
+    goal = p[0] + 5.0 * (R[0] @ R_BC)[:, 2]
+    return frames, goal
+
+
+def readme_launch_line():
+    """The roslaunch line of the README's "ROS 1 node" section (its sh block)."""
+    with open(README, encoding="utf-8") as f:
+        text = f.read()
+    section = text.index("### ROS 1 node")
+    block = re.search(r"```sh\n(.*?)```", text[section:], re.S)
+    if block is None:
+        raise RuntimeError("README.md: no sh block in the ROS 1 node section")
+    lines = [l for l in block.group(1).splitlines() if "roslaunch paplan paplan_ros.launch" in l]
+    if len(lines) != 1:
+        raise RuntimeError("README.md: the ROS 1 node block has no single roslaunch line")
+    return lines[0]
+
+
+class RosLaunchKitchenTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.line = readme_launch_line()
+        cls.args = dict(a.split(":=", 1) for a in shlex.split(cls.line) if ":=" in a)
+        node_dir = os.path.dirname(os.path.abspath(NODE))
+        if not node_dir.endswith(os.path.join("tools", "ros")):
+            raise RuntimeError(NODE + ": expected BUILD/tools/ros/paplan_ros")
+        cls.master = ros_testing.Master()
+        root = os.path.join(cls.master.home, "repo")  # the README's working directory
+        os.mkdir(root)
+        os.symlink(os.path.dirname(os.path.dirname(node_dir)), os.path.join(root, "build"))
+        cls.log = open(os.path.join(cls.master.home, "roslaunch.log"), "w+")
+        # Its own process group: SIGINT (Ctrl-C) reaches the shell, roslaunch and the node.
+        cls.launch = subprocess.Popen(["sh", "-c", cls.line], cwd=root, stdout=cls.log, stderr=subprocess.STDOUT,
+                                      start_new_session=True)
+        import rospy
+        rospy.init_node("paplan_ros_launch_test", anonymous=True, disable_signals=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        import rospy
+        rospy.signal_shutdown("done")
+        if cls.launch.poll() is None:
+            os.killpg(cls.launch.pid, signal.SIGINT)
+            try:
+                cls.launch.wait(30)
+            except subprocess.TimeoutExpired:
+                os.killpg(cls.launch.pid, signal.SIGKILL)
+                cls.launch.wait()
+        cls.master.stop()
+        cls.log.close()
+
+    def launch_log(self):
+        return ros_testing.read_log(self.log)
+
+    def test_plans_the_kitchen_sequence_through_the_launch_file(self):
+        import rospy
+        import paplan
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import Odometry
+        from scipy.spatial.transform import Rotation
+        from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+        from std_msgs.msg import String
+        from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+        self.assertEqual(self.args.get("radius_plan"), "0.26", self.line)  # the verifier's radius below
+        frames, goal_p = kitchen_frames()
+        counters, trajectories = [], []
+        rospy.Subscriber("/counters", String, lambda m: counters.append(json.loads(m.data)))
+        rospy.Subscriber("/trajectory", MultiDOFJointTrajectory, trajectories.append)
+        # The launch file's remappings.
+        pubs = {
+            "camera_info": rospy.Publisher("/camera/depth/camera_info", CameraInfo, queue_size=1, latch=True),
+            "odometry": rospy.Publisher("/vio/odometry", Odometry, queue_size=10),
+            "landmarks": rospy.Publisher("/vio/landmarks", PointCloud2, queue_size=1),
+            "goal": rospy.Publisher("/goal", PoseStamped, queue_size=1, latch=True),
+            "depth": rospy.Publisher("/camera/depth/image_rect_raw", Image, queue_size=1),
+        }
+        self.assertTrue(ros_testing.wait_for_subscribers(pubs.values(), timeout_s=60), self.launch_log())
+        self.assertTrue(rospy.get_param("/paplan_ros/estimate_acceleration"))  # the launch file's default
+        pubs["camera_info"].publish(CameraInfo(width=W, height=H, K=[FX, 0, CX, 0, FY, CY, 0, 0, 1]))
+        goal = PoseStamped()
+        goal.pose.position.x, goal.pose.position.y, goal.pose.position.z = (float(c) for c in goal_p)
+        pubs["goal"].publish(goal)
+        time.sleep(0.3)
+
+        def q_WB(f):  # (w, x, y, z) of the nearest rotation (the poses are orthonormal to ~1.5e-4)
+            x, y, z, w = Rotation.from_matrix(f["R_WB"]).as_quat()
+            return [w, x, y, z]
+
+        def publish(f, depth=None, encoding="16UC1", data=None):
+            pubs["odometry"].publish(ros_testing.odometry(f["t"], f["p"], q_WB(f), f["R_WB"].T @ f["v"]))
+            pubs["landmarks"].publish(ros_testing.point_cloud(f["landmarks"], rospy.Time.from_sec(f["t"])))
+            time.sleep(0.05)  # the state and the landmarks are in before the frame
+            pubs["depth"].publish(ros_testing.depth_image(f["t"], f["depth"] if depth is None else depth,
+                                                          encoding, data))
+
+        for i, f in enumerate(frames):
+            publish(f)
+            self.assertTrue(ros_testing.wait_until(lambda: len(counters) > i, 60),
+                            "no plan for frame %d:\n%s" % (i, self.launch_log()))
+        self.assertEqual(len(counters), len(frames))
+
+        # One line per frame, at its time, in budget mode (no fixed candidate count).
+        planner = paplan.Planner({"radius_plan": float(self.args["radius_plan"]), "invalid_depth": "max_range"})
+        camera = {"fx": FX, "fy": FY, "cx": CX, "cy": CY, "width": W, "height": H}
+        planned, switches, first_planned = 0, 0, None
+        overruns, totals, deadline_hit, evaluated = [], [], [], []
+        for i, (f, c) in enumerate(zip(frames, counters)):
+            self.assertAlmostEqual(c["t"], f["t"], places=6)
+            self.assertIn(c["status"], ("ok", "no_solution"), c)
+            cn = c["counters"]
+            self.assertEqual(cn["generated"], cn["pruned"] + cn["infeasible"] + cn["colliding"] +
+                             cn["perception_degenerate"] + cn["evaluated"], cn)
+            if c["status"] == "ok":
+                planned += 1
+                first_planned = i if first_planned is None else first_planned
+                self.assertIsNotNone(c["incumbent"], c)
+            if i > 0:  # the first frame allocates the mesh (README "paplan run")
+                overruns.append(cn["overrun_ms"])
+                totals.append(cn["stage_ms"]["total"])
+                deadline_hit.append(cn["deadline_hit"])
+                evaluated.append(cn["evaluated"])
+            if c["switched"]:
+                switches += 1
+                # Planned from this frame's state: Embree finds it free in this frame's depth.
+                state = {"p": f["p"].tolist(), "v": c["best"]["v0"], "a": c["best"]["a0"], "q_WB": q_WB(f)}
+                np.testing.assert_allclose(c["best"]["p0"], f["p"], atol=1e-6)
+                verdict = planner.verify(f["depth"], camera, state, c["best"])
+                self.assertTrue(verdict["free"], "frame %d: %s\n%s" % (i, verdict, c))
+                self.assertEqual(c["incumbent"]["t_start"], c["t"])
+        print("kitchen via roslaunch: %d frames, %d planned (first at frame %d), %d new plans, evaluated per warm "
+              "frame median %.0f, frame ms median %.1f, overrun ms median %.1f max %.1f (load average %.1f)" %
+              (len(counters), planned, -1 if first_planned is None else first_planned, switches,
+               np.median(evaluated), np.median(totals), np.median(overruns), max(overruns), os.getloadavg()[0]))
+        # In deterministic mode `paplan run` plans 49 of the 50 (README); a budget-mode frame gets
+        # fewer candidates on a loaded machine, so a few more may find nothing new and nothing kept.
+        self.assertIsNotNone(first_planned)
+        self.assertLessEqual(first_planned, 5)
+        self.assertGreaterEqual(planned, 40)
+        self.assertGreater(switches, 1)
+        # Within budget: every warm frame's search stopped at the budget's deadline. What follows
+        # it (the Embree mesh if its worker has not finished it, the safety net, the result) is
+        # the overrun, which a loaded machine stretches (printed above); a frame planned with
+        # the launch file's budget stays within a small multiple of it even at load 10 on 2 cores.
+        self.assertTrue(all(deadline_hit), deadline_hit)
+        self.assertLess(np.median(totals), 3 * BUDGET_MS, totals)
+        time.sleep(0.3)
+        self.assertTrue(trajectories)
+        self.assertEqual(trajectories[-1].header.frame_id, "world")
+
+        # Bad messages: logged, skipped, and the next good frame is planned.
+        last = dict(frames[-1], t=frames[-1]["t"] + 1 / RATE_HZ)
+        pubs["depth"].publish(ros_testing.depth_image(last["t"], last["depth"], encoding="rgb8"))
+        time.sleep(0.5)
+        pubs["depth"].publish(ros_testing.depth_image(last["t"], last["depth"], data=last["depth"].tobytes()[:1000]))
+        time.sleep(0.5)
+        nan = dict(last, p=np.array([np.nan, 0.0, 0.0]))
+        pubs["odometry"].publish(ros_testing.odometry(nan["t"], nan["p"], (1, 0, 0, 0), (0, 0, 0)))
+        time.sleep(0.5)
+        self.assertEqual(len(counters), len(frames))
+        publish(last)
+        self.assertTrue(ros_testing.wait_until(lambda: len(counters) > len(frames), 60), self.launch_log())
+        self.assertIsNone(self.launch.poll(), "roslaunch ended:\n" + self.launch_log())
+        self.assertEqual(counters[-1]["rejected"], 3, counters[-1])
+        self.assertEqual(counters[-1]["dropped"], 0, counters[-1])
+        self.assertAlmostEqual(counters[-1]["t"], last["t"], places=6)
+        log = self.launch_log()
+        for needle in ('encoding "rgb8"', "does not match its 1000 bytes", "odometry: non-finite"):
+            self.assertIn(needle, log)
+
+
+if __name__ == "__main__":
+    unittest.main()
