@@ -15,6 +15,7 @@ import unittest
 
 import numpy as np
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import ros_testing  # noqa: E402
 
