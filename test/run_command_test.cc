@@ -337,8 +337,15 @@ std::vector<json> RunKitchen(const std::vector<json>& frames) {
                                                    c["perception_degenerate"].get<long long>() +
                                                    c["evaluated"].get<long long>());
     if (l["status"] == "ok") {
-      EXPECT_TRUE(l["step"] == "new_plan" || l["step"] == "incumbent_kept") << k << ": " << l["step"];
+      // A new plan, the kept incumbent, or a stop when neither verifies and the frame sees an
+      // obstacle on the incumbent's rest (planner.h); each is a verified trajectory to fly.
+      EXPECT_TRUE(l["step"] == "new_plan" || l["step"] == "incumbent_kept" || l["step"] == "braking")
+          << k << ": " << l["step"];
       EXPECT_TRUE(l["incumbent"].is_object()) << k;
+      if (l["step"] == "braking") {
+        EXPECT_TRUE(l["switched"].get<bool>()) << k;
+        EXPECT_EQ(l["incumbent"]["t_start"], l["t"]) << k;
+      }
     } else {
       EXPECT_EQ(l["status"], "no_solution") << k;
     }
