@@ -2,7 +2,8 @@
 node, publishes a few frames with rospy, expects one plan per frame, checks that bad messages
 (wrong encoding, a size mismatch, NaN odometry) are logged and skipped, and that the node's
 acceleration estimate (the finite difference of the odometry's twist) recovers a constant
-acceleration, and is zero when ~estimate_acceleration is off.
+acceleration, restarts after a gap in the odometry, and is zero when ~estimate_acceleration is
+off.
 
 Usage: test_paplan_ros.py PAPLAN_ROS_BINARY
 """
@@ -203,9 +204,19 @@ class RosNodeTest(unittest.TestCase):
             time.sleep(0.3)  # every odometry message is in before the frame
             pubs["depth"].publish(ros_testing.depth_image(t0 + 0.3, depth_mm))
             self.assertTrue(ros_testing.wait_until(lambda: len(counters) >= 1, 30), ros_testing.read_log(log))
+            if estimate:
+                # After a gap of more than 0.5 s the estimate restarts: zero on the first message,
+                # the acceleration again from the second.
+                for s in (1.0, 1.01):
+                    pubs["odometry"].publish(ros_testing.odometry(t0 + s, p0 + v0 * s + 0.5 * a_W * s * s, q_WB,
+                                                                  R_BW @ (v0 + a_W * s)))
+                    time.sleep(0.3)
+                    pubs["depth"].publish(ros_testing.depth_image(t0 + s, depth_mm))
+                    n = len(counters) + 1
+                    self.assertTrue(ros_testing.wait_until(lambda: len(counters) >= n, 30), ros_testing.read_log(log))
             self.assertIsNone(node.poll(), ros_testing.read_log(log))
-            runs[ns] = counters[0]
-        on, off = runs["accel"], runs["accel_off"]
+            runs[ns] = counters
+        on, off = runs["accel"][0], runs["accel_off"][0]
         for out in (on, off):
             self.assertEqual(out["status"], "ok", out)
             self.assertEqual(out["step"], "new_plan", out)
@@ -213,6 +224,12 @@ class RosNodeTest(unittest.TestCase):
         np.testing.assert_allclose(on["best"]["a0"], a_W, atol=1e-6)
         np.testing.assert_allclose(on["best"]["v0"], v0 + a_W * 0.3, atol=1e-9)
         self.assertEqual(off["best"]["a0"], [0.0, 0.0, 0.0])
+        after_gap, next_message = runs["accel"][1], runs["accel"][2]
+        for out in (after_gap, next_message):
+            self.assertEqual(out["status"], "ok", out)
+            self.assertIsNotNone(out["best"], out)  # the frame's best candidate, kept or not
+        self.assertEqual(after_gap["best"]["a0"], [0.0, 0.0, 0.0])
+        np.testing.assert_allclose(next_message["best"]["a0"], a_W, atol=1e-6)
         np.testing.assert_allclose(off["best"]["v0"], v0 + a_W * 0.3, atol=1e-9)
 
 
