@@ -1,7 +1,7 @@
 """The Python module `paplan` (tools/python/paplan_module.cc), run by ctest as python_module_test
 with PYTHONPATH on the folder of the built paplan*.so.
 
-Run by hand: PYTHONPATH=build/python python3 -m unittest -v test_paplan (from tools/python).
+Run by hand, from tools/python: PYTHONPATH=../../build/python /usr/bin/python3 -m unittest -v test_paplan
 """
 import math
 import os
