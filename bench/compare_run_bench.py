@@ -5,9 +5,14 @@ Both plan the real frames of test/data/rgbd-frames in budget mode (60 ms, 2 thre
 radius_plan 0.26 m): `paplan run` streams the 50 frames with their recorded poses (the stream of
 run_command_test's KitchenStream), BM_Frame_RealFrames_NoPrune plans its ten hovering frames
 40 times on one session. The figure compared is the candidates evaluated per warm frame (the
-first frame, which allocates the Embree mesh, is left out of both). The two alternate, ROUNDS
-times, in this one process session, so that both see the same machine; it prints each round, the
-two medians and their ratio. Run it when the machine is quiet (uptime) and under nice, e.g.
+first frame, which allocates the Embree mesh, is left out of both), and the same per second of
+search time (the stage times generate, prune, feasibility, collision, perception and select,
+summed over the threads): a budget-mode frame evaluates what the machine gives it in its 60 ms,
+so the first figure follows the machine's load; the second is the throughput of the search time
+the frame spent (on a machine loaded past its cores, the stage times also count the time a
+thread waited for a core, so it falls too, less). The two alternate, ROUNDS times, in this one process session, so that
+both see the same machine; it prints each round, the medians and their ratios. Run it when the
+machine is quiet (uptime) and under nice, e.g.
 
     nice -n 10 /usr/bin/python3 bench/compare_run_bench.py --build build --rounds 5
 
@@ -45,25 +50,37 @@ def kitchen_stream(build, path):
         fail("run_command_test did not write the kitchen stream to " + path)
 
 
+SEARCH_STAGES = ("generate", "prune", "feasibility", "collision", "perception", "select")
+
+
 def run_evaluated(paplan, stream):
-    """`paplan run STREAM`: the mean evaluated count over the frames after the first."""
+    """`paplan run STREAM` over the frames after the first: (evaluated per frame, evaluated per
+    second of search time)."""
     lines = [json.loads(l) for l in run([paplan, "run", stream]).stdout.splitlines() if l.strip()]
     if len(lines) < 2:
         fail("paplan run printed %d lines" % len(lines))
-    warm = [l["counters"]["evaluated"] for l in lines[1:]]
-    return sum(warm) / len(warm)
+    warm = lines[1:]
+    evaluated = sum(l["counters"]["evaluated"] for l in warm)
+    search_ms = sum(l["counters"]["stage_ms"][s] for l in warm for s in SEARCH_STAGES)
+    return evaluated / len(warm), 1e3 * evaluated / search_ms if search_ms > 0 else 0.0
 
 
 def bench_evaluated(bench, out_json):
-    """BM_Frame_RealFrames_NoPrune: its evaluated_per_frame counter (the 40 warm frames)."""
-    run([bench, "--benchmark_filter=^BM_Frame_RealFrames_NoPrune/", "--benchmark_out=" + out_json,
-         "--benchmark_out_format=json"])
+    """BM_Frame_RealFrames_NoPrune over its 40 warm frames: (evaluated per frame, from its
+    counter; evaluated per second of search time, from the per-frame stage times it prints)."""
+    r = run([bench, "--benchmark_filter=^BM_Frame_RealFrames_NoPrune/", "--benchmark_out=" + out_json,
+             "--benchmark_out_format=json"])
     with open(out_json) as f:
         doc = json.load(f)
     rows = [b for b in doc.get("benchmarks", []) if b.get("name", "").startswith("BM_Frame_RealFrames_NoPrune/")]
     if len(rows) != 1 or "evaluated_per_frame" not in rows[0]:
         fail("paplan_bench: no evaluated_per_frame for BM_Frame_RealFrames_NoPrune in " + out_json)
-    return float(rows[0]["evaluated_per_frame"])
+    printed = [json.loads(l) for l in r.stdout.splitlines() if l.startswith('{"bench": "frame"')]
+    if len(printed) != 1 or "stage_cpu_ms" not in printed[0]:
+        fail("paplan_bench: no frame line with stage_cpu_ms on stdout")
+    per_frame = float(rows[0]["evaluated_per_frame"])
+    search_ms = sum(printed[0]["stage_cpu_ms"][s] for s in SEARCH_STAGES)
+    return per_frame, 1e3 * per_frame / search_ms if search_ms > 0 else 0.0
 
 
 def main():
@@ -86,13 +103,15 @@ def main():
         for k in range(args.rounds):
             benches.append(bench_evaluated(bench, os.path.join(tmp, "bench.json")))
             runs.append(run_evaluated(paplan, stream))
-            print("round %d: bench %.1f, paplan run %.1f evaluated per warm frame" % (k + 1, benches[-1], runs[-1]),
-                  flush=True)
+            print("round %d: evaluated per warm frame: bench %.1f, paplan run %.1f; per second of search: bench %.0f, "
+                  "paplan run %.0f" % (k + 1, benches[-1][0], runs[-1][0], benches[-1][1], runs[-1][1]), flush=True)
         print("load average after: %.2f %.2f %.2f" % os.getloadavg())
-    mb, mr = statistics.median(benches), statistics.median(runs)
-    if mb <= 0:
-        fail("the benchmark evaluated no candidates")
-    print("median: bench %.1f, paplan run %.1f, ratio run/bench %.2f (%+.0f %%)" % (mb, mr, mr / mb, 100 * (mr / mb - 1)))
+    for i, what in enumerate(("evaluated per warm frame", "evaluated per second of search")):
+        mb, mr = statistics.median(b[i] for b in benches), statistics.median(r[i] for r in runs)
+        if mb <= 0:
+            fail("the benchmark evaluated no candidates")
+        print("median %s: bench %.1f, paplan run %.1f, ratio run/bench %.2f (%+.0f %%)" %
+              (what, mb, mr, mr / mb, 100 * (mr / mb - 1)))
 
 
 if __name__ == "__main__":
