@@ -135,19 +135,24 @@ class RosNodeTest(unittest.TestCase):
         dt = (traj.points[1].time_from_start - traj.points[0].time_from_start).to_sec()
         self.assertAlmostEqual(dt, 0.01, places=6)  # 100 Hz
 
-        # Bad messages: logged, skipped, and the node plans the next good frame.
+        # Bad messages: logged, skipped, and the node plans the next good frame. Each is sent once
+        # the node has logged the one before (its depth queue holds one message).
+        def logged(needle):
+            return ros_testing.wait_until(lambda: needle in self.node_log(), 30)
+
         t = t0 + 3 / 15.0
         pubs["depth"].publish(image(t, encoding="rgb8"))
-        time.sleep(0.3)  # the node keeps one depth frame in its queue
+        self.assertTrue(logged('encoding "rgb8"'), self.node_log())
         pubs["depth"].publish(Image(header=Header(stamp=rospy.Time.from_sec(t)), height=120, width=160,
                                     encoding="16UC1", is_bigendian=0, step=320, data=depth.tobytes()[:1000]))
+        self.assertTrue(logged("does not match its 1000 bytes"), self.node_log())
         pubs["odometry"].publish(odometry(t, float("nan")))
-        time.sleep(0.5)
+        self.assertTrue(logged("odometry: non-finite"), self.node_log())
         # A frame older than the odometry by more than one period: dropped.
         pubs["odometry"].publish(odometry(t + 0.5, 0.1))
-        time.sleep(0.2)
+        time.sleep(0.5)  # the odometry is in before the frame (separate connections)
         pubs["depth"].publish(image(t))
-        time.sleep(0.5)
+        self.assertTrue(logged("dropped"), self.node_log())
         self.assertEqual(len(counters), 3, counters[3:])
         pubs["odometry"].publish(odometry(t + 0.5, 0.1))
         time.sleep(0.2)

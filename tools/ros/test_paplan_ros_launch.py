@@ -212,8 +212,11 @@ class RosLaunchKitchenTest(unittest.TestCase):
                 self.assertIn(c["step"], ("new_plan", "braking"), c)
                 inc = c["incumbent"]
                 self.assertEqual(inc["t_start"], c["t"])
-                np.testing.assert_allclose(inc["p0"], f["p"], atol=1e-6)
-                state = {"p": f["p"].tolist(), "v": inc["v0"], "a": inc["a0"], "q_WB": q_WB(f)}
+                # The pose it was planned from: this frame's odometry, or the one before when the
+                # node took the depth frame first (the topics are separate connections).
+                pose = [g for g in frames[max(0, i - 1):i + 1] if np.allclose(inc["p0"], g["p"], atol=1e-6)]
+                self.assertTrue(pose, "frame %d: p0 %s is neither this nor the last frame's position" % (i, inc["p0"]))
+                state = {"p": pose[-1]["p"].tolist(), "v": inc["v0"], "a": inc["a0"], "q_WB": q_WB(pose[-1])}
                 verdict = planner.verify(f["depth"], camera, state, inc)
                 self.assertTrue(verdict["free"], "frame %d: %s\n%s" % (i, verdict, c))
         print("kitchen via roslaunch: %d frames, %d planned (first at frame %d), %d new plans, evaluated per warm "
@@ -239,15 +242,19 @@ class RosLaunchKitchenTest(unittest.TestCase):
         self.assertTrue(trajectories)
         self.assertEqual(trajectories[-1].header.frame_id, "world")
 
-        # Bad messages: logged, skipped, and the next good frame is planned.
+        # Bad messages: logged, skipped, and the next good frame is planned. Each is sent once
+        # the node has logged the one before (its depth queue holds one message).
         last = dict(frames[-1], t=frames[-1]["t"] + 1 / RATE_HZ)
-        pubs["depth"].publish(ros_testing.depth_image(last["t"], last["depth"], encoding="rgb8"))
-        time.sleep(0.5)
-        pubs["depth"].publish(ros_testing.depth_image(last["t"], last["depth"], data=last["depth"].tobytes()[:1000]))
-        time.sleep(0.5)
-        nan = dict(last, p=np.array([np.nan, 0.0, 0.0]))
-        pubs["odometry"].publish(ros_testing.odometry(nan["t"], nan["p"], (1, 0, 0, 0), (0, 0, 0)))
-        time.sleep(0.5)
+        bad = [
+            ("depth", ros_testing.depth_image(last["t"], last["depth"], encoding="rgb8"), 'encoding "rgb8"'),
+            ("depth", ros_testing.depth_image(last["t"], last["depth"], data=last["depth"].tobytes()[:1000]),
+             "does not match its 1000 bytes"),
+            ("odometry", ros_testing.odometry(last["t"], (np.nan, 0.0, 0.0), (1, 0, 0, 0), (0, 0, 0)),
+             "odometry: non-finite"),
+        ]
+        for topic, message, needle in bad:
+            pubs[topic].publish(message)
+            self.assertTrue(ros_testing.wait_until(lambda: needle in self.launch_log(), 30), needle)
         self.assertEqual(len(counters), len(frames))
         publish(last)
         self.assertTrue(ros_testing.wait_until(lambda: len(counters) > len(frames), 60), self.launch_log())
@@ -255,10 +262,6 @@ class RosLaunchKitchenTest(unittest.TestCase):
         self.assertEqual(counters[-1]["rejected"], 3, counters[-1])
         self.assertEqual(counters[-1]["dropped"], 0, counters[-1])
         self.assertAlmostEqual(counters[-1]["t"], last["t"], places=6)
-        log = self.launch_log()
-        for needle in ('encoding "rgb8"', "does not match its 1000 bytes", "odometry: non-finite"):
-            self.assertIn(needle, log)
-
 
 if __name__ == "__main__":
     unittest.main()
