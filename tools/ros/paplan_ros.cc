@@ -91,8 +91,8 @@ bool Finite(const core::Vec3& v) { return v.allFinite(); }
 // difference of the world-frame velocity over consecutive messages, a_k = (v_k − v_{k−1}) / Δt,
 // low-pass filtered to the first order with time constant tau: a ← a + (1 − e^(−Δt/tau)) (a_k − a),
 // the filter's exact response to a_k held over Δt, so the same tau holds at any odometry rate
-// (tau = 0: the raw difference). A constant acceleration is estimated
-// exactly from the second message on: the filter starts at the first difference, not at zero.
+// (tau = 0: the raw difference). A constant acceleration is estimated exactly from the second
+// message on: the filter starts at the first difference, not at zero.
 // The planner starts every candidate at this acceleration (SPEC §2: a min-jerk trajectory from
 // (p, v, a)), so a zero guess is a jump in the commanded thrust whenever the vehicle
 // accelerates. A message whose stamp does not advance is left out of the difference; after a gap
