@@ -133,7 +133,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
                      "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
-                     "memory_keyframe_m", "memory_drift_per_m", "launch_clearance"});
+                     "memory_keyframe_m", "memory_drift_per_m", "launch_clearance", "way_out"});
     PlannerConfig c;
     c.k_perc = o.Number("k_perc", c.k_perc, 0.0, limits::kMaxKPerc);
     c.seed = o.Unsigned("seed", 0);
@@ -182,6 +182,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     c.goal_tolerance = o.PositiveNumber("goal_tolerance", c.goal_tolerance, limits::kMaxPosition);
     c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0, 64));  // one batch
     c.rescue_candidates = static_cast<int>(o.Integer("rescue_candidates", c.rescue_candidates, 0, 1024));
+    c.way_out = o.Bool("way_out", c.way_out);
     const std::string blind = o.String("blind_zone", ToString(c.blind_zone));
     if (!ParseBlindZone(blind, &c.blind_zone)) o.Fail("blind_zone", "expected memory or unchecked, got \"" + blind + "\"");
     c.memory.frames = static_cast<int>(o.Integer("memory_frames", c.memory.frames, 0, limits::kMaxMemoryFrames));

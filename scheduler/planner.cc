@@ -1,6 +1,7 @@
 #include "paplan/scheduler/planner.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 
 namespace paplan::scheduler {
@@ -85,6 +86,43 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
   return std::optional<Choice>();
 }
 
+// The way out of a dead end: from (near) rest, trajectories that back off from the goal's
+// direction or step aside, 1.5 m then 0.8 m, each cleared like a stop (CheckedOrRemembered:
+// what lies behind or beside the camera by the frame memory). The first that passes
+// feasibility and the check is taken; perception plays no part (k_perc = 0).
+core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStage& frame, kernels::Backend backend) {
+  CheckedOrRemembered collision(frame);
+  FrameInput out_in = in;
+  out_in.config.k_perc = 0.0;
+  core::Vec3 ahead = in.goal - in.state.p;
+  ahead.z() = 0.0;
+  if (ahead.norm() < 1e-6) return std::optional<Choice>();
+  ahead.normalize();
+  const core::Vec3 left(-ahead.y(), ahead.x(), 0.0);
+  const core::Vec3 directions[] = {(-ahead + left).normalized(), (-ahead - left).normalized(), -ahead, left, -left};
+  for (const double distance : {1.5, 0.8}) {
+    for (const core::Vec3& d : directions) {
+      Choice spec;
+      spec.p0 = in.state.p;
+      spec.v0 = in.state.v;
+      spec.a0 = in.state.a;
+      spec.pf = in.state.p + distance * d;
+      spec.T = 2.0 * std::sqrt(distance);  // gentle: peak speed ≈ 1.9 d / T
+      spec.yaw0 = in.yaw;
+      Choice c;
+      const auto stage = EvaluateOne(out_in, collision, backend, spec, &c);
+      if (!stage.ok()) return stage.status();
+      if (*stage != core::Stage::kEvaluated) continue;
+      if (in.config.safety_net) {
+        collision.PrepareVerifier();
+        if (!collision.Verify(c.trajectory())) continue;
+      }
+      return std::optional<Choice>(c);
+    }
+  }
+  return std::optional<Choice>();
+}
+
 }  // namespace
 
 core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, double t_now,
@@ -148,12 +186,24 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
       const double drift = in.config.memory.drift_per_m * (in.odometer - incumbent_->odometer);
       r.certificate_held = !r.obstacle_seen && drift < in.config.radius_plan - in.config.radius_true;
     }
-    if (r.stop && !r.incumbent_clear && !r.certificate_held) {
+    if (r.stop && r.incumbent_rest && !r.incumbent_clear && !r.certificate_held) {
       incumbent_ = Incumbent{*r.stop, t_now, in.odometer};
       r.switched = true;
       r.status = StepStatus::kBraking;
     } else {
       r.status = StepStatus::kNoSolution;
+    }
+    // At rest with nothing ahead that clears: a way out that changes the view (backing off or
+    // stepping aside into space the memory saw free), rather than hovering for ever.
+    if (!r.incumbent_rest && in.config.way_out && in.state.v.norm() < kWayOutSpeed) {
+      auto out = WayOut(in, collision, backend);
+      if (!out.ok()) return out.status();
+      if (*out) {
+        incumbent_ = Incumbent{**out, t_now, in.odometer};
+        r.switched = true;
+        r.way_out = true;
+        r.status = StepStatus::kOk;
+      }
     }
   }
   return r;

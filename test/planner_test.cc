@@ -200,5 +200,36 @@ TEST(RecedingHorizon, BrakesOnAVerifiedStopWhenTheIncumbentFailsAndNothingIsFree
   EXPECT_LT(stop.duration(), kStopDurations[std::size(kStopDurations) - 1]);  // the wall rules the longest out
 }
 
+// A dead end: at rest 0.5 m in front of a wall, with the goal beyond it, every candidate
+// collides and there is nothing to follow. Rather than hover, the planner backs off (away from
+// the goal's direction) on a trajectory the check clears; with way_out off it hovers.
+TEST(RecedingHorizon, BacksOffFromADeadEndInsteadOfHovering) {
+  FrameInput in = RoomScene(5, 0.0);
+  in.config.candidates = 256;
+  in.state.v = core::Vec3::Zero();
+  in.state.a = core::Vec3::Zero();
+  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
+  WallStage wall(in.state.p.x() + 0.5, 0.46);
+  RecedingHorizonPlanner planner;
+  const StepResult r = planner.Step(in, 0.0, wall).value();
+  EXPECT_FALSE(r.frame.best.has_value());
+  EXPECT_TRUE(r.way_out);
+  EXPECT_TRUE(r.switched);
+  EXPECT_EQ(r.status, StepStatus::kOk);
+  ASSERT_TRUE(planner.incumbent());
+  const core::Trajectory back = planner.incumbent()->trajectory();
+  EXPECT_LT(back.Position(back.duration()).x(), in.state.p.x() - 0.5);
+  EXPECT_TRUE(wall.IsFree(back, 0));
+  EXPECT_LT(back.Velocity(back.duration()).norm(), 1e-9);
+
+  in.config.way_out = false;
+  RecedingHorizonPlanner hover;
+  const StepResult h = hover.Step(in, 0.0, wall).value();
+  EXPECT_FALSE(h.way_out);
+  EXPECT_EQ(h.status, StepStatus::kNoSolution);
+  EXPECT_FALSE(hover.incumbent());
+}
+
 }  // namespace
 }  // namespace paplan::scheduler
+

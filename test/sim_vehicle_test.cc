@@ -283,6 +283,8 @@ TEST(SimVehicle, RigidBodyOptionsAreValidated) {
   o = RigidBody();
   o.rigid.thrust_max_m_s2 = 9.0;  // cannot hover
   EXPECT_NE(o.Validate().message().find("thrust"), std::string::npos);
+}
+
 // With the velocity rule (core/yaw_policy.h) the flown yaw is the planned one: held at the
 // current yaw while the plan is slower than the rule's minimum speed, then the direction of
 // travel, plus the VIO's yaw offset, as with the goal rule.

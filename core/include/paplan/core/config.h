@@ -67,6 +67,9 @@ struct PlannerConfig {
   // chosen. 0 (the default) turns it off; it needs the safety net's mesh (safety_net).
   int rescue_candidates = 0;
   BlindZone blind_zone = BlindZone::kMemory;
+  // At rest with nothing free, back off or step aside into space the memory saw free
+  // (docs/scheduler.md, rule 7) instead of hovering.
+  bool way_out = true;
   FrameMemoryConfig memory;  // see memory_config()
 
   // The frame memory's configuration, its launch ball cut at z_floor when there is one.

@@ -13,8 +13,9 @@
 // (memory.drift_per_m × the path flown since) has used up the margin radius_plan −
 // radius_true; otherwise the space it was cleared in is still free and it is kept. Only when no stop passes either does it keep following the incumbent,
 // which ends at rest and was cleared when it was chosen (recursive feasibility), and report
-// kNoSolution. The argument for these rules is in docs/scheduler.md ("Safety of the receding
-// horizon").
+// kNoSolution. (6) At rest with nothing free and nothing left to follow, it takes a way out:
+// backing off from the goal's direction or stepping aside, cleared like a stop (way_out). The
+// argument for these rules is in docs/scheduler.md ("Safety of the receding horizon").
 //
 // Times are seconds on the caller's clock (e.g. simulation time). The rest of a min-jerk
 // trajectory to rest is itself the min-jerk trajectory from the current state to the same end
@@ -47,6 +48,7 @@ struct StepResult {
   bool incumbent_remembered = false;        // ... cleared on the frame memory alone (it left the checked view)
   bool obstacle_seen = false;               // the frame measures an obstacle on the rest (evidence against it)
   bool certificate_held = false;            // not cleared, but the drift since it was cleared is within the margin
+  bool way_out = false;                     // at rest with nothing free: it took a way out (backing off or aside)
   std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
   std::optional<Choice> stop;               // the gentlest verified stop from the frame's state (none: no stop clears)
   FrameResult frame;                        // the frame's search
@@ -56,6 +58,9 @@ struct StepResult {
 // end point is left free, p0 + v0 T/2 + a0 T²/12 (the end point that minimises the jerk
 // integral among all trajectories to rest after T; docs/scheduler.md derives it).
 Choice StopCandidate(const core::VehicleState& state, double yaw, double T);
+// Below this speed (m/s) a vehicle with nothing free and nothing left to follow takes a way
+// out (PlannerConfig::way_out).
+inline constexpr double kWayOutSpeed = 0.3;
 // The stop durations tried, s; the longest (gentlest) verified one is taken.
 inline constexpr double kStopDurations[] = {0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0};
 
