@@ -4,11 +4,11 @@
 # to WORK/<target>/crash-* (or timeout-*, oom-*): fix it, then copy it into corpus/<target>/ as a
 # regression input (every ctest of the fuzz build replays the corpus).
 #
-#   test/fuzz/run.sh build-fuzz 45      # as .ci/run does
-#   test/fuzz/run.sh build-fuzz 600     # a longer run on demand
+#   test/fuzz/run.sh build-clang 45     # as .ci/run does
+#   test/fuzz/run.sh build-clang 300    # a longer run on demand
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-build="${1:-$root/build-fuzz}"
+build="${1:-$root/build-clang}"
 seconds="${2:-60}"
 jobs="${JOBS:-2}"
 work="${WORK:-$build/fuzz-work}"
@@ -27,13 +27,16 @@ done
 wait
 
 failed=0
+total=0
 for t in "${targets[@]}"; do
   rc="$(cat "$work/$t/rc")"
-  execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$work/$t/log.txt" | grep -o '[0-9]*$' || echo '?')"
+  execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$work/$t/log.txt" | grep -o '[0-9]*$' || echo 0)"
+  total=$((total + execs))
   echo "fuzz_$t: ${seconds} s, ${execs} executions, exit ${rc}" >&2
   if [ "$rc" != 0 ]; then
     failed=1
     grep -m5 -E 'ERROR|runtime error|deadly signal|Test unit written' "$work/$t/log.txt" >&2 || true
   fi
 done
+echo "fuzz: ${#targets[@]} targets, ${seconds} s each, ${total} executions in total" >&2
 exit "$failed"
