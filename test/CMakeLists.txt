@@ -91,6 +91,13 @@ add_test(NAME ClosedLoopSweepSpeed
 set_tests_properties(ClosedLoopSweepSpeed PROPERTIES TIMEOUT 180
   ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=1;YAW_MODES=velocity;VMAXES=1.5 3")
 
+# The estimate's drift between frames against the frame memory's bound (docs/scheduler.md), from
+# a flight's frames.csv; a folder without one is an error.
+add_test(NAME SimRelativeDrift
+  COMMAND bash -c "rm -rf drift && $<TARGET_FILE:paplan> sim --world plane --runs 1 --seed 3 --candidates 300 --max-duration-s 6 --out drift >/dev/null 2>&1 && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/relative_drift.py drift | grep -q 'frame pairs [1-9][0-9]*: e/s median' && ! /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/relative_drift.py drift/none 2>/dev/null"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(SimRelativeDrift PROPERTIES TIMEOUT 120)
+
 # The streaming planner `paplan run` and the Python module (README "Interfaces").
 paplan_test(run_command_test opencv_core opencv_imgcodecs)
 add_dependencies(run_command_test paplan)
