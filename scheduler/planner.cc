@@ -60,47 +60,51 @@ class CheckedOrRemembered final : public CollisionStage {
   bool remembered_ = false;
 };
 
-// The gentlest stop from the frame's state (the longest of kStopDurations) that passes
-// feasibility and the collision check (CheckedOrRemembered) and, with the safety net on, the
-// verification: every
-// verified stop is safe on this frame, and a gentler one keeps the body rates, and so the
-// VIO's blur, low (the shortest stops reach several rad/s). Perception plays no part: a stop is taken for its
-// safety, so it is evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
-core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& frame,
-                                                   kernels::Backend backend) {
+// The first of `specs` that passes feasibility and the collision check (CheckedOrRemembered)
+// and, with the safety net on, the verification. Perception plays no part: these are taken for
+// their safety, evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
+core::Expected<std::optional<Choice>> FirstCleared(const FrameInput& in, CollisionStage& frame,
+                                                   kernels::Backend backend, const std::vector<Choice>& specs) {
   CheckedOrRemembered collision(frame);
-  FrameInput stop_in = in;
-  stop_in.config.k_perc = 0.0;
-  for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it) {
-    const double T = *it;
-    Choice spec = StopCandidate(in.state, in.yaw, T), stop;
-    const auto stage = EvaluateOne(stop_in, collision, backend, spec, &stop);
+  FrameInput safe_in = in;
+  safe_in.config.k_perc = 0.0;
+  for (const Choice& spec : specs) {
+    Choice c;
+    const auto stage = EvaluateOne(safe_in, collision, backend, spec, &c);
     if (!stage.ok()) return stage.status();
     if (*stage != core::Stage::kEvaluated) continue;
     if (in.config.safety_net) {
       collision.PrepareVerifier();
-      if (!collision.Verify(stop.trajectory())) continue;
+      if (!collision.Verify(c.trajectory())) continue;
     }
-    return std::optional<Choice>(stop);
+    return std::optional<Choice>(c);
   }
   return std::optional<Choice>();
 }
 
+// The gentlest cleared stop from the frame's state, the longest of kStopDurations first:
+// every cleared stop is safe on this frame, and a gentler one keeps the body rates, and so the
+// VIO's blur, low (the shortest stops reach several rad/s).
+core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& frame,
+                                                   kernels::Backend backend) {
+  std::vector<Choice> specs;
+  for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it)
+    specs.push_back(StopCandidate(in.state, in.yaw, *it));
+  return FirstCleared(in, frame, backend, specs);
+}
+
 // The way out of a dead end: from (near) rest, trajectories that back off from the goal's
-// direction or step aside, 1.5 m then 0.8 m, each cleared like a stop (CheckedOrRemembered:
-// what lies behind or beside the camera by the frame memory). The first that passes
-// feasibility and the check is taken; perception plays no part (k_perc = 0).
+// direction (diagonally, then straight) or step aside, 1.5 m then 0.8 m, each cleared like a
+// stop (what lies behind or beside the camera by the frame memory).
 core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStage& frame, kernels::Backend backend) {
-  CheckedOrRemembered collision(frame);
-  FrameInput out_in = in;
-  out_in.config.k_perc = 0.0;
   core::Vec3 ahead = in.goal - in.state.p;
   ahead.z() = 0.0;
   if (ahead.norm() < 1e-6) return std::optional<Choice>();
   ahead.normalize();
   const core::Vec3 left(-ahead.y(), ahead.x(), 0.0);
   const core::Vec3 directions[] = {(-ahead + left).normalized(), (-ahead - left).normalized(), -ahead, left, -left};
-  for (const double distance : {1.5, 0.8}) {
+  std::vector<Choice> specs;
+  for (const double distance : {1.5, 0.8})
     for (const core::Vec3& d : directions) {
       Choice spec;
       spec.p0 = in.state.p;
@@ -109,18 +113,9 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
       spec.pf = in.state.p + distance * d;
       spec.T = 2.0 * std::sqrt(distance);  // gentle: peak speed ≈ 1.9 d / T
       spec.yaw0 = in.yaw;
-      Choice c;
-      const auto stage = EvaluateOne(out_in, collision, backend, spec, &c);
-      if (!stage.ok()) return stage.status();
-      if (*stage != core::Stage::kEvaluated) continue;
-      if (in.config.safety_net) {
-        collision.PrepareVerifier();
-        if (!collision.Verify(c.trajectory())) continue;
-      }
-      return std::optional<Choice>(c);
+      specs.push_back(spec);
     }
-  }
-  return std::optional<Choice>();
+  return FirstCleared(in, frame, backend, specs);
 }
 
 }  // namespace

@@ -54,6 +54,8 @@ View Take(const sim::World& w, const Vec3& p, double yaw) {
   return v;
 }
 
+void Remember(FrameMemory* memory, const View& v) { memory->Add(v.depth, ExactCamera().camera, v.R_WC, v.t_WC); }
+
 // Soundness against the truth: over random balls in and beside the view, every ball a frame
 // clears keeps its radius from every solid, up to the mesh's prism error and a pixel at its
 // depth (SPEC §5's tolerance). And the test clears a fair share of the balls that are free.
@@ -129,14 +131,14 @@ TEST(FrameMemory, GrowsRememberedBallsByTheDriftSinceTheirFrame) {
   mc.drift_per_m = 0.02;
   FrameMemory memory(mc);
   const View a = Take(w, Vec3(0, 0, 1.5), 0.0);
-  memory.Add(a.depth, ExactCamera().camera, a.R_WC, a.t_WC);
+  Remember(&memory, a);
   const Vec3 near_trunk(3.0, 0.8 - 0.15 - 0.3 - 0.1, 1.5);  // 0.1 m beyond r = 0.3
   EXPECT_TRUE(memory.BallFree(near_trunk, 0.3));
   // Fly 10 m away (out and back, facing away) so that the first frame is a keyframe.
   const View b = Take(w, Vec3(-5, 0, 1.5), M_PI);
-  memory.Add(b.depth, ExactCamera().camera, b.R_WC, b.t_WC);
+  Remember(&memory, b);
   const View c = Take(w, Vec3(0, 0, 1.5), M_PI);
-  memory.Add(c.depth, ExactCamera().camera, c.R_WC, c.t_WC);
+  Remember(&memory, c);
   EXPECT_NEAR(memory.odometer(), 10.0, 1e-9);
   EXPECT_FALSE(memory.BallFree(near_trunk, 0.3));
   EXPECT_TRUE(memory.BallFree(near_trunk, 0.3 - 0.2));  // the same ball less the drift passes
@@ -152,12 +154,12 @@ TEST(FrameMemory, KeepsTheApproachWhileHovering) {
   FrameMemory memory(mc);
   for (int i = 0; i < 30; ++i) {
     const View v = Take(w, Vec3(0, 0, 1.5), 0.0);
-    memory.Add(v.depth, ExactCamera().camera, v.R_WC, v.t_WC);
+    Remember(&memory, v);
   }
   EXPECT_EQ(memory.keyframes(), 1);
   for (int i = 1; i <= 10; ++i) {
     const View v = Take(w, Vec3(0.35 * i, 0, 1.5), 0.0);
-    memory.Add(v.depth, ExactCamera().camera, v.R_WC, v.t_WC);
+    Remember(&memory, v);
   }
   EXPECT_EQ(memory.keyframes(), 4);
   memory.Reset();
@@ -173,14 +175,14 @@ TEST(FrameMemory, LaunchBallClearsTheStartOnly) {
   mc.launch_clearance = 1.5;
   FrameMemory memory(mc);
   const View v = Take(w, Vec3(0, 0, 1.5), 0.0);
-  memory.Add(v.depth, ExactCamera().camera, v.R_WC, v.t_WC);
+  Remember(&memory, v);
   EXPECT_TRUE(memory.BallFree(Vec3(0.0, 0.9, 1.5), 0.46));   // beside the camera
   EXPECT_TRUE(memory.BallFree(Vec3(-0.9, 0.0, 1.5), 0.46));  // behind it
   EXPECT_FALSE(memory.BallFree(Vec3(0.0, 1.2, 1.5), 0.46));  // beyond the ball, out of view
   mc.has_floor = true;
   mc.z_floor = 1.2;
   FrameMemory floored(mc);
-  floored.Add(v.depth, ExactCamera().camera, v.R_WC, v.t_WC);
+  Remember(&floored, v);
   EXPECT_FALSE(floored.BallFree(Vec3(0.0, 0.9, 1.5), 0.46));  // reaches below the floor
 }
 
