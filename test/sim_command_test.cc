@@ -122,7 +122,8 @@ TEST_F(SimCommand, WithoutPythonItWarnsOnceAndWritesEverythingButTheFigures) {
   for (const char* f : {"metrics.json", "frames.csv", "world.json", "report.md"})
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   EXPECT_FALSE(std::filesystem::exists(out / "top_down.png"));
-  EXPECT_NO_THROW((void)json::parse(r.out)) << "stdout is still the summary";
+  json summary;
+  EXPECT_NO_THROW(summary = json::parse(r.out)) << "stdout is still the summary";
 }
 
 // The indoor room (docs/simulator.md, "Worlds") with the real planner: the box blocks the
