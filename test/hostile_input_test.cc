@@ -174,9 +174,12 @@ TEST_F(HostileInput, SampleStepBelowTheBoundIsBadInput) {
 TEST_F(HostileInput, BudgetModeKeepsItsDeadlineAtTheSmallestSampleStep) {
   // The most work per candidate the limits allow: T_max / sample_dt samples and the largest
   // feature count, every feature in view.
+  // The sanitizers slow the planner 10 to 50 times (Eigen's float64 code most): a 100 ms budget
+  // ends before the first candidate's perception cost, so a sanitized build gets 2 s.
+  const int budget_ms = kSanitized ? 2000 : 100;
   json f = Frame();
   f["planner"].erase("candidates");
-  f["planner"]["budget_ms"] = 100;
+  f["planner"]["budget_ms"] = budget_ms;
   f["planner"]["threads"] = 2;
   f["planner"]["T_range"] = {1.0, 4.0};
   f["planner"]["sample_dt"] = 4.0 / limits::kMaxSamplesPerCandidate;
@@ -186,9 +189,9 @@ TEST_F(HostileInput, BudgetModeKeepsItsDeadlineAtTheSmallestSampleStep) {
   const json out = json::parse(r.out);
   const double total_ms = out["counters"]["stage_ms"]["total"].get<double>();
   const double overrun_ms = out["counters"]["overrun_ms"].get<double>();
-  std::printf("budget 100 ms, sample_dt %g s, %zu features: total %.2f ms, overrun %.2f ms, %d evaluated, "
+  std::printf("budget %d ms, sample_dt %g s, %zu features: total %.2f ms, overrun %.2f ms, %d evaluated, "
               "process wall %.3f s\n",
-              4.0 / limits::kMaxSamplesPerCandidate, limits::kMaxFeatures, total_ms, overrun_ms,
+              budget_ms, 4.0 / limits::kMaxSamplesPerCandidate, limits::kMaxFeatures, total_ms, overrun_ms,
               out["counters"]["evaluated"].get<int>(), wall_seconds_);
   EXPECT_GT(out["counters"]["evaluated"].get<int>(), 0);
   if (!kSanitized) {
