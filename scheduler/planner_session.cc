@@ -20,13 +20,13 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
   static_cast<FrameData&>(in) = frame;
   in.config = config_;
   const auto t0 = Clock::now();
-  if (const core::Status st = kernels::DepthMesh::CheckInput(depth, frame.camera); !st.ok()) return st;
-  const core::Mat3 R_WC = frame.state.R_WB * frame.camera.R_BC;
-  memory_.Add(depth, frame.camera, R_WC, frame.state.p + frame.state.R_WB * frame.camera.t_BC);
-  in.odometer = memory_.odometer();
+  // Create checks the image against the camera before the frame enters the memory; the stage
+  // reads the memory only when it checks trajectories.
   auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_, &memory_);
   if (!stage.ok()) return stage.status();
   collision_ = std::move(stage).value();
+  memory_.Add(depth, frame.camera, collision_->R_WC(), collision_->t_WC());
+  in.odometer = memory_.odometer();
   ++frames_;
   *setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return in;
