@@ -133,7 +133,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
                      "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
-                     "memory_keyframe_m", "memory_drift_per_m", "launch_clearance", "way_out"});
+                     "memory_keyframe_m", "memory_drift_per_m", "launch_clearance", "way_out",
+                     "sampling_attitude", "altitude_band", "rest_clearance", "rest_cost"});
     PlannerConfig c;
     c.k_perc = o.Number("k_perc", c.k_perc, 0.0, limits::kMaxKPerc);
     c.seed = o.Unsigned("seed", 0);
@@ -166,6 +167,11 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     Range2(o, "T_range", &c.sampling.T_min, &c.sampling.T_max, 1e-3, limits::kMaxDuration);
     c.sampling.edge_margin_px =
         o.Number("edge_margin_px", c.sampling.edge_margin_px, 0.0, static_cast<double>(limits::kMaxImageWidth));
+    const std::string attitude = o.String("sampling_attitude", ToString(c.sampling.attitude));
+    if (!ParseSamplingAttitude(attitude, &c.sampling.attitude))
+      o.Fail("sampling_attitude", "expected body or level, got \"" + attitude + "\"");
+    c.sampling.altitude_band =
+        o.Has("altitude_band") ? o.PositiveNumber("altitude_band", 1.0, limits::kMaxPosition) : 0.0;
     c.perception.sample_dt = o.PositiveNumber("sample_dt", c.perception.sample_dt, limits::kMaxDuration);
     // N = ceil(T / sample_dt) samples per candidate (SPEC §6) is bounded through T_max.
     if (SampleCount(c.sampling.T_max, c.perception.sample_dt) > limits::kMaxSamplesPerCandidate)
@@ -183,6 +189,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0, 64));  // one batch
     c.rescue_candidates = static_cast<int>(o.Integer("rescue_candidates", c.rescue_candidates, 0, 1024));
     c.way_out = o.Bool("way_out", c.way_out);
+    c.rest_clearance = o.Number("rest_clearance", c.rest_clearance, 0.0, limits::kMaxPosition);
+    c.rest_cost = o.Number("rest_cost", c.rest_cost, 0.0, limits::kMaxVelocity);
     const std::string blind = o.String("blind_zone", ToString(c.blind_zone));
     if (!ParseBlindZone(blind, &c.blind_zone)) o.Fail("blind_zone", "expected memory or unchecked, got \"" + blind + "\"");
     c.memory.frames = static_cast<int>(o.Integer("memory_frames", c.memory.frames, 0, limits::kMaxMemoryFrames));

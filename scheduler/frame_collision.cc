@@ -105,22 +105,29 @@ bool FrameCollisionStage::SeesObstacle(const core::Trajectory& traj) {
   const core::Trajectory traj_C = traj.Transformed(R_WC_.transpose(), t_WC_);
   const double r = radius_plan_, T = traj_C.duration();
   const int n = std::max(2, static_cast<int>(std::ceil(core::MaxSpeed(traj_C) * T / (r / 4.0))) + 1);
+  for (int k = 0; k < n; ++k)
+    if (SeesObstacleNear(traj_C.Position(T * k / (n - 1)), r)) return true;
+  return false;
+}
+
+bool FrameCollisionStage::SeesObstacleAt(const core::Vec3& p_W, double r) {
+  return SeesObstacleNear(R_WC_.transpose() * (p_W - t_WC_), r);
+}
+
+bool FrameCollisionStage::SeesObstacleNear(const core::Vec3& p, double r) const {
+  if (!(p.z() > r)) return false;  // the sphere reaches the camera: nothing in the image bounds it
   const double f = std::max(camera_.fx, camera_.fy);
-  for (int k = 0; k < n; ++k) {
-    const core::Vec3 p = traj_C.Position(T * k / (n - 1));
-    if (!(p.z() > r)) continue;  // the sphere reaches the camera: nothing in the image bounds it
-    const core::Vec2 c = camera_.Project(p);
-    const double half = r * f / (p.z() - r) + 1.0;  // the sphere's image footprint, px
-    const int u0 = std::max(0, static_cast<int>(std::floor(c.x() - half)));
-    const int u1 = std::min(depth_.width() - 1, static_cast<int>(std::ceil(c.x() + half)));
-    const int v0 = std::max(0, static_cast<int>(std::floor(c.y() - half)));
-    const int v1 = std::min(depth_.height() - 1, static_cast<int>(std::ceil(c.y() + half)));
-    for (int v = v0; v <= v1; ++v)
-      for (int u = u0; u <= u1; ++u) {
-        const float d = depth_.at(u, v);
-        if (std::isfinite(d) && d > 0.0f && (camera_.Deproject(u, v, d) - p).norm() < r) return true;
-      }
-  }
+  const core::Vec2 c = camera_.Project(p);
+  const double half = r * f / (p.z() - r) + 1.0;  // the sphere's image footprint, px
+  const int u0 = std::max(0, static_cast<int>(std::floor(c.x() - half)));
+  const int u1 = std::min(depth_.width() - 1, static_cast<int>(std::ceil(c.x() + half)));
+  const int v0 = std::max(0, static_cast<int>(std::floor(c.y() - half)));
+  const int v1 = std::min(depth_.height() - 1, static_cast<int>(std::ceil(c.y() + half)));
+  for (int v = v0; v <= v1; ++v)
+    for (int u = u0; u <= u1; ++u) {
+      const float d = depth_.at(u, v);
+      if (std::isfinite(d) && d > 0.0f && (camera_.Deproject(u, v, d) - p).norm() < r) return true;
+    }
   return false;
 }
 

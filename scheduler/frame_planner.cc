@@ -122,7 +122,7 @@ class LaneRunner {
     {
       ScopedTimer timer(&t->generate_ms);
       batch->Reset(cfg_.yaw_policy(in_.goal));
-      core::CandidateSampler sampler(in_.camera, in_.state, cfg_.sampling, StreamSeed(cfg_.seed, b));
+      core::CandidateSampler sampler(in_.camera, in_.state, cfg_.sampling, StreamSeed(cfg_.seed, b), in_.goal.z());
       const bool goal_in_reach = (in_.goal - in_.state.p).norm() <= cfg_.sampling.depth_max;
       const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg_.goal_candidates, n) : 0;
       for (int i = 0; i < n; ++i) {
@@ -170,6 +170,12 @@ class LaneRunner {
     for (int i = 0; i < count; ++i) batch.stage()[lanes[i]] = Stage::kPerceptionDegenerate;
   }
 
+  // Whether the frame shows a surface within radius_plan + rest_clearance of the lane's end point.
+  bool TightRest(const core::CandidateBatch& batch, int lane) const {
+    const core::Vec3 pf(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
+    return collision_.SeesObstacleAt(pf, cfg_.radius_plan + cfg_.rest_clearance);
+  }
+
   // Final costs, counts and the offer to the top list for lanes [0, n); colliding lanes are
   // offered to *rescue (when given) for a second opinion.
   void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top, RescueList* rescue,
@@ -178,7 +184,10 @@ class LaneRunner {
     for (int lane = 0; lane < n; ++lane) {
       Stage& st = batch.stage()[lane];
       if (st == Stage::kPending) {
-        batch.c_tot()[lane] = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
+        double& c_tot = batch.c_tot()[lane];
+        c_tot = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
+        // Room to rest, for the lanes that could enter the list: the cost only adds.
+        if (cfg_.rest_clearance > 0.0 && c_tot < top->entry() && TightRest(batch, lane)) c_tot += cfg_.rest_cost;
         st = Stage::kEvaluated;
         top->Offer(MakeChoice(batch, lane));
       } else if (st == Stage::kCollision && rescue) {

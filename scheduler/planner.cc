@@ -51,6 +51,7 @@ class CheckedOrRemembered final : public CollisionStage {
     return remembered_ || frame_.Verify(traj) || frame_.RememberedFree(traj);
   }
   double PrepareVerifier() override { return frame_.PrepareVerifier(); }
+  bool SeesObstacleAt(const core::Vec3& p_W, double r) override { return frame_.SeesObstacleAt(p_W, r); }
   long long pyramids() const override { return frame_.pyramids(); }
   // The last IsFree passed on the memory alone.
   bool remembered() const { return remembered_; }

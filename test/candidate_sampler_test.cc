@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace paplan::core {
 namespace {
 
@@ -52,6 +54,71 @@ TEST(CandidateSampler, EndPointsProjectInsideTheImageAtTheSampledDepth) {
     EXPECT_LT((tr.Position(0) - st.p).norm(), 1e-12);
     EXPECT_LT((tr.Position(c.T) - c.pf_W).norm(), 1e-9);
   }
+}
+
+// Body pitched nose-down by 30° (as when it accelerates forward): the elevation of the end
+// points seen from the vehicle, in degrees, averaged over n draws.
+double MeanElevationDeg(SamplingAttitude attitude, int n) {
+  const Camera cam;
+  VehicleState st;
+  st.p = Vec3(0.0, 0.0, 1.5);
+  st.R_WB = (Eigen::AngleAxisd(0.4, Vec3::UnitZ()) * Eigen::AngleAxisd(0.5236, Vec3::UnitY())).toRotationMatrix();
+  SamplingRange range;
+  range.attitude = attitude;
+  CandidateSampler s(cam, st, range, 17);
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 d = s.Next().pf_W - st.p;
+    sum += std::atan2(d.z(), d.head<2>().norm()) * 180.0 / M_PI;
+  }
+  return sum / n;
+}
+
+TEST(CandidateSampler, LevelSamplingDoesNotTiltTheEndPointsWithThePitchedBody) {
+  // Pitched down 30°, the body's camera looks down: its end points lie about 30° low. With
+  // the roll and pitch removed they straddle the horizon (the image is symmetric about cy).
+  EXPECT_LT(MeanElevationDeg(SamplingAttitude::kBody, 4000), -25.0);
+  EXPECT_NEAR(MeanElevationDeg(SamplingAttitude::kLevel, 4000), 0.0, 1.5);
+}
+
+TEST(CandidateSampler, LevelSamplingKeepsTheHeadingAndIsSpecSamplingWhenLevel) {
+  const Camera cam;
+  const VehicleState st = SomeState();  // yaw 0.6, level: both attitudes agree bit for bit
+  SamplingRange level;
+  level.attitude = SamplingAttitude::kLevel;
+  CandidateSampler a(cam, st, SamplingRange{}, 7), b(cam, st, level, 7);
+  for (int i = 0; i < 200; ++i) EXPECT_EQ(a.Next().pf_W, b.Next().pf_W);
+  // Rolled and pitched, the level rotation keeps the heading of the body's x-axis.
+  const Mat3 R = (Eigen::AngleAxisd(-2.0, Vec3::UnitZ()) * Eigen::AngleAxisd(0.3, Vec3::UnitY()) *
+                  Eigen::AngleAxisd(-0.2, Vec3::UnitX())).toRotationMatrix();
+  const Mat3 L = LevelRotation(R);
+  EXPECT_LT((L * Vec3::UnitZ() - Vec3::UnitZ()).norm(), 1e-12);
+  const Vec3 x = R.col(0), lx = L.col(0);
+  EXPECT_NEAR(std::atan2(lx.y(), lx.x()), std::atan2(x.y(), x.x()), 1e-12);
+}
+
+TEST(CandidateSampler, TheAltitudeBandRedrawsEndPointsOutsideIt) {
+  const Camera cam;
+  const VehicleState st = SomeState();  // at 1.5 m
+  SamplingRange band;
+  band.altitude_band = 0.5;
+  // Round the goal's height, 1.4 m: about a third of the draws fall in the band, so 32 draws
+  // all miss it with probability ~1e-6 and every kept draw lies in it.
+  CandidateSampler s(cam, st, band, 3, 1.4);
+  int draws_outside_unbanded = 0;
+  CandidateSampler free(cam, st, SamplingRange{}, 3);
+  for (int i = 0; i < 2000; ++i) {
+    EXPECT_LE(std::fabs(s.Next().pf_W.z() - 1.4), 0.5);
+    draws_outside_unbanded += std::fabs(free.Next().pf_W.z() - 1.4) > 0.5;
+  }
+  EXPECT_GT(draws_outside_unbanded, 1000);  // the band is a real constraint here
+  // A band out of reach: the sampler gives up after kMaxBandDraws draws and keeps the last.
+  CandidateSampler unreachable(cam, st, band, 11, 100.0), plain(cam, st, SamplingRange{}, 11);
+  CandidateSample last;
+  for (int k = 0; k < kMaxBandDraws; ++k) last = plain.Next();
+  const CandidateSample kept = unreachable.Next();
+  EXPECT_EQ(kept.pf_W, last.pf_W);
+  EXPECT_EQ(kept.T, last.T);
 }
 
 }  // namespace

@@ -107,6 +107,29 @@ TEST(PlannerConfig, YawModeDefaultsToTheGoalAndReadsVelocity) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"yaw_mode": 1})")).status(), "planner.yaw_mode");
 }
 
+TEST(PlannerConfig, FlightSamplingAndRoomToRestDefaultOffAndReadTheirValues) {
+  const auto d = ParsePlannerConfig(json::object());
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->sampling.attitude, SamplingAttitude::kBody);  // SPEC §2
+  EXPECT_EQ(d->sampling.altitude_band, 0.0);
+  EXPECT_EQ(d->rest_clearance, 0.0);
+  EXPECT_EQ(d->rest_cost, 10.0);
+  const auto c = ParsePlannerConfig(
+      Parse(R"({"sampling_attitude": "level", "altitude_band": 0.6, "rest_clearance": 0.4, "rest_cost": 3})"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->sampling.attitude, SamplingAttitude::kLevel);
+  EXPECT_EQ(c->sampling.altitude_band, 0.6);
+  EXPECT_EQ(c->rest_clearance, 0.4);
+  EXPECT_EQ(c->rest_cost, 3.0);
+  const Status bad = ParsePlannerConfig(Parse(R"({"sampling_attitude": "gimbal"})")).status();
+  ExpectFieldError(bad, "planner.sampling_attitude");
+  EXPECT_NE(bad.message().find("gimbal"), std::string::npos) << bad.message();
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"altitude_band": 0})")).status(), "planner.altitude_band");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"altitude_band": "wide"})")).status(), "planner.altitude_band");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"rest_clearance": -0.1})")).status(), "planner.rest_clearance");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"rest_cost": -1})")).status(), "planner.rest_cost");
+}
+
 TEST(JsonReader, ReportsInvalidJsonWithItsPosition) {
   const auto j = ParseJsonText("{\"a\": 1,\n \"b\": }", "scene.json");
   ASSERT_FALSE(j.ok());

@@ -385,6 +385,49 @@ TEST(FrameCollisionStage, VerifiesDeepTrajectoriesOnTheFullMesh) {
   EXPECT_EQ(stage->full_mesh_verifications(), 2);
 }
 
+// A fronto-parallel wall at wall_depth filling the view; speed cost only, the goal behind it.
+// The oracle is the wall itself: an end point's clearance is wall_depth − its depth. Returns
+// the chosen end point's clearance (−1: no choice).
+double ChosenEndClearance(double wall_depth, double rest_clearance, FrameResult* out) {
+  FrameInput in = RoomScene(21, 0.0);
+  in.camera = testing::RappidsPlanningCamera();
+  in.config.k_perc = 0.0;
+  in.config.candidates = 512;
+  in.config.rest_clearance = rest_clearance;
+  const core::DepthImage wall =
+      testing::SceneFromFunction(in.camera, [&](int, int) { return static_cast<float>(wall_depth); });
+  auto stage = FrameCollisionStage::Create(wall, in.camera, in.state, in.config).value();
+  *out = PlanFrame(in, *stage).value();
+  if (!out->best) return -1.0;
+  const core::Vec3 pf_C = stage->R_WC().transpose() * (out->best->pf - stage->t_WC());
+  return wall_depth - pf_C.z();
+}
+
+TEST(FramePlanner, RoomToRestPrefersEndPointsWithClearance) {
+  FrameResult tight, roomy;
+  const double r_plan = core::PlannerConfig{}.radius_plan;
+  // Without it, the fastest end point is as near the wall as the planning sphere allows.
+  const double without = ChosenEndClearance(3.0, 0.0, &tight);
+  ASSERT_TRUE(tight.best);
+  EXPECT_LT(without, r_plan + 0.4);
+  EXPECT_GE(without, r_plan);
+  // With 0.4 m, it stops at least radius_plan + 0.4 from the wall, at a plain c_tot.
+  const double with = ChosenEndClearance(3.0, 0.4, &roomy);
+  ASSERT_TRUE(roomy.best);
+  EXPECT_GE(with, r_plan + 0.4);
+  EXPECT_EQ(roomy.best->c_tot, roomy.best->c_speed);
+  EXPECT_GT(roomy.best->c_speed, tight.best->c_speed);  // it gives up some progress for the room
+}
+
+TEST(FramePlanner, RoomToRestIsACostNotARejection) {
+  // Wall at 2.2 m: every free end point (depth ≤ 1.74 m) lies within radius_plan + 0.4 of it.
+  FrameResult r;
+  const double clearance = ChosenEndClearance(2.2, 0.4, &r);
+  ASSERT_TRUE(r.best);
+  EXPECT_LT(clearance, core::PlannerConfig{}.radius_plan + 0.4);
+  EXPECT_DOUBLE_EQ(r.best->c_tot, r.best->c_speed + core::PlannerConfig{}.rest_cost);
+}
+
 }  // namespace
 }  // namespace paplan::scheduler
 

@@ -173,6 +173,38 @@ TEST_F(SimCommand, TheSpeedLimitAndTheYawRuleReachThePlannerAndTheVehicle) {
   EXPECT_GT(f["runs"][0]["mean_speed_m_s"].get<double>(), 1.5);
 }
 
+// The sampling options reach the planner: the progress line names them, and a tight altitude
+// band keeps the flight near the goal's height (1.2 m), which SPEC §2's sampling at the
+// body's attitude, unbanded, leaves (the aware planner goes down to the floor's features).
+TEST_F(SimCommand, TheSamplingOptionsReachThePlanner) {
+  const std::string args = "--world plane --runs 1 --seed 3 --candidates 200 --max-duration-s 15";
+  // The lowest true height of the flight, from frames.csv's z_true_m column.
+  auto lowest = [](const std::filesystem::path& dir) {
+    std::istringstream csv(testing::ReadFile(dir / "frames.csv"));
+    std::string line, cell;
+    std::getline(csv, line);
+    int column = 0;
+    for (std::istringstream header(line); std::getline(header, cell, ','); ++column)
+      if (cell == "z_true_m") break;
+    double low = 1e9;
+    while (std::getline(csv, line)) {
+      std::istringstream row(line);
+      for (int c = 0; c <= column; ++c) std::getline(row, cell, ',');
+      low = std::min(low, std::stod(cell));
+    }
+    return low;
+  };
+  const auto banded = dir_.path() / "banded", spec = dir_.path() / "spec";
+  const auto b = Sim(args + " --altitude-band 0.2 --out '" + banded.string() + "'");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_NE(b.err.find("sampling level, altitude band 0.2 m, rest clearance 0.4 m"), std::string::npos) << b.err;
+  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --out '" + spec.string() + "'");
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.err.find("sampling body, altitude band 0 m, rest clearance 0 m"), std::string::npos) << p.err;
+  EXPECT_GT(lowest(banded), 1.2 - 0.2 - 0.05);
+  EXPECT_LT(lowest(spec), 1.2 - 0.2 - 0.05);
+}
+
 TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
   const std::string out = " --out '" + (dir_.path() / "x").string() + "'";
   for (const auto& [args, field] : std::vector<std::pair<std::string, std::string>>{
@@ -190,7 +222,10 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--budget-ms 40 --candidates 100" + out, "--budget-ms"},
            {"--yaw-mode sideways" + out, "--yaw-mode"},
            {"--v-max 0" + out, "--v-max"},
-           {"--v-max nan" + out, "--v-max"}}) {
+           {"--v-max nan" + out, "--v-max"},
+           {"--sampling-attitude gimbal" + out, "--sampling-attitude"},
+           {"--altitude-band -1" + out, "--altitude-band"},
+           {"--rest-clearance -0.5" + out, "--rest-clearance"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << args;

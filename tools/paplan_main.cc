@@ -100,6 +100,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 15));
   sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
   sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity: the yaw rule planned and flown (default goal)");
+  sim_cmd->add_option("--sampling-attitude", simo.sampling_attitude,
+                      "level|body: end points deprojected with roll and pitch removed (default level) or at the body's attitude (SPEC 2)");
+  sim_cmd->add_option("--altitude-band", simo.altitude_band,
+                      "Half-width of the band round the goal's height that end points are drawn in, m; 0: none (default 0.6)")
+      ->check(CLI::Range(0.0, 1000.0));
+  sim_cmd->add_option("--rest-clearance", simo.rest_clearance,
+                      "Room to rest: end points with a surface within radius_plan + this cost more, m; 0: off (default 0.4)")
+      ->check(CLI::Range(0.0, 1000.0));
   sim_cmd->add_option("--v-max", simo.v_max, "The planner's speed limit, m/s (default: planner.v_max)")
       ->check(FiniteIn(0.0, limits::kMaxVelocity, true));
 

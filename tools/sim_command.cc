@@ -63,9 +63,12 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
                                         const SimPlannerOptions& popt, const std::string& prefix) {
   std::vector<sim::SimResult> results;
   for (const sim::SimOptions& so : runs) {
-    std::fprintf(stderr, "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s, v_max %g m/s, %d run(s), seed %llu\n",
+    std::fprintf(stderr,
+                 "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s, v_max %g m/s, sampling %s, altitude band %g m, "
+                 "rest clearance %g m, %d run(s), seed %llu\n",
                  prefix.c_str(), so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3,
-                 core::ToString(so.yaw_mode), popt.config.v_max, so.runs, static_cast<unsigned long long>(so.seed));
+                 core::ToString(so.yaw_mode), popt.config.v_max, core::ToString(popt.config.sampling.attitude),
+                 popt.config.sampling.altitude_band, popt.config.rest_clearance, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
     });
@@ -123,6 +126,13 @@ int RunSim(const SimCommandOptions& opt) {
   if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
     throw UsageError("--yaw-mode: expected goal or velocity, got \"" + opt.yaw_mode + "\"");
   if (!(std::isfinite(opt.v_max) && opt.v_max >= 0.0)) throw UsageError("--v-max: must be a finite number > 0");
+  core::SamplingAttitude attitude = core::SamplingAttitude::kLevel;
+  if (!core::ParseSamplingAttitude(opt.sampling_attitude, &attitude))
+    throw UsageError("--sampling-attitude: expected level or body, got \"" + opt.sampling_attitude + "\"");
+  if (!(std::isfinite(opt.altitude_band) && opt.altitude_band >= 0.0))
+    throw UsageError("--altitude-band: must be a finite number >= 0");
+  if (!(std::isfinite(opt.rest_clearance) && opt.rest_clearance >= 0.0))
+    throw UsageError("--rest-clearance: must be a finite number >= 0");
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
@@ -138,6 +148,13 @@ int RunSim(const SimCommandOptions& opt) {
   popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
   if (opt.v_max > 0.0) popt.config.v_max = opt.v_max;
+  // Sampling that does not dive (docs/simulator.md, "Sampling"): the aware planner's perception
+  // cost favours the floor's features, and a camera pitched by acceleration pulls end points
+  // down; both take the vehicle to its minimum height, where the vertical window closes.
+  popt.config.sampling.attitude = attitude;
+  popt.config.sampling.altitude_band = opt.altitude_band;
+  // Room to rest (docs/scheduler.md): stopping against a trunk leaves nothing to clear.
+  popt.config.rest_clearance = opt.rest_clearance;
 
   // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one
   // warning and no figures.

@@ -71,6 +71,13 @@ struct PlannerConfig {
   // (docs/scheduler.md, rule 7) instead of hovering.
   bool way_out = true;
   FrameMemoryConfig memory;  // see memory_config()
+  // Room to rest (docs/scheduler.md, "Room to rest"): a candidate whose end point (where it
+  // comes to rest) has a surface of the frame within radius_plan + rest_clearance costs
+  // rest_cost more, c_tot = k_perc c_perc + c_speed + rest_cost [tight]. A vehicle that stops
+  // close to a trunk has nothing left that the memory can clear round it; one that stops with
+  // room can still back off, step aside or see past it. 0 (the default) turns it off.
+  double rest_clearance = 0.0;  // m
+  double rest_cost = 10.0;      // m/s, the units of c_speed
 
   // The frame memory's configuration, its launch ball cut at z_floor when there is one.
   FrameMemoryConfig memory_config() const {

@@ -53,6 +53,8 @@ class FrameCollisionStage final : public CollisionStage {
   // ≤ r/4 spacing, in front of the camera by more than r), by brute force over each sample's
   // image footprint. Invalid pixels count as the invalid-depth policy made them.
   bool SeesObstacle(const core::Trajectory& traj) override;
+  // The same test for one ball B(p_W, r).
+  bool SeesObstacleAt(const core::Vec3& p_W, double r) override;
   // Samples (≤ r/4 apart) nearer than min_check_depth in this camera's frame have free balls of
   // the planning radius in the memory; always true with blind_zone = unchecked.
   bool BlindZoneFree(const core::Trajectory& traj) override;
@@ -73,6 +75,8 @@ class FrameCollisionStage final : public CollisionStage {
 
  private:
   FrameCollisionStage() = default;
+  // SeesObstacle's test for one ball, centred at p in the camera frame.
+  bool SeesObstacleNear(const core::Vec3& p, double r) const;
   std::unique_ptr<core::PyramidSet> set_;
   core::DepthImage depth_;
   core::Camera camera_;
