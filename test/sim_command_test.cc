@@ -197,10 +197,12 @@ TEST_F(SimCommand, TheSamplingOptionsReachThePlanner) {
   const auto banded = dir_.path() / "banded", spec = dir_.path() / "spec";
   const auto b = Sim(args + " --altitude-band 0.2 --out '" + banded.string() + "'");
   ASSERT_EQ(b.exit_code, 0) << b.err;
-  EXPECT_NE(b.err.find("sampling level, altitude band 0.2 m, rest clearance 0.4 m"), std::string::npos) << b.err;
-  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --out '" + spec.string() + "'");
+  EXPECT_NE(b.err.find("sampling level, altitude band 0.2 m, rest clearance 0.4 m, rescue 64"), std::string::npos)
+      << b.err;
+  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --rescue-candidates 0 --out '" +
+                     spec.string() + "'");
   ASSERT_EQ(p.exit_code, 0) << p.err;
-  EXPECT_NE(p.err.find("sampling body, altitude band 0 m, rest clearance 0 m"), std::string::npos) << p.err;
+  EXPECT_NE(p.err.find("sampling body, altitude band 0 m, rest clearance 0 m, rescue 0"), std::string::npos) << p.err;
   EXPECT_GT(lowest(banded), 1.2 - 0.2 - 0.05);
   EXPECT_LT(lowest(spec), 1.2 - 0.2 - 0.05);
 }
@@ -225,7 +227,8 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--v-max nan" + out, "--v-max"},
            {"--sampling-attitude gimbal" + out, "--sampling-attitude"},
            {"--altitude-band -1" + out, "--altitude-band"},
-           {"--rest-clearance -0.5" + out, "--rest-clearance"}}) {
+           {"--rest-clearance -0.5" + out, "--rest-clearance"},
+           {"--rescue-candidates 2000" + out, "--rescue-candidates"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << args;

@@ -65,10 +65,10 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
   for (const sim::SimOptions& so : runs) {
     std::fprintf(stderr,
                  "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s, v_max %g m/s, sampling %s, altitude band %g m, "
-                 "rest clearance %g m, %d run(s), seed %llu\n",
+                 "rest clearance %g m, rescue %d, %d run(s), seed %llu\n",
                  prefix.c_str(), so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3,
                  core::ToString(so.yaw_mode), popt.config.v_max, core::ToString(popt.config.sampling.attitude),
-                 popt.config.sampling.altitude_band, popt.config.rest_clearance, so.runs, static_cast<unsigned long long>(so.seed));
+                 popt.config.sampling.altitude_band, popt.config.rest_clearance, popt.config.rescue_candidates, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
     });
@@ -133,6 +133,8 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--altitude-band: must be a finite number >= 0");
   if (!(std::isfinite(opt.rest_clearance) && opt.rest_clearance >= 0.0))
     throw UsageError("--rest-clearance: must be a finite number >= 0");
+  if (opt.rescue_candidates < 0 || opt.rescue_candidates > 1024)
+    throw UsageError("--rescue-candidates: must be in [0, 1024], got " + std::to_string(opt.rescue_candidates));
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
 
@@ -155,6 +157,9 @@ int RunSim(const SimCommandOptions& opt) {
   popt.config.sampling.altitude_band = opt.altitude_band;
   // Room to rest (docs/scheduler.md): stopping against a trunk leaves nothing to clear.
   popt.config.rest_clearance = opt.rest_clearance;
+  // The Embree second opinion for the pyramids' conservative rejections: in the forest it
+  // raised the aware planner's mean speed from 2.2–2.4 to 3.1 m/s (docs/simulator.md).
+  popt.config.rescue_candidates = opt.rescue_candidates;
 
   // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one
   // warning and no figures.
