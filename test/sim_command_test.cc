@@ -195,12 +195,11 @@ TEST_F(SimCommand, TheSamplingOptionsReachThePlanner) {
     return low;
   };
   const auto banded = dir_.path() / "banded", spec = dir_.path() / "spec";
-  const auto b = Sim(args + " --altitude-band 0.2 --out '" + banded.string() + "'");
+  const auto b = Sim(args + " --altitude-band 0.2 --rescue-candidates 64 --out '" + banded.string() + "'");
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_NE(b.err.find("sampling level, altitude band 0.2 m, rest clearance 0.4 m, rescue 64"), std::string::npos)
       << b.err;
-  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --rescue-candidates 0 --out '" +
-                     spec.string() + "'");
+  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --out '" + spec.string() + "'");
   ASSERT_EQ(p.exit_code, 0) << p.err;
   EXPECT_NE(p.err.find("sampling body, altitude band 0 m, rest clearance 0 m, rescue 0"), std::string::npos) << p.err;
   EXPECT_GT(lowest(banded), 1.2 - 0.2 - 0.05);

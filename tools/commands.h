@@ -57,7 +57,7 @@ struct SimCommandOptions {
   std::string sampling_attitude = "level";
   double altitude_band = 0.6;
   double rest_clearance = 0.4;  // m, planner.rest_clearance (docs/scheduler.md, "Room to rest"); 0: off
-  int rescue_candidates = 64;   // planner.rescue_candidates (docs/scheduler.md); 0: off
+  int rescue_candidates = 0;    // planner.rescue_candidates (docs/scheduler.md); 0: off
 };
 int RunSim(const SimCommandOptions& opt);
 

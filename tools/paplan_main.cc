@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
                       "Room to rest: end points with a surface within radius_plan + this cost more, m; 0: off (default 0.4)")
       ->check(CLI::Range(0.0, 1000.0));
   sim_cmd->add_option("--rescue-candidates", simo.rescue_candidates,
-                      "Colliding candidates given the Embree second opinion per frame; 0: off (default 64)")
+                      "Colliding candidates given the Embree second opinion per frame (default 0: off)")
       ->check(CLI::Range(0, 1024));
   sim_cmd->add_option("--v-max", simo.v_max, "The planner's speed limit, m/s (default: planner.v_max)")
       ->check(FiniteIn(0.0, limits::kMaxVelocity, true));

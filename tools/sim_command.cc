@@ -157,8 +157,10 @@ int RunSim(const SimCommandOptions& opt) {
   popt.config.sampling.altitude_band = opt.altitude_band;
   // Room to rest (docs/scheduler.md): stopping against a trunk leaves nothing to clear.
   popt.config.rest_clearance = opt.rest_clearance;
-  // The Embree second opinion for the pyramids' conservative rejections: in the forest it
-  // raised the aware planner's mean speed from 2.2–2.4 to 3.1 m/s (docs/simulator.md).
+  // The Embree second opinion for the pyramids' conservative rejections, off by default: in the
+  // forest it raises the aware planner's mean speed from 2.4 to 3.2 m/s, but the candidates it
+  // rescues are the fastest, and indoors the aware planner then no longer slows down in the
+  // dark (docs/simulator.md, "The flight settings").
   popt.config.rescue_candidates = opt.rescue_candidates;
 
   // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one
