@@ -6,11 +6,19 @@ target_compile_definitions(paplan_testing INTERFACE
   PAPLAN_DATA_DIR="${PAPLAN_DATA_DIR}"
   PAPLAN_BINARY="$<TARGET_FILE:paplan>")
 
+# A unit test's time limit: 300 s, and four times that in a sanitized build (PAPLAN_SANITIZE),
+# where UBSan on Eigen's fixed-size products alone costs 15x (docs/decisions.md, "What CI runs").
+if(PAPLAN_SANITIZE)
+  set(PAPLAN_UNIT_TEST_TIMEOUT 1200)
+else()
+  set(PAPLAN_UNIT_TEST_TIMEOUT 300)
+endif()
+
 # One test binary per source file it covers (STYLE "Tests").
 function(paplan_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE paplan::scheduler paplan_testing GTest::gtest GTest::gtest_main paplan_warnings ${ARGN})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PAPLAN_UNIT_TEST_TIMEOUT})
 endfunction()
 
 paplan_test(polynomial_test)
