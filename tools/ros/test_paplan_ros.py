@@ -120,7 +120,9 @@ class RosNodeTest(unittest.TestCase):
         for k in range(3):
             t = t0 + k / 15.0
             pubs["odometry"].publish(odometry(t, 0.5 * k / 15.0))
-            time.sleep(0.2)
+            # The node skips a depth frame that comes before its camera_info, odometry and goal
+            # (separate connections): the first frame waits longer, for a loaded machine.
+            time.sleep(1.0 if k == 0 else 0.2)
             pubs["depth"].publish(image(t))
             self.assertTrue(wait_for(k + 1), "no plan for frame %d:\n%s" % (k, self.node_log()))
         for k, c in enumerate(counters):
