@@ -227,7 +227,9 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--sampling-attitude gimbal" + out, "--sampling-attitude"},
            {"--altitude-band -1" + out, "--altitude-band"},
            {"--rest-clearance -0.5" + out, "--rest-clearance"},
-           {"--rescue-candidates 2000" + out, "--rescue-candidates"}}) {
+           {"--rescue-candidates 2000" + out, "--rescue-candidates"},
+           {"--k-perc -1" + out, "--k-perc"},
+           {"--compare --k-perc 10" + out, "--k-perc"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << args;

@@ -31,6 +31,7 @@ struct SimCommandOptions {
   std::string world = "indoor";
   std::string planner = "aware";  // aware (k_perc 100) | agnostic (k_perc 0)
   bool compare = false;           // run both and write the comparison table
+  double k_perc = -1.0;           // >= 0: this k_perc for --planner's runs (the trade-off curve); < 0: the planner's
   double exposure_ms = -1.0;      // < 0: the world's default light level
   // --exposure-sweep "0.05,0.5,2" (ms): the same runs at each exposure, into DIR/exp_<ms>/,
   // plus DIR/sweep.json, sweep.md and sweep.png (sim/sweep.h). Excludes --exposure-ms.

@@ -67,6 +67,8 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--world", simo.world, "indoor|road|forest|forest_dense (or a test world)");
   sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
+  sim_cmd->add_option("--k-perc", simo.k_perc, "The perception weight of --planner's runs (default: aware 100, agnostic 0)")
+      ->check(CLI::Range(0.0, 1e6));
   auto* exposure_opt =
       sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)")
           ->check(FiniteIn(0.0, limits::kMaxExposureS * 1e3, false));

@@ -27,6 +27,7 @@ constexpr double kSimMinHeightM = 0.6;
 // The planners of one call, "original" (agnostic) first: label, k_perc.
 std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& opt) {
   if (opt.compare) return {{"agnostic", 0.0}, {"aware", 100.0}};
+  if (opt.k_perc >= 0.0) return {{opt.planner, opt.k_perc}};
   return {{opt.planner, opt.planner == "aware" ? 100.0 : 0.0}};
 }
 
@@ -109,6 +110,8 @@ int RunSim(const SimCommandOptions& opt) {
   if (opt.planner != "aware" && opt.planner != "agnostic")
     throw UsageError("--planner: expected aware or agnostic, got \"" + opt.planner + "\"");
   if (opt.runs < 1) throw UsageError("--runs: must be >= 1, got " + std::to_string(opt.runs));
+  if (opt.k_perc >= 0.0 && opt.compare) throw UsageError("--k-perc: not with --compare (it sets --planner's k_perc)");
+  if (std::isnan(opt.k_perc)) throw UsageError("--k-perc: must be a finite number >= 0");
   if (opt.out.empty()) throw UsageError("--out: an output directory is required");
   if (opt.candidates < 1) throw UsageError("--candidates: must be >= 1");
   // paplan_main.cc checks the numbers' ranges; here what the options mean together, and the
