@@ -53,7 +53,7 @@ struct SimCommandOptions {
   std::string vehicle = "perfect";       // perfect (tracks the plan exactly) | rigid (sim/vehicle.h)
   std::string yaw_mode = "goal";  // goal|velocity: the yaw rule planned and flown (core/yaw_policy.h)
   double v_max = 0.0;             // m/s; 0: the planner config's default (planner.v_max)
-  // How candidates are sampled (core/candidate_sampler.h; docs/simulator.md, "Sampling"):
+  // How candidates are sampled (core/candidate_sampler.h; docs/simulator.md, "The flight settings"):
   // level, or SPEC §2's body; and the altitude band around the goal's height, m (0: none).
   std::string sampling_attitude = "level";
   double altitude_band = 0.6;

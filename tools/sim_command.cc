@@ -153,7 +153,7 @@ int RunSim(const SimCommandOptions& opt) {
   popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
   if (opt.v_max > 0.0) popt.config.v_max = opt.v_max;
-  // Sampling that does not dive (docs/simulator.md, "Sampling"): the aware planner's perception
+  // Sampling that does not dive (docs/scheduler.md, "Sampling that does not dive"): the aware planner's perception
   // cost favours the floor's features, and a camera pitched by acceleration pulls end points
   // down; both take the vehicle to its minimum height, where the vertical window closes.
   popt.config.sampling.attitude = attitude;
