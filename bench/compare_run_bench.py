@@ -1,18 +1,21 @@
 #!/usr/bin/env python3
-"""`paplan run` on the kitchen stream against the warm frame benchmark, back to back.
+"""`paplan run` on the kitchen stream against the warm frame benchmark on the same frames.
 
-Both plan the real frames of test/data/rgbd-frames in budget mode (60 ms, 2 threads, no pruning,
-radius_plan 0.26 m): `paplan run` streams the 50 frames with their recorded poses (the stream of
-run_command_test's KitchenStream), BM_Frame_RealFrames_NoPrune plans its ten hovering frames
-40 times on one session. The figure compared is the candidates evaluated per warm frame (the
-first frame, which allocates the Embree mesh, is left out of both), and the same per second of
-search time (the stage times generate, prune, feasibility, collision, perception and select,
-summed over the threads): a budget-mode frame evaluates what the machine gives it in its 60 ms,
-so the first figure follows the machine's load; the second is the throughput of the search time
-the frame spent (on a machine loaded past its cores, the stage times also count the time a
-thread waited for a core, so it falls too, less). The two alternate, ROUNDS times, in this one process session, so that
-both see the same machine; it prints each round, the medians and their ratios. Run it when the
-machine is quiet (uptime) and under nice, e.g.
+Both plan the 50 real frames of test/data/rgbd-frames with their recorded poses, in order, as a
+flight through the receding horizon (PlannerSession::Step), in budget mode (60 ms, 2 threads, no
+pruning, radius_plan 0.26 m): `paplan run` streams them from the JSON-lines file that
+run_command_test writes (PAPLAN_KITCHEN_STREAM), a cold process that parses each frame and
+decodes its PNG before it hands it over; BM_Frame_KitchenStream holds the same frames in memory
+and steps one warm session through them twice (testing::LoadKitchenSequence, the code the test's
+stream is written from). So the two differ only in what `paplan run` adds: the process, the JSON
+and PNG reading between frames, and the first frame, which allocates the mesh. The figures
+compared are the candidates evaluated per frame after the first of each flight, and the same
+per second of search time (the stage times generate, prune, feasibility, collision, perception
+and select, summed over the threads): a budget-mode frame evaluates what the machine gives it in
+its 60 ms, so the first figure follows the machine's load; the second is the throughput of the
+search time the frame spent. The two alternate, ROUNDS times, in this one process session, so
+that both see the same machine; it prints each round, the medians and their ratios. Run it when
+the machine is quiet (uptime) and under nice, e.g.
 
     nice -n 10 /usr/bin/python3 bench/compare_run_bench.py --build build --rounds 5
 
@@ -66,21 +69,14 @@ def run_evaluated(paplan, stream):
 
 
 def bench_evaluated(bench, out_json):
-    """BM_Frame_RealFrames_NoPrune over its 40 warm frames: (evaluated per frame, from its
-    counter; evaluated per second of search time, from the per-frame stage times it prints)."""
-    r = run([bench, "--benchmark_filter=^BM_Frame_RealFrames_NoPrune/", "--benchmark_out=" + out_json,
+    """BM_Frame_KitchenStream over its warm frames: (evaluated per frame, evaluated per second
+    of search time), from the line it prints."""
+    r = run([bench, "--benchmark_filter=^BM_Frame_KitchenStream/", "--benchmark_out=" + out_json,
              "--benchmark_out_format=json"])
-    with open(out_json) as f:
-        doc = json.load(f)
-    rows = [b for b in doc.get("benchmarks", []) if b.get("name", "").startswith("BM_Frame_RealFrames_NoPrune/")]
-    if len(rows) != 1 or "evaluated_per_frame" not in rows[0]:
-        fail("paplan_bench: no evaluated_per_frame for BM_Frame_RealFrames_NoPrune in " + out_json)
-    printed = [json.loads(l) for l in r.stdout.splitlines() if l.startswith('{"bench": "frame"')]
-    if len(printed) != 1 or "stage_cpu_ms" not in printed[0]:
-        fail("paplan_bench: no frame line with stage_cpu_ms on stdout")
-    per_frame = float(rows[0]["evaluated_per_frame"])
-    search_ms = sum(printed[0]["stage_cpu_ms"][s] for s in SEARCH_STAGES)
-    return per_frame, 1e3 * per_frame / search_ms if search_ms > 0 else 0.0
+    printed = [json.loads(l) for l in r.stdout.splitlines() if l.startswith('{"bench": "kitchen_stream"')]
+    if len(printed) != 1 or "evaluated_per_frame" not in printed[0]:
+        fail("paplan_bench: no kitchen_stream line with evaluated_per_frame on stdout")
+    return float(printed[0]["evaluated_per_frame"]), float(printed[0]["evaluated_per_search_s"])
 
 
 def main():

@@ -4,7 +4,10 @@
 //     the SPEC §10 camera (f = 386);
 //   - RealFrames: the real RGB-D frames of test/data/rgbd-frames (f = 585), features on their surfaces,
 //     radius_plan = 0.26 m (with 0.46 m this camera's view has no free space at l = 1 m:
-//     pyramid_builder.h), no-return pixels as max_range.
+//     pyramid_builder.h), no-return pixels as max_range;
+//   - KitchenStream: the same 50 frames as a flight, with their recorded poses, stepped through
+//     the receding horizon (PlannerSession::Step) in order, as `paplan run` streams them
+//     (bench/compare_run_bench.py sets the two side by side).
 // The frame's clock starts before the collision stage is created, so the frame time and the
 // overrun include everything: the stage's set-up, the search, the Embree mesh that one worker
 // builds during the search, and the safety net. The search's margin is measured frame by frame
@@ -14,9 +17,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
+
+#include <Eigen/SVD>
 
 #include "paplan/core/flatness.h"
 #include "paplan/scheduler/planner_session.h"
@@ -179,6 +185,80 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
   std::fflush(stdout);
 }
 
+// The kitchen sequence as `paplan run` reads its stream: R_WB projected onto the nearest
+// rotation and the yaw taken from it (core/frame.cc ReadAttitude, ReadState), the settings of
+// RealScenes in budget mode. Each pass is a new flight of the 50 frames (Reset keeps the mesh
+// storage and the margin); the first frame of the first pass allocates the mesh and is left
+// out, as are the first frames of the others (a launch with nothing to follow: compare_run_bench
+// leaves `paplan run`'s first line out too).
+void BM_Frame_KitchenStream(benchmark::State& state) {
+  const paplan::testing::KitchenSequence seq = paplan::testing::LoadKitchenSequence();
+  if (seq.frames.empty()) {
+    state.SkipWithError("no kitchen sequence (is test/data/rgbd-frames present?)");
+    return;
+  }
+  core::DepthPolicy policy;
+  policy.invalid = core::InvalidDepthPolicy::kMaxRange;
+  std::vector<core::DepthImage> depth;
+  std::vector<scheduler::FrameData> data;
+  for (const paplan::testing::KitchenFrame& k : seq.frames) {
+    auto d = paplan::testing::LoadRealDepth(k.index, policy);
+    if (!d.ok()) {
+      state.SkipWithError(d.status().message().c_str());
+      return;
+    }
+    depth.push_back(std::move(d).value());
+    scheduler::FrameData f;
+    f.camera = paplan::testing::RealFrameCamera();
+    const Eigen::JacobiSVD<core::Mat3> svd(k.R_WB, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    f.state.p = k.p;
+    f.state.v = k.v;
+    f.state.R_WB = svd.matrixU() * svd.matrixV().transpose();
+    f.yaw = std::atan2(f.state.R_WB(1, 0), f.state.R_WB(0, 0));
+    f.goal = seq.goal;
+    f.features = k.features;
+    data.push_back(std::move(f));
+  }
+  core::PlannerConfig config;
+  config.radius_plan = 0.26;
+  config.depth = policy;
+  config.prune = false;
+  config.budget_ms = 60.0;
+  config.threads = 2;
+  scheduler::PlannerSession session(config, paplan::kernels::FastestBackend());
+  const std::size_t n = data.size();
+  std::size_t i = 0;
+  long long frames = 0, evaluated = 0;
+  std::vector<double> overrun_ms;
+  double search_ms = 0.0;
+  for (auto _ : state) {
+    if (i % n == 0) session.Reset();
+    const auto r = session.Step(data[i % n], depth[i % n], seq.frames[i % n].t);
+    if (!r.ok()) {
+      state.SkipWithError(r.status().message().c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(r);
+    if (i % n != 0) {
+      const scheduler::Counters& c = r->frame.counters;
+      const scheduler::StageTimes& st = c.stage_ms;
+      evaluated += c.evaluated();
+      search_ms += st.generate_ms + st.prune_ms + st.feasibility_ms + st.collision_ms + st.perception_ms + st.select_ms;
+      overrun_ms.push_back(c.overrun_ms);
+      ++frames;
+    }
+    ++i;
+  }
+  const double per_frame = frames > 0 ? static_cast<double>(evaluated) / static_cast<double>(frames) : 0.0;
+  state.counters["evaluated_per_frame"] = per_frame;
+  state.counters["overrun_ms_p99"] = Percentile(overrun_ms, 0.99);
+  std::printf("{\"bench\": \"kitchen_stream\", \"frames\": %lld, \"evaluated_per_frame\": %.1f, "
+              "\"evaluated_per_search_s\": %.0f, \"overrun_ms_p99\": %.3f}\n",
+              frames, per_frame, search_ms > 0 ? 1e3 * static_cast<double>(evaluated) / search_ms : 0.0,
+              Percentile(overrun_ms, 0.99));
+  std::fflush(stdout);
+}
+
 void BM_Frame_OpenScene_NoPrune(benchmark::State& state) { RunFrames(state, "open", OpenScenes(), false); }
 void BM_Frame_OpenScene_Prune(benchmark::State& state) { RunFrames(state, "open", OpenScenes(), true); }
 void BM_Frame_OpenScene_NoPrune_NoSafetyNet(benchmark::State& state) {
@@ -195,5 +275,7 @@ BENCHMARK(BM_Frame_OpenScene_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_Frame_RealFrames_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+// Two flights of the 50 frames.
+BENCHMARK(BM_Frame_KitchenStream)->Unit(benchmark::kMillisecond)->Iterations(100)->UseRealTime();
 
 }  // namespace

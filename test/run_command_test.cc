@@ -233,71 +233,25 @@ TEST(RunCommandReadme, TheExampleRuns) {
 
 // --- the real kitchen sequence ------------------------------------------------------------
 
-// A 4×4 camera-to-world pose (x right, y down, z forward).
-bool ReadPose(int index, core::Mat3* R_WC, core::Vec3* t_WC) {
-  char name[64];
-  std::snprintf(name, sizeof name, "frame-%06d.pose.txt", index);
-  std::ifstream in(testing::RealFramesDir() / name);
-  double m[16];
-  for (double& x : m)
-    if (!(in >> x)) return false;
-  *R_WC << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
-  *t_WC << m[3], m[7], m[11];
-  return true;
-}
-
-// The stream of the 50 real frames with their recorded poses, velocity from central differences
-// at 30 Hz, 150 features lifted from each depth image (as the frame benchmark's RealScenes), the
-// goal 5 m ahead of the first camera, budget mode. The dataset's world has the axes of a level
-// camera (x right, y down, z forward), so the poses are first expressed in a z-up world by the
-// fixed rotation R_BC of the forward mount (x forward, y left, z up; gravity along −z, as the
-// planner's feasibility assumes), then R_WB = R_WC R_BC⁻¹.
+// The stream of the 50 real frames with their recorded poses (testing::LoadKitchenSequence), the
+// goal 5 m ahead of the first camera, in `planner`'s mode.
 std::vector<json> KitchenStream(const json& planner) {
   const core::Camera cam = testing::RealFrameCamera();
-  core::DepthPolicy policy;
-  policy.invalid = core::InvalidDepthPolicy::kMaxRange;
-  constexpr double kRateHz = 30.0;
-  std::vector<core::Mat3> R;
-  std::vector<core::Vec3> p;
-  for (int k = testing::kFirstRealFrame; k < testing::kEndRealFrame; ++k) {
-    core::Mat3 R_WC;
-    core::Vec3 t_WC;
-    if (!ReadPose(k, &R_WC, &t_WC)) return {};
-    R_WC = cam.R_BC * R_WC;  // into the z-up world
-    t_WC = cam.R_BC * t_WC;
-    R.push_back(R_WC * cam.R_BC.transpose());
-    p.push_back(t_WC - R.back() * cam.t_BC);
-  }
-  const core::Vec3 goal = p.front() + 5.0 * (R.front() * cam.R_BC).col(2);
+  const testing::KitchenSequence seq = testing::LoadKitchenSequence();
   std::vector<json> frames;
-  const int n = static_cast<int>(p.size());
-  for (int i = 0; i < n; ++i) {
-    const int k = testing::kFirstRealFrame + i;
-    const int lo = std::max(0, i - 1), hi = std::min(n - 1, i + 1);
-    const core::Vec3 v = (p[hi] - p[lo]) * (kRateHz / (hi - lo));
-    auto depth = testing::LoadRealDepth(k, policy);
-    if (!depth.ok()) return {};
-    const core::Mat3 R_WC = R[i] * cam.R_BC;
+  for (const testing::KitchenFrame& k : seq.frames) {
     json features = json::array();
-    std::mt19937_64 rng(static_cast<std::uint64_t>(k));
-    std::uniform_int_distribution<int> pu(0, cam.width - 1), pv(0, cam.height - 1);
-    for (int tries = 0; features.size() < 150 && tries < 100000; ++tries) {
-      const int u = pu(rng), vv = pv(rng);
-      const float d = depth->at(u, vv);
-      if (!(d > 0.3f && d < 10.0f)) continue;
-      const core::Vec3 x = R_WC * cam.Deproject(u, vv, d) + p[i] + R[i] * cam.t_BC;
-      features.push_back({x.x(), x.y(), x.z()});
-    }
+    for (const core::Vec3& x : k.features) features.push_back({x.x(), x.y(), x.z()});
     char name[64];
-    std::snprintf(name, sizeof name, "frame-%06d.depth.png", k);
+    std::snprintf(name, sizeof name, "frame-%06d.depth.png", k.index);
     json rows = json::array();
-    for (int r = 0; r < 3; ++r) rows.push_back({R[i](r, 0), R[i](r, 1), R[i](r, 2)});
-    json f{{"t", i / kRateHz},
+    for (int r = 0; r < 3; ++r) rows.push_back({k.R_WB(r, 0), k.R_WB(r, 1), k.R_WB(r, 2)});
+    json f{{"t", k.t},
            {"depth", {{"path", (testing::RealFramesDir() / name).string()}, {"scale_m", 0.001}}},
-           {"state", {{"p", {p[i].x(), p[i].y(), p[i].z()}}, {"v", {v.x(), v.y(), v.z()}}, {"a", {0, 0, 0}}, {"R_WB", rows}}},
-           {"goal", {goal.x(), goal.y(), goal.z()}},
+           {"state", {{"p", {k.p.x(), k.p.y(), k.p.z()}}, {"v", {k.v.x(), k.v.y(), k.v.z()}}, {"a", {0, 0, 0}}, {"R_WB", rows}}},
+           {"goal", {seq.goal.x(), seq.goal.y(), seq.goal.z()}},
            {"features", features}};
-    if (i == 0) {
+    if (frames.empty()) {
       f["camera"] = {{"fx", cam.fx}, {"fy", cam.fy}, {"cx", cam.cx}, {"cy", cam.cy}, {"width", cam.width}, {"height", cam.height}};
       f["planner"] = planner;
     }
