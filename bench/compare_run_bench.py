@@ -6,9 +6,10 @@ flight through the receding horizon (PlannerSession::Step), in budget mode (60 m
 pruning, radius_plan 0.26 m): `paplan run` streams them from the JSON-lines file that
 run_command_test writes (PAPLAN_KITCHEN_STREAM), a cold process that parses each frame and
 decodes its PNG before it hands it over; BM_Frame_KitchenStream holds the same frames in memory
-and steps one warm session through them twice (testing::LoadKitchenSequence, the code the test's
-stream is written from). So the two differ only in what `paplan run` adds: the process, the JSON
-and PNG reading between frames, and the first frame, which allocates the mesh. The figures
+(testing::LoadKitchenSequence, the code the test's stream is written from) and flies them twice,
+each flight on a session of its own as one `paplan run` process has. So the two differ only in
+what `paplan run` adds around the planner: the process, and the JSON and PNG reading between
+frames. Each flight's first frame, which allocates the mesh, is left out of both. The figures
 compared are the candidates evaluated per frame after the first of each flight, and the same
 per second of search time (the stage times generate, prune, feasibility, collision, perception
 and select, summed over the threads): a budget-mode frame evaluates what the machine gives it in

@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -187,10 +188,10 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
 
 // The kitchen sequence as `paplan run` reads its stream: R_WB projected onto the nearest
 // rotation and the yaw taken from it (core/frame.cc ReadAttitude, ReadState), the settings of
-// RealScenes in budget mode. Each pass is a new flight of the 50 frames (Reset keeps the mesh
-// storage and the margin); the first frame of the first pass allocates the mesh and is left
-// out, as are the first frames of the others (a launch with nothing to follow: compare_run_bench
-// leaves `paplan run`'s first line out too).
+// RealScenes in budget mode. Each pass is one flight of the 50 frames on a session of its own,
+// as one `paplan run` process streams them: its margin is learnt from its own frames, and its
+// first frame allocates the mesh storage and is left out (compare_run_bench leaves `paplan
+// run`'s first line out too).
 void BM_Frame_KitchenStream(benchmark::State& state) {
   const paplan::testing::KitchenSequence seq = paplan::testing::LoadKitchenSequence();
   if (seq.frames.empty()) {
@@ -225,15 +226,15 @@ void BM_Frame_KitchenStream(benchmark::State& state) {
   config.prune = false;
   config.budget_ms = 60.0;
   config.threads = 2;
-  scheduler::PlannerSession session(config, paplan::kernels::FastestBackend());
+  std::optional<scheduler::PlannerSession> session;
   const std::size_t n = data.size();
   std::size_t i = 0;
   long long frames = 0, evaluated = 0;
   std::vector<double> overrun_ms;
   double search_ms = 0.0;
   for (auto _ : state) {
-    if (i % n == 0) session.Reset();
-    const auto r = session.Step(data[i % n], depth[i % n], seq.frames[i % n].t);
+    if (i % n == 0) session.emplace(config, paplan::kernels::FastestBackend());
+    const auto r = session->Step(data[i % n], depth[i % n], seq.frames[i % n].t);
     if (!r.ok()) {
       state.SkipWithError(r.status().message().c_str());
       return;

@@ -125,7 +125,7 @@ void CandidateBatch::FillPadding(int from, int to) {
 }
 
 int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
-                        std::uint64_t id) {
+                        std::uint64_t id, double yaw_end) {
   PAPLAN_DCHECK(T > 0.0);
   if (size_ + 1 > static_cast<int>(stride_)) Grow(2 * static_cast<int>(stride_));
   const int i = size_++;
@@ -136,7 +136,8 @@ int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Ve
   }
   Column(kT)[i] = T;
   Column(kYaw0)[i] = yaw0;
-  const YawProfile yaw(traj, yaw_, yaw0);
+  Column(kYawEnd)[i] = yaw_end;
+  const YawProfile yaw(traj, yaw_, yaw0, yaw_end);
   yaw_mode_[static_cast<std::size_t>(i)] = yaw.mode();
   const auto params = yaw.lane_params();
   for (int k = 0; k < kYawParams; ++k) Column(kYawParam + k)[i] = params[static_cast<std::size_t>(k)];
@@ -180,7 +181,7 @@ Trajectory CandidateBatch::trajectory(int lane) const {
 }
 
 YawProfile CandidateBatch::yaw_profile(int lane) const {
-  return YawProfile(trajectory(lane), yaw_, yaw0()[lane]);
+  return YawProfile(trajectory(lane), yaw_, yaw0()[lane], yaw_end()[lane]);
 }
 
 void CandidateBatch::UpdateTotalCost(double k_perc) {

@@ -134,7 +134,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
                      "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
                      "memory_keyframe_m", "memory_drift_per_m", "launch_clearance", "way_out",
-                     "sampling_attitude", "altitude_band", "rest_clearance", "rest_cost"});
+                     "sampling_attitude", "altitude_band", "rest_clearance", "rest_cost", "yaw_spread",
+                     "yaw_rate_max"});
     PlannerConfig c;
     c.k_perc = o.Number("k_perc", c.k_perc, 0.0, limits::kMaxKPerc);
     c.seed = o.Unsigned("seed", 0);
@@ -184,7 +185,10 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
         "min_visible_features", c.perception.min_visible_features, 1, static_cast<long long>(limits::kMaxFeatures)));
     c.yaw_hold_radius = o.Number("yaw_hold_radius", c.yaw_hold_radius, 0.0, limits::kMaxPosition);
     const std::string yaw_mode = o.String("yaw_mode", ToString(c.yaw_mode));
-    if (!ParseYawMode(yaw_mode, &c.yaw_mode)) o.Fail("yaw_mode", "expected goal or velocity, got \"" + yaw_mode + "\"");
+    if (!ParseYawMode(yaw_mode, &c.yaw_mode))
+      o.Fail("yaw_mode", "expected goal, velocity or aware, got \"" + yaw_mode + "\"");
+    c.yaw_spread = o.Number("yaw_spread", c.yaw_spread, 0.0, kPi);
+    c.yaw_rate_max = o.PositiveNumber("yaw_rate_max", c.yaw_rate_max, c.limits.w_max);
     c.goal_tolerance = o.PositiveNumber("goal_tolerance", c.goal_tolerance, limits::kMaxPosition);
     c.goal_candidates = static_cast<int>(o.Integer("goal_candidates", c.goal_candidates, 0, 64));  // one batch
     c.rescue_candidates = static_cast<int>(o.Integer("rescue_candidates", c.rescue_candidates, 0, 1024));

@@ -11,8 +11,9 @@ namespace paplan::core {
 
 namespace {
 
-// The free yaw of `policy` at t, and its rate (yaw_policy.h).
-void FreeYaw(const YawPolicy& policy, const Trajectory& traj, double t, double* yaw, double* yaw_rate) {
+// The free yaw of `policy` at t, and its rate (yaw_policy.h); `params` are the lane parameters.
+void FreeYaw(const YawPolicy& policy, const std::array<double, kYawParams>& params, const Trajectory& traj, double t,
+             double* yaw, double* yaw_rate) {
   switch (policy.mode) {
     case YawMode::kFaceGoal: {
       const Vec3 d = policy.goal - traj.Position(t);
@@ -30,6 +31,12 @@ void FreeYaw(const YawPolicy& policy, const Trajectory& traj, double t, double* 
       const double s2 = v.x() * v.x() + v.y() * v.y();
       // ψ = atan2(v_y, v_x): ψ̇ = (v_x a_y − v_y a_x)/‖v_xy‖².
       *yaw_rate = s2 > 0.0 ? (v.x() * a.y() - v.y() * a.x()) / s2 : 0.0;
+      return;
+    }
+    case YawMode::kAware: {
+      const double T = traj.duration(), tau = t / T;
+      *yaw = params[0] + params[1] * YawBlend(tau);
+      *yaw_rate = params[1] * YawBlendRate(tau) / T;
       return;
     }
   }
@@ -81,6 +88,7 @@ bool HoldPolynomial(const YawPolicy& policy, const Trajectory& traj, Polynomial*
       *q = vx * vx + vy * vy - Polynomial{vmin * vmin};
       return true;
     }
+    case YawMode::kAware: return false;
   }
   return false;
 }
@@ -91,12 +99,19 @@ const char* ToString(YawMode mode) {
   switch (mode) {
     case YawMode::kFaceGoal: return "goal";
     case YawMode::kFaceVelocity: return "velocity";
+    case YawMode::kAware: return "aware";
   }
   return "unknown";
 }
 
+double WrapAngle(double a) {
+  if (!std::isfinite(a)) return a;
+  a = std::remainder(a, 2.0 * kPi);  // [−π, π]
+  return a <= -kPi ? a + 2.0 * kPi : a;
+}
+
 bool ParseYawMode(std::string_view name, YawMode* mode) {
-  for (YawMode m : {YawMode::kFaceGoal, YawMode::kFaceVelocity}) {
+  for (YawMode m : {YawMode::kFaceGoal, YawMode::kFaceVelocity, YawMode::kAware}) {
     if (name == ToString(m)) {
       *mode = m;
       return true;
@@ -108,7 +123,13 @@ bool ParseYawMode(std::string_view name, YawMode* mode) {
 YawProfile::YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw, double hold_radius)
     : YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw) {}
 
-YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw) : policy_(policy) {
+YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw, double end_yaw)
+    : policy_(policy) {
+  if (policy_.mode == YawMode::kAware) {
+    start_ = current_yaw;
+    delta_ = std::isfinite(end_yaw) ? WrapAngle(end_yaw - current_yaw) : 0.0;
+    return;
+  }
   Polynomial q;
   if (!HoldPolynomial(policy_, traj, &q)) return;
   const double T = traj.duration();
@@ -123,7 +144,7 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
     const double a = breaks[i], b = breaks[i + 1];
     if (q.Evaluate(0.5 * (a + b)) >= 0.0) continue;  // not held
     double held = current_yaw, rate;
-    if (a != 0.0) FreeYaw(policy_, traj, a, &held, &rate);
+    if (a != 0.0) FreeYaw(policy_, lane_params(), traj, a, &held, &rate);
     if (!holds_.empty() && holds_.back().end == a) {
       holds_.back().end = b;  // a tangency split one held run in two
     } else {
@@ -145,13 +166,14 @@ void YawProfile::Evaluate(const Trajectory& traj, double t, double* yaw, double*
       return;
     }
   }
-  FreeYaw(policy_, traj, t, yaw, yaw_rate);
+  FreeYaw(policy_, lane_params(), traj, t, yaw, yaw_rate);
 }
 
 std::array<double, kYawParams> YawProfile::lane_params() const {
   switch (policy_.mode) {
     case YawMode::kFaceGoal: return {policy_.goal.x(), policy_.goal.y()};
     case YawMode::kFaceVelocity: return {0.0, 0.0};
+    case YawMode::kAware: return {start_, delta_};
   }
   return {0.0, 0.0};
 }

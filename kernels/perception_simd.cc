@@ -7,6 +7,7 @@
 #define HWY_TARGET_INCLUDE "perception_simd.cc"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
+#include <hwy/contrib/math/math-inl.h>
 
 #include <algorithm>
 
@@ -54,8 +55,8 @@ HWY_INLINE void DirectionYaw(D d, V ex, V ey, V num, V* cpsi, V* spsi, V* rate) 
 // vector twin of FreeYaw in core/yaw_policy.cc, with the lane's parameters `param`
 // (CandidateBatch::yaw_param). A new mode is a new case here.
 template <class D, class V = hn::Vec<D>>
-HWY_INLINE void FreeYaw(D d, core::YawMode mode, const V* param, const V* p, const V* v, const V* acc, V* cpsi,
-                        V* spsi, V* rate) {
+HWY_INLINE void FreeYaw(D d, core::YawMode mode, const V* param, V t, V T, const V* p, const V* v, const V* acc,
+                        V* cpsi, V* spsi, V* rate) {
   switch (mode) {
     case core::YawMode::kFaceGoal: {
       // Facing the goal (param = g_x, g_y): e = g_xy − s_xy, ė = −v, so num = d_y v_x − d_x v_y.
@@ -67,6 +68,19 @@ HWY_INLINE void FreeYaw(D d, core::YawMode mode, const V* param, const V* p, con
       // Facing the velocity: e = v_xy, ė = a_xy, so num = v_x a_y − v_y a_x.
       DirectionYaw(d, v[0], v[1], hn::NegMulAdd(v[1], acc[0], hn::Mul(v[0], acc[1])), cpsi, spsi, rate);
       return;
+    case core::YawMode::kAware: {
+      // The blend (param = ψ₀, Δ): ψ = ψ₀ + Δ b(τ), ψ̇ = Δ b′(τ)/T, τ = t/T clamped to [0, 1].
+      const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
+      const V tau = hn::Min(hn::Max(hn::Div(t, T), zero), one);
+      const V tau3 = hn::Mul(hn::Mul(tau, tau), tau);
+      const V b = hn::Mul(tau3, hn::MulAdd(tau, hn::MulAdd(tau, hn::Set(d, 6.0), hn::Set(d, -15.0)), hn::Set(d, 10.0)));
+      const V u = hn::Mul(tau, hn::Sub(one, tau));
+      const V psi = hn::MulAdd(param[1], b, param[0]);
+      *cpsi = hn::Cos(d, psi);
+      *spsi = hn::Sin(d, psi);
+      *rate = hn::Div(hn::Mul(param[1], hn::Mul(hn::Set(d, 30.0), hn::Mul(u, u))), T);
+      return;
+    }
   }
   // Not a mode: face +x, as a padding lane does.
   *cpsi = hn::Set(d, 1.0);
@@ -120,7 +134,7 @@ void SamplePoses(const core::CandidateBatch& batch, const int* lanes, const int*
       // The yaw (SPEC §3): the free yaw of the lane's mode, then the holds resolved on the
       // scalar side (CandidateBatch's hold columns) override it.
       V cpsi, spsi, rate;
-      FreeYaw(d, mode, param, p, v, acc, &cpsi, &spsi, &rate);
+      FreeYaw(d, mode, param, t, vT, p, v, acc, &cpsi, &spsi, &rate);
       for (int h = 0; h < holds; ++h) {
         const auto in = hn::And(hn::Ge(t, hn::Set(d, batch.hold_begin(h)[lane])),
                                 hn::Le(t, hn::Set(d, batch.hold_end(h)[lane])));

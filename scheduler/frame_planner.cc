@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <random>
 #include <thread>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/info.h>
@@ -88,6 +89,7 @@ Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
   c.pf = core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
   c.T = batch.T()[lane];
   c.yaw0 = batch.yaw0()[lane];
+  c.yaw_end = batch.yaw_end()[lane];
   c.c_perc = batch.c_perc()[lane];
   c.c_speed = batch.c_speed()[lane];
   c.c_tot = batch.c_tot()[lane];
@@ -125,6 +127,11 @@ class LaneRunner {
       core::CandidateSampler sampler(in_.camera, in_.state, cfg_.sampling, StreamSeed(cfg_.seed, b), in_.goal.z());
       const bool goal_in_reach = (in_.goal - in_.state.p).norm() <= cfg_.sampling.depth_max;
       const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg_.goal_candidates, n) : 0;
+      // kAware: the end yaw, from a stream of its own so that the positions are those of the
+      // other modes (yaw_policy.h).
+      const bool aware = cfg_.yaw_mode == core::YawMode::kAware;
+      std::mt19937_64 yaw_rng(StreamSeed(cfg_.seed ^ kYawStreamSalt, b));
+      std::uniform_real_distribution<double> spread(-cfg_.yaw_spread, cfg_.yaw_spread);
       for (int i = 0; i < n; ++i) {
         core::CandidateSample s = sampler.Next();
         if (i < n_goal) {
@@ -132,8 +139,15 @@ class LaneRunner {
           s.T = n_goal == 1 ? cfg_.sampling.T_min
                             : cfg_.sampling.T_min + (cfg_.sampling.T_max - cfg_.sampling.T_min) * i / (n_goal - 1);
         }
+        double yaw_end = std::numeric_limits<double>::quiet_NaN();
+        if (aware) {
+          const core::Vec3 d = in_.goal - s.pf_W;
+          // At the goal itself (the goal candidates) the yaw faces the goal from the start.
+          const core::Vec3 e = d.head<2>().norm() > 1e-6 ? d : core::Vec3(in_.goal - in_.state.p);
+          yaw_end = std::atan2(e.y(), e.x()) + spread(yaw_rng);
+        }
         batch->Add(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T, in_.yaw,
-                   b * kBatchSize + static_cast<std::uint64_t>(i));
+                   b * kBatchSize + static_cast<std::uint64_t>(i), yaw_end);
       }
     }
     {
@@ -156,6 +170,12 @@ class LaneRunner {
     limits.has_floor = cfg_.has_floor;
     limits.z_floor = cfg_.z_floor;
     kernels::CheckFeasibilityBatch(batch, limits);
+    // kAware: the yaw's own rate limit, at its peak 1.875 |Δ|/T (yaw_policy.h).
+    const int n = batch->size();
+    for (int lane = 0; lane < n; ++lane)
+      if (batch->stage()[lane] == Stage::kPending && batch->yaw_mode()[lane] == core::YawMode::kAware &&
+          core::kYawBlendPeakRate * std::fabs(batch->yaw_param(1)[lane]) > cfg_.yaw_rate_max * batch->T()[lane])
+        batch->stage()[lane] = Stage::kInfeasibleInput;
   }
 
   // The collision stage of a pending lane.
@@ -354,7 +374,7 @@ void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend ba
     const bool mesh_free = in.config.safety_net && collision.Verify(traj) && collision.BlindZoneFree(traj);
     if (!mesh_free && !collision.RememberedFree(traj)) continue;
     batch.Reset(in.config.yaw_policy(in.goal));
-    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id);
+    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id, c.yaw_end);
     if (run.use_perception()) {
       const int lane = 0;
       LaneRunner::Perceive(engine.get(), batch, &lane, 1);
@@ -378,7 +398,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
   const LaneRunner run(in, collision);
   core::CandidateBatch batch(cfg.yaw_policy(in.goal));
-  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id);
+  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id, spec.yaw_end);
   run.Feasibility(&batch);
   run.Collide(batch, 0);
   if (batch.stage()[0] == Stage::kPending && run.use_perception()) {
@@ -520,7 +540,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
     const core::Trajectory traj = result.best->trajectory();
-    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0);
+    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0, result.best->yaw_end);
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <utility>
 
 namespace paplan::scheduler {
 
 namespace {
+using core::kPi;
 // A rest shorter than this has arrived: the vehicle hovers at the end point.
 constexpr double kMinRestS = 1e-3;
 }  // namespace
@@ -96,7 +98,11 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
 
 // The way out of a dead end: from (near) rest, trajectories that back off from the goal's
 // direction (diagonally, then straight) or step aside, 1.5 m then 0.8 m, each cleared like a
-// stop (what lies behind or beside the camera by the frame memory).
+// stop (what lies behind or beside the camera by the frame memory). When the yaw is a decision
+// variable (yaw_mode aware), turning in place comes first: 60° and then 120° to either side of
+// the goal's direction, the side that turns least first, each a stop of its own duration (its
+// end point that of StopCandidate, at the yaw rate limit), so the camera looks elsewhere from
+// where the vehicle rests.
 core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStage& frame, kernels::Backend backend) {
   core::Vec3 ahead = in.goal - in.state.p;
   ahead.z() = 0.0;
@@ -105,6 +111,22 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
   const core::Vec3 left(-ahead.y(), ahead.x(), 0.0);
   const core::Vec3 directions[] = {(-ahead + left).normalized(), (-ahead - left).normalized(), -ahead, left, -left};
   std::vector<Choice> specs;
+  if (in.config.yaw_mode == core::YawMode::kAware) {
+    const double to_goal = std::atan2(ahead.y(), ahead.x());
+    for (const double turn : {kPi / 3.0, 2.0 * kPi / 3.0}) {
+      double ends[] = {to_goal + turn, to_goal - turn};
+      if (std::fabs(core::WrapAngle(ends[1] - in.yaw)) < std::fabs(core::WrapAngle(ends[0] - in.yaw)))
+        std::swap(ends[0], ends[1]);
+      for (const double end : ends) {
+        const double delta = std::fabs(core::WrapAngle(end - in.yaw));
+        // 5 % under the limit, so that the feasibility check's strict bound passes.
+        const double T = std::max(1.0, core::kYawBlendPeakRate * delta / (0.95 * in.config.yaw_rate_max));
+        Choice spec = StopCandidate(in.state, in.yaw, T);
+        spec.yaw_end = end;
+        specs.push_back(spec);
+      }
+    }
+  }
   for (const double distance : {1.5, 0.8})
     for (const core::Vec3& d : directions) {
       Choice spec;
@@ -142,6 +164,7 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
       spec.pf = incumbent_->choice.pf;
       spec.T = rest_T;
       spec.yaw0 = in.yaw;
+      spec.yaw_end = incumbent_->choice.yaw_end;
       spec.id = incumbent_->choice.id;
       Choice rest;
       CheckedOrRemembered checked(collision);

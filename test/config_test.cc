@@ -130,6 +130,23 @@ TEST(PlannerConfig, FlightSamplingAndRoomToRestDefaultOffAndReadTheirValues) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"rest_cost": -1})")).status(), "planner.rest_cost");
 }
 
+TEST(PlannerConfig, ReadsTheAwareYawAndItsLimits) {
+  const auto d = ParsePlannerConfig(json::object());
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->yaw_spread, 0.3);
+  EXPECT_EQ(d->yaw_rate_max, 1.5);
+  const auto c = ParsePlannerConfig(Parse(R"({"yaw_mode": "aware", "yaw_spread": 1.0, "yaw_rate_max": 2.5})"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->yaw_mode, YawMode::kAware);
+  EXPECT_EQ(c->yaw_spread, 1.0);
+  EXPECT_EQ(c->yaw_rate_max, 2.5);
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"yaw_spread": 4})")).status(), "planner.yaw_spread");  // > π
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"yaw_spread": -0.1})")).status(), "planner.yaw_spread");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"yaw_rate_max": 0})")).status(), "planner.yaw_rate_max");
+  // Not above the body-rate limit w_max.
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"w_max": 2, "yaw_rate_max": 3})")).status(), "planner.yaw_rate_max");
+}
+
 TEST(JsonReader, ReportsInvalidJsonWithItsPosition) {
   const auto j = ParseJsonText("{\"a\": 1,\n \"b\": }", "scene.json");
   ASSERT_FALSE(j.ok());

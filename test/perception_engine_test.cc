@@ -124,7 +124,8 @@ INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineEquivalence,
                          ParamName);
 
 // Every yaw mode (core/yaw_policy.h) through every backend: the scene's candidates again, with
-// the batch's policy switched to `mode` (under kFaceVelocity every candidate ends held, at rest).
+// the batch's policy switched to `mode` (under kFaceVelocity every candidate ends held, at rest;
+// under kAware each turns to its own end yaw).
 class PerceptionEngineYawModes : public ::testing::TestWithParam<std::tuple<Backend, core::YawMode>> {};
 
 TEST_P(PerceptionEngineYawModes, MatchesTheFloat64ReferenceForEveryYawMode) {
@@ -139,9 +140,10 @@ TEST_P(PerceptionEngineYawModes, MatchesTheFloat64ReferenceForEveryYawMode) {
   core::YawPolicy policy = s.batch.yaw_policy();
   policy.mode = mode;
   core::CandidateBatch b(policy);
+  // Under kAware each candidate turns by its own angle, up to ±3.6 rad (wrapped to the short way).
   for (int i = 0; i < s.batch.size(); ++i)
     b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), core::Vec3(s.batch.pf(0)[i], s.batch.pf(1)[i], s.batch.pf(2)[i]),
-          s.batch.T()[i], s.batch.yaw0()[i], s.batch.id()[i]);
+          s.batch.T()[i], s.batch.yaw0()[i], s.batch.id()[i], s.batch.yaw0()[i] + 1.2 * (i % 7 - 3));
   s.batch = b;
   Errors err;
   ExpectMatches(**engine, s, 71, &err);
@@ -152,7 +154,8 @@ TEST_P(PerceptionEngineYawModes, MatchesTheFloat64ReferenceForEveryYawMode) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineYawModes,
                          ::testing::Combine(::testing::Values(Backend::kScalar, Backend::kSimd, Backend::kCuda),
-                                            ::testing::Values(core::YawMode::kFaceGoal, core::YawMode::kFaceVelocity)),
+                                            ::testing::Values(core::YawMode::kFaceGoal, core::YawMode::kFaceVelocity,
+                                                              core::YawMode::kAware)),
                          [](const ::testing::TestParamInfo<std::tuple<Backend, core::YawMode>>& info) {
                            return std::string(ToString(std::get<0>(info.param))) + "_" +
                                   core::ToString(std::get<1>(info.param));

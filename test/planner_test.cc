@@ -2,12 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "paplan/core/feasibility.h"
 #include "testing/planner_scenes.h"
 
 namespace paplan::scheduler {
 namespace {
 
+using core::kPi;
 using testing::RoomScene;
 using testing::WallStage;
 
@@ -108,6 +112,68 @@ TEST(RecedingHorizon, TheIncumbentsRestIsTheSameMotion) {
   const core::Trajectory full = inc.trajectory();
   for (double tau = 0; tau < rest.duration(); tau += 0.1)
     EXPECT_LT((rest.Position(tau) - full.Position(t + tau)).norm(), 1e-9);
+}
+
+// The same dead end with the yaw as a decision variable (yaw_mode aware): the first way out
+// turns in place, 60° off the goal's direction, at no more than the yaw rate limit, so that the
+// next frames look elsewhere from where the vehicle rests.
+TEST(RecedingHorizon, TurnsInPlaceOutOfADeadEndWhenTheYawIsADecision) {
+  FrameInput in = RoomScene(5, 0.0);
+  in.config.candidates = 256;
+  in.config.yaw_mode = core::YawMode::kAware;
+  in.state.v = core::Vec3::Zero();
+  in.state.a = core::Vec3::Zero();
+  in.yaw = 0.2;
+  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
+  WallStage wall(in.state.p.x() + 0.5, 0.46);
+  RecedingHorizonPlanner planner;
+  const StepResult r = planner.Step(in, 0.0, wall).value();
+  EXPECT_FALSE(r.frame.best.has_value());
+  EXPECT_TRUE(r.way_out);
+  ASSERT_TRUE(planner.incumbent());
+  const Choice& turn = planner.incumbent()->choice;
+  const core::Trajectory tr = turn.trajectory();
+  for (int k = 0; k <= 20; ++k) EXPECT_LT((tr.Position(tr.duration() * k / 20.0) - in.state.p).norm(), 1e-12);
+  // 60° to the side the current yaw (0.2 rad) is already on: the shorter turn.
+  EXPECT_NEAR(turn.yaw_end, kPi / 3.0, 1e-12);
+  const core::YawProfile yaw(tr, in.config.yaw_policy(in.goal), turn.yaw0, turn.yaw_end);
+  double psi, rate, peak = 0.0;
+  for (int k = 0; k <= 200; ++k) {
+    yaw.Evaluate(tr, tr.duration() * k / 200.0, &psi, &rate);
+    peak = std::max(peak, std::fabs(rate));
+  }
+  EXPECT_NEAR(psi, kPi / 3.0, 1e-12);
+  EXPECT_LE(peak, in.config.yaw_rate_max);
+  EXPECT_GT(peak, 0.5 * in.config.yaw_rate_max);
+  std::printf("turn in place: %.2f s, peak yaw rate %.2f rad/s\n", tr.duration(), peak);
+}
+
+// The yaw as a decision variable chooses where to look: with every feature on the left wall
+// (y = +3 m) and the goal straight ahead, the aware rule's choice ends turned towards the wall
+// and its perception cost is lower than the goal-facing rule's best; its end yaw lies within
+// yaw_spread of facing the goal from its end point, and no candidate turns faster than the limit.
+TEST(AwareYaw, TurnsTheCameraTowardsTheFeatures) {
+  FrameInput in = RoomScene(8, 1.0);
+  in.features.erase(std::remove_if(in.features.begin(), in.features.end(),
+                                   [](const core::Vec3& f) { return f.y() < 2.9; }),
+                    in.features.end());
+  ASSERT_GT(in.features.size(), 30u);
+  in.config.candidates = 512;
+  WallStage wall(12.0, 0.46);
+  const FrameResult facing_goal = PlanFrame(in, wall).value();
+  in.config.yaw_mode = core::YawMode::kAware;
+  in.config.yaw_spread = kPi / 3.0;
+  const FrameResult aware = PlanFrame(in, wall).value();
+  ASSERT_TRUE(facing_goal.best && aware.best);
+  const Choice& c = *aware.best;
+  const core::Vec3 to_goal = in.goal - c.pf;
+  EXPECT_LE(std::fabs(core::WrapAngle(c.yaw_end - std::atan2(to_goal.y(), to_goal.x()))), in.config.yaw_spread + 1e-12);
+  EXPECT_GT(c.yaw_end, 0.2);  // turned left, towards the features
+  EXPECT_LT(c.c_perc, facing_goal.best->c_perc);
+  EXPECT_LE(core::kYawBlendPeakRate * std::fabs(core::WrapAngle(c.yaw_end - c.yaw0)), in.config.yaw_rate_max * c.T);
+  EXPECT_TRUE(std::isnan(facing_goal.best->yaw_end));
+  std::printf("end yaw %.2f rad; c_perc %.4g (aware) against %.4g (facing the goal)\n", c.yaw_end, c.c_perc,
+              facing_goal.best->c_perc);
 }
 
 }  // namespace

@@ -321,6 +321,49 @@ TEST(SimClosedLoop, APlanMadeWhileTiltedIsFlownAsPlannedNotRotated) {
   EXPECT_LT(largest_yaw_error, 0.01) << "the VIO's yaw is the vehicle's ψ, up to its own error";
 }
 
+// Under the aware rule the vehicle flies each plan's own end yaw (PlanResult::yaw_end): the true
+// heading turns from the start's to the plan's 1.2 rad by the blend and stays there, and the
+// planner is handed that end yaw back with the incumbent (PlanRequest::incumbent_yaw_end), in the
+// estimate's frame.
+TEST(SimClosedLoop, AnAwareYawFlightTurnsToThePlansEndYaw) {
+  const World w = MakeWorld("plane").value();
+  SimOptions o = ShortOptions(w);
+  o.features.camera.exposure_s = 0.5e-3;
+  o.max_duration_s = 4.0;
+  o.yaw_mode = core::YawMode::kAware;
+  constexpr double kEndYaw = 1.2;
+  int handed_back = 0;
+  const PlannerFn scripted = [&](const PlanRequest& q) {
+    PlanResult p;
+    const core::VehicleState& e = q.estimated_state;
+    if (q.frame == 0) {
+      p.ok = true;
+      p.trajectory = core::Trajectory::MinJerk(e.p, e.v, e.a, e.p + Vec3(2.0, 0.5, 0.0), 3.0);
+      p.yaw_end = kEndYaw;
+    } else {
+      p.status = "kept";
+      if (q.has_incumbent) {
+        EXPECT_NEAR(q.incumbent_yaw_end, kEndYaw, 0.02) << q.frame;  // up to the VIO's yaw error
+        ++handed_back;
+      }
+    }
+    return p;
+  };
+  const RunResult r = RunOnce(w, o, scripted, 0).value();
+  ASSERT_GT(r.frames.size(), 50u) << ToString(r.metrics.end_reason);
+  EXPECT_GT(handed_back, 30);
+  const double yaw_start = r.frames.front().yaw_true;
+  EXPECT_NEAR(std::remainder(yaw_start, 2 * M_PI), 0.0, 0.05);
+  // Along the plan the yaw follows the blend ψ₀ + Δ b(t/T); after it, it stays at the end yaw.
+  for (const FrameRecord& f : r.frames) {
+    if (f.t <= 3.0) {
+      EXPECT_NEAR(f.yaw_true, yaw_start + (kEndYaw - yaw_start) * core::YawBlend(f.t / 3.0), 0.03) << f.t;
+    } else if (f.t > 3.05) {
+      EXPECT_NEAR(std::remainder(f.yaw_true - kEndYaw, 2 * M_PI), 0.0, 0.02) << f.t;
+    }
+  }
+}
+
 // SimOptions::yaw_mode is the rule the planner is asked for (PlanRequest::yaw_mode) and the
 // one the vehicle flies: with kFaceVelocity the true heading follows the true direction of
 // travel (here a diagonal, then a turn of 115° the other way) instead of facing the goal (+x).

@@ -155,6 +155,19 @@ TEST_F(SimCommand, TheSameSeedGivesTheSameMetrics) {
   EXPECT_EQ(testing::ReadFile(a / "metrics.json"), testing::ReadFile(b / "metrics.json"));
 }
 
+// --yaw-mode aware with --yaw-spread: the planner plans the aware rule with that spread (the
+// progress line says so) and the flight reaches the open world's goal.
+TEST_F(SimCommand, TheAwareYawRuleAndItsSpreadReachThePlanner) {
+  const auto out = dir_.path() / "aware";
+  const auto r = Sim("--world plane --planner aware --runs 1 --seed 3 --candidates 300 --max-duration-s 20 "
+                     "--yaw-mode aware --yaw-spread 0.5 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("yaw aware (spread 0.500 rad)"), std::string::npos) << r.err;
+  const json m = json::parse(testing::ReadFile(out / "metrics.json"));
+  EXPECT_EQ(m["runs"][0]["end"], "goal") << m["runs"][0].dump();
+  EXPECT_EQ(m["runs"][0]["collision"], false);
+}
+
 // --v-max is the planner's speed limit and --yaw-mode the rule planned and flown: the same
 // open flight is slower than v_max with it and faster without (the default planner.v_max is
 // 5 m/s), and the progress line names both.
@@ -222,6 +235,8 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--budget-ms nan" + out, "--budget-ms"},
            {"--budget-ms 40 --candidates 100" + out, "--budget-ms"},
            {"--yaw-mode sideways" + out, "--yaw-mode"},
+           {"--yaw-spread 0.2" + out, "--yaw-spread"},  // only with --yaw-mode aware
+           {"--yaw-mode aware --yaw-spread 4" + out, "--yaw-spread"},
            {"--v-max 0" + out, "--v-max"},
            {"--v-max nan" + out, "--v-max"},
            {"--sampling-attitude gimbal" + out, "--sampling-attitude"},

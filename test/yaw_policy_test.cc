@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <tuple>
 
 #include "paplan/core/flatness.h"
 #include "testing/random_trajectories.h"
@@ -36,7 +37,7 @@ bool Held(const YawProfile& yaw, double t) {
 double AngleDiff(double a, double b) { return std::remainder(a - b, 2.0 * M_PI); }
 
 TEST(YawPolicy, ParsesAndPrintsEveryMode) {
-  for (YawMode m : {YawMode::kFaceGoal, YawMode::kFaceVelocity}) {
+  for (YawMode m : {YawMode::kFaceGoal, YawMode::kFaceVelocity, YawMode::kAware}) {
     YawMode parsed = m == YawMode::kFaceGoal ? YawMode::kFaceVelocity : YawMode::kFaceGoal;
     ASSERT_TRUE(ParseYawMode(ToString(m), &parsed)) << ToString(m);
     EXPECT_EQ(parsed, m);
@@ -47,6 +48,7 @@ TEST(YawPolicy, ParsesAndPrintsEveryMode) {
   EXPECT_EQ(m, YawMode::kFaceVelocity);  // untouched on failure
   EXPECT_STREQ(ToString(YawMode::kFaceGoal), "goal");
   EXPECT_STREQ(ToString(YawMode::kFaceVelocity), "velocity");
+  EXPECT_STREQ(ToString(YawMode::kAware), "aware");
 }
 
 TEST(YawPolicy, TheDefaultFacesTheGoalAsTheGoalConstructorDoes) {
@@ -213,6 +215,84 @@ TEST(VelocityYaw, BodyRatesSeeTheVelocityYaw) {
   EXPECT_GT(yaw_rate_seen, 0.5);  // the two rules differ, so the check above is not the goal rule's
   std::printf("worst body-rate error vs finite differences (velocity yaw): %.3g rad/s\n", worst);
   RecordProperty("worst_rate_error", std::to_string(worst));
+}
+
+// --- the aware rule: a sampled end yaw, reached by the rest-to-rest quintic blend -------------
+
+YawPolicy Aware() {
+  YawPolicy p;
+  p.mode = YawMode::kAware;
+  return p;
+}
+
+// ψ(0) = ψ₀, ψ(T) = ψ_T (mod 2π) by the short way round, ψ̇(0) = ψ̇(T) = 0, the peak rate
+// 1.875 |Δ|/T at T/2, and the yaw stays at ψ_T past T; never held.
+TEST(AwareYaw, BlendsFromTheCurrentYawToTheEndYawTheShortWayRound) {
+  const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(3, 1, 1), 2.0);
+  for (const auto& [psi0, psi_end, delta] : {std::tuple{0.3, 1.3, 1.0}, std::tuple{3.0, -3.0, 2.0 * M_PI - 6.0},
+                                             std::tuple{-1.0, -1.0 + 7.0 * M_PI, M_PI}, std::tuple{0.5, 0.5, 0.0}}) {
+    const YawProfile yaw(tr, Aware(), psi0, psi_end);
+    EXPECT_TRUE(yaw.holds().empty());
+    EXPECT_NEAR(yaw.lane_params()[0], psi0, 0.0);
+    EXPECT_NEAR(yaw.lane_params()[1], delta, 1e-12) << psi0 << " → " << psi_end;
+    double psi, rate;
+    yaw.Evaluate(tr, 0.0, &psi, &rate);
+    EXPECT_EQ(psi, psi0);
+    EXPECT_EQ(rate, 0.0);
+    yaw.Evaluate(tr, 2.0, &psi, &rate);
+    EXPECT_NEAR(AngleDiff(psi, psi_end), 0.0, 1e-12);
+    EXPECT_EQ(rate, 0.0);
+    yaw.Evaluate(tr, 1.0, &psi, &rate);
+    EXPECT_NEAR(rate, kYawBlendPeakRate * delta / 2.0, 1e-12);
+    EXPECT_NEAR(psi, psi0 + 0.5 * delta, 1e-12);
+    yaw.Evaluate(tr, 2.5, &psi, &rate);  // past T
+    EXPECT_NEAR(AngleDiff(psi, psi_end), 0.0, 1e-12);
+    EXPECT_EQ(rate, 0.0);
+  }
+  // No end yaw: no turn.
+  const YawProfile still(tr, Aware(), 0.7);
+  double psi, rate;
+  still.Evaluate(tr, 1.3, &psi, &rate);
+  EXPECT_EQ(psi, 0.7);
+  EXPECT_EQ(rate, 0.0);
+  EXPECT_NEAR(WrapAngle(M_PI), M_PI, 1e-15);
+  EXPECT_NEAR(WrapAngle(-M_PI), M_PI, 1e-15);
+  EXPECT_NEAR(WrapAngle(5.0 * M_PI / 2.0), M_PI / 2.0, 1e-12);
+}
+
+// ψ̇ against central differences of ψ, and the body rates it implies against finite
+// differences of the attitude, over random trajectories and end yaws.
+TEST(AwareYaw, RatesMatchFiniteDifferences) {
+  std::mt19937_64 rng(57);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+  const double h = 2e-6;
+  double worst_yaw = 0.0, worst_body = 0.0, max_yaw_rate = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const YawProfile yaw(tr, Aware(), angle(rng), angle(rng));
+    for (int k = 1; k < 10; ++k) {
+      const double t = tr.duration() * k / 10.0;
+      double psi, rate, psi_m, psi_p, unused;
+      yaw.Evaluate(tr, t, &psi, &rate);
+      yaw.Evaluate(tr, t - h, &psi_m, &unused);
+      yaw.Evaluate(tr, t + h, &psi_p, &unused);
+      const double fd = AngleDiff(psi_p, psi_m) / (2.0 * h);
+      worst_yaw = std::max(worst_yaw, std::fabs(fd - rate) / std::max(1.0, std::fabs(rate)));
+      max_yaw_rate = std::max(max_yaw_rate, std::fabs(rate));
+      const FlatState s = EvaluateFlat(tr, yaw, t);
+      if (s.thrust < 1.0) continue;
+      const Mat3 Rm = EvaluateFlat(tr, yaw, t - h).R_WB, Rp = EvaluateFlat(tr, yaw, t + h).R_WB;
+      const Mat3 W = s.R_WB.transpose() * (Rp - Rm) / (2.0 * h);
+      const Vec3 fd_omega = Vee(0.5 * (W - W.transpose()));
+      const double err = (fd_omega - s.omega).norm();
+      worst_body = std::max(worst_body, err / std::max(1.0, s.omega.norm()));
+      EXPECT_LT(err, 1e-5 * std::max(1.0, s.omega.norm())) << "seed 57 trial " << i << " t " << t;
+    }
+  }
+  EXPECT_LT(worst_yaw, 1e-5);
+  EXPECT_GT(max_yaw_rate, 0.5);  // the yaw does turn
+  std::printf("aware yaw: worst yaw-rate error %.3g, worst body-rate error %.3g vs finite differences\n", worst_yaw,
+              worst_body);
 }
 
 }  // namespace

@@ -19,10 +19,17 @@ nlohmann::json JsonMatrix(const core::Mat3& m) {
 }
 
 nlohmann::json ChoiceJson(const scheduler::Choice& c) {
-  return nlohmann::json{{"p0", JsonVector(c.p0)},     {"v0", JsonVector(c.v0)},
-                        {"a0", JsonVector(c.a0)},     {"pf", JsonVector(c.pf)},
-                        {"T", c.T},                   {"c_perc", NumberOrNull(c.c_perc)},
-                        {"c_speed", c.c_speed},       {"c_tot", NumberOrNull(c.c_tot)}};
+  nlohmann::json j{{"p0", JsonVector(c.p0)},     {"v0", JsonVector(c.v0)},
+                   {"a0", JsonVector(c.a0)},     {"pf", JsonVector(c.pf)},
+                   {"T", c.T},                   {"c_perc", NumberOrNull(c.c_perc)},
+                   {"c_speed", c.c_speed},       {"c_tot", NumberOrNull(c.c_tot)}};
+  // yaw_mode aware: the yaw goes from yaw0 to yaw_end (docs/input_formats.md); the other rules'
+  // yaw follows from the trajectory and the goal, and these keys are absent.
+  if (std::isfinite(c.yaw_end)) {
+    j["yaw0"] = c.yaw0;
+    j["yaw_end"] = c.yaw_end;
+  }
+  return j;
 }
 
 nlohmann::json CountersJson(const scheduler::Counters& c) {

@@ -43,7 +43,7 @@ runs=${RUNS:-10}
 seed=${SEED:-1}
 [ -x "$paplan" ] || { echo "$0: PAPLAN: $paplan is not an executable (run tools/setup.sh first)" >&2; exit 2; }
 for y in $yaw_modes; do
-  case $y in goal | velocity) ;; *) echo "$0: YAW_MODES: expected goal or velocity, got \"$y\"" >&2; exit 2 ;; esac
+  case $y in goal | velocity | aware) ;; *) echo "$0: YAW_MODES: expected goal, velocity or aware, got \"$y\"" >&2; exit 2 ;; esac
 done
 for v in $vmaxes; do
   [[ $v =~ ^[0-9]+([.][0-9]+)?$ ]] && [[ ! $v =~ ^0+([.]0+)?$ ]] ||

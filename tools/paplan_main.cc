@@ -101,7 +101,10 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--latency-frames", simo.latency_frames, "Planning latency in depth frames (default 0)")
       ->check(CLI::Range(0, 15));
   sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
-  sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity: the yaw rule planned and flown (default goal)");
+  sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity|aware: the yaw rule planned and flown (default goal)");
+  sim_cmd->add_option("--yaw-spread", simo.yaw_spread,
+                      "Under --yaw-mode aware: end yaws are drawn within this many rad of facing the goal (default: planner.yaw_spread)")
+      ->check(CLI::Range(0.0, 3.14159265358979));
   sim_cmd->add_option("--sampling-attitude", simo.sampling_attitude,
                       "level|body: end points deprojected with roll and pitch removed (default level) or at the body's attitude (SPEC 2)");
   sim_cmd->add_option("--altitude-band", simo.altitude_band,

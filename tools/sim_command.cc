@@ -65,10 +65,12 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
   std::vector<sim::SimResult> results;
   for (const sim::SimOptions& so : runs) {
     std::fprintf(stderr,
-                 "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s, v_max %g m/s, sampling %s, altitude band %g m, "
+                 "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s%s, v_max %g m/s, sampling %s, altitude band %g m, "
                  "rest clearance %g m, rescue %d, %d run(s), seed %llu\n",
                  prefix.c_str(), so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3,
-                 core::ToString(so.yaw_mode), popt.config.v_max, core::ToString(popt.config.sampling.attitude),
+                 core::ToString(so.yaw_mode),
+                 so.yaw_mode == core::YawMode::kAware ? (" (spread " + std::to_string(popt.config.yaw_spread).substr(0, 5) + " rad)").c_str() : "",
+                 popt.config.v_max, core::ToString(popt.config.sampling.attitude),
                  popt.config.sampling.altitude_band, popt.config.rest_clearance, popt.config.rescue_candidates, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
@@ -127,8 +129,12 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--vehicle: expected perfect or rigid, got \"" + opt.vehicle + "\"");
   core::YawMode yaw_mode = core::YawMode::kFaceGoal;
   if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
-    throw UsageError("--yaw-mode: expected goal or velocity, got \"" + opt.yaw_mode + "\"");
+    throw UsageError("--yaw-mode: expected goal, velocity or aware, got \"" + opt.yaw_mode + "\"");
   if (!(std::isfinite(opt.v_max) && opt.v_max >= 0.0)) throw UsageError("--v-max: must be a finite number > 0");
+  if (std::isnan(opt.yaw_spread) || opt.yaw_spread > core::kPi)
+    throw UsageError("--yaw-spread: must be a number in [0, pi]");
+  if (opt.yaw_spread >= 0.0 && yaw_mode != core::YawMode::kAware)
+    throw UsageError("--yaw-spread: only with --yaw-mode aware");
   core::SamplingAttitude attitude = core::SamplingAttitude::kLevel;
   if (!core::ParseSamplingAttitude(opt.sampling_attitude, &attitude))
     throw UsageError("--sampling-attitude: expected level or body, got \"" + opt.sampling_attitude + "\"");
@@ -160,6 +166,7 @@ int RunSim(const SimCommandOptions& opt) {
   popt.config.sampling.altitude_band = opt.altitude_band;
   // Room to rest (docs/scheduler.md): stopping against a trunk leaves nothing to clear.
   popt.config.rest_clearance = opt.rest_clearance;
+  if (opt.yaw_spread >= 0.0) popt.config.yaw_spread = opt.yaw_spread;
   // The Embree second opinion for the pyramids' conservative rejections, off by default: in the
   // forest it raises the aware planner's mean speed from 2.4 to 3.2 m/s, but the candidates it
   // rescues are the fastest, and indoors the aware planner then no longer slows down in the

@@ -46,6 +46,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       inc.choice.pf = tr.Position(tr.duration());
       inc.choice.T = tr.duration();
       inc.choice.yaw0 = req.estimated_yaw;
+      inc.choice.yaw_end = req.incumbent_yaw_end;
       inc.t_start = req.time_s;
       // The vehicle flies what the session chose: it was cleared where the session's own was.
       inc.odometer = session->incumbent() ? session->incumbent()->odometer : session->memory().odometer();
@@ -85,6 +86,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     if (step->switched) {
       out.ok = true;
       out.trajectory = session->incumbent()->trajectory();
+      out.yaw_end = session->incumbent()->choice.yaw_end;
     } else if (step->status == scheduler::StepStatus::kOk) {
       out.status = "kept";
     }

@@ -11,7 +11,8 @@
 // Publishes, after every planned frame:
 //   trajectory   trajectory_msgs/MultiDOFJointTrajectory: the trajectory being flown (the
 //                incumbent), from the frame's capture time, sampled at 100 Hz (position,
-//                velocity, acceleration; identity rotations)
+//                velocity, acceleration; the rotation is the planned yaw ψ about z, SPEC §3 and
+//                core/yaw_policy.h, with ψ̇ as the angular velocity's z)
 //   path         nav_msgs/Path: the same positions
 //   counters     std_msgs/String: one `paplan run` output line (JSON, tools/cli_common.h
 //                StepJson) plus "dropped" and "rejected" (the node's counts so far)
@@ -50,6 +51,7 @@
 
 #include "cli_common.h"
 #include "paplan/core/config.h"
+#include "paplan/core/yaw_policy.h"
 #include "paplan/scheduler/planner_session.h"
 
 namespace paplan::ros_node {
@@ -281,13 +283,14 @@ class Node {
     std_msgs::String s;
     s.data = out.dump();
     counters_pub_.publish(s);
-    if (session_->incumbent()) Publish(*session_->incumbent(), m.header.stamp, t);
+    if (session_->incumbent()) Publish(*session_->incumbent(), frame.goal, m.header.stamp, t);
   }
 
   // The incumbent from time t on, at 100 Hz.
-  void Publish(const scheduler::Incumbent& inc, const ros::Time& stamp, double t) {
+  void Publish(const scheduler::Incumbent& inc, const core::Vec3& goal, const ros::Time& stamp, double t) {
     constexpr double kDt = 0.01;
     const core::Trajectory traj = inc.trajectory();
+    const core::YawProfile yaw(traj, session_->config().yaw_policy(goal), inc.choice.yaw0, inc.choice.yaw_end);
     trajectory_msgs::MultiDOFJointTrajectory jt;
     nav_msgs::Path path;
     jt.header.stamp = path.header.stamp = stamp;
@@ -296,13 +299,17 @@ class Node {
     const double t0 = t - inc.t_start;
     for (double s = std::max(0.0, t0); s <= inc.choice.T + 1e-9; s += kDt) {
       const core::Vec3 p = traj.Position(s), v = traj.Velocity(s), a = traj.Acceleration(s);
+      double psi, psi_rate;
+      yaw.Evaluate(traj, s, &psi, &psi_rate);
       trajectory_msgs::MultiDOFJointTrajectoryPoint pt;
       geometry_msgs::Transform tf;
       tf.translation.x = p.x();
       tf.translation.y = p.y();
       tf.translation.z = p.z();
-      tf.rotation.w = 1.0;
+      tf.rotation.w = std::cos(0.5 * psi);
+      tf.rotation.z = std::sin(0.5 * psi);
       geometry_msgs::Twist vel, acc;
+      vel.angular.z = psi_rate;
       vel.linear.x = v.x();
       vel.linear.y = v.y();
       vel.linear.z = v.z();
@@ -320,7 +327,9 @@ class Node {
       ps.pose.position.x = p.x();
       ps.pose.position.y = p.y();
       ps.pose.position.z = p.z();
-      ps.pose.orientation.w = 1.0;
+      ps.pose.orientation = geometry_msgs::Quaternion();
+      ps.pose.orientation.w = tf.rotation.w;
+      ps.pose.orientation.z = tf.rotation.z;
       path.poses.push_back(ps);
     }
     trajectory_pub_.publish(jt);

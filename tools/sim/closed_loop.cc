@@ -30,6 +30,7 @@ Status SimOptions::Validate() const {
   if (!(goal_tolerance_m > 0.0)) return Status::InvalidArgument("goal_tolerance_m: must be > 0");
   if (!(stall_s >= 0.0)) return Status::InvalidArgument("stall_s: must be >= 0");
   if (!(stall_speed_m_s >= 0.0)) return Status::InvalidArgument("stall_speed_m_s: must be >= 0");
+  if (!(stall_turn_rad_s >= 0.0)) return Status::InvalidArgument("stall_turn_rad_s: must be >= 0");
   if (!(radius_true_m >= 0.0)) return Status::InvalidArgument("radius_true_m: must be >= 0");
   if (!(k_perc >= 0.0 && std::isfinite(k_perc))) return Status::InvalidArgument("k_perc: must be finite and >= 0");
   if (latency_frames < 0 || latency_frames > 15)
@@ -140,7 +141,8 @@ class Flight {
     m.max_pos_error_m = std::max(m.max_pos_error_m, error);
     m.flight_time_s = t;
     m.final_goal_distance_m = (state.position - world_.goal).norm();
-    if (state.velocity.norm() >= o_.stall_speed_m_s) {
+    // Turning in place (a way out that changes the view) is not resting.
+    if (state.velocity.norm() >= o_.stall_speed_m_s || state.omega.norm() >= o_.stall_turn_rad_s) {
       resting_ = false;
     } else if (!resting_) {
       resting_ = true;
@@ -197,7 +199,8 @@ class Flight {
     req.yaw_hold_radius = o_.yaw_hold_radius_m;
     req.yaw_mode = o_.yaw_mode;
     req.seed = DeriveSeed(DeriveSeed(seed, kPlannerStream), k);
-    req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent);
+    req.has_incumbent =
+        vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &req.incumbent_yaw_end);
     return req;
   }
 
@@ -219,9 +222,10 @@ class Flight {
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
       if (o_.latency_frames == 0) {
-        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB);
+        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB, plan.yaw_end);
       } else {
-        pending_.push_back({k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB});
+        pending_.push_back(
+            {k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB, plan.yaw_end});
       }
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
@@ -254,7 +258,7 @@ class Flight {
   void ApplyPending(int k) {
     while (!pending_.empty() && pending_.front().frame <= k) {
       const Pending& p = pending_.front();
-      vehicle_.Follow(p.trajectory, YawRule(), p.R_WB_est, p.R_WB_true, (k - p.planned_at) * dt_);
+      vehicle_.Follow(p.trajectory, YawRule(), p.R_WB_est, p.R_WB_true, (k - p.planned_at) * dt_, p.yaw_end);
       pending_.pop_front();
     }
   }
@@ -290,6 +294,7 @@ class Flight {
     int frame = 0;
     core::Trajectory trajectory;
     Mat3 R_WB_est, R_WB_true;
+    double yaw_end;  // PlanResult::yaw_end
   };
 
   const World& world_;

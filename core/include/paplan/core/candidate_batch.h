@@ -14,7 +14,8 @@
 // - coeff(axis, k): ascending power-basis coefficients of the trajectory, s(t) = Σ_k c[k] t^k,
 //   k = 0..5, axis 0 = x, 1 = y, 2 = z (as core::Trajectory); c[0] = p0, c[1] = v0, c[2] = a0/2.
 // - T (s), pf (the end point s(T), m), yaw0 (the yaw held when the trajectory starts inside the
-//   hold radius, rad), id (the caller's candidate index, used to break ties).
+//   hold radius, or kAware's start, rad), yaw_end (kAware's end yaw, rad; NaN otherwise), id
+//   (the caller's candidate index, used to break ties).
 // - The yaw rule (SPEC §3, core/yaw_policy.h), resolved once per candidate on the scalar side by
 //   core::YawProfile from the batch's YawPolicy: yaw_mode (the free yaw's core::YawMode),
 //   yaw_param(k), k < kYawParams (its parameters, YawProfile::lane_params: the goal's x, y for
@@ -28,6 +29,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "paplan/core/flatness.h"
@@ -76,9 +78,10 @@ class CandidateBatch {
 
   // Appends the min-jerk candidate from (p0, v0, a0) to rest at pf after T > 0 s, with stage
   // kPending and costs +∞ (c_speed is computed here: it is cheap and every stage needs it).
-  // Returns its lane.
+  // yaw_end is the candidate's end yaw under kAware (ignored by the other modes). Returns its
+  // lane.
   int Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
-          std::uint64_t id);
+          std::uint64_t id, double yaw_end = std::numeric_limits<double>::quiet_NaN());
 
   int size() const { return size_; }
   bool empty() const { return size_ == 0; }
@@ -96,6 +99,7 @@ class CandidateBatch {
   const double* T() const { return Column(kT); }
   const double* pf(int axis) const { return Column(kPf + axis); }
   const double* yaw0() const { return Column(kYaw0); }
+  const double* yaw_end() const { return Column(kYawEnd); }
   const YawMode* yaw_mode() const { return yaw_mode_.get(); }
   const double* yaw_param(int k) const { return Column(kYawParam + k); }
   const double* hold_begin(int h) const { return Column(kHoldBegin + h); }
@@ -131,7 +135,8 @@ class CandidateBatch {
     kT = kCoeff + 18,
     kPf = kT + 1,                        // 3
     kYaw0 = kPf + 3,
-    kYawParam = kYaw0 + 1,               // kYawParams
+    kYawEnd = kYaw0 + 1,
+    kYawParam = kYawEnd + 1,             // kYawParams
     kHoldBegin = kYawParam + kYawParams, // kMaxYawHolds each
     kHoldEnd = kHoldBegin + kMaxYawHolds,
     kHoldCos = kHoldEnd + kMaxYawHolds,

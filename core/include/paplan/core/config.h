@@ -56,6 +56,12 @@ struct PlannerConfig {
   PerceptionConfig perception;
   double yaw_hold_radius = kDefaultYawHoldRadius;  // m
   YawMode yaw_mode = YawMode::kFaceGoal;           // the yaw rule (yaw_policy.h)
+  // kAware (the yaw as a decision variable, docs/scheduler.md "The yaw as a decision
+  // variable"): each candidate's end yaw is drawn uniformly within ±yaw_spread of facing the
+  // goal from its end point, and a candidate whose yaw would turn faster than yaw_rate_max
+  // (its peak 1.875 |Δ|/T) is infeasible.
+  double yaw_spread = 0.3;      // rad (17°)
+  double yaw_rate_max = 1.5;    // rad/s
   double goal_tolerance = 0.3;                     // m
   // When the goal is within sampling.depth_max of the vehicle, the first batch's first
   // goal_candidates lanes end at the goal itself (T evenly over T_range) instead of at sampled

@@ -13,6 +13,7 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
 inline constexpr double kGravity = 9.81;  // m/s², along -z of the world frame (SPEC §1)
+inline constexpr double kPi = 3.14159265358979323846;
 
 // S(w): the skew-symmetric matrix with S(w) x = w × x.
 inline Mat3 Skew(const Vec3& w) {

@@ -20,6 +20,13 @@
 //   that starts (nearly) hovering starts held at the current yaw. min_speed ≤ 0: never held
 //   (then a lane at rest faces +x, as atan2(0, 0) = 0).
 // Like the goal rule, a hold that ends before T hands over to the free yaw without blending.
+// - kAware: the yaw is a decision variable. Each candidate carries its own end yaw ψ_T (the
+//   sampler draws it, PlannerConfig::yaw_spread around facing the goal from the end point, and
+//   the perception cost chooses among the candidates, so the yaw that keeps the features in view
+//   wins), and the yaw goes from the current ψ₀ to ψ_T by the rest-to-rest quintic
+//   ψ(t) = ψ₀ + Δ b(t/T), b(τ) = 10τ³ − 15τ⁴ + 6τ⁵, Δ = ψ_T − ψ₀ wrapped to (−π, π]; so
+//   ψ̇(t) = Δ b′(t/T)/T with b′(τ) = 30τ²(1 − τ)², at most 1.875 |Δ|/T at t = T/2, and ψ̇ = 0 at
+//   both ends. Past T the yaw stays at ψ_T. Never held. Lane parameters (ψ₀, Δ).
 //
 // Where a mode lives — the places to touch to add one, each a case next to the others:
 //   1. YawMode, ToString/ParseYawMode, YawPolicy's parameters (this header, yaw_policy.cc);
@@ -36,6 +43,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -47,12 +55,27 @@ namespace paplan::core {
 inline constexpr double kDefaultYawHoldRadius = 0.3;  // m (SPEC §3)
 inline constexpr double kDefaultYawMinSpeed = 0.3;    // m/s, kFaceVelocity's hold threshold
 
+// The quintic rest-to-rest blend of kAware: b(τ) and b′(τ) for τ clamped to [0, 1].
+inline double YawBlend(double tau) {
+  tau = tau < 0.0 ? 0.0 : (tau > 1.0 ? 1.0 : tau);
+  return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+}
+inline double YawBlendRate(double tau) {
+  if (!(tau > 0.0 && tau < 1.0)) return 0.0;
+  const double u = tau * (1.0 - tau);
+  return 30.0 * u * u;
+}
+inline constexpr double kYawBlendPeakRate = 1.875;  // max b′ (at τ = 1/2)
+// An angle wrapped to (−π, π].
+double WrapAngle(double a);
+
 enum class YawMode : std::uint8_t {
   kFaceGoal = 0,      // "goal"
   kFaceVelocity = 1,  // "velocity"
+  kAware = 2,         // "aware": a sampled end yaw per candidate, chosen by the cost
 };
 const char* ToString(YawMode mode);
-// "goal" or "velocity"; false for any other name.
+// "goal", "velocity" or "aware"; false for any other name.
 bool ParseYawMode(std::string_view name, YawMode* mode);
 
 // What the yaw does, for every trajectory of a frame.
@@ -73,14 +96,17 @@ inline YawPolicy FaceGoal(const Vec3& goal, double hold_radius = kDefaultYawHold
 }
 
 // Per-lane parameters of the free yaw for the vector evaluators: kFaceGoal (g_x, g_y);
-// kFaceVelocity none (zeros).
+// kFaceVelocity none (zeros); kAware (ψ₀, Δ).
 inline constexpr int kYawParams = 2;
 
 // The yaw along one trajectory: the policy with its holds resolved once at construction.
 class YawProfile {
  public:
-  // current_yaw is held when the trajectory starts inside a hold.
-  YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw);
+  // current_yaw is held when the trajectory starts inside a hold; kAware starts from it and
+  // ends at end_yaw (any angle; NaN: no turn, the yaw stays at current_yaw). The other modes
+  // ignore end_yaw.
+  YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw,
+             double end_yaw = std::numeric_limits<double>::quiet_NaN());
   // The goal-facing rule, YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw).
   YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw,
              double hold_radius = kDefaultYawHoldRadius);
@@ -100,6 +126,7 @@ class YawProfile {
  private:
   YawPolicy policy_;
   std::vector<Hold> holds_;
+  double start_ = 0.0, delta_ = 0.0;  // kAware: ψ₀ and Δ
 };
 
 }  // namespace paplan::core

@@ -28,6 +28,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -42,6 +43,8 @@
 namespace paplan::scheduler {
 
 inline constexpr int kBatchSize = 64;
+// Salts the seed of the end-yaw stream of yaw_mode aware (StreamSeed(seed ^ salt, batch)).
+inline constexpr std::uint64_t kYawStreamSalt = 0x5941574159415741ull;
 inline constexpr double kDefaultMarginMs = 5.0;
 
 // What one depth frame brings, besides the image itself. All vectors in the world frame.
@@ -80,6 +83,9 @@ struct Choice {
   core::Vec3 p0 = core::Vec3::Zero(), v0 = core::Vec3::Zero(), a0 = core::Vec3::Zero(), pf = core::Vec3::Zero();
   double T = 0.0;
   double yaw0 = 0.0;
+  // The end yaw under yaw_mode aware (the yaw goes from yaw0 to it, core/yaw_policy.h); NaN
+  // under the other modes, whose yaw follows from the trajectory.
+  double yaw_end = std::numeric_limits<double>::quiet_NaN();
   double c_perc = 0.0, c_speed = 0.0, c_tot = 0.0;
   std::uint64_t id = 0;  // candidate index within the frame
   core::Trajectory trajectory() const { return core::Trajectory::MinJerk(p0, v0, a0, pf, T); }

@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -67,11 +68,16 @@ struct PlanRequest {
   std::uint64_t seed = 0;            // for the planner's sampling this frame
   bool has_incumbent = false;
   core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
+  // Its end yaw in the estimate's frame under yaw_mode aware (NaN under the other rules).
+  double incumbent_yaw_end = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct PlanResult {
   bool ok = false;              // true: fly `trajectory`; false: keep flying the incumbent
   core::Trajectory trajectory;  // from estimated_state at time_s, in the VIO's frame
+  // The end yaw the trajectory turns to under yaw_mode aware (core/yaw_policy.h), in the VIO's
+  // frame; NaN under the other rules.
+  double yaw_end = std::numeric_limits<double>::quiet_NaN();
   std::string status;           // "ok", "kept", "braking", "no_solution", ...; see PlanOutcome
 };
 
@@ -103,11 +109,13 @@ struct SimOptions {
   // the sampling depth (planner.goal_candidates); RAPPIDS's sampled end points alone stop about
   // 0.75 m short.
   double goal_tolerance_m = 0.3;
-  // A run whose vehicle has been at rest (true speed < stall_speed_m_s) for stall_s after it
-  // first moved, or from the start, ends as `stalled`; its flight metrics stop where the rest
-  // began, so a hover does not dilute the speed and the angular velocity. 0: never.
+  // A run whose vehicle has been at rest (true speed < stall_speed_m_s and body rate
+  // < stall_turn_rad_s: turning in place is not resting) for stall_s after it first moved, or
+  // from the start, ends as `stalled`; its flight metrics stop where the rest began, so a hover
+  // does not dilute the speed and the angular velocity. 0: never.
   double stall_s = 2.0;
   double stall_speed_m_s = 0.02;
+  double stall_turn_rad_s = 0.1;
   double radius_true_m = 0.26;    // SPEC §10
   double yaw_hold_radius_m = 0.3;
   // Planning latency in frame periods (step 4 above): 0, the default, applies each plan at the
