@@ -215,7 +215,7 @@ void BM_Frame_KitchenStream(benchmark::State& state) {
     f.state.p = k.p;
     f.state.v = k.v;
     f.state.R_WB = svd.matrixU() * svd.matrixV().transpose();
-    f.yaw = std::atan2(f.state.R_WB(1, 0), f.state.R_WB(0, 0));
+    f.yaw = core::YawOfAttitude(f.state.R_WB);
     f.goal = seq.goal;
     f.features = k.features;
     data.push_back(std::move(f));

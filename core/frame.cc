@@ -62,7 +62,7 @@ VehicleState ReadState(const JsonObject& o, double* yaw) {
   if (o.Has("R_WB") || o.Has("q_WB")) {
     st.R_WB = ReadAttitude(o);
     *yaw = o.Has("yaw") ? o.Number("yaw", 0.0, -limits::kMaxYaw, limits::kMaxYaw)
-                        : std::atan2(st.R_WB(1, 0), st.R_WB(0, 0));
+                        : YawOfAttitude(st.R_WB);  // SPEC §3's ψ, as the planner and the simulator use it
   } else {
     if (!o.Has("yaw")) o.Fail("R_WB", "missing: give state.R_WB, or state.yaw to derive it from state.a");
     *yaw = o.Number("yaw", 0.0, -limits::kMaxYaw, limits::kMaxYaw);

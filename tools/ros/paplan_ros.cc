@@ -51,6 +51,7 @@
 
 #include "cli_common.h"
 #include "paplan/core/config.h"
+#include "paplan/core/flatness.h"
 #include "paplan/core/yaw_policy.h"
 #include "paplan/scheduler/planner_session.h"
 
@@ -269,7 +270,7 @@ class Node {
     scheduler::FrameData frame;
     frame.camera = *camera_;
     frame.state = *state_;
-    frame.yaw = std::atan2(state_->R_WB(1, 0), state_->R_WB(0, 0));
+    frame.yaw = core::YawOfAttitude(state_->R_WB);  // SPEC §3's ψ
     frame.goal = *goal_;
     frame.features = features_;
     session_->config().seed = scheduler::StreamSeed(config_.seed, frames_++);
