@@ -9,6 +9,8 @@ namespace paplan::scheduler {
 
 namespace {
 using core::kPi;
+// The way out's climb, m (WayOut).
+constexpr double kWayOutClimb = 0.6;
 // A rest shorter than this has arrived: the vehicle hovers at the end point.
 constexpr double kMinRestS = 1e-3;
 }  // namespace
@@ -97,8 +99,9 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
 }
 
 // The way out of a dead end: from (near) rest, trajectories that back off from the goal's
-// direction (diagonally, then straight) or step aside, 1.5 m then 0.8 m, each cleared like a
-// stop (what lies behind or beside the camera by the frame memory). When the yaw is a decision
+// direction (diagonally, then straight) or step aside, 1.5 m then 0.8 m, then climb (0.6 m,
+// then 0.3 m: straight up, or backing off diagonally), each cleared like a stop (what lies
+// behind or beside the camera by the frame memory). When the yaw is a decision
 // variable (yaw_mode aware), turning in place comes first: 60° and then 120° to either side of
 // the goal's direction, the side that turns least first, each a stop of its own duration (its
 // end point that of StopCandidate, at the yaw rate limit), so the camera looks elsewhere from
@@ -127,17 +130,26 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
       }
     }
   }
+  const auto move = [&](const core::Vec3& displacement) {
+    Choice spec;
+    spec.p0 = in.state.p;
+    spec.v0 = in.state.v;
+    spec.a0 = in.state.a;
+    spec.pf = in.state.p + displacement;
+    spec.T = 2.0 * std::sqrt(displacement.norm());  // gentle: peak speed ≈ 1.9 d / T
+    spec.yaw0 = in.yaw;
+    specs.push_back(spec);
+  };
   for (const double distance : {1.5, 0.8})
-    for (const core::Vec3& d : directions) {
-      Choice spec;
-      spec.p0 = in.state.p;
-      spec.v0 = in.state.v;
-      spec.a0 = in.state.a;
-      spec.pf = in.state.p + distance * d;
-      spec.T = 2.0 * std::sqrt(distance);  // gentle: peak speed ≈ 1.9 d / T
-      spec.yaw0 = in.yaw;
-      specs.push_back(spec);
-    }
+    for (const core::Vec3& d : directions) move(distance * d);
+  // Then climbing: straight up, then backing off diagonally while climbing. The frames that saw
+  // the space behind a vehicle were often taken higher on the way in, and a view from above
+  // holds what one at the vehicle's height cannot (the vertical field of view is narrow).
+  const core::Vec3 up = core::Vec3::UnitZ();
+  for (const double rise : {kWayOutClimb, 0.5 * kWayOutClimb}) {
+    move(rise * up);
+    for (int i = 0; i < 3; ++i) move(0.8 * directions[i] + rise * up);
+  }
   return FirstCleared(in, frame, backend, specs);
 }
 

@@ -114,6 +114,37 @@ TEST(RecedingHorizon, TheIncumbentsRestIsTheSameMotion) {
     EXPECT_LT((rest.Position(tau) - full.Position(t + tau)).norm(), 1e-9);
 }
 
+// Boxed in on every side (only vertical motion is free: a shaft): backing off and stepping aside
+// fail, and the way out climbs, straight up by 0.6 m.
+TEST(RecedingHorizon, ClimbsOutWhenNothingBesideOrBehindClears) {
+  class Shaft final : public CollisionStage {
+   public:
+    bool IsFree(const core::Trajectory& traj, std::uint64_t) override { return Vertical(traj); }
+    bool Verify(const core::Trajectory& traj) override { return Vertical(traj); }
+    long long pyramids() const override { return 0; }
+    static bool Vertical(const core::Trajectory& traj) {
+      for (int k = 0; k <= 50; ++k) {
+        const core::Vec3 d = traj.Position(traj.duration() * k / 50.0) - traj.Position(0.0);
+        if (std::hypot(d.x(), d.y()) > 0.05) return false;
+      }
+      return true;
+    }
+  } shaft;
+  FrameInput in = RoomScene(5, 0.0);
+  in.config.candidates = 256;
+  in.state.v = core::Vec3::Zero();
+  in.state.a = core::Vec3::Zero();
+  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
+  RecedingHorizonPlanner planner;
+  const StepResult r = planner.Step(in, 0.0, shaft).value();
+  EXPECT_FALSE(r.frame.best.has_value());
+  EXPECT_TRUE(r.way_out);
+  ASSERT_TRUE(planner.incumbent());
+  const core::Trajectory climb = planner.incumbent()->trajectory();
+  EXPECT_LT((climb.Position(climb.duration()) - (in.state.p + core::Vec3(0.0, 0.0, 0.6))).norm(), 1e-12);
+  EXPECT_LT(climb.Velocity(climb.duration()).norm(), 1e-9);
+}
+
 // The same dead end with the yaw as a decision variable (yaw_mode aware): the first way out
 // turns in place, 60° off the goal's direction, at no more than the yaw rate limit, so that the
 // next frames look elsewhere from where the vehicle rests.
