@@ -8,6 +8,7 @@ off.
 Usage: test_paplan_ros.py PAPLAN_ROS_BINARY
 """
 import json
+import math
 import os
 import subprocess
 import sys
@@ -136,6 +137,15 @@ class RosNodeTest(unittest.TestCase):
         self.assertGreater(len(traj.points), 10)
         dt = (traj.points[1].time_from_start - traj.points[0].time_from_start).to_sec()
         self.assertAlmostEqual(dt, 0.01, places=6)  # 100 Hz
+        # Each point's rotation is the planned yaw about z: the goal rule's, facing the goal
+        # (10, 0) from the point (the trajectory stays far outside the hold radius).
+        for pt in traj.points:
+            q, p = pt.transforms[0].rotation, pt.transforms[0].translation
+            self.assertEqual((q.x, q.y), (0.0, 0.0))
+            self.assertAlmostEqual(q.w * q.w + q.z * q.z, 1.0, places=12)
+            psi = 2.0 * math.atan2(q.z, q.w)
+            want = math.atan2(0.0 - p.y, 10.0 - p.x)
+            self.assertAlmostEqual(math.remainder(psi - want, 2.0 * math.pi), 0.0, places=6)
 
         # Bad messages: logged, skipped, and the node plans the next good frame. Each is sent once
         # the node has logged the one before (its depth queue holds one message).
