@@ -15,6 +15,16 @@ using core::kPi;
 using testing::RoomScene;
 using testing::WallStage;
 
+// The dead ends' start: at rest in the room, the goal 8 m straight ahead.
+FrameInput AtRestGoalAhead() {
+  FrameInput in = RoomScene(5, 0.0);
+  in.config.candidates = 256;
+  in.state.v = core::Vec3::Zero();
+  in.state.a = core::Vec3::Zero();
+  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
+  return in;
+}
+
 // The state of the followed incumbent at time t (perfect tracking).
 void FollowTo(const Incumbent& inc, double t, FrameInput* in) {
   testing::FollowTo(inc.trajectory(), inc.t_start, t, in);
@@ -130,11 +140,7 @@ TEST(RecedingHorizon, ClimbsOutWhenNothingBesideOrBehindClears) {
       return true;
     }
   } shaft;
-  FrameInput in = RoomScene(5, 0.0);
-  in.config.candidates = 256;
-  in.state.v = core::Vec3::Zero();
-  in.state.a = core::Vec3::Zero();
-  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
+  FrameInput in = AtRestGoalAhead();
   RecedingHorizonPlanner planner;
   const StepResult r = planner.Step(in, 0.0, shaft).value();
   EXPECT_FALSE(r.frame.best.has_value());
@@ -149,13 +155,9 @@ TEST(RecedingHorizon, ClimbsOutWhenNothingBesideOrBehindClears) {
 // turns in place, 60° off the goal's direction, at no more than the yaw rate limit, so that the
 // next frames look elsewhere from where the vehicle rests.
 TEST(RecedingHorizon, TurnsInPlaceOutOfADeadEndWhenTheYawIsADecision) {
-  FrameInput in = RoomScene(5, 0.0);
-  in.config.candidates = 256;
+  FrameInput in = AtRestGoalAhead();
   in.config.yaw_mode = core::YawMode::kAware;
-  in.state.v = core::Vec3::Zero();
-  in.state.a = core::Vec3::Zero();
   in.yaw = 0.2;
-  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
   WallStage wall(in.state.p.x() + 0.5, 0.46);
   RecedingHorizonPlanner planner;
   const StepResult r = planner.Step(in, 0.0, wall).value();
@@ -301,11 +303,7 @@ TEST(RecedingHorizon, BrakesOnAVerifiedStopWhenTheIncumbentFailsAndNothingIsFree
 // collides and there is nothing to follow. Rather than hover, the planner backs off (away from
 // the goal's direction) on a trajectory the check clears; with way_out off it hovers.
 TEST(RecedingHorizon, BacksOffFromADeadEndInsteadOfHovering) {
-  FrameInput in = RoomScene(5, 0.0);
-  in.config.candidates = 256;
-  in.state.v = core::Vec3::Zero();
-  in.state.a = core::Vec3::Zero();
-  in.goal = in.state.p + core::Vec3(8.0, 0.0, 0.0);
+  FrameInput in = AtRestGoalAhead();
   WallStage wall(in.state.p.x() + 0.5, 0.46);
   RecedingHorizonPlanner planner;
   const StepResult r = planner.Step(in, 0.0, wall).value();
