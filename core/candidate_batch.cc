@@ -125,7 +125,7 @@ void CandidateBatch::FillPadding(int from, int to) {
 }
 
 int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
-                        std::uint64_t id, double yaw_end) {
+                        std::uint64_t id, double yaw_end, double yaw_rate0, double yaw_acc0) {
   PAPLAN_DCHECK(T > 0.0);
   if (size_ + 1 > static_cast<int>(stride_)) Grow(2 * static_cast<int>(stride_));
   const int i = size_++;
@@ -137,7 +137,7 @@ int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Ve
   Column(kT)[i] = T;
   Column(kYaw0)[i] = yaw0;
   Column(kYawEnd)[i] = yaw_end;
-  const YawProfile yaw(traj, yaw_, yaw0, yaw_end);
+  const YawProfile yaw(traj, yaw_, yaw0, yaw_end, yaw_rate0, yaw_acc0);
   yaw_mode_[static_cast<std::size_t>(i)] = yaw.mode();
   const auto params = yaw.lane_params();
   for (int k = 0; k < kYawParams; ++k) Column(kYawParam + k)[i] = params[static_cast<std::size_t>(k)];
@@ -181,7 +181,15 @@ Trajectory CandidateBatch::trajectory(int lane) const {
 }
 
 YawProfile CandidateBatch::yaw_profile(int lane) const {
-  return YawProfile(trajectory(lane), yaw_, yaw0()[lane], yaw_end()[lane]);
+  return YawProfile(trajectory(lane), yaw_, yaw0()[lane], yaw_end()[lane], yaw_rate0(lane), yaw_acc0(lane));
+}
+
+double CandidateBatch::yaw_rate0(int lane) const {
+  return yaw_mode()[lane] == YawMode::kAware ? yaw_param(1)[lane] : 0.0;
+}
+double CandidateBatch::yaw_acc0(int lane) const {
+  // c[2] = ψ̈₀/2 was computed as 0.5 ψ̈₀, so doubling it is exact.
+  return yaw_mode()[lane] == YawMode::kAware ? 2.0 * yaw_param(2)[lane] : 0.0;
 }
 
 void CandidateBatch::UpdateTotalCost(double k_perc) {

@@ -34,9 +34,13 @@ void FreeYaw(const YawPolicy& policy, const std::array<double, kYawParams>& para
       return;
     }
     case YawMode::kAware: {
-      const double T = traj.duration(), tau = t / T;
-      *yaw = params[0] + params[1] * YawBlend(tau);
-      *yaw_rate = params[1] * YawBlendRate(tau) / T;
+      // The quintic, held at ψ(T) past T (and at ψ(0) before 0).
+      const double T = traj.duration(), s = std::clamp(t, 0.0, T);
+      double y = 0.0, r = 0.0;
+      for (int k = 5; k >= 0; --k) y = y * s + params[static_cast<std::size_t>(k)];
+      for (int k = 5; k >= 1; --k) r = r * s + k * params[static_cast<std::size_t>(k)];
+      *yaw = y;
+      *yaw_rate = (t >= T || t < 0.0) ? 0.0 : r;
       return;
     }
   }
@@ -104,6 +108,15 @@ const char* ToString(YawMode mode) {
   return "unknown";
 }
 
+double MaxYawRate(const double* c, double T) {
+  const Polynomial rate = Polynomial(c, 6).Derivative();
+  double roots[Polynomial::kMaxDegree];
+  const int n = rate.Derivative().RealRootsIn(0.0, T, roots);
+  double peak = std::max(std::fabs(rate.Evaluate(0.0)), std::fabs(rate.Evaluate(T)));
+  for (int i = 0; i < n; ++i) peak = std::max(peak, std::fabs(rate.Evaluate(roots[i])));
+  return peak;
+}
+
 double WrapAngle(double a) {
   if (!std::isfinite(a)) return a;
   a = std::remainder(a, 2.0 * kPi);  // [−π, π]
@@ -123,11 +136,19 @@ bool ParseYawMode(std::string_view name, YawMode* mode) {
 YawProfile::YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw, double hold_radius)
     : YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw) {}
 
-YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw, double end_yaw)
+YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw, double end_yaw,
+                       double current_rate, double current_acceleration)
     : policy_(policy) {
   if (policy_.mode == YawMode::kAware) {
-    start_ = current_yaw;
-    delta_ = std::isfinite(end_yaw) ? WrapAngle(end_yaw - current_yaw) : 0.0;
+    // The minimum-jerk quintic to rest, from the position axis' own construction (x = ψ).
+    aware_T_ = traj.duration();
+    const double T = aware_T_;
+    const double end = std::isfinite(end_yaw)
+                           ? current_yaw + WrapAngle(end_yaw - current_yaw)
+                           : current_yaw + 0.5 * T * current_rate + T * T / 12.0 * current_acceleration;
+    const Trajectory q = Trajectory::MinJerk(Vec3(current_yaw, 0.0, 0.0), Vec3(current_rate, 0.0, 0.0),
+                                             Vec3(current_acceleration, 0.0, 0.0), Vec3(end, 0.0, 0.0), T);
+    for (int k = 0; k < 6; ++k) aware_[static_cast<std::size_t>(k)] = q.c(0, k);
     return;
   }
   Polynomial q;
@@ -158,6 +179,13 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
     holds_.back().end = std::numeric_limits<double>::infinity();
 }
 
+double YawProfile::YawAcceleration(double t) const {
+  if (policy_.mode != YawMode::kAware || t < 0.0 || t >= aware_T_) return 0.0;
+  double a = 0.0;
+  for (int k = 5; k >= 2; --k) a = a * t + k * (k - 1) * aware_[static_cast<std::size_t>(k)];
+  return a;
+}
+
 void YawProfile::Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const {
   for (const Hold& h : holds_) {
     if (t >= h.begin && t <= h.end) {
@@ -172,10 +200,10 @@ void YawProfile::Evaluate(const Trajectory& traj, double t, double* yaw, double*
 std::array<double, kYawParams> YawProfile::lane_params() const {
   switch (policy_.mode) {
     case YawMode::kFaceGoal: return {policy_.goal.x(), policy_.goal.y()};
-    case YawMode::kFaceVelocity: return {0.0, 0.0};
-    case YawMode::kAware: return {start_, delta_};
+    case YawMode::kFaceVelocity: return {};
+    case YawMode::kAware: return aware_;
   }
-  return {0.0, 0.0};
+  return {};
 }
 
 }  // namespace paplan::core

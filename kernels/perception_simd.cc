@@ -69,16 +69,14 @@ HWY_INLINE void FreeYaw(D d, core::YawMode mode, const V* param, V t, V T, const
       DirectionYaw(d, v[0], v[1], hn::NegMulAdd(v[1], acc[0], hn::Mul(v[0], acc[1])), cpsi, spsi, rate);
       return;
     case core::YawMode::kAware: {
-      // The blend (param = ψ₀, Δ): ψ = ψ₀ + Δ b(τ), ψ̇ = Δ b′(τ)/T, τ = t/T clamped to [0, 1].
-      const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
-      const V tau = hn::Min(hn::Max(hn::Div(t, T), zero), one);
-      const V tau3 = hn::Mul(hn::Mul(tau, tau), tau);
-      const V b = hn::Mul(tau3, hn::MulAdd(tau, hn::MulAdd(tau, hn::Set(d, 6.0), hn::Set(d, -15.0)), hn::Set(d, 10.0)));
-      const V u = hn::Mul(tau, hn::Sub(one, tau));
-      const V psi = hn::MulAdd(param[1], b, param[0]);
+      // The quintic (param = its coefficients c[0..5]), held at ψ(T) past T.
+      const V s = hn::Min(hn::Max(t, hn::Zero(d)), T);
+      V psi = param[5], r = hn::Mul(hn::Set(d, 5.0), param[5]);
+      for (int k = 4; k >= 0; --k) psi = hn::MulAdd(psi, s, param[k]);
+      for (int k = 4; k >= 1; --k) r = hn::MulAdd(r, s, hn::Mul(hn::Set(d, static_cast<double>(k)), param[k]));
       *cpsi = hn::Cos(d, psi);
       *spsi = hn::Sin(d, psi);
-      *rate = hn::Div(hn::Mul(param[1], hn::Mul(hn::Set(d, 30.0), hn::Mul(u, u))), T);
+      *rate = hn::IfThenZeroElse(hn::Ge(t, T), r);
       return;
     }
   }

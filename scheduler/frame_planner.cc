@@ -90,6 +90,8 @@ Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
   c.T = batch.T()[lane];
   c.yaw0 = batch.yaw0()[lane];
   c.yaw_end = batch.yaw_end()[lane];
+  c.yaw_rate0 = batch.yaw_rate0(lane);
+  c.yaw_acc0 = batch.yaw_acc0(lane);
   c.c_perc = batch.c_perc()[lane];
   c.c_speed = batch.c_speed()[lane];
   c.c_tot = batch.c_tot()[lane];
@@ -147,7 +149,7 @@ class LaneRunner {
           yaw_end = std::atan2(e.y(), e.x()) + spread(yaw_rng);
         }
         batch->Add(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T, in_.yaw,
-                   b * kBatchSize + static_cast<std::uint64_t>(i), yaw_end);
+                   b * kBatchSize + static_cast<std::uint64_t>(i), yaw_end, in_.yaw_rate, in_.yaw_acceleration);
       }
     }
     {
@@ -170,12 +172,14 @@ class LaneRunner {
     limits.has_floor = cfg_.has_floor;
     limits.z_floor = cfg_.z_floor;
     kernels::CheckFeasibilityBatch(batch, limits);
-    // kAware: the yaw's own rate limit, at its peak 1.875 |Δ|/T (yaw_policy.h).
+    // kAware: the yaw's own rate limit, at its exact peak over [0, T] (yaw_policy.h).
     const int n = batch->size();
-    for (int lane = 0; lane < n; ++lane)
-      if (batch->stage()[lane] == Stage::kPending && batch->yaw_mode()[lane] == core::YawMode::kAware &&
-          core::kYawBlendPeakRate * std::fabs(batch->yaw_param(1)[lane]) > cfg_.yaw_rate_max * batch->T()[lane])
-        batch->stage()[lane] = Stage::kInfeasibleInput;
+    for (int lane = 0; lane < n; ++lane) {
+      if (batch->stage()[lane] != Stage::kPending || batch->yaw_mode()[lane] != core::YawMode::kAware) continue;
+      double c[6];
+      for (int k = 0; k < 6; ++k) c[k] = batch->yaw_param(k)[lane];
+      if (core::MaxYawRate(c, batch->T()[lane]) > cfg_.yaw_rate_max) batch->stage()[lane] = Stage::kInfeasibleInput;
+    }
   }
 
   // The collision stage of a pending lane.
@@ -374,7 +378,7 @@ void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend ba
     const bool mesh_free = in.config.safety_net && collision.Verify(traj) && collision.BlindZoneFree(traj);
     if (!mesh_free && !collision.RememberedFree(traj)) continue;
     batch.Reset(in.config.yaw_policy(in.goal));
-    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id, c.yaw_end);
+    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id, c.yaw_end, c.yaw_rate0, c.yaw_acc0);
     if (run.use_perception()) {
       const int lane = 0;
       LaneRunner::Perceive(engine.get(), batch, &lane, 1);
@@ -398,7 +402,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
   const LaneRunner run(in, collision);
   core::CandidateBatch batch(cfg.yaw_policy(in.goal));
-  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id, spec.yaw_end);
+  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id, spec.yaw_end, spec.yaw_rate0, spec.yaw_acc0);
   run.Feasibility(&batch);
   run.Collide(batch, 0);
   if (batch.stage()[0] == Stage::kPending && run.use_perception()) {
@@ -540,7 +544,8 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
     const core::Trajectory traj = result.best->trajectory();
-    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0, result.best->yaw_end);
+    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0, result.best->yaw_end,
+                               result.best->yaw_rate0, result.best->yaw_acc0);
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;

@@ -93,8 +93,11 @@ core::Expected<std::optional<Choice>> FirstCleared(const FrameInput& in, Collisi
 core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, CollisionStage& frame,
                                                    kernels::Backend backend) {
   std::vector<Choice> specs;
-  for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it)
+  for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it) {
     specs.push_back(StopCandidate(in.state, in.yaw, *it));
+    specs.back().yaw_rate0 = in.yaw_rate;  // aware: the yaw stops too (its end left free)
+    specs.back().yaw_acc0 = in.yaw_acceleration;
+  }
   return FirstCleared(in, frame, backend, specs);
 }
 
@@ -126,6 +129,8 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
         const double T = std::max(1.0, core::kYawBlendPeakRate * delta / (0.95 * in.config.yaw_rate_max));
         Choice spec = StopCandidate(in.state, in.yaw, T);
         spec.yaw_end = end;
+        spec.yaw_rate0 = in.yaw_rate;
+        spec.yaw_acc0 = in.yaw_acceleration;
         specs.push_back(spec);
       }
     }
@@ -138,6 +143,8 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
     spec.pf = in.state.p + displacement;
     spec.T = 2.0 * std::sqrt(displacement.norm());  // gentle: peak speed ≈ 1.9 d / T
     spec.yaw0 = in.yaw;
+    spec.yaw_rate0 = in.yaw_rate;
+    spec.yaw_acc0 = in.yaw_acceleration;
     specs.push_back(spec);
   };
   for (const double distance : {1.5, 0.8})
@@ -155,13 +162,28 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
 
 }  // namespace
 
-core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, double t_now,
+core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_in, double t_now,
                                                         CollisionStage& collision, kernels::Backend backend,
                                                         std::chrono::steady_clock::time_point start) {
   StepResult r;
-  if ((in.goal - in.state.p).norm() <= in.config.goal_tolerance) {
+  if ((frame_in.goal - frame_in.state.p).norm() <= frame_in.config.goal_tolerance) {
     r.status = StepStatus::kGoalReached;
     return r;
+  }
+  // Under yaw_mode aware every trajectory of the frame starts at the yaw rate and acceleration
+  // of the incumbent at this time (the yaw being flown; 0 without one): the yaw rate stays
+  // continuous across replans (core/yaw_policy.h).
+  FrameInput in = frame_in;
+  const bool aware = in.config.yaw_mode == core::YawMode::kAware;
+  std::optional<core::YawProfile> incumbent_yaw;
+  if (aware && incumbent_) {
+    const Choice& c = incumbent_->choice;
+    incumbent_yaw.emplace(incumbent_->trajectory(), in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0,
+                          c.yaw_acc0);
+    const double elapsed = t_now - incumbent_->t_start;
+    double unused;
+    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &in.yaw_rate);
+    in.yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
   }
 
   if (incumbent_) {
@@ -176,6 +198,10 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& in, do
       spec.pf = incumbent_->choice.pf;
       spec.T = rest_T;
       spec.yaw0 = in.yaw;
+      // Aware: the rest of the yaw being flown, from its own state now (Bellman, as the
+      // position's), to the same end yaw.
+      if (incumbent_yaw) incumbent_yaw->Evaluate(traj, elapsed, &spec.yaw0, &spec.yaw_rate0);
+      spec.yaw_acc0 = in.yaw_acceleration;
       spec.yaw_end = incumbent_->choice.yaw_end;
       spec.id = incumbent_->choice.id;
       Choice rest;

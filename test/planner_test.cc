@@ -181,6 +181,48 @@ TEST(RecedingHorizon, TurnsInPlaceOutOfADeadEndWhenTheYawIsADecision) {
   std::printf("turn in place: %.2f s, peak yaw rate %.2f rad/s\n", tr.duration(), peak);
 }
 
+// Under the aware rule the receding horizon re-checks the yaw being flown (its rest is the same
+// quintic, so a turn planned near the yaw-rate limit stays feasible while it is flown), and a
+// new plan starts at the incumbent's yaw rate and acceleration: the commanded yaw rate is
+// continuous across every replan.
+TEST(AwareYaw, ReplansKeepTheYawRateContinuousAndTheRestFeasible) {
+  FrameInput in = RoomScene(9, 1.0);
+  in.config.candidates = 256;
+  in.config.yaw_mode = core::YawMode::kAware;
+  in.config.yaw_spread = kPi / 3.0;
+  WallStage wall(14.0, 0.46);
+  RecedingHorizonPlanner planner;
+  ASSERT_TRUE(planner.Step(in, 0.0, wall).value().switched);
+  int switches = 0, kept = 0;
+  double t = 0.0;
+  for (int frame = 1; frame <= 12; ++frame) {
+    const Incumbent before = *planner.incumbent();
+    const core::Trajectory tr = before.trajectory();
+    const core::YawProfile flown(tr, in.config.yaw_policy(in.goal), before.choice.yaw0, before.choice.yaw_end,
+                                 before.choice.yaw_rate0, before.choice.yaw_acc0);
+    t += 1.0 / 15.0;
+    FollowTo(before, t, &in);
+    double rate_now;
+    flown.Evaluate(tr, t - before.t_start, &in.yaw, &rate_now);  // the vehicle flies the yaw too
+    const double acc_now = flown.YawAcceleration(t - before.t_start);
+    in.config.seed = 200 + frame;
+    const StepResult r = planner.Step(in, t, wall).value();
+    ASSERT_TRUE(r.incumbent_rest.has_value()) << frame;
+    EXPECT_TRUE(r.incumbent_verified) << "frame " << frame << ": the rest of what is flown must stay feasible";
+    const Choice& now = planner.incumbent()->choice;
+    if (r.switched) {
+      ++switches;
+      EXPECT_NEAR(now.yaw_rate0, rate_now, 1e-12) << frame;
+      EXPECT_NEAR(now.yaw_acc0, acc_now, 1e-12) << frame;
+      EXPECT_EQ(now.yaw0, in.yaw);
+    } else {
+      ++kept;
+    }
+  }
+  EXPECT_GT(switches, 0);
+  std::printf("aware yaw over 12 frames: %d switches, %d kept\n", switches, kept);
+}
+
 // The yaw as a decision variable chooses where to look: with every feature on the left wall
 // (y = +3 m) and the goal straight ahead, the aware rule's choice ends turned towards the wall
 // and its perception cost is lower than the goal-facing rule's best; its end yaw lies within

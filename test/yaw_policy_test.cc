@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <random>
 #include <tuple>
@@ -233,8 +235,14 @@ TEST(AwareYaw, BlendsFromTheCurrentYawToTheEndYawTheShortWayRound) {
                                              std::tuple{-1.0, -1.0 + 7.0 * M_PI, M_PI}, std::tuple{0.5, 0.5, 0.0}}) {
     const YawProfile yaw(tr, Aware(), psi0, psi_end);
     EXPECT_TRUE(yaw.holds().empty());
-    EXPECT_NEAR(yaw.lane_params()[0], psi0, 0.0);
-    EXPECT_NEAR(yaw.lane_params()[1], delta, 1e-12) << psi0 << " → " << psi_end;
+    // From rest: c = (ψ₀, 0, 0, 10Δ/T³, −15Δ/T⁴, 6Δ/T⁵), the blend ψ₀ + Δ b(t/T).
+    const auto c = yaw.lane_params();
+    EXPECT_EQ(c[0], psi0);
+    EXPECT_EQ(c[1], 0.0);
+    EXPECT_EQ(c[2], 0.0);
+    EXPECT_NEAR(c[3] * 8.0, 10.0 * delta, 1e-12) << psi0 << " → " << psi_end;
+    EXPECT_NEAR(c[4] * 16.0, -15.0 * delta, 1e-12);
+    EXPECT_NEAR(c[5] * 32.0, 6.0 * delta, 1e-12);
     double psi, rate;
     yaw.Evaluate(tr, 0.0, &psi, &rate);
     EXPECT_EQ(psi, psi0);
@@ -258,6 +266,56 @@ TEST(AwareYaw, BlendsFromTheCurrentYawToTheEndYawTheShortWayRound) {
   EXPECT_NEAR(WrapAngle(M_PI), M_PI, 1e-15);
   EXPECT_NEAR(WrapAngle(-M_PI), M_PI, 1e-15);
   EXPECT_NEAR(WrapAngle(5.0 * M_PI / 2.0), M_PI / 2.0, 1e-12);
+}
+
+// Bellman for the yaw: started with a rate and an acceleration, the profile's rest from any t,
+// rebuilt from its own (ψ, ψ̇, ψ̈) at t to the same end yaw over T − t, is the same motion; and
+// without an end yaw the end is left free, where the jerk integral is smallest (as a stop's).
+TEST(AwareYaw, TheRestFromAnyTimeIsTheSameYaw) {
+  std::mt19937_64 rng(58);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), rate(-1.5, 1.5), acc(-2.0, 2.0);
+  double worst = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const double T = tr.duration();
+    const double end = (i % 4 == 0) ? std::numeric_limits<double>::quiet_NaN() : angle(rng);
+    const YawProfile yaw(tr, Aware(), angle(rng), end, rate(rng), acc(rng));
+    const double t0 = T * (0.1 + 0.8 * (i % 9) / 8.0);
+    double psi0, rate0;
+    yaw.Evaluate(tr, t0, &psi0, &rate0);
+    const Trajectory rest_tr = Trajectory::MinJerk(tr.Position(t0), tr.Velocity(t0), tr.Acceleration(t0),
+                                                   tr.Position(T), T - t0);
+    // The rest's end yaw: the profile's own end (the same turn from ψ(t0)), or free again.
+    double psi_T, unused;
+    yaw.Evaluate(tr, T, &psi_T, &unused);
+    const YawProfile rest(rest_tr, Aware(), psi0, std::isnan(end) ? end : psi_T, rate0, yaw.YawAcceleration(t0));
+    for (int k = 0; k <= 20; ++k) {
+      const double s = (T - t0) * k / 20.0;
+      double a, ra, b, rb;
+      yaw.Evaluate(tr, t0 + s, &a, &ra);
+      rest.Evaluate(rest_tr, s, &b, &rb);
+      worst = std::max({worst, std::fabs(a - b), std::fabs(ra - rb)});
+    }
+  }
+  EXPECT_LT(worst, 1e-8);
+  std::printf("aware yaw: rest against the profile itself, worst %.3g\n", worst);
+  // The free end is where the jerk integral of the yaw is smallest: nearby end yaws cost more.
+  const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3::Zero(), Vec3::Zero(), Vec3(2, 0, 1), 1.6);
+  const YawProfile free_end(tr, Aware(), 0.2, std::numeric_limits<double>::quiet_NaN(), 1.0, -0.5);
+  double end, unused;
+  free_end.Evaluate(tr, 1.6, &end, &unused);
+  EXPECT_NEAR(end, 0.2 + 0.8 * 1.0 + 1.6 * 1.6 / 12.0 * -0.5, 1e-12);
+  const auto jerk_integral = [](const YawProfile& y) {
+    const auto c = y.lane_params();  // the yaw's jerk: 6 c3 + 24 c4 t + 60 c5 t^2
+    double sum = 0.0;
+    for (int k = 0; k < 1000; ++k) {
+      const double t = 1.6 * (k + 0.5) / 1000.0, j = 6 * c[3] + 24 * c[4] * t + 60 * c[5] * t * t;
+      sum += j * j * 1.6 / 1000.0;
+    }
+    return sum;
+  };
+  for (const double d : {-0.05, 0.05})
+    EXPECT_GT(jerk_integral(YawProfile(tr, Aware(), 0.2, end + d, 1.0, -0.5)), jerk_integral(free_end));
 }
 
 // ψ̇ against central differences of ψ, and the body rates it implies against finite

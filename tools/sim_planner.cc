@@ -47,6 +47,8 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       inc.choice.T = tr.duration();
       inc.choice.yaw0 = req.estimated_yaw;
       inc.choice.yaw_end = req.incumbent_yaw_end;
+      inc.choice.yaw_rate0 = req.incumbent_yaw_rate;
+      inc.choice.yaw_acc0 = req.incumbent_yaw_acceleration;
       inc.t_start = req.time_s;
       // The vehicle flies what the session chose: it was cleared where the session's own was.
       inc.odometer = session->incumbent() ? session->incumbent()->odometer : session->memory().odometer();
@@ -87,6 +89,8 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       out.ok = true;
       out.trajectory = session->incumbent()->trajectory();
       out.yaw_end = session->incumbent()->choice.yaw_end;
+      out.yaw_rate0 = session->incumbent()->choice.yaw_rate0;
+      out.yaw_acc0 = session->incumbent()->choice.yaw_acc0;
     } else if (step->status == scheduler::StepStatus::kOk) {
       out.status = "kept";
     }

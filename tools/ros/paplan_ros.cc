@@ -291,7 +291,8 @@ class Node {
   void Publish(const scheduler::Incumbent& inc, const core::Vec3& goal, const ros::Time& stamp, double t) {
     constexpr double kDt = 0.01;
     const core::Trajectory traj = inc.trajectory();
-    const core::YawProfile yaw(traj, session_->config().yaw_policy(goal), inc.choice.yaw0, inc.choice.yaw_end);
+    const core::YawProfile yaw(traj, session_->config().yaw_policy(goal), inc.choice.yaw0, inc.choice.yaw_end,
+                               inc.choice.yaw_rate0, inc.choice.yaw_acc0);
     trajectory_msgs::MultiDOFJointTrajectory jt;
     nav_msgs::Path path;
     jt.header.stamp = path.header.stamp = stamp;

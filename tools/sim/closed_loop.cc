@@ -199,8 +199,11 @@ class Flight {
     req.yaw_hold_radius = o_.yaw_hold_radius_m;
     req.yaw_mode = o_.yaw_mode;
     req.seed = DeriveSeed(DeriveSeed(seed, kPlannerStream), k);
-    req.has_incumbent =
-        vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &req.incumbent_yaw_end);
+    AwareYaw flown;
+    req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &flown);
+    req.incumbent_yaw_end = flown.end;
+    req.incumbent_yaw_rate = flown.rate;
+    req.incumbent_yaw_acceleration = flown.acceleration;
     return req;
   }
 
@@ -222,10 +225,10 @@ class Flight {
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
       if (o_.latency_frames == 0) {
-        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB, plan.yaw_end);
+        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB, {plan.yaw_end, plan.yaw_rate0, plan.yaw_acc0});
       } else {
-        pending_.push_back(
-            {k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB, plan.yaw_end});
+        pending_.push_back({k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB,
+                            {plan.yaw_end, plan.yaw_rate0, plan.yaw_acc0}});
       }
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
@@ -258,7 +261,7 @@ class Flight {
   void ApplyPending(int k) {
     while (!pending_.empty() && pending_.front().frame <= k) {
       const Pending& p = pending_.front();
-      vehicle_.Follow(p.trajectory, YawRule(), p.R_WB_est, p.R_WB_true, (k - p.planned_at) * dt_, p.yaw_end);
+      vehicle_.Follow(p.trajectory, YawRule(), p.R_WB_est, p.R_WB_true, (k - p.planned_at) * dt_, p.aware_yaw);
       pending_.pop_front();
     }
   }
@@ -294,7 +297,7 @@ class Flight {
     int frame = 0;
     core::Trajectory trajectory;
     Mat3 R_WB_est, R_WB_true;
-    double yaw_end;  // PlanResult::yaw_end
+    AwareYaw aware_yaw;  // PlanResult's yaw_end, yaw_rate0, yaw_acc0
   };
 
   const World& world_;

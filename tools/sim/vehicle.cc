@@ -168,12 +168,13 @@ void Vehicle::Follow(const core::Trajectory& traj, const Vec3& goal, double yaw_
   Follow(traj, core::FaceGoal(goal, yaw_hold_radius), R_WB_est, R_WB_true, age_s);
 }
 
-void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const Mat3& R_WB_est, double yaw_end) {
-  Follow(traj, yaw, R_WB_est, state_.R_WB, 0.0, yaw_end);
+void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const Mat3& R_WB_est,
+                     const AwareYaw& aware) {
+  Follow(traj, yaw, R_WB_est, state_.R_WB, 0.0, aware);
 }
 
 void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const Mat3& R_WB_est,
-                     const Mat3& R_WB_true, double age_s, double yaw_end) {
+                     const Mat3& R_WB_true, double age_s, const AwareYaw& aware) {
   const Vec3 r_now = ReferenceAt(t_).p;
   const double yaw_est = core::YawOfAttitude(R_WB_est);
   yaw_delta_ = WrapAngle(core::YawOfAttitude(R_WB_true) - yaw_est);
@@ -181,8 +182,8 @@ void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, c
   traj_ = traj;
   const double age = std::clamp(age_s, 0.0, traj.duration());
   anchor_ = r_now - R_delta_ * traj.Position(age);
-  yaw_profile_.emplace(traj, yaw, yaw_est, yaw_end);
-  yaw_end_ = yaw_end;
+  yaw_profile_.emplace(traj, yaw, yaw_est, aware.end, aware.rate, aware.acceleration);
+  yaw_end_ = aware.end;
   t0_ = t_ - age;
   has_plan_ = true;
   if (!options_.rigid_body) UpdateState();  // a rigid body keeps its state: only its reference changes
@@ -224,15 +225,22 @@ void Vehicle::AdvanceTo(double t) {
 double Vehicle::PlanTimeLeft() const { return has_plan_ ? std::max(0.0, traj_.duration() - (t_ - t0_)) : 0.0; }
 
 bool Vehicle::Incumbent(const Vec3& p_est, const Vec3& v_est, const Vec3& a_est, const Mat3& R_WB_est,
-                        core::Trajectory* out, double* yaw_end) const {
+                        core::Trajectory* out, AwareYaw* aware) const {
   const double left = PlanTimeLeft();
   if (left < 1e-3) return false;
   const Vec3 end_true = R_delta_ * traj_.Position(traj_.duration()) + anchor_;
   const double true_to_est = WrapAngle(core::YawOfAttitude(R_WB_est) - core::YawOfAttitude(state_.R_WB));
   const Vec3 end_est = p_est + RotZ(true_to_est) * (end_true - state_.position);
   *out = core::Trajectory::MinJerk(p_est, v_est, a_est, end_est, left);
-  // The end yaw: from the plan's estimate frame to the truth (yaw_delta_), then to this estimate.
-  if (yaw_end) *yaw_end = std::isfinite(yaw_end_) ? WrapAngle(yaw_end_ + yaw_delta_ + true_to_est) : kNoYawEnd;
+  if (aware) {
+    // The end yaw: from the plan's estimate frame to the truth (yaw_delta_), then to this
+    // estimate; the rate and acceleration are the reference's now (a yaw offset leaves them).
+    aware->end = std::isfinite(yaw_end_) ? WrapAngle(yaw_end_ + yaw_delta_ + true_to_est) : yaw_end_;
+    const double tau = t_ - t0_;
+    double unused;
+    yaw_profile_->Evaluate(traj_, tau, &unused, &aware->rate);
+    aware->acceleration = yaw_profile_->YawAcceleration(tau);
+  }
   return true;
 }
 

@@ -14,7 +14,7 @@
 // - coeff(axis, k): ascending power-basis coefficients of the trajectory, s(t) = Σ_k c[k] t^k,
 //   k = 0..5, axis 0 = x, 1 = y, 2 = z (as core::Trajectory); c[0] = p0, c[1] = v0, c[2] = a0/2.
 // - T (s), pf (the end point s(T), m), yaw0 (the yaw held when the trajectory starts inside the
-//   hold radius, or kAware's start, rad), yaw_end (kAware's end yaw, rad; NaN otherwise), id
+//   hold radius, or kAware's start, rad), yaw_end (kAware's end yaw as given, rad; NaN: none), id
 //   (the caller's candidate index, used to break ties).
 // - The yaw rule (SPEC §3, core/yaw_policy.h), resolved once per candidate on the scalar side by
 //   core::YawProfile from the batch's YawPolicy: yaw_mode (the free yaw's core::YawMode),
@@ -78,10 +78,15 @@ class CandidateBatch {
 
   // Appends the min-jerk candidate from (p0, v0, a0) to rest at pf after T > 0 s, with stage
   // kPending and costs +∞ (c_speed is computed here: it is cheap and every stage needs it).
-  // yaw_end is the candidate's end yaw under kAware (ignored by the other modes). Returns its
-  // lane.
+  // Under kAware the yaw starts at (yaw0, yaw_rate0, yaw_acc0) and ends at rest at yaw_end
+  // (YawProfile); the other modes ignore the last three. Returns its lane.
   int Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
-          std::uint64_t id, double yaw_end = std::numeric_limits<double>::quiet_NaN());
+          std::uint64_t id, double yaw_end = std::numeric_limits<double>::quiet_NaN(), double yaw_rate0 = 0.0,
+          double yaw_acc0 = 0.0);
+  // kAware: the lane's initial yaw rate and acceleration (ψ̇₀ = c[1], ψ̈₀ = 2 c[2] of its
+  // quintic, exactly); 0 under the other modes.
+  double yaw_rate0(int lane) const;
+  double yaw_acc0(int lane) const;
 
   int size() const { return size_; }
   bool empty() const { return size_ == 0; }

@@ -20,13 +20,18 @@
 //   that starts (nearly) hovering starts held at the current yaw. min_speed ≤ 0: never held
 //   (then a lane at rest faces +x, as atan2(0, 0) = 0).
 // Like the goal rule, a hold that ends before T hands over to the free yaw without blending.
-// - kAware: the yaw is a decision variable. Each candidate carries its own end yaw ψ_T (the
-//   sampler draws it, PlannerConfig::yaw_spread around facing the goal from the end point, and
-//   the perception cost chooses among the candidates, so the yaw that keeps the features in view
-//   wins), and the yaw goes from the current ψ₀ to ψ_T by the rest-to-rest quintic
-//   ψ(t) = ψ₀ + Δ b(t/T), b(τ) = 10τ³ − 15τ⁴ + 6τ⁵, Δ = ψ_T − ψ₀ wrapped to (−π, π]; so
-//   ψ̇(t) = Δ b′(t/T)/T with b′(τ) = 30τ²(1 − τ)², at most 1.875 |Δ|/T at t = T/2, and ψ̇ = 0 at
-//   both ends. Past T the yaw stays at ψ_T. Never held. Lane parameters (ψ₀, Δ).
+// - kAware: the yaw is a decision variable, a fourth flat output planned like the position. Each
+//   candidate carries its own end yaw ψ_T (the sampler draws it, PlannerConfig::yaw_spread
+//   around facing the goal from the end point, and the perception cost chooses among the
+//   candidates, so the yaw that keeps the features in view wins), and ψ(t) is the minimum-jerk
+//   quintic from the current (ψ₀, ψ̇₀, ψ̈₀) to rest at ψ₀ + Δ after T, Δ = ψ_T − ψ₀ wrapped to
+//   (−π, π] (the short way round). Like the position's, its rest from any time t is the
+//   minimum-jerk quintic from its own state at t (Bellman), so the receding horizon re-checks
+//   the motion being flown, and a new plan starts at the incumbent's yaw rate and acceleration,
+//   so the yaw rate is continuous across replans. From rest (ψ̇₀ = ψ̈₀ = 0) it is the blend
+//   ψ₀ + Δ b(t/T), b(τ) = 10τ³ − 15τ⁴ + 6τ⁵, whose rate peaks at 1.875 |Δ|/T at T/2. Without an
+//   end yaw (NaN) ψ_T is left free, ψ₀ + ψ̇₀T/2 + ψ̈₀T²/12 (the end point of a stop). Past T the
+//   yaw stays at ψ(T). Never held. Lane parameters: the quintic's six ascending coefficients.
 //
 // Where a mode lives — the places to touch to add one, each a case next to the others:
 //   1. YawMode, ToString/ParseYawMode, YawPolicy's parameters (this header, yaw_policy.cc);
@@ -55,7 +60,7 @@ namespace paplan::core {
 inline constexpr double kDefaultYawHoldRadius = 0.3;  // m (SPEC §3)
 inline constexpr double kDefaultYawMinSpeed = 0.3;    // m/s, kFaceVelocity's hold threshold
 
-// The quintic rest-to-rest blend of kAware: b(τ) and b′(τ) for τ clamped to [0, 1].
+// kAware from rest: the quintic rest-to-rest blend b(τ) and b′(τ), τ clamped to [0, 1].
 inline double YawBlend(double tau) {
   tau = tau < 0.0 ? 0.0 : (tau > 1.0 ? 1.0 : tau);
   return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
@@ -66,6 +71,9 @@ inline double YawBlendRate(double tau) {
   return 30.0 * u * u;
 }
 inline constexpr double kYawBlendPeakRate = 1.875;  // max b′ (at τ = 1/2)
+// max |ψ̇| over [0, T] of the quintic ψ(t) = Σ c[k] t^k (kAware's lane parameters), exactly:
+// at an end or at a root of ψ̈ inside.
+double MaxYawRate(const double* c, double T);
 // An angle wrapped to (−π, π].
 double WrapAngle(double a);
 
@@ -95,24 +103,27 @@ inline YawPolicy FaceGoal(const Vec3& goal, double hold_radius = kDefaultYawHold
   return p;
 }
 
-// Per-lane parameters of the free yaw for the vector evaluators: kFaceGoal (g_x, g_y);
-// kFaceVelocity none (zeros); kAware (ψ₀, Δ).
-inline constexpr int kYawParams = 2;
+// Per-lane parameters of the free yaw for the vector evaluators: kFaceGoal (g_x, g_y, then
+// zeros); kFaceVelocity none (zeros); kAware the quintic's coefficients c[0..5].
+inline constexpr int kYawParams = 6;
 
 // The yaw along one trajectory: the policy with its holds resolved once at construction.
 class YawProfile {
  public:
-  // current_yaw is held when the trajectory starts inside a hold; kAware starts from it and
-  // ends at end_yaw (any angle; NaN: no turn, the yaw stays at current_yaw). The other modes
-  // ignore end_yaw.
+  // current_yaw is held when the trajectory starts inside a hold; kAware starts from it, with
+  // current_rate and current_acceleration, and ends at rest at end_yaw (any angle; NaN: left
+  // free, as a stop's end point). The other modes ignore the last three.
   YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw,
-             double end_yaw = std::numeric_limits<double>::quiet_NaN());
+             double end_yaw = std::numeric_limits<double>::quiet_NaN(), double current_rate = 0.0,
+             double current_acceleration = 0.0);
   // The goal-facing rule, YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw).
   YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw,
              double hold_radius = kDefaultYawHoldRadius);
 
   // ψ(t) and ψ̇(t) (rad, rad/s), for the same traj as at construction.
   void Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const;
+  // ψ̈(t) (rad/s²) under kAware (where a new plan starts from it); 0 under the other modes.
+  double YawAcceleration(double t) const;
   // Intervals [begin, end] (s, closed, ascending, disjoint, in [0, T] except kFaceVelocity's
   // end = +∞ above) in which the yaw is held, with the held value (rad).
   struct Hold {
@@ -126,7 +137,8 @@ class YawProfile {
  private:
   YawPolicy policy_;
   std::vector<Hold> holds_;
-  double start_ = 0.0, delta_ = 0.0;  // kAware: ψ₀ and Δ
+  std::array<double, 6> aware_{};  // kAware: ψ(t)'s ascending coefficients
+  double aware_T_ = 0.0;
 };
 
 }  // namespace paplan::core

@@ -56,6 +56,10 @@ struct FrameData {
   const core::Camera& perception_camera() const { return vio_camera ? *vio_camera : camera; }
   core::VehicleState state;  // p, v, a, R_WB at the frame's capture time
   double yaw = 0.0;          // the current yaw (held if a candidate starts inside the hold radius)
+  // yaw_mode aware: the yaw's rate and acceleration that candidates start from (rad/s, rad/s²).
+  // RecedingHorizonPlanner::Step sets them to the incumbent's at the frame's time, so that the
+  // yaw rate is continuous across replans; 0 for a one-off frame.
+  double yaw_rate = 0.0, yaw_acceleration = 0.0;
   core::Vec3 goal = core::Vec3::Zero();
   std::vector<core::Vec3> features;
   bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
@@ -86,6 +90,7 @@ struct Choice {
   // The end yaw under yaw_mode aware (the yaw goes from yaw0 to it, core/yaw_policy.h); NaN
   // under the other modes, whose yaw follows from the trajectory.
   double yaw_end = std::numeric_limits<double>::quiet_NaN();
+  double yaw_rate0 = 0.0, yaw_acc0 = 0.0;  // aware: the yaw's start rate and acceleration
   double c_perc = 0.0, c_speed = 0.0, c_tot = 0.0;
   std::uint64_t id = 0;  // candidate index within the frame
   core::Trajectory trajectory() const { return core::Trajectory::MinJerk(p0, v0, a0, pf, T); }

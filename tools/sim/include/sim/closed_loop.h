@@ -68,8 +68,10 @@ struct PlanRequest {
   std::uint64_t seed = 0;            // for the planner's sampling this frame
   bool has_incumbent = false;
   core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
-  // Its end yaw in the estimate's frame under yaw_mode aware (NaN under the other rules).
+  // Under yaw_mode aware: its end yaw in the estimate's frame (NaN under the other rules), and
+  // the yaw rate and acceleration being flown now (rad/s, rad/s²).
   double incumbent_yaw_end = std::numeric_limits<double>::quiet_NaN();
+  double incumbent_yaw_rate = 0.0, incumbent_yaw_acceleration = 0.0;
 };
 
 struct PlanResult {
@@ -78,6 +80,7 @@ struct PlanResult {
   // The end yaw the trajectory turns to under yaw_mode aware (core/yaw_policy.h), in the VIO's
   // frame; NaN under the other rules.
   double yaw_end = std::numeric_limits<double>::quiet_NaN();
+  double yaw_rate0 = 0.0, yaw_acc0 = 0.0;  // aware: the yaw's rate and acceleration at its start
   std::string status;           // "ok", "kept", "braking", "no_solution", ...; see PlanOutcome
 };
 

@@ -71,9 +71,15 @@ struct VehicleOptions {
   core::Status Validate() const;
 };
 
+// The yaw of a plan under the aware rule (core/yaw_policy.h), in its estimate's frame: the end
+// yaw (NaN: none, as under the other rules) and the rate and acceleration it starts with.
+struct AwareYaw {
+  double end = std::numeric_limits<double>::quiet_NaN();
+  double rate = 0.0, acceleration = 0.0;
+};
+
 class Vehicle {
  public:
-  static constexpr double kNoYawEnd = std::numeric_limits<double>::quiet_NaN();
   Vehicle(const VehicleOptions& options, const core::Vec3& start, double start_yaw);
 
   // A plan made at the current time from the estimate (its position is Γ(0), its attitude
@@ -88,13 +94,13 @@ class Vehicle {
   void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
               const core::Mat3& R_WB_est, const core::Mat3& R_WB_true, double age_s);
   // The same with any yaw rule (core::YawPolicy, its goal in the estimate's frame): the yaw
-  // follows YawProfile(traj, yaw, ψ_est, yaw_end), as the planner that planned traj with that
-  // rule (yaw_end: the plan's end yaw under the aware rule, in the estimate's frame).
+  // follows YawProfile(traj, yaw, ψ_est, aware.end, aware.rate, aware.acceleration), as the
+  // planner that planned traj with that rule.
   void Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const core::Mat3& R_WB_est,
-              double yaw_end = kNoYawEnd);
+              const AwareYaw& aware = {});
   // Both: any yaw rule, a plan made age_s ago.
   void Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const core::Mat3& R_WB_est,
-              const core::Mat3& R_WB_true, double age_s, double yaw_end = kNoYawEnd);
+              const core::Mat3& R_WB_true, double age_s, const AwareYaw& aware = {});
   // Moves time forward to t (>= time()).
   void AdvanceTo(double t);
 
@@ -109,10 +115,10 @@ class Vehicle {
   // frame (by the yaw rotation ψ_est − ψ_true, as Follow), over the time left. With perfect tracking and a consistent estimate it is the
   // remainder of the plan itself (a min-jerk trajectory's tail is the min-jerk trajectory of
   // its own boundary conditions). False without a plan or when less than 1 ms is left.
-  // yaw_end (optional): the plan's end yaw moved into the estimate's frame the same way (NaN
-  // when the plan has none).
+  // aware (optional): the plan's end yaw moved into the estimate's frame the same way (NaN when
+  // the plan has none), and the yaw rate and acceleration of the reference now.
   bool Incumbent(const core::Vec3& p_est, const core::Vec3& v_est, const core::Vec3& a_est, const core::Mat3& R_WB_est,
-                 core::Trajectory* out, double* yaw_end = nullptr) const;
+                 core::Trajectory* out, AwareYaw* aware = nullptr) const;
 
  private:
   struct Reference {
@@ -133,7 +139,7 @@ class Vehicle {
   bool has_plan_ = false;
   core::Trajectory traj_;
   std::optional<core::YawProfile> yaw_profile_;
-  double yaw_end_ = kNoYawEnd;  // the plan's end yaw (aware rule), in its estimate's frame
+  double yaw_end_ = std::numeric_limits<double>::quiet_NaN();  // the plan's end yaw (aware rule), its estimate's frame
   double t0_ = 0.0;
   core::Mat3 R_delta_ = core::Mat3::Identity();
   double yaw_delta_ = 0.0;
