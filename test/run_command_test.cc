@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -111,6 +112,33 @@ TEST_F(RunCommand, PrintsOneLinePerFrameWithTheTimeAndTheRecedingHorizonStatus) 
     }
   }
   EXPECT_EQ(lines[0]["step"], "new_plan");  // nothing to keep on the first frame
+}
+
+// Under yaw_mode aware the stream carries the yaw a vehicle must fly: every `best` and
+// `incumbent` has yaw0, yaw_rate0, yaw_acc0 and yaw_end; the first plan starts at rest in yaw;
+// under the default goal rule the keys are absent (the yaw follows from the trajectory).
+TEST_F(RunCommand, UnderTheAwareYawTheStreamCarriesTheYawToFly) {
+  std::vector<json> frames = Frames(4);
+  frames[0]["planner"]["yaw_mode"] = "aware";
+  const auto r = Run(frames);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<json> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 4u) << r.out;
+  for (const json& l : lines) {
+    ASSERT_EQ(l["status"], "ok") << l.dump();
+    for (const char* key : {"yaw0", "yaw_rate0", "yaw_acc0", "yaw_end"}) {
+      EXPECT_TRUE(l["best"][key].is_number()) << key << ": " << l.dump();
+      EXPECT_TRUE(l["incumbent"][key].is_number()) << key << ": " << l.dump();
+    }
+    // The end yaw is within yaw_spread (0.3 rad) of facing the goal (10, 0) from the end point.
+    const json& pf = l["best"]["pf"];
+    const double facing = std::atan2(0.0 - pf[1].get<double>(), 10.0 - pf[0].get<double>());
+    EXPECT_LE(std::fabs(std::remainder(l["best"]["yaw_end"].get<double>() - facing, 2 * M_PI)), 0.3 + 1e-12);
+  }
+  EXPECT_EQ(lines[0]["best"]["yaw_rate0"], 0.0);
+  const auto g = Run(Frames(1));
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  EXPECT_FALSE(Lines(g.out)[0]["best"].contains("yaw_end")) << g.out;
 }
 
 TEST_F(RunCommand, ReadsStdinWithDepthPathsRelativeToTheWorkingDirectoryAndMatchesTheFile) {
