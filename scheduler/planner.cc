@@ -65,6 +65,14 @@ class CheckedOrRemembered final : public CollisionStage {
   bool remembered_ = false;
 };
 
+// A trajectory of the frame starts at the frame's yaw state (under yaw_mode aware, its rate and
+// acceleration are the incumbent's: Step).
+void StartYaw(const FrameInput& in, Choice* c) {
+  c->yaw0 = in.yaw;
+  c->yaw_rate0 = in.yaw_rate;
+  c->yaw_acc0 = in.yaw_acceleration;
+}
+
 // The first of `specs` that passes feasibility and the collision check (CheckedOrRemembered)
 // and, with the safety net on, the verification. Perception plays no part: these are taken for
 // their safety, evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
@@ -95,8 +103,7 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
   std::vector<Choice> specs;
   for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it) {
     specs.push_back(StopCandidate(in.state, in.yaw, *it));
-    specs.back().yaw_rate0 = in.yaw_rate;  // aware: the yaw stops too (its end left free)
-    specs.back().yaw_acc0 = in.yaw_acceleration;
+    StartYaw(in, &specs.back());  // aware: the yaw stops too (its end left free)
   }
   return FirstCleared(in, frame, backend, specs);
 }
@@ -128,9 +135,8 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
         // 5 % under the limit, so that the feasibility check's strict bound passes.
         const double T = std::max(1.0, core::kYawBlendPeakRate * delta / (0.95 * in.config.yaw_rate_max));
         Choice spec = StopCandidate(in.state, in.yaw, T);
+        StartYaw(in, &spec);
         spec.yaw_end = end;
-        spec.yaw_rate0 = in.yaw_rate;
-        spec.yaw_acc0 = in.yaw_acceleration;
         specs.push_back(spec);
       }
     }
@@ -142,9 +148,7 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
     spec.a0 = in.state.a;
     spec.pf = in.state.p + displacement;
     spec.T = 2.0 * std::sqrt(displacement.norm());  // gentle: peak speed ≈ 1.9 d / T
-    spec.yaw0 = in.yaw;
-    spec.yaw_rate0 = in.yaw_rate;
-    spec.yaw_acc0 = in.yaw_acceleration;
+    StartYaw(in, &spec);
     specs.push_back(spec);
   };
   for (const double distance : {1.5, 0.8})
@@ -173,18 +177,20 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   // Under yaw_mode aware every trajectory of the frame starts at the yaw rate and acceleration
   // of the incumbent at this time (the yaw being flown; 0 without one): the yaw rate stays
   // continuous across replans (core/yaw_policy.h).
-  FrameInput in = frame_in;
-  const bool aware = in.config.yaw_mode == core::YawMode::kAware;
+  // (The frame is copied only then.)
   std::optional<core::YawProfile> incumbent_yaw;
-  if (aware && incumbent_) {
+  std::optional<FrameInput> with_yaw_rate;
+  if (frame_in.config.yaw_mode == core::YawMode::kAware && incumbent_) {
     const Choice& c = incumbent_->choice;
-    incumbent_yaw.emplace(incumbent_->trajectory(), in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0,
-                          c.yaw_acc0);
+    incumbent_yaw.emplace(incumbent_->trajectory(), frame_in.config.yaw_policy(frame_in.goal), c.yaw0, c.yaw_end,
+                          c.yaw_rate0, c.yaw_acc0);
     const double elapsed = t_now - incumbent_->t_start;
+    with_yaw_rate.emplace(frame_in);
     double unused;
-    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &in.yaw_rate);
-    in.yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
+    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &with_yaw_rate->yaw_rate);
+    with_yaw_rate->yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
   }
+  const FrameInput& in = with_yaw_rate ? *with_yaw_rate : frame_in;
 
   if (incumbent_) {
     const double elapsed = t_now - incumbent_->t_start;
