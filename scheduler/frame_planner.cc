@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 #include <tbb/enumerable_thread_specific.h>
@@ -131,8 +132,10 @@ class LaneRunner {
       const int n_goal = (b == 0 && goal_in_reach) ? std::min(cfg_.goal_candidates, n) : 0;
       // kAware: the end yaw, from a stream of its own so that the positions are those of the
       // other modes (yaw_policy.h).
+      // (Seeded only then: the other modes' batches pay nothing.)
       const bool aware = cfg_.yaw_mode == core::YawMode::kAware;
-      std::mt19937_64 yaw_rng(StreamSeed(cfg_.seed ^ kYawStreamSalt, b));
+      std::optional<std::mt19937_64> yaw_rng;
+      if (aware) yaw_rng.emplace(StreamSeed(cfg_.seed ^ kYawStreamSalt, b));
       std::uniform_real_distribution<double> spread(-cfg_.yaw_spread, cfg_.yaw_spread);
       for (int i = 0; i < n; ++i) {
         core::CandidateSample s = sampler.Next();
@@ -146,7 +149,7 @@ class LaneRunner {
           const core::Vec3 d = in_.goal - s.pf_W;
           // At the goal itself (the goal candidates) the yaw faces the goal from the start.
           const core::Vec3 e = d.head<2>().norm() > 1e-6 ? d : core::Vec3(in_.goal - in_.state.p);
-          yaw_end = std::atan2(e.y(), e.x()) + spread(yaw_rng);
+          yaw_end = std::atan2(e.y(), e.x()) + spread(*yaw_rng);
         }
         batch->Add(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T, in_.yaw,
                    b * kBatchSize + static_cast<std::uint64_t>(i), yaw_end, in_.yaw_rate, in_.yaw_acceleration);
