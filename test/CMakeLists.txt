@@ -8,8 +8,11 @@ target_compile_definitions(paplan_testing INTERFACE
 
 # A unit test's time limit: 300 s, and four times that in a sanitized build (PAPLAN_SANITIZE),
 # where UBSan on Eigen's fixed-size products alone costs 15x (docs/decisions.md, "What CI runs").
+# PAPLAN_TEST_SANITIZED tells the tests (testing/sanitized.h): the few that repeat the float64
+# perception reference over many seeded frames run fewer of them there.
 if(PAPLAN_SANITIZE)
   set(PAPLAN_UNIT_TEST_TIMEOUT 1200)
+  target_compile_definitions(paplan_testing INTERFACE PAPLAN_TEST_SANITIZED=1)
 else()
   set(PAPLAN_UNIT_TEST_TIMEOUT 300)
 endif()

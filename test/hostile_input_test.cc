@@ -16,6 +16,7 @@
 
 #include "paplan/core/limits.h"
 #include "testing/run_command.h"
+#include "testing/sanitized.h"
 
 namespace paplan {
 namespace {
@@ -23,17 +24,7 @@ namespace {
 using nlohmann::json;
 namespace limits = core::limits;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
+using testing::kSanitized;
 
 // The limit is on the command's CPU time (user + system, from the kernel's accounting of waited-for
 // children), so that a loaded machine does not fail it; the wall time is printed. A sanitizer
