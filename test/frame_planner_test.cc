@@ -13,10 +13,12 @@
 #include "paplan/scheduler/frame_collision.h"
 #include "testing/depth_scenes.h"
 #include "testing/planner_scenes.h"
+#include "testing/sanitized.h"
 
 namespace paplan::scheduler {
 namespace {
 
+using testing::CasesUnlessSanitized;
 using testing::RoomScene;
 using testing::WallStage;
 
@@ -266,19 +268,30 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
 
 // A verifier whose preparation takes a while (as the 640×480 Embree mesh does): records when
 // it ran and when the search checked collisions, and whether Verify ever ran unprepared.
-// prepared_ counts the calls; only the first one works.
+// prepared_ counts the calls; only the first one works. It takes 60 ms, or with
+// until_a_check until the search has also checked a collision (at most 10 s): on a loaded
+// machine, or under the sanitizers, the other worker may take longer than 60 ms to start and
+// reach its first check, while a search that does not run beside the preparation never does.
 class SlowVerifierStage final : public CollisionStage {
  public:
   using Clock = std::chrono::steady_clock;
+  explicit SlowVerifierStage(bool until_a_check = false) : until_a_check_(until_a_check) {}
   bool IsFree(const core::Trajectory&, std::uint64_t) override {
     std::lock_guard<std::mutex> lock(mutex_);
     checks_.push_back(Clock::now());
+    ++check_count_;
     return true;
   }
   double PrepareVerifier() override {  // once, as the interface asks; later calls return 0
     if (prepared_++ > 0) return 0.0;
     begin_ = Clock::now();
-    while (Clock::now() - begin_ < std::chrono::milliseconds(60)) {
+    const int checks_before = check_count_.load();
+    const auto waiting = [&] {
+      const auto elapsed = Clock::now() - begin_;
+      if (elapsed < std::chrono::milliseconds(60)) return true;
+      return until_a_check_ && check_count_.load() == checks_before && elapsed < std::chrono::seconds(10);
+    };
+    while (waiting()) {
     }
     end_ = Clock::now();
     return 60.0;
@@ -297,6 +310,8 @@ class SlowVerifierStage final : public CollisionStage {
   bool unprepared_verify_ = false;
 
  private:
+  const bool until_a_check_;
+  std::atomic<int> check_count_{0};
   std::mutex mutex_;
   std::vector<Clock::time_point> checks_;
   Clock::time_point begin_, end_;
@@ -304,9 +319,11 @@ class SlowVerifierStage final : public CollisionStage {
 
 TEST(FramePlanner, BudgetModeBuildsTheVerifierOnOneWorkerWhileTheOthersSearch) {
   FrameInput in = RoomScene(6);
-  in.config.budget_ms = 150.0;
+  // The sanitizers slow the search's first batch (sampling and the input checks) ten times or
+  // more: the deadline must leave the other worker time to reach its first check.
+  in.config.budget_ms = testing::kSanitized ? 1500.0 : 150.0;
   in.config.threads = 2;
-  SlowVerifierStage stage;
+  SlowVerifierStage stage(/*until_a_check=*/true);
   const FrameResult r = PlanFrame(in, stage).value();
   EXPECT_GE(stage.prepared_, 1);
   EXPECT_FALSE(stage.unprepared_verify_);
