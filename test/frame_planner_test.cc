@@ -50,8 +50,11 @@ void ExpectIdentical(const FrameResult& a, const FrameResult& b) {
   EXPECT_EQ(x.safety_net_rejections, y.safety_net_rejections);
 }
 
+// Twenty frames, four under the sanitizers (testing/sanitized.h), as in the tests below that
+// repeat the scalar float64 perception cost over many frames.
 TEST(FramePlanner, OneAndTwoThreadsGiveBitIdenticalResultsOverTwentyFrames) {
-  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+  const int frames = CasesUnlessSanitized(20, 4);
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     SCOPED_TRACE(::testing::Message() << "seed " << seed);
     FrameInput in = RoomScene(seed);
     in.config.candidates = 150;
@@ -82,8 +85,9 @@ TEST(FramePlanner, TheSimdBackendIsBitIdenticalOnOneAndTwoThreadsToo) {
 }
 
 TEST(FramePlanner, SimdAndScalarBackendsAgreeOnTheChoice) {
+  const int frames = CasesUnlessSanitized(10, 4);
   int same = 0;
-  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     FrameInput in = RoomScene(seed);
     in.config.candidates = 200;
     WallStage w1(4.0, 0.46), w2(4.0, 0.46);
@@ -93,7 +97,7 @@ TEST(FramePlanner, SimdAndScalarBackendsAgreeOnTheChoice) {
     EXPECT_NEAR(simd.best->c_tot, scalar.best->c_tot, 1e-4 * std::fabs(scalar.best->c_tot) + 1e-6);
     same += simd.best->id == scalar.best->id;
   }
-  EXPECT_GE(same, 9);  // a near-tie within the 1e-4 kernel tolerance may flip one choice
+  EXPECT_GE(same, frames - 1);  // a near-tie within the 1e-4 kernel tolerance may flip one choice
 }
 
 TEST(FramePlanner, AMissingBackendIsAnError) {
@@ -115,8 +119,9 @@ TEST(FramePlanner, RepeatedRunsAreBitIdentical) {
 }
 
 TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
+  const int frames = CasesUnlessSanitized(8, 2);
   long long pruned_total = 0;
-  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     FrameInput in = RoomScene(seed);
     in.config.candidates = 300;
     WallStage w1(6.0, 0.46), w2(6.0, 0.46);
@@ -133,7 +138,7 @@ TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
     pruned_total += on.counters.pruned();
   }
   EXPECT_GT(pruned_total, 0);
-  std::printf("pruning: %lld of %d candidates pruned over 8 frames\n", pruned_total, 8 * 300);
+  std::printf("pruning: %lld of %d candidates pruned over %d frames\n", pruned_total, frames * 300, frames);
 }
 
 // Brute force over the same candidate set (regenerated from the per-batch seeds): with
