@@ -13,10 +13,12 @@
 #include "paplan/scheduler/frame_collision.h"
 #include "testing/depth_scenes.h"
 #include "testing/planner_scenes.h"
+#include "testing/sanitized.h"
 
 namespace paplan::scheduler {
 namespace {
 
+using testing::CasesUnlessSanitized;
 using testing::RoomScene;
 using testing::WallStage;
 
@@ -48,8 +50,11 @@ void ExpectIdentical(const FrameResult& a, const FrameResult& b) {
   EXPECT_EQ(x.safety_net_rejections, y.safety_net_rejections);
 }
 
+// Twenty frames, four under the sanitizers (testing/sanitized.h), as in the tests below that
+// repeat the scalar float64 perception cost over many frames.
 TEST(FramePlanner, OneAndTwoThreadsGiveBitIdenticalResultsOverTwentyFrames) {
-  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+  const int frames = CasesUnlessSanitized(20, 4);
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     SCOPED_TRACE(::testing::Message() << "seed " << seed);
     FrameInput in = RoomScene(seed);
     in.config.candidates = 150;
@@ -80,8 +85,9 @@ TEST(FramePlanner, TheSimdBackendIsBitIdenticalOnOneAndTwoThreadsToo) {
 }
 
 TEST(FramePlanner, SimdAndScalarBackendsAgreeOnTheChoice) {
+  const int frames = CasesUnlessSanitized(10, 4);
   int same = 0;
-  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     FrameInput in = RoomScene(seed);
     in.config.candidates = 200;
     WallStage w1(4.0, 0.46), w2(4.0, 0.46);
@@ -91,7 +97,7 @@ TEST(FramePlanner, SimdAndScalarBackendsAgreeOnTheChoice) {
     EXPECT_NEAR(simd.best->c_tot, scalar.best->c_tot, 1e-4 * std::fabs(scalar.best->c_tot) + 1e-6);
     same += simd.best->id == scalar.best->id;
   }
-  EXPECT_GE(same, 9);  // a near-tie within the 1e-4 kernel tolerance may flip one choice
+  EXPECT_GE(same, frames - 1);  // a near-tie within the 1e-4 kernel tolerance may flip one choice
 }
 
 TEST(FramePlanner, AMissingBackendIsAnError) {
@@ -113,8 +119,9 @@ TEST(FramePlanner, RepeatedRunsAreBitIdentical) {
 }
 
 TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
+  const int frames = CasesUnlessSanitized(8, 2);
   long long pruned_total = 0;
-  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     FrameInput in = RoomScene(seed);
     in.config.candidates = 300;
     WallStage w1(6.0, 0.46), w2(6.0, 0.46);
@@ -131,7 +138,7 @@ TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
     pruned_total += on.counters.pruned();
   }
   EXPECT_GT(pruned_total, 0);
-  std::printf("pruning: %lld of %d candidates pruned over 8 frames\n", pruned_total, 8 * 300);
+  std::printf("pruning: %lld of %d candidates pruned over %d frames\n", pruned_total, frames * 300, frames);
 }
 
 // Brute force over the same candidate set (regenerated from the per-batch seeds): with
@@ -266,19 +273,30 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
 
 // A verifier whose preparation takes a while (as the 640×480 Embree mesh does): records when
 // it ran and when the search checked collisions, and whether Verify ever ran unprepared.
-// prepared_ counts the calls; only the first one works.
+// prepared_ counts the calls; only the first one works. It takes 60 ms, or with
+// until_a_check until the search has also checked a collision (at most 10 s): on a loaded
+// machine, or under the sanitizers, the other worker may take longer than 60 ms to start and
+// reach its first check, while a search that does not run beside the preparation never does.
 class SlowVerifierStage final : public CollisionStage {
  public:
   using Clock = std::chrono::steady_clock;
+  explicit SlowVerifierStage(bool until_a_check = false) : until_a_check_(until_a_check) {}
   bool IsFree(const core::Trajectory&, std::uint64_t) override {
     std::lock_guard<std::mutex> lock(mutex_);
     checks_.push_back(Clock::now());
+    ++check_count_;
     return true;
   }
   double PrepareVerifier() override {  // once, as the interface asks; later calls return 0
     if (prepared_++ > 0) return 0.0;
     begin_ = Clock::now();
-    while (Clock::now() - begin_ < std::chrono::milliseconds(60)) {
+    const int checks_before = check_count_.load();
+    const auto waiting = [&] {
+      const auto elapsed = Clock::now() - begin_;
+      if (elapsed < std::chrono::milliseconds(60)) return true;
+      return until_a_check_ && check_count_.load() == checks_before && elapsed < std::chrono::seconds(10);
+    };
+    while (waiting()) {
     }
     end_ = Clock::now();
     return 60.0;
@@ -297,6 +315,8 @@ class SlowVerifierStage final : public CollisionStage {
   bool unprepared_verify_ = false;
 
  private:
+  const bool until_a_check_;
+  std::atomic<int> check_count_{0};
   std::mutex mutex_;
   std::vector<Clock::time_point> checks_;
   Clock::time_point begin_, end_;
@@ -304,9 +324,11 @@ class SlowVerifierStage final : public CollisionStage {
 
 TEST(FramePlanner, BudgetModeBuildsTheVerifierOnOneWorkerWhileTheOthersSearch) {
   FrameInput in = RoomScene(6);
-  in.config.budget_ms = 150.0;
+  // The sanitizers slow the search's first batch (sampling and the input checks) ten times or
+  // more: the deadline must leave the other worker time to reach its first check.
+  in.config.budget_ms = testing::kSanitized ? 1500.0 : 150.0;
   in.config.threads = 2;
-  SlowVerifierStage stage;
+  SlowVerifierStage stage(/*until_a_check=*/true);
   const FrameResult r = PlanFrame(in, stage).value();
   EXPECT_GE(stage.prepared_, 1);
   EXPECT_FALSE(stage.unprepared_verify_);
