@@ -117,6 +117,8 @@ double MaxYawRate(const double* c, double T) {
   return peak;
 }
 
+double AwareEndYaw(double current_yaw, double target) { return current_yaw + WrapAngle(target - current_yaw); }
+
 double WrapAngle(double a) {
   if (!std::isfinite(a)) return a;
   a = std::remainder(a, 2.0 * kPi);  // [−π, π]
@@ -143,8 +145,10 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
     // The minimum-jerk quintic to rest, from the position axis' own construction (x = ψ).
     aware_T_ = traj.duration();
     const double T = aware_T_;
+    // The end yaw as given (the caller chose the way round: AwareEndYaw), so that a rest keeps
+    // the turn being flown even where that is more than π from where the yaw is now.
     const double end = std::isfinite(end_yaw)
-                           ? current_yaw + WrapAngle(end_yaw - current_yaw)
+                           ? end_yaw
                            : current_yaw + 0.5 * T * current_rate + T * T / 12.0 * current_acceleration;
     const Trajectory q = Trajectory::MinJerk(Vec3(current_yaw, 0.0, 0.0), Vec3(current_rate, 0.0, 0.0),
                                              Vec3(current_acceleration, 0.0, 0.0), Vec3(end, 0.0, 0.0), T);

@@ -149,7 +149,7 @@ class LaneRunner {
           const core::Vec3 d = in_.goal - s.pf_W;
           // At the goal itself (the goal candidates) the yaw faces the goal from the start.
           const core::Vec3 e = d.head<2>().norm() > 1e-6 ? d : core::Vec3(in_.goal - in_.state.p);
-          yaw_end = std::atan2(e.y(), e.x()) + spread(*yaw_rng);
+          yaw_end = core::AwareEndYaw(in_.yaw, std::atan2(e.y(), e.x()) + spread(*yaw_rng));
         }
         batch->Add(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T, in_.yaw,
                    b * kBatchSize + static_cast<std::uint64_t>(i), yaw_end, in_.yaw_rate, in_.yaw_acceleration);

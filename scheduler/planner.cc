@@ -127,11 +127,10 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
   if (in.config.yaw_mode == core::YawMode::kAware) {
     const double to_goal = std::atan2(ahead.y(), ahead.x());
     for (const double turn : {kPi / 3.0, 2.0 * kPi / 3.0}) {
-      double ends[] = {to_goal + turn, to_goal - turn};
-      if (std::fabs(core::WrapAngle(ends[1] - in.yaw)) < std::fabs(core::WrapAngle(ends[0] - in.yaw)))
-        std::swap(ends[0], ends[1]);
+      double ends[] = {core::AwareEndYaw(in.yaw, to_goal + turn), core::AwareEndYaw(in.yaw, to_goal - turn)};
+      if (std::fabs(ends[1] - in.yaw) < std::fabs(ends[0] - in.yaw)) std::swap(ends[0], ends[1]);
       for (const double end : ends) {
-        const double delta = std::fabs(core::WrapAngle(end - in.yaw));
+        const double delta = std::fabs(end - in.yaw);
         // 5 % under the limit, so that the feasibility check's strict bound passes.
         const double T = std::max(1.0, core::kYawBlendPeakRate * delta / (0.95 * in.config.yaw_rate_max));
         Choice spec = StopCandidate(in.state, in.yaw, T);

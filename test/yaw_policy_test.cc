@@ -233,7 +233,7 @@ TEST(AwareYaw, BlendsFromTheCurrentYawToTheEndYawTheShortWayRound) {
   const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(3, 1, 1), 2.0);
   for (const auto& [psi0, psi_end, delta] : {std::tuple{0.3, 1.3, 1.0}, std::tuple{3.0, -3.0, 2.0 * M_PI - 6.0},
                                              std::tuple{-1.0, -1.0 + 7.0 * M_PI, M_PI}, std::tuple{0.5, 0.5, 0.0}}) {
-    const YawProfile yaw(tr, Aware(), psi0, psi_end);
+    const YawProfile yaw(tr, Aware(), psi0, AwareEndYaw(psi0, psi_end));
     EXPECT_TRUE(yaw.holds().empty());
     // From rest: c = (ψ₀, 0, 0, 10Δ/T³, −15Δ/T⁴, 6Δ/T⁵), the blend ψ₀ + Δ b(t/T).
     const auto c = yaw.lane_params();
@@ -257,6 +257,10 @@ TEST(AwareYaw, BlendsFromTheCurrentYawToTheEndYawTheShortWayRound) {
     EXPECT_NEAR(AngleDiff(psi, psi_end), 0.0, 1e-12);
     EXPECT_EQ(rate, 0.0);
   }
+  // The end yaw itself is taken as given, not modulo 2π: a rest keeps the turn being flown.
+  double end_yaw, end_rate;
+  YawProfile(tr, Aware(), 0.0, 4.0).Evaluate(tr, 2.0, &end_yaw, &end_rate);
+  EXPECT_NEAR(end_yaw, 4.0, 1e-12);
   // No end yaw: no turn.
   const YawProfile still(tr, Aware(), 0.7);
   double psi, rate;
@@ -278,14 +282,19 @@ TEST(AwareYaw, TheRestFromAnyTimeIsTheSameYaw) {
   for (int i = 0; i < 200; ++i) {
     const Trajectory tr = testing::RandomTrajectory(rng);
     const double T = tr.duration();
+    // One draw per statement: the order of evaluation of arguments is unspecified.
     const double end = (i % 4 == 0) ? std::numeric_limits<double>::quiet_NaN() : angle(rng);
-    const YawProfile yaw(tr, Aware(), angle(rng), end, rate(rng), acc(rng));
+    const double psi_start = angle(rng);
+    const double rate_start = rate(rng);
+    const double acc_start = acc(rng);
+    const YawProfile yaw(tr, Aware(), psi_start, end, rate_start, acc_start);
     const double t0 = T * (0.1 + 0.8 * (i % 9) / 8.0);
     double psi0, rate0;
     yaw.Evaluate(tr, t0, &psi0, &rate0);
     const Trajectory rest_tr = Trajectory::MinJerk(tr.Position(t0), tr.Velocity(t0), tr.Acceleration(t0),
                                                    tr.Position(T), T - t0);
-    // The rest's end yaw: the profile's own end (the same turn from ψ(t0)), or free again.
+    // The rest's end yaw: the profile's own end, literally (the rest of a turn that has gone more
+    // than π past the wrap keeps turning the same way), or free again.
     double psi_T, unused;
     yaw.Evaluate(tr, T, &psi_T, &unused);
     const YawProfile rest(rest_tr, Aware(), psi0, std::isnan(end) ? end : psi_T, rate0, yaw.YawAcceleration(t0));
@@ -327,7 +336,10 @@ TEST(AwareYaw, RatesMatchFiniteDifferences) {
   double worst_yaw = 0.0, worst_body = 0.0, max_yaw_rate = 0.0;
   for (int i = 0; i < 200; ++i) {
     const Trajectory tr = testing::RandomTrajectory(rng);
-    const YawProfile yaw(tr, Aware(), angle(rng), angle(rng));
+    // One draw per statement: the order of evaluation of arguments is unspecified.
+    const double psi0 = angle(rng);
+    const double psi_end = angle(rng);
+    const YawProfile yaw(tr, Aware(), psi0, AwareEndYaw(psi0, psi_end));
     for (int k = 1; k < 10; ++k) {
       const double t = tr.duration() * k / 10.0;
       double psi, rate, psi_m, psi_p, unused;

@@ -233,13 +233,15 @@ bool Vehicle::Incumbent(const Vec3& p_est, const Vec3& v_est, const Vec3& a_est,
   const Vec3 end_est = p_est + RotZ(true_to_est) * (end_true - state_.position);
   *out = core::Trajectory::MinJerk(p_est, v_est, a_est, end_est, left);
   if (aware) {
-    // The end yaw: from the plan's estimate frame to the truth (yaw_delta_), then to this
-    // estimate; the rate and acceleration are the reference's now (a yaw offset leaves them).
-    aware->end = std::isfinite(yaw_end_) ? WrapAngle(yaw_end_ + yaw_delta_ + true_to_est) : yaw_end_;
+    // The end yaw in this estimate's terms, as the position's end above: the estimate's yaw now
+    // plus the turn the plan has left (its end is literal, not modulo 2π, so the turn is kept
+    // whatever the yaw has turned through); the rate and acceleration are the reference's now
+    // (a yaw offset leaves them).
     const double tau = t_ - t0_;
-    double unused;
-    yaw_profile_->Evaluate(traj_, tau, &unused, &aware->rate);
+    double planned_now;
+    yaw_profile_->Evaluate(traj_, tau, &planned_now, &aware->rate);
     aware->acceleration = yaw_profile_->YawAcceleration(tau);
+    aware->end = std::isfinite(yaw_end_) ? core::YawOfAttitude(R_WB_est) + (yaw_end_ - planned_now) : yaw_end_;
   }
   return true;
 }

@@ -24,8 +24,9 @@
 //   candidate carries its own end yaw ψ_T (the sampler draws it, PlannerConfig::yaw_spread
 //   around facing the goal from the end point, and the perception cost chooses among the
 //   candidates, so the yaw that keeps the features in view wins), and ψ(t) is the minimum-jerk
-//   quintic from the current (ψ₀, ψ̇₀, ψ̈₀) to rest at ψ₀ + Δ after T, Δ = ψ_T − ψ₀ wrapped to
-//   (−π, π] (the short way round). Like the position's, its rest from any time t is the
+//   quintic from the current (ψ₀, ψ̇₀, ψ̈₀) to rest at ψ_T after T. ψ_T is taken as given, not
+//   modulo 2π: whoever draws a new end yaw picks the short way round (AwareEndYaw), and the
+//   rest of a plan keeps the plan's ψ_T whatever the yaw has turned through since. Like the position's, its rest from any time t is the
 //   minimum-jerk quintic from its own state at t (Bellman), so the receding horizon re-checks
 //   the motion being flown, and a new plan starts at the incumbent's yaw rate and acceleration,
 //   so the yaw rate is continuous across replans. From rest (ψ̇₀ = ψ̈₀ = 0) it is the blend
@@ -76,6 +77,9 @@ inline constexpr double kYawBlendPeakRate = 1.875;  // max b′ (at τ = 1/2)
 double MaxYawRate(const double* c, double T);
 // An angle wrapped to (−π, π].
 double WrapAngle(double a);
+// kAware: the end yaw that reaches the angle `target` from current_yaw the short way round,
+// current_yaw + WrapAngle(target − current_yaw).
+double AwareEndYaw(double current_yaw, double target);
 
 enum class YawMode : std::uint8_t {
   kFaceGoal = 0,      // "goal"
@@ -111,8 +115,8 @@ inline constexpr int kYawParams = 6;
 class YawProfile {
  public:
   // current_yaw is held when the trajectory starts inside a hold; kAware starts from it, with
-  // current_rate and current_acceleration, and ends at rest at end_yaw (any angle; NaN: left
-  // free, as a stop's end point). The other modes ignore the last three.
+  // current_rate and current_acceleration, and ends at rest at end_yaw (as given, not modulo
+  // 2π; NaN: left free, as a stop's end point). The other modes ignore the last three.
   YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw,
              double end_yaw = std::numeric_limits<double>::quiet_NaN(), double current_rate = 0.0,
              double current_acceleration = 0.0);
