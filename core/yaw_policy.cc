@@ -36,11 +36,9 @@ void FreeYaw(const YawPolicy& policy, const std::array<double, kYawParams>& para
     case YawMode::kAware: {
       // The quintic, held at ψ(T) past T (and at ψ(0) before 0).
       const double T = traj.duration(), s = std::clamp(t, 0.0, T);
-      double y = 0.0, r = 0.0;
-      for (int k = 5; k >= 0; --k) y = y * s + params[static_cast<std::size_t>(k)];
-      for (int k = 5; k >= 1; --k) r = r * s + k * params[static_cast<std::size_t>(k)];
-      *yaw = y;
-      *yaw_rate = (t >= T || t < 0.0) ? 0.0 : r;
+      const Polynomial psi(params.data(), 6);
+      *yaw = psi.Evaluate(s);
+      *yaw_rate = (t >= T || t < 0.0) ? 0.0 : psi.Derivative().Evaluate(s);
       return;
     }
   }
@@ -185,9 +183,7 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
 
 double YawProfile::YawAcceleration(double t) const {
   if (policy_.mode != YawMode::kAware || t < 0.0 || t >= aware_T_) return 0.0;
-  double a = 0.0;
-  for (int k = 5; k >= 2; --k) a = a * t + k * (k - 1) * aware_[static_cast<std::size_t>(k)];
-  return a;
+  return Polynomial(aware_.data(), 6).Derivative().Derivative().Evaluate(t);
 }
 
 void YawProfile::Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const {

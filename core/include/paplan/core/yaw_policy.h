@@ -61,15 +61,10 @@ namespace paplan::core {
 inline constexpr double kDefaultYawHoldRadius = 0.3;  // m (SPEC §3)
 inline constexpr double kDefaultYawMinSpeed = 0.3;    // m/s, kFaceVelocity's hold threshold
 
-// kAware from rest: the quintic rest-to-rest blend b(τ) and b′(τ), τ clamped to [0, 1].
+// kAware from rest: the quintic rest-to-rest blend b(τ), τ clamped to [0, 1]; b′ peaks at 1.875.
 inline double YawBlend(double tau) {
   tau = tau < 0.0 ? 0.0 : (tau > 1.0 ? 1.0 : tau);
   return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
-}
-inline double YawBlendRate(double tau) {
-  if (!(tau > 0.0 && tau < 1.0)) return 0.0;
-  const double u = tau * (1.0 - tau);
-  return 30.0 * u * u;
 }
 inline constexpr double kYawBlendPeakRate = 1.875;  // max b′ (at τ = 1/2)
 // max |ψ̇| over [0, T] of the quintic ψ(t) = Σ c[k] t^k (kAware's lane parameters), exactly:
