@@ -23,9 +23,8 @@
 #include <random>
 #include <vector>
 
-#include <Eigen/SVD>
-
 #include "paplan/core/flatness.h"
+#include "paplan/core/frame.h"
 #include "paplan/scheduler/planner_session.h"
 #include "testing/real_frames.h"
 
@@ -211,10 +210,9 @@ void BM_Frame_KitchenStream(benchmark::State& state) {
     depth.push_back(std::move(d).value());
     scheduler::FrameData f;
     f.camera = paplan::testing::RealFrameCamera();
-    const Eigen::JacobiSVD<core::Mat3> svd(k.R_WB, Eigen::ComputeFullU | Eigen::ComputeFullV);
     f.state.p = k.p;
     f.state.v = k.v;
-    f.state.R_WB = svd.matrixU() * svd.matrixV().transpose();
+    f.state.R_WB = core::NearestRotation(k.R_WB);
     f.yaw = core::YawOfAttitude(f.state.R_WB);
     f.goal = seq.goal;
     f.features = k.features;

@@ -40,9 +40,8 @@ Mat3 ReadAttitude(const JsonObject& o) {
   }
   const Mat3 R = o.Matrix3("R_WB", Mat3::Identity());
   if ((R.transpose() * R - Mat3::Identity()).isZero(kExact) && std::fabs(R.determinant() - 1.0) <= kExact) return R;
-  const Eigen::JacobiSVD<Mat3> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Mat3 nearest = svd.matrixU() * svd.matrixV().transpose();
-  const double off = (svd.singularValues() - Vec3::Ones()).cwiseAbs().maxCoeff();
+  double off = 0.0;
+  const Mat3 nearest = NearestRotation(R, &off);
   if (nearest.determinant() < 0.0 || off > kRotationTolerance)
     o.Fail("R_WB", "must be a rotation matrix (orthonormal to 1e-3, det +1)");
   static std::once_flag noted;
@@ -74,6 +73,12 @@ VehicleState ReadState(const JsonObject& o, double* yaw) {
 }
 
 }  // namespace
+
+Mat3 NearestRotation(const Mat3& R, double* off) {
+  const Eigen::JacobiSVD<Mat3> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  if (off) *off = (svd.singularValues() - Vec3::Ones()).cwiseAbs().maxCoeff();
+  return svd.matrixU() * svd.matrixV().transpose();
+}
 
 Expected<VehicleState> ParseState(const nlohmann::json& j, const std::string& path, double* yaw) {
   try {

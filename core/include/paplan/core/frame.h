@@ -63,4 +63,9 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
 // The `state` object alone, its fields named under `path` ("state.v: ..."), and the current yaw.
 Expected<VehicleState> ParseState(const nlohmann::json& j, const std::string& path, double* yaw);
 
+// The rotation nearest to R (U Vᵀ of its SVD; its determinant may be −1 for a reflection), and
+// in *off (optional) the largest |σ − 1| of R's singular values: how far R is from orthonormal.
+// A state's R_WB within 1e-3 of a rotation is read as this rotation.
+Mat3 NearestRotation(const Mat3& R, double* off = nullptr);
+
 }  // namespace paplan::core
