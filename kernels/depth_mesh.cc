@@ -2,9 +2,10 @@
 
 #include <tbb/task_group.h>
 
-#include <mutex>
+#include <functional>
 
 #include <algorithm>
+#include <mutex>
 #include <cmath>
 #include <limits>
 
@@ -20,8 +21,9 @@ namespace {
 
 // Triangles (3 indices a primitive) or quads (4: Embree splits (v0, v1, v2, v3) into the
 // triangles v0 v1 v3 and v2 v3 v1; a triangle is the quad v0 v1 v2 v2).
+// primitives [first, first + count) of index.
 RTCGeometry NewGeometry(RTCDevice device, RTCGeometryType type, std::vector<float>& vertex,
-                        std::vector<unsigned>& index, RTCBuildQuality quality) {
+                        std::vector<unsigned>& index, std::size_t first, std::size_t count, RTCBuildQuality quality) {
   const bool quads = type == RTC_GEOMETRY_TYPE_QUAD;
   const std::size_t per = quads ? 4 : 3;
   RTCGeometry g = rtcNewGeometry(device, type);
@@ -29,10 +31,69 @@ RTCGeometry NewGeometry(RTCDevice device, RTCGeometryType type, std::vector<floa
   // Embree reads the last vertex with a 16-byte load: the vector carries one float of padding.
   rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertex.data(), 0, 3 * sizeof(float),
                              (vertex.size() - 1) / 3);
-  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, quads ? RTC_FORMAT_UINT4 : RTC_FORMAT_UINT3, index.data(), 0,
-                             per * sizeof(unsigned), index.size() / per);
+  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, quads ? RTC_FORMAT_UINT4 : RTC_FORMAT_UINT3, index.data(),
+                             first * per * sizeof(unsigned), per * sizeof(unsigned), count);
   rtcCommitGeometry(g);
   return g;
+}
+
+// A new scene for geometry g (released here), or g's scene updated in place.
+RTCScene SceneOf(RTCScene scene, RTCDevice device, RTCBuildQuality quality, const std::function<RTCGeometry()>& make,
+                 bool update_index) {
+  if (scene == nullptr) {
+    scene = rtcNewScene(device);
+    // DYNAMIC: the scene is rebuilt in place frame after frame (and LOW quality needs it).
+    rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC);
+    rtcSetSceneBuildQuality(scene, quality);
+    RTCGeometry g = make();
+    rtcAttachGeometry(scene, g);
+    rtcReleaseGeometry(g);
+  } else {
+    RTCGeometry g = rtcGetGeometry(scene, 0);
+    rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0);
+    if (update_index) rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0);
+    rtcCommitGeometry(g);
+  }
+  return scene;
+}
+
+// Commits the scene under an isolated context: cancelling a task group the caller runs in
+// cannot reach this build.
+core::Status Commit(RTCScene scene, RTCDevice device, const char* what) {
+  tbb::task_group_context isolated(tbb::task_group_context::isolated);
+  tbb::task_group group(isolated);
+  group.run_and_wait([&] { rtcCommitScene(scene); });
+  const RTCError err = rtcGetDeviceError(device);
+  if (err != RTC_ERROR_NONE)
+    return core::Status::Internal(std::string("embree: building ") + what + " failed (error " + std::to_string(err) + ")");
+  return core::Status::Ok();
+}
+
+// The pixel rectangle [u0, u1] × [v0, v1] that holds the image of the ball B(p, r): the image
+// of its bounding box, whose extremes in x/z and y/z are at its corners; the whole plane when
+// the ball reaches the camera's plane.
+void PixelBounds(const core::Camera& cam, const Vec3& p, double r, double* u0, double* u1, double* v0, double* v1) {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!(p.z() - r > 1e-9)) {
+    *u0 = *v0 = -inf;
+    *u1 = *v1 = inf;
+    return;
+  }
+  double xl = inf, xh = -inf, yl = inf, yh = -inf;
+  for (const double z : {p.z() - r, p.z() + r}) {
+    for (const double x : {p.x() - r, p.x() + r}) {
+      xl = std::min(xl, x / z);
+      xh = std::max(xh, x / z);
+    }
+    for (const double y : {p.y() - r, p.y() + r}) {
+      yl = std::min(yl, y / z);
+      yh = std::max(yh, y / z);
+    }
+  }
+  *u0 = cam.fx * xl + cam.cx;
+  *u1 = cam.fx * xh + cam.cx;
+  *v0 = cam.fy * yl + cam.cy;
+  *v1 = cam.fy * yh + cam.cy;
 }
 
 }  // namespace
@@ -46,18 +107,19 @@ struct DepthMeshAccess {
     const DepthMesh* mesh;
     Vec3 p;
     double best2;
-    bool any;  // stop at the first triangle within the radius
+    bool any;               // stop at the first triangle within the radius
+    const unsigned* quads;  // the queried tile's first quad; nullptr for the walls
   };
 
   static bool Callback(RTCPointQueryFunctionArguments* args) {
     auto* q = static_cast<Query*>(args->userPtr);
     const DepthMesh& m = *q->mesh;
-    const bool is_mesh = args->geomID == m.mesh_geom_;
+    const bool is_mesh = q->quads != nullptr;
     const float* V = is_mesh ? m.mesh_vertex_.data() : m.wall_vertex_.data();
     auto vertex = [&](unsigned i) { return Vec3(V[3 * i], V[3 * i + 1], V[3 * i + 2]); };
     double d2;
     if (is_mesh) {  // a quad: the triangles v0 v1 v3 and v2 v3 v1 (v2 = v3 for a single triangle)
-      const unsigned* I = m.mesh_index_.data() + 4 * std::size_t{args->primID};
+      const unsigned* I = q->quads + 4 * std::size_t{args->primID};
       const Vec3 v0 = vertex(I[0]), v1 = vertex(I[1]), v2 = vertex(I[2]), v3 = vertex(I[3]);
       d2 = core::PointTriangleDistance2(q->p, v0, v1, v3);
       if (I[2] != I[3]) d2 = std::min(d2, core::PointTriangleDistance2(q->p, v2, v3, v1));
@@ -99,9 +161,94 @@ core::Expected<std::unique_ptr<DepthMesh>> DepthMesh::Build(const core::DepthIma
 }
 
 bool DepthMesh::Reusable(const core::Camera& camera, const DepthMeshParams& params) const {
-  return scene_ != nullptr && camera.width == camera_.width && camera.height == camera_.height &&
+  return wall_scene_ != nullptr && camera.width == camera_.width && camera.height == camera_.height &&
          params.min_check_depth == params_.min_check_depth && params.quality == params_.quality &&
-         params.max_depth == params_.max_depth;
+         params.max_depth == params_.max_depth && params.tile_blocks == params_.tile_blocks;
+}
+
+void DepthMesh::LayOutTiles(int W, int H) {
+  blocks_u_ = std::max(W - 1, 0);
+  blocks_v_ = std::max(H - 1, 0);
+  tile_side_ = params_.tile_blocks > 0 ? params_.tile_blocks : std::max({blocks_u_, blocks_v_, 1});
+  tiles_u_ = (blocks_u_ + tile_side_ - 1) / tile_side_;
+  const int tiles_v = (blocks_v_ + tile_side_ - 1) / tile_side_;
+  tiles_.resize(static_cast<std::size_t>(tiles_u_) * tiles_v);
+  std::size_t first = 0;
+  for (int ty = 0; ty < tiles_v; ++ty)
+    for (int tx = 0; tx < tiles_u_; ++tx) {
+      Tile& t = tiles_[static_cast<std::size_t>(ty) * tiles_u_ + tx];
+      t.u0 = tx * tile_side_;
+      t.u1 = std::min(blocks_u_, t.u0 + tile_side_);
+      t.v0 = ty * tile_side_;
+      t.v1 = std::min(blocks_v_, t.v0 + tile_side_);
+      t.first = first;
+      t.count = static_cast<std::size_t>(t.u1 - t.u0) * (t.v1 - t.v0);
+      first += t.count;
+    }
+  tile_order_.resize(tiles_.size());
+  for (std::size_t i = 0; i < tiles_.size(); ++i) tile_order_[i] = static_cast<int>(i);
+  auto off_centre = [&](int i) {
+    const Tile& t = tiles_[static_cast<std::size_t>(i)];
+    return std::hypot(0.5 * (t.u0 + t.u1) - 0.5 * blocks_u_, 0.5 * (t.v0 + t.v1) - 0.5 * blocks_v_);
+  };
+  std::stable_sort(tile_order_.begin(), tile_order_.end(), [&](int a, int b) { return off_centre(a) < off_centre(b); });
+}
+
+int DepthMesh::BuildTilesUntil(std::chrono::steady_clock::time_point until) const {
+  int built = 0;
+  for (const int t : tile_order_) {
+    if (std::chrono::steady_clock::now() >= until) break;
+    bool now = false;
+    EnsureTile(t, &now);
+    built += now;
+  }
+  return built;
+}
+
+int DepthMesh::tiles_built() const { return tiles_built_.load(); }
+
+core::Status DepthMesh::BuildTile(Tile* tile) const {
+  if (tile->count == 0 || !(tile->z_min <= tile->z_max)) return core::Status::Ok();  // no triangle: no scene
+  RTCDevice device = SharedEmbreeDevice();
+  auto* self = const_cast<DepthMesh*>(this);  // the shared buffers are only read
+  tile->scene = SceneOf(tile->scene, device, params_.quality, [&] {
+    return NewGeometry(device, RTC_GEOMETRY_TYPE_QUAD, self->mesh_vertex_, self->mesh_index_, tile->first, tile->count,
+                       params_.quality);
+  }, true);
+  return Commit(tile->scene, device, "the depth mesh");
+}
+
+bool DepthMesh::EnsureTile(int t, bool* built) const {
+  Tile& tile = tiles_[static_cast<std::size_t>(t)];
+  std::call_once(tile_once_[static_cast<std::size_t>(t)], [&] {
+    if (built) *built = true;
+    tile.ok = BuildTile(&tile).ok();
+    tiles_built_.fetch_add(1);
+  });
+  return tile.ok;
+}
+
+template <typename F>
+bool DepthMesh::ForTilesIn(double u0, double u1, double v0, double v1, F f) const {
+  if (tiles_.empty() || blocks_u_ == 0 || blocks_v_ == 0) return true;
+  // Block i spans pixels [i, i + 1]; one more block each side for rounding.
+  auto range = [](double lo, double hi, int blocks, int* b0, int* b1) {
+    if (!(lo <= hi)) {  // NaN: everything
+      lo = -1e9;
+      hi = 1e9;
+    }
+    lo = std::max(lo, -4.0);
+    hi = std::min(hi, static_cast<double>(blocks) + 4.0);
+    *b0 = std::max(0, static_cast<int>(std::floor(lo)) - 2);
+    *b1 = std::min(blocks - 1, static_cast<int>(std::floor(hi)) + 1);
+  };
+  int bu0, bu1, bv0, bv1;
+  range(u0, u1, blocks_u_, &bu0, &bu1);
+  range(v0, v1, blocks_v_, &bv0, &bv1);
+  for (int ty = bv0 / tile_side_; bv0 <= bv1 && ty <= bv1 / tile_side_; ++ty)
+    for (int tx = bu0 / tile_side_; bu0 <= bu1 && tx <= bu1 / tile_side_; ++tx)
+      if (!f(ty * tiles_u_ + tx)) return false;
+  return true;
 }
 
 core::Status DepthMesh::Rebuild(const core::DepthImage& depth, const core::Camera& camera) {
@@ -123,6 +270,7 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   // Embree reads the last vertex with a 16-byte load: one float of padding after the NaN vertex.
   mesh_vertex_.resize(3 * (static_cast<std::size_t>(W) * H + 1) + 1);
   mesh_index_.resize(4 * static_cast<std::size_t>(std::max(W - 1, 0)) * std::max(H - 1, 0));
+  if (tiles_.empty()) LayOutTiles(W, H);
   double max_depth = params_.min_check_depth;
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
@@ -148,9 +296,16 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   unsigned* slot = mesh_index_.data();
   const float cap = static_cast<float>(std::min(params_.max_depth, 1e30));
   auto deep = [&](unsigned id) { return mesh_vertex_[3 * static_cast<std::size_t>(id) + 2] > cap; };
+  float z_lo = 0.0f, z_hi = 0.0f;  // the current tile's depth range
+  auto z_of = [&](unsigned id) { return mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]; };
   auto quad = [&](unsigned i, unsigned j, unsigned k, unsigned l, int tris) {
     if (tris > 0 && deep(i) && deep(j) && deep(k) && deep(l)) tris = 0;
     if (tris == 0) i = j = k = l = nan_vertex;
+    if (tris > 0)
+      for (const unsigned id : {i, j, k, l}) {
+        z_lo = std::min(z_lo, z_of(id));
+        z_hi = std::max(z_hi, z_of(id));
+      }
     slot[0] = i;
     slot[1] = j;
     slot[2] = k;
@@ -159,8 +314,12 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
     triangles_ += tris;
   };
   auto valid = [&](unsigned id) { return !std::isnan(mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]); };
-  for (int v = 0; v + 1 < H; ++v) {
-    for (int u = 0; u + 1 < W; ++u) {
+  // Tile by tile, so that each tile's quads are one range of the buffer.
+  for (Tile& tile : tiles_) {
+   z_lo = std::numeric_limits<float>::infinity();
+   z_hi = -std::numeric_limits<float>::infinity();
+   for (int v = tile.v0; v < tile.v1; ++v) {
+    for (int u = tile.u0; u < tile.u1; ++u) {
       const auto a = static_cast<unsigned>(v * W + u), b = a + 1, c = a + static_cast<unsigned>(W), d = c + 1;
       const bool va = valid(a), vb = valid(b), vc = valid(c), vd = valid(d);
       const int n = va + vb + vc + vd;
@@ -171,6 +330,9 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
       else if (!vc) quad(a, b, d, d, 1);
       else quad(a, b, c, c, 1);
     }
+   }
+   tile.z_min = z_lo;
+   tile.z_max = z_hi;
   }
 
   // The walls: frustum side planes through the outer pixel edges, from l to far.
@@ -194,38 +356,22 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   }
 
   RTCDevice device = SharedEmbreeDevice();
-  if (scene_ == nullptr) {
-    scene_ = rtcNewScene(device);
-    // DYNAMIC: the scene is rebuilt in place frame after frame (and LOW quality needs it).
-    rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC);
-    rtcSetSceneBuildQuality(scene_, params_.quality);
-    if (!mesh_index_.empty()) {
-      RTCGeometry g = NewGeometry(device, RTC_GEOMETRY_TYPE_QUAD, mesh_vertex_, mesh_index_, params_.quality);
-      mesh_geom_ = rtcAttachGeometry(scene_, g);
-      rtcReleaseGeometry(g);
-    }
-    RTCGeometry walls = NewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE, wall_vertex_, wall_index_, params_.quality);
-    wall_geom_ = rtcAttachGeometry(scene_, walls);
-    rtcReleaseGeometry(walls);
-  } else {
-    if (mesh_geom_ != RTC_INVALID_GEOMETRY_ID) {
-      RTCGeometry g = rtcGetGeometry(scene_, mesh_geom_);
-      rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0);
-      rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0);
-      rtcCommitGeometry(g);
-    }
-    RTCGeometry walls = rtcGetGeometry(scene_, wall_geom_);
-    rtcUpdateGeometryBuffer(walls, RTC_BUFFER_TYPE_VERTEX, 0);
-    rtcCommitGeometry(walls);
-  }
-  // An isolated context: cancelling a task group the caller runs in cannot reach this build.
-  tbb::task_group_context isolated(tbb::task_group_context::isolated);
-  tbb::task_group group(isolated);
-  group.run_and_wait([&] { rtcCommitScene(scene_); });
-  const RTCError err = rtcGetDeviceError(device);
-  if (err != RTC_ERROR_NONE)
-    return core::Status::Internal("embree: building the depth mesh failed (error " + std::to_string(err) + ")");
-  return core::Status::Ok();
+  wall_scene_ = SceneOf(wall_scene_, device, params_.quality, [&] {
+    return NewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE, wall_vertex_, wall_index_, 0, wall_index_.size() / 3,
+                       params_.quality);
+  }, false);
+  if (const core::Status s = Commit(wall_scene_, device, "the field-of-view walls"); !s.ok()) return s;
+  // Every tile's scene holds the earlier image now: each is rebuilt (in place) on first use.
+  tile_once_ = std::make_unique<std::once_flag[]>(tiles_.size());
+  tiles_built_ = 0;
+  if (params_.tile_blocks > 0 || tiles_.empty()) return core::Status::Ok();
+  // One scene: built now.
+  Tile& all = tiles_.front();
+  std::call_once(tile_once_[0], [&] {
+    all.ok = BuildTile(&all).ok();
+    tiles_built_ = 1;
+  });
+  return all.ok ? core::Status::Ok() : core::Status::Internal("embree: building the depth mesh failed");
 }
 
 std::unique_ptr<DepthMesh> DepthMeshCache::Take() {
@@ -250,7 +396,9 @@ core::Expected<std::unique_ptr<DepthMesh>> DepthMeshCache::Build(const core::Dep
 }
 
 DepthMesh::~DepthMesh() {
-  if (scene_ != nullptr) rtcReleaseScene(scene_);
+  if (wall_scene_ != nullptr) rtcReleaseScene(wall_scene_);
+  for (Tile& t : tiles_)
+    if (t.scene != nullptr) rtcReleaseScene(t.scene);
 }
 
 bool DepthMesh::InView(const Vec3& p) const {
@@ -275,8 +423,30 @@ bool DepthMesh::Occluded(const Vec3& p) const {
   ray.mask = 0xFFFFFFFFu;
   ray.id = 0;
   ray.flags = 0;
-  rtcOccluded1(scene_, &context, &ray);
-  return ray.tfar < 0.0f;  // Embree sets tfar to −inf on a hit
+  auto hits = [&](RTCScene scene) {
+    ray.tfar = 1.0f;
+    rtcOccluded1(scene, &context, &ray);
+    return ray.tfar < 0.0f;  // Embree sets tfar to −inf on a hit
+  };
+  if (hits(wall_scene_)) return true;
+  // The segment's image is p's pixel (Tiles, header); a p at or behind the camera's plane asks
+  // every tile.
+  const double inf = std::numeric_limits<double>::infinity();
+  double u0 = -inf, u1 = inf, v0 = -inf, v1 = inf;
+  if (p.z() > 0.0) {
+    const core::Vec2 uv = camera_.Project(p);
+    u0 = u1 = uv.x();
+    v0 = v1 = uv.y();
+  }
+  bool occluded = false;
+  const double z_hi = p.z() + 1e-6 * (1.0 + std::fabs(p.z()));  // the segment is no deeper than p
+  ForTilesIn(u0, u1, v0, v1, [&](int t) {
+    if (!(tiles_[static_cast<std::size_t>(t)].z_min <= z_hi)) return true;
+    if (!EnsureTile(t)) occluded = true;  // a tile that could not be built hides everything
+    else if (tiles_[static_cast<std::size_t>(t)].scene != nullptr) occluded = hits(tiles_[static_cast<std::size_t>(t)].scene);
+    return !occluded;
+  });
+  return occluded;
 }
 
 double DepthMesh::NearestDistance(const Vec3& p, double radius) const { return Query(p, radius, false); }
@@ -293,9 +463,31 @@ double DepthMesh::Query(const Vec3& p, double radius, bool any) const {
   query.time = 0.0f;
   query.radius = static_cast<float>(radius);
   RTCPointQueryContext context;
-  rtcInitPointQueryContext(&context);
-  DepthMeshAccess::Query q{this, p, radius * radius, any};
-  rtcPointQuery(scene_, &query, &context, &DepthMeshAccess::Callback, &q);
+  const double r2 = radius * radius;
+  DepthMeshAccess::Query q{this, p, r2, any, nullptr};
+  auto ask = [&](RTCScene scene, const unsigned* quads) {
+    query.radius = static_cast<float>(radius);
+    rtcInitPointQueryContext(&context);
+    q.quads = quads;
+    rtcPointQuery(scene, &query, &context, &DepthMeshAccess::Callback, &q);
+    return !(any && q.best2 < r2);  // go on unless `any` found one
+  };
+  if (ask(wall_scene_, nullptr)) {
+    double u0, u1, v0, v1;
+    PixelBounds(camera_, p, radius, &u0, &u1, &v0, &v1);
+    bool failed = false;
+    // A tile whose depth range misses [Z − r, Z + r] holds no triangle within r of p: it is
+    // neither asked nor built (the slack covers the float vertices).
+    const double z_lo = p.z() - radius - 1e-6 * (1.0 + std::fabs(p.z())), z_hi = p.z() + radius + 1e-6 * (1.0 + std::fabs(p.z()));
+    ForTilesIn(u0, u1, v0, v1, [&](int t) {
+      const Tile& tile = tiles_[static_cast<std::size_t>(t)];
+      if (!(tile.z_max >= z_lo && tile.z_min <= z_hi)) return true;
+      if (!EnsureTile(t)) failed = true;  // a tile that could not be built touches everything
+      if (failed) return false;
+      return tile.scene == nullptr || ask(tile.scene, mesh_index_.data() + 4 * tile.first);
+    });
+    if (failed) return 0.0;
+  }
   return std::min(radius, std::sqrt(q.best2));
 }
 

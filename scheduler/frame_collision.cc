@@ -11,6 +11,12 @@
 
 namespace paplan::scheduler {
 
+namespace {
+// 32 × 32 blocks: 300 tiles at 640×480, each a small build (docs/collision.md, "The verifier's
+// tiles").
+constexpr int kVerifierTileBlocks = 32;
+}  // namespace
+
 core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create(const core::DepthImage& depth,
                                                                                  const core::Camera& camera,
                                                                                  const core::VehicleState& capture,
@@ -28,6 +34,9 @@ core::Expected<std::unique_ptr<FrameCollisionStage>> FrameCollisionStage::Create
   s->mesh_params_.min_check_depth = config.min_check_depth;
   // Candidates end at depth ≤ depth_max; 1 m more leaves room for overshoot before the rest.
   s->mesh_params_.max_depth = config.sampling.depth_max + config.radius_plan + 1.0;
+  // The frame verifies a few trajectories: its mesh is built tile by tile where they go
+  // (kernels/depth_mesh.h, "Tiles"), not over the whole image.
+  s->mesh_params_.tile_blocks = kVerifierTileBlocks;
   core::CollisionConfig cc;
   cc.pyramid.radius = config.radius_plan;
   cc.pyramid.min_check_depth = config.min_check_depth;
@@ -68,6 +77,13 @@ double FrameCollisionStage::PrepareVerifier() {
     ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   });
   return ms;
+}
+
+double FrameCollisionStage::PrepareVerifierUntil(std::chrono::steady_clock::time_point until) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PrepareVerifier();
+  if (mesh_) mesh_->BuildTilesUntil(until);
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 bool FrameCollisionStage::Verify(const core::Trajectory& traj) {

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 #include <tbb/task_group.h>
 
+#include <algorithm>
 #include <array>
+#include <cstdio>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -202,6 +204,84 @@ TEST(DepthMesh, RebuildingInPlaceAnswersAsAFreshBuild) {
   ASSERT_TRUE(other.ok());
   EXPECT_EQ(other.value()->mesh_triangles(), 2 * 639 * 479);
   EXPECT_NEAR(other.value()->NearestDistance(big.Deproject(320, 240, 2.0), 5.0), 1.0, 1e-5);
+}
+
+// Tiles built on first use (DepthMeshParams::tile_blocks) answer every query as the one-scene
+// mesh does: the same verdicts, and distances within 1e-6 m (far below the float32 vertices'
+// rounding; the traversal's shrinking sphere can settle on the other of two triangles equally
+// near within it, and the tiles restart it per tile): points anywhere (off-axis, near the camera, behind it, out of view,
+// near the surfaces), radii from 5 cm to 2 m, on RAPPIDS scenes with holes, at two tile sizes
+// (one that does not divide the image), and again after a rebuild in place. A query near one
+// surface builds only the tiles around it.
+TEST(DepthMesh, TilesBuiltOnFirstUseAnswerAsTheOneSceneMesh) {
+  std::mt19937_64 rng(69);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  auto U = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
+  double worst = 0.0;
+  // 640×480 with tiles of 16 and 61 blocks, and 160×120 with tiles of 3 (fine enough that a
+  // footprint bound a few pixels short is caught).
+  for (const int side : {16, 61, 3}) {
+    SCOPED_TRACE("tile side " + std::to_string(side));
+    testing::RappidsSceneSpec spec;
+    if (side != 3) {
+      spec.width = 640;
+      spec.height = 480;
+      spec.f = 386.643;
+      spec.cx = 320.0;
+      spec.cy = 240.0;
+    }
+    testing::RappidsSceneGenerator gen(68 + side, spec);
+    DepthMeshParams tiled_params;
+    tiled_params.tile_blocks = side;
+    DepthMeshCache cache;
+    for (int s = 0; s < 2; ++s) {
+      testing::RappidsScene scene = gen.Next();
+      for (int k = 0; k < spec.width * spec.height / 150; ++k) scene.raw[static_cast<std::size_t>(u01(rng) * scene.raw.size())] = 0;
+      core::DepthPolicy policy;
+      policy.invalid = core::InvalidDepthPolicy::kFree;  // holes in the mesh too
+      std::vector<float> metres(scene.raw.size());
+      for (std::size_t i = 0; i < metres.size(); ++i)
+        metres[i] = scene.raw[i] == 0 ? 0.0f : scene.raw[i] == 0xFFFF ? 12.0f : scene.raw[i] * 1e-3f;
+      const DepthImage depth = DepthImage::FromMetres(spec.width, spec.height, metres, policy);
+      const auto one = Mesh(depth, scene.camera);
+      auto tiled = cache.Build(depth, scene.camera, tiled_params);  // the second scene rebuilds in place
+      ASSERT_TRUE(tiled.ok()) << tiled.status().message();
+      const DepthMesh& t = **tiled;
+      EXPECT_EQ(t.mesh_triangles(), one->mesh_triangles());
+      EXPECT_EQ(t.tiles_built(), 0);
+      // One query next to a bar builds the tiles around it only.
+      const int bar = static_cast<int>(std::find_if(scene.raw.begin(), scene.raw.end(),
+                                                    [](std::uint16_t d) { return d > 0 && d < 0xFFFF; }) -
+                                       scene.raw.begin());
+      const Vec3 near_bar = scene.camera.Deproject(bar % spec.width, bar / spec.width, scene.raw[bar] * 1e-3 - 0.3);
+      EXPECT_EQ(t.NearestDistance(near_bar, 0.46), one->NearestDistance(near_bar, 0.46));
+      EXPECT_GT(t.tiles_built(), 0);
+      EXPECT_LT(t.tiles_built(), t.tiles() / 2) << "of " << t.tiles();
+      for (int q = 0; q < 1500; ++q) {
+        Vec3 p;
+        switch (q % 4) {
+          case 0: p = scene.camera.Deproject(U(-0.15, 1.15) * spec.width, U(-0.2, 1.2) * spec.height, U(0.3, 14.0)); break;  // the view and round it
+          case 1: p = Vec3(U(-8, 8), U(-8, 8), U(-2, 3)); break;                                 // near and behind the camera
+          case 2: {                                                                              // near a surface
+            const int i = static_cast<int>(u01(rng) * scene.raw.size());
+            const double d = metres[static_cast<std::size_t>(i)] > 0 ? metres[static_cast<std::size_t>(i)] : 5.0;
+            p = scene.camera.Deproject(i % spec.width, i / spec.width, d + U(-0.6, 0.6)) + Vec3(U(-0.2, 0.2), U(-0.2, 0.2), 0);
+            break;
+          }
+          default: p = Vec3(U(-30, 30), U(-30, 30), U(0.5, 20.0)); break;                         // far off-axis
+        }
+        const double r = q % 3 == 0 ? 0.05 : q % 3 == 1 ? 0.46 : 2.0;
+        ASSERT_EQ(t.Occluded(p), one->Occluded(p)) << p.transpose();
+        ASSERT_EQ(t.AnyWithin(p, r), one->AnyWithin(p, r)) << p.transpose() << " r " << r;
+        ASSERT_EQ(t.IsFree(p, r), one->IsFree(p, r)) << p.transpose() << " r " << r;
+        ASSERT_NEAR(t.NearestDistance(p, r), one->NearestDistance(p, r), 1e-6) << p.transpose() << " r " << r;
+        ASSERT_NEAR(t.Clearance(p, r), one->Clearance(p, r), 1e-6) << p.transpose() << " r " << r;
+        worst = std::max(worst, std::fabs(t.NearestDistance(p, r) - one->NearestDistance(p, r)));
+      }
+      cache.Give(std::move(tiled).value());
+    }
+  }
+  std::printf("tiles vs one scene: largest distance difference %.3g m\n", worst);
 }
 
 // A mesh capped at max_depth leaves the deep triangles out and answers every query about a

@@ -21,7 +21,18 @@
 // hidden behind the mesh or outside the view. The violation of p is r − Clearance(p, r), in
 // [0, 2r]; p is free iff it is 0, and a hidden or out-of-view p always violates by ≥ r.
 //
-// Thread safety: after Build, every query is const and may run on many threads at once.
+// Tiles (DepthMeshParams::tile_blocks > 0). Every triangle belongs to one 2×2 block of pixels
+// and projects into it (a triangle through the camera centre's rays at its vertices' pixels
+// projects onto the 2D triangle of those pixels). So a triangle within r of p lies in a block
+// that meets the image of p's ball, which is inside the image of the ball's bounding box
+// (PixelBounds) and that has a vertex as deep as Z − r or deeper and one as shallow as Z + r
+// or shallower, and a triangle that cuts the segment from the camera centre to p lies in a
+// block that holds p's pixel. A query asks the tiles of those blocks, one pixel of margin
+// added for float rounding, building each on first use, and the walls (a scene of their own):
+// it meets every triangle the one-scene mesh would meet, so its answer is the same.
+//
+// Thread safety: after Build, every query is const and may run on many threads at once (a
+// tile is built once, under its own once_flag, by the first query that needs it).
 // Build must not run inside a cancellable TBB context: Embree builds with TBB, and a cancelled
 // parent would abandon the BVH half-way. Build commits the scene under its own isolated TBB
 // task_group_context, so a caller's cancellation cannot reach it.
@@ -29,6 +40,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <atomic>
+#include <chrono>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -52,6 +65,11 @@ struct DepthMeshParams {
   // camera centre to it, so the mesh answers every query about those points exactly as the
   // full mesh does (Covers() says whether a trajectory is among them). +∞: the full mesh.
   double max_depth = std::numeric_limits<double>::infinity();
+  // 0: one Embree scene over the whole image, built by Build. n > 0: the image's 2×2 blocks in
+  // square tiles of n × n, one scene each, built the first time a query reaches the tile (see
+  // "Tiles" below): a frame that verifies a few trajectories builds the part of the mesh they
+  // come near, not all of it. Both answer every query identically.
+  int tile_blocks = 0;
 };
 
 // max(1 cm, Z/f): one pixel's footprint at depth Z, with f the smaller focal length (SPEC §5).
@@ -112,24 +130,51 @@ class DepthMesh {
   bool Covers(const core::Trajectory& traj_C, double radius) const;
 
   int mesh_triangles() const { return triangles_; }
+  // Tiles in all, and those built so far (1 and 1 without tiles).
+  int tiles() const { return static_cast<int>(tiles_.size()); }
+  int tiles_built() const;
+  // Builds the tiles no query has built yet, those nearest the image centre first (where
+  // trajectories towards a goal ahead go), until `until` or all are built; thread-safe with
+  // the queries. Returns how many it built.
+  int BuildTilesUntil(std::chrono::steady_clock::time_point until) const;
   const core::Camera& camera() const { return camera_; }
   double min_check_depth() const { return params_.min_check_depth; }
 
  private:
   DepthMesh() = default;
   friend struct DepthMeshAccess;
+  // One tile's Embree scene over the quads [first, first + count) of mesh_index_, which covers
+  // blocks [u0, u1) × [v0, v1). Built (or rebuilt in place) by EnsureTile.
+  struct Tile {
+    int u0 = 0, u1 = 0, v0 = 0, v1 = 0;
+    std::size_t first = 0, count = 0;
+    float z_min = 0.0f, z_max = 0.0f;  // the depth range of its triangles' vertices (empty: min > max)
+    RTCScene scene = nullptr;
+    bool ok = false;  // the last build succeeded
+  };
   double Query(const core::Vec3& p_C, double radius, bool any) const;
-  core::Status Fill(const core::DepthImage& depth);  // the buffers, then the Embree build
+  core::Status Fill(const core::DepthImage& depth);  // the buffers, then the Embree builds
+  void LayOutTiles(int W, int H);
+  // Builds tile t if no query has yet (*built: whether this call did); false when its build failed.
+  bool EnsureTile(int t, bool* built = nullptr) const;
+  core::Status BuildTile(Tile* tile) const;
+  // The tiles whose blocks meet pixels [u0, u1] × [v0, v1] (clamped to the image), as f(t).
+  template <typename F>
+  bool ForTilesIn(double u0, double u1, double v0, double v1, F f) const;
 
   core::Camera camera_;
   DepthMeshParams params_;
-  RTCScene scene_ = nullptr;
-  // Copies of the geometry, read by the point-query callback (index: geometry id).
+  RTCScene wall_scene_ = nullptr;
+  // Copies of the geometry, read by the point-query callback.
   std::vector<float> mesh_vertex_, wall_vertex_;       // xyz
-  std::vector<unsigned> mesh_index_, wall_index_;      // triangles; unused mesh slots are NaN
+  std::vector<unsigned> mesh_index_, wall_index_;      // quads tile by tile; unused slots are NaN
   int triangles_ = 0;                                  // mesh triangles in use
-  unsigned mesh_geom_ = RTC_INVALID_GEOMETRY_ID, wall_geom_ = RTC_INVALID_GEOMETRY_ID;
   double far_depth_ = 0.0;
+  int blocks_u_ = 0, blocks_v_ = 0, tile_side_ = 1, tiles_u_ = 0;
+  mutable std::vector<Tile> tiles_;
+  std::vector<int> tile_order_;                        // nearest the image centre first
+  mutable std::unique_ptr<std::once_flag[]> tile_once_;
+  mutable std::atomic<int> tiles_built_{0};
 };
 
 // Keeps the last frame's mesh so that the next frame of the same size rebuilds it in place

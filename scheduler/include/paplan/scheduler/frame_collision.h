@@ -63,6 +63,9 @@ class FrameCollisionStage final : public CollisionStage {
   // failure makes every Verify fail, so the frame has no verified choice. Runs the build under
   // an isolated TBB context (kernels/depth_mesh.h).
   double PrepareVerifier() override;
+  // PrepareVerifier, then the mesh's tiles nearest the image centre first, until `until` or
+  // all are built.
+  double PrepareVerifierUntil(std::chrono::steady_clock::time_point until) override;
   // How many Verify calls needed the full mesh (a trajectory deeper than the capped mesh).
   long long full_mesh_verifications() const { return full_mesh_uses_.load(); }
   long long pyramids() const override { return set_->size(); }
