@@ -27,6 +27,7 @@ const char* ToString(Stage stage) {
     case Stage::kCollision: return "collision";
     case Stage::kPerceptionDegenerate: return "perception_degenerate";
     case Stage::kEvaluated: return "evaluated";
+    case Stage::kPerceptionCut: return "perception_cut";
     case Stage::kPadding: return "padding";
   }
   return "unknown";

@@ -94,7 +94,8 @@ class EngineBase : public PerceptionEngine {
     return Status::Ok();
   }
 
-  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) final {
+  Status Evaluate(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail,
+                  const CostCut* cut) final {
     if (!has_scene_) return Status::Internal("PerceptionEngine::Evaluate: SetScene was not called");
     PAPLAN_DCHECK(Ascending(lanes, count, batch->size()));
     StartDetail(*batch, detail);
@@ -102,13 +103,15 @@ class EngineBase : public PerceptionEngine {
       CloseDetailLane(-1, batch->size(), detail);
       return Status::Ok();
     }
-    return EvaluateLanes(batch, lanes, count, detail);
+    // The detail lists every sample, so it needs every lane to the end.
+    return EvaluateLanes(batch, lanes, count, detail, detail == nullptr ? cut : nullptr);
   }
 
  protected:
   virtual void SceneChanged() {}
-  // lanes: ascending real lanes, count > 0; detail already started.
-  virtual Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) = 0;
+  // lanes: ascending real lanes, count > 0; detail already started; cut only without detail.
+  virtual Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail,
+                               const CostCut* cut) = 0;
 
   core::Camera camera_;
   core::PerceptionConfig perception_;
@@ -126,7 +129,9 @@ class ScalarEngine final : public EngineBase {
   std::string description() const override { return "scalar (float64 reference)"; }
 
  protected:
-  Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
+  // The oracle evaluates every lane to the end (CostCut allows that).
+  Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail,
+                       const CostCut*) override {
     for (int li = 0; li < count; ++li) {
       const int lane = lanes[li];
       const core::Trajectory traj = batch->trajectory(lane);
@@ -153,7 +158,8 @@ class FloatEngine : public EngineBase {
     features_dirty_ = true;
   }
 
-  Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail) override {
+  Status EvaluateLanes(CandidateBatch* batch, const int* lanes, int count, PerceptionDetail* detail,
+                       const CostCut* cut) override {
     // The first candidate's start is the float origin O (perception_kernels.h).
     const core::Vec3 origin = batch->p0(lanes[0]);
     if (features_dirty_ || origin != origin_) {
@@ -174,7 +180,8 @@ class FloatEngine : public EngineBase {
     pos_std_.resize(3 * static_cast<std::size_t>(total));
     visible_.resize(static_cast<std::size_t>(total));
     ok_.resize(static_cast<std::size_t>(total));
-    if (Status s = EvaluatePoses(total); !s.ok()) return s;
+    if (cut != nullptr && CanCut()) return EvaluateWithCut(batch, lanes, count, *cut);
+    if (Status s = EvaluatePoses(0, total); !s.ok()) return s;
 
     for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
       const int lane = lanes[i];
@@ -203,8 +210,10 @@ class FloatEngine : public EngineBase {
     return Status::Ok();
   }
 
-  // Writes visible_, pos_std_ and ok_ for poses [0, total) of poses_.
-  virtual Status EvaluatePoses(int total) = 0;
+  // Writes visible_, pos_std_ and ok_ for poses [first, first + count) of poses_.
+  virtual Status EvaluatePoses(int first, int count) = 0;
+  // Whether EvaluatePoses is cheap enough on a few poses for the cut to pay (not on a device).
+  virtual bool CanCut() const { return false; }
   // Called after features_f_ was rebuilt (e.g. to upload it).
   virtual Status FeaturesChanged() { return Status::Ok(); }
 
@@ -237,6 +246,37 @@ class FloatEngine : public EngineBase {
     return true;
   }
 
+  // Lane by lane, kCutPoses samples at a time: the sum runs in the same order as without the
+  // cut, so a lane that is not cut gets the identical c_perc.
+  Status EvaluateWithCut(CandidateBatch* batch, const int* lanes, int count, const CostCut& cut) {
+    for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
+      const int lane = lanes[i];
+      const int a = first_pose_[i], b = first_pose_[i + 1];
+      const double samples3 = 3.0 * static_cast<double>(b - a);
+      const double c_speed = batch->c_speed()[lane];
+      double sum = 0.0;
+      bool degenerate = false, cut_here = false;
+      for (int p0 = a; p0 < b && !degenerate && !cut_here; p0 += kCutPoses) {
+        const int n = std::min(kCutPoses, b - p0);
+        if (Status s = EvaluatePoses(p0, n); !s.ok()) return s;
+        for (int p = p0; p < p0 + n; ++p) {
+          const double* s = &pos_std_[3 * static_cast<std::size_t>(p)];
+          if (!ok_[static_cast<std::size_t>(p)]) {
+            degenerate = true;
+            break;
+          }
+          sum += s[0] + s[1] + s[2];
+        }
+        cut_here = !degenerate && p0 + n < b && TotalCost(cut.k_perc, sum / samples3, c_speed) > cut.c_max;
+      }
+      SetResult(batch, lane, degenerate, sum / samples3);
+      if (cut_here) batch->stage()[lane] = Stage::kPerceptionCut;
+    }
+    return Status::Ok();
+  }
+
+  static constexpr int kCutPoses = 8;
+
   FeatureBuffer features_f_;
   hwy::AlignedFreeUniquePtr<float[]> pose_storage_;
   hwy::AlignedFreeUniquePtr<double[]> t_;
@@ -255,7 +295,8 @@ class SimdEngine final : public FloatEngine {
   }
 
  protected:
-  Status EvaluatePoses(int total) override {
+  bool CanCut() const override { return true; }
+  Status EvaluatePoses(int first, int total) override {
     const FeatureTable f = feature_table();
     const std::size_t scratch = 3 * (static_cast<std::size_t>(f.count) + 2 * kFeaturePad);
     if (scratch > scratch_size_) {
@@ -265,8 +306,8 @@ class SimdEngine final : public FloatEngine {
     // Poses in chunks so that the float64 Λ buffer stays small and in cache.
     const InformationFn information = kernels_.information[static_cast<int>(SimdAxis::kFeaturesCompacted)];
     const double scale = 1.0 / static_cast<double>(kcam_.sigma2);
-    for (int p0 = 0; p0 < total; p0 += kChunk) {
-      const int n = std::min(kChunk, total - p0);
+    for (int p0 = first; p0 < first + total; p0 += kChunk) {
+      const int n = std::min(kChunk, first + total - p0);
       const std::size_t p = static_cast<std::size_t>(p0);
       information(kcam_, f, poses_, p0, n, scratch_.get(), info_.get(), kInfoStride, &visible_[p]);
       kernels_.finish(info_.get(), kInfoStride, &visible_[p], n, scale, perception_.min_visible_features,
@@ -304,7 +345,9 @@ class CudaEngine final : public FloatEngine {
     if (!ctx_->UploadFeatures(feature_table(), &error)) return Status::Internal("cuda: " + error);
     return Status::Ok();
   }
-  Status EvaluatePoses(int total) override {
+  Status EvaluatePoses([[maybe_unused]] int first, int total) override {
+    // Called with every pose (CanCut is false).
+    PAPLAN_DCHECK(first == 0);
     std::string error;
     if (!ctx_->EvaluatePoses(kcam_, poses_, total, 1.0 / static_cast<double>(kcam_.sigma2),
                              perception_.min_visible_features, pos_std_.data(), visible_.data(), ok_.data(), &error))

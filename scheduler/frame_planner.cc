@@ -119,6 +119,14 @@ class LaneRunner {
 
   bool use_perception() const { return use_perception_; }
 
+  // The cut inside the perception cost (kernels::CostCut) for a list whose entry is `entry`:
+  // a lane that cannot enter the list cannot be chosen nor be a fallback. With pruning only
+  // (the flag turns off both exact prunings, so that every candidate is evaluated to the end).
+  std::optional<kernels::CostCut> Cut(double entry) const {
+    if (!cfg_.prune) return std::nullopt;
+    return kernels::CostCut{cfg_.k_perc, entry};
+  }
+
   // Batch b's candidates (SPEC §2), the exact speed-cost bound and feasibility (SPEC §4), for
   // the whole batch: n lanes, of which the first goal_candidates of batch 0 end at the goal once
   // it is within reach. The sampler still draws for those lanes, so every other lane is the
@@ -192,8 +200,10 @@ class LaneRunner {
   }
 
   // Perception of lanes[0, count); a failing engine marks them degenerate (never chosen).
-  static void Perceive(kernels::PerceptionEngine* engine, core::CandidateBatch& batch, const int* lanes, int count) {
-    if (engine && engine->Evaluate(&batch, lanes, count).ok()) return;
+  // With cut, a lane may stop as kPerceptionCut (kernels::CostCut).
+  static void Perceive(kernels::PerceptionEngine* engine, core::CandidateBatch& batch, const int* lanes, int count,
+                       const kernels::CostCut* cut = nullptr) {
+    if (engine && engine->Evaluate(&batch, lanes, count, nullptr, cut).ok()) return;
     for (int i = 0; i < count; ++i) batch.stage()[lanes[i]] = Stage::kPerceptionDegenerate;
   }
 
@@ -208,23 +218,28 @@ class LaneRunner {
   void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top, RescueList* rescue,
               std::vector<CandidateRecord>* records) const {
     ScopedTimer timer(&cnt->stage_ms.select_ms);
-    for (int lane = 0; lane < n; ++lane) {
-      Stage& st = batch.stage()[lane];
-      if (st == Stage::kPending) {
-        double& c_tot = batch.c_tot()[lane];
-        c_tot = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
-        // Room to rest, for the lanes that could enter the list: the cost only adds.
-        if (cfg_.rest_clearance > 0.0 && c_tot < top->entry() && TightRest(batch, lane)) c_tot += cfg_.rest_cost;
-        st = Stage::kEvaluated;
-        top->Offer(MakeChoice(batch, lane));
-      } else if (st == Stage::kCollision && rescue) {
-        rescue->Offer(MakeChoice(batch, lane));
-      }
-      ++cnt->by_stage[static_cast<int>(st)];
-      if (records)
-        records->push_back({batch.id()[lane], core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]),
-                            batch.T()[lane], st});
+    for (int lane = 0; lane < n; ++lane) FinishLane(batch, lane, cnt, top, rescue, records);
+  }
+
+  // Finish for one lane (budget mode calls it as each lane is decided, so that the next lane
+  // meets the improved bound).
+  void FinishLane(core::CandidateBatch& batch, int lane, Counters* cnt, TopK* top, RescueList* rescue,
+                  std::vector<CandidateRecord>* records) const {
+    Stage& st = batch.stage()[lane];
+    if (st == Stage::kPending) {
+      double& c_tot = batch.c_tot()[lane];
+      c_tot = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
+      // Room to rest, for the lanes that could enter the list: the cost only adds.
+      if (cfg_.rest_clearance > 0.0 && c_tot < top->entry() && TightRest(batch, lane)) c_tot += cfg_.rest_cost;
+      st = Stage::kEvaluated;
+      top->Offer(MakeChoice(batch, lane));
+    } else if (st == Stage::kCollision && rescue) {
+      rescue->Offer(MakeChoice(batch, lane));
     }
+    ++cnt->by_stage[static_cast<int>(st)];
+    if (records)
+      records->push_back({batch.id()[lane], core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]),
+                          batch.T()[lane], st});
   }
 
  private:
@@ -270,12 +285,14 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
       pending.clear();
       for (int lane = 0; lane < n; ++lane)
         if (batch.stage()[lane] == Stage::kPending) pending.push_back(lane);
+      // The list's entry after batch b − 1, as for the pruning bound: the same for every thread count.
+      const std::optional<kernels::CostCut> cut = run.Cut(top->entry());
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(pending.size()), 1),
                           [&](const tbb::blocked_range<int>& r) {
                             ScopedTimer timer(&perc_ms.local());
                             LaneRunner::Perceive(engines.local().get(), batch, pending.data() + r.begin(),
-                                                 r.end() - r.begin());
+                                                 r.end() - r.begin(), cut ? &*cut : nullptr);
                           });
       });
     }
@@ -315,19 +332,27 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       ++cnt.batches;
       run.Head(b, kBatchSize, std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)), &batch,
                &cnt.stage_ms);
-      int done = 0;
-      for (int lane = 0; lane < kBatchSize && !past_deadline(&cnt); ++lane, ++done) {
-        if (batch.stage()[lane] != Stage::kPending) continue;
-        {
+      // Lane by lane, each decided lane entering the list at once, so that the next one meets
+      // the best bound so far: its speed cost may prune it now (the bound may change at any
+      // time in this mode, SPEC §8), and the perception cost may be cut short.
+      // Only the lanes that finished count; a lane cut by the deadline was never decided.
+      for (int lane = 0; lane < kBatchSize && !past_deadline(&cnt); ++lane) {
+        Stage& st = batch.stage()[lane];
+        if (st == Stage::kPending && in.config.prune &&
+            batch.c_speed()[lane] >= std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)))
+          st = Stage::kPruned;
+        if (st == Stage::kPending) {
           ScopedTimer timer(&cnt.stage_ms.collision_ms);
           run.Collide(batch, lane);
         }
-        if (batch.stage()[lane] != Stage::kPending || !run.use_perception()) continue;
-        ScopedTimer timer(&cnt.stage_ms.perception_ms);
-        LaneRunner::Perceive(engine.get(), batch, &lane, 1);
+        if (st == Stage::kPending && run.use_perception()) {
+          ScopedTimer timer(&cnt.stage_ms.perception_ms);
+          const std::optional<kernels::CostCut> cut = run.Cut(local.entry());
+          LaneRunner::Perceive(engine.get(), batch, &lane, 1, cut ? &*cut : nullptr);
+        }
+        ScopedTimer timer(&cnt.stage_ms.select_ms);
+        run.FinishLane(batch, lane, &cnt, &local, &local_rescue, records ? &local_records : nullptr);
       }
-      // Only the lanes that finished count; a lane cut by the deadline was never decided.
-      run.Finish(batch, done, &cnt, &local, &local_rescue, records ? &local_records : nullptr);
       double cur = shared_bound.load();
       while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
       }
@@ -434,7 +459,8 @@ FrameData FrameDataOf(const core::Frame& frame) {
 
 const char* CounterName(Stage stage) {
   switch (stage) {
-    case Stage::kPruned: return "pruned";
+    case Stage::kPruned:
+    case Stage::kPerceptionCut: return "pruned";
     case Stage::kInfeasibleInput:
     case Stage::kSpeedLimit:
     case Stage::kFloor: return "infeasible";

@@ -42,6 +42,7 @@ void ExpectIdentical(const FrameResult& a, const FrameResult& b) {
   const Counters &x = a.counters, &y = b.counters;
   EXPECT_EQ(x.generated(), y.generated());
   EXPECT_EQ(x.pruned(), y.pruned());
+  EXPECT_EQ(x.perception_cut(), y.perception_cut());
   EXPECT_EQ(x.infeasible(), y.infeasible());
   EXPECT_EQ(x.colliding(), y.colliding());
   EXPECT_EQ(x.perception_degenerate(), y.perception_degenerate());
@@ -139,6 +140,36 @@ TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
   }
   EXPECT_GT(pruned_total, 0);
   std::printf("pruning: %lld of %d candidates pruned over %d frames\n", pruned_total, frames * 300, frames);
+}
+
+// The cut inside the perception cost (kernels::CostCut) on the SIMD backend, the one that
+// cuts: pruning on chooses the bit-identical candidate, with the bit-identical costs, that full
+// evaluation chooses.
+TEST(FramePlanner, TheCutInsideThePerceptionCostChoosesWhatFullEvaluationChooses) {
+  const int frames = CasesUnlessSanitized(8, 2);
+  long long cut_total = 0, evaluated_on = 0, evaluated_off = 0;
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    FrameInput in = RoomScene(seed);
+    in.config.candidates = 400;
+    WallStage w1(6.0, 0.46), w2(6.0, 0.46);
+    in.config.prune = true;
+    const FrameResult on = PlanFrame(in, w1, kernels::Backend::kSimd).value();
+    in.config.prune = false;
+    const FrameResult off = PlanFrame(in, w2, kernels::Backend::kSimd).value();
+    ASSERT_TRUE(on.best && off.best);
+    EXPECT_EQ(on.best->id, off.best->id);
+    EXPECT_TRUE(SameBits(on.best->c_tot, off.best->c_tot));
+    EXPECT_TRUE(SameBits(on.best->c_perc, off.best->c_perc));
+    EXPECT_EQ(off.counters.perception_cut(), 0);
+    ExpectCountersAddUp(on.counters);
+    cut_total += on.counters.perception_cut();
+    evaluated_on += on.counters.evaluated();
+    evaluated_off += off.counters.evaluated();
+  }
+  EXPECT_GT(cut_total, 0);
+  std::printf("cut: %lld candidates cut short in the perception cost; evaluated to the end %lld (prune on) vs %lld (off)\n",
+              cut_total, evaluated_on, evaluated_off);
 }
 
 // Brute force over the same candidate set (regenerated from the per-batch seeds): with

@@ -270,6 +270,67 @@ TEST_P(PerceptionEngineContract, LeavesRejectedLanesAndPaddingUntouched) {
   EXPECT_TRUE(std::isinf(again.c_perc()[0]));
 }
 
+// The cut (CostCut): a lane is cut only when its full cost would exceed c_max too, its c_perc
+// is then a lower bound of the full one, and every lane that is not cut has the bit-identical
+// c_perc and stage of the evaluation without a cut. The backends that do not cut (the scalar
+// oracle; CUDA) evaluate every lane to the end.
+TEST_P(PerceptionEngineContract, TheCutStopsOnlyLanesThatCannotBeatTheBoundAndChangesNoOther) {
+  auto engine = MakePerceptionEngine(GetParam());
+  if (!engine.ok()) GTEST_SKIP() << engine.status().message();
+  constexpr double kPerc = 100.0;
+  int cut_total = 0, lanes_total = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    testing::PerceptionSceneSpec spec;
+    spec.candidates = 3 * W;
+    const testing::PerceptionScene s = testing::MakePerceptionScene(seed, spec);
+    ASSERT_TRUE((*engine)->SetScene(s.camera, s.perception, s.features).ok());
+    core::CandidateBatch full = s.batch;
+    ASSERT_TRUE((*engine)->EvaluatePending(&full).ok());
+    // c_max: the median c_tot of the non-degenerate lanes, so that about half could be cut.
+    std::vector<double> c_tot;
+    for (int i = 0; i < full.size(); ++i)
+      if (full.stage()[i] == Stage::kPending) c_tot.push_back(TotalCost(kPerc, full.c_perc()[i], full.c_speed()[i]));
+    ASSERT_FALSE(c_tot.empty());
+    std::nth_element(c_tot.begin(), c_tot.begin() + c_tot.size() / 2, c_tot.end());
+    const CostCut cut{kPerc, c_tot[c_tot.size() / 2]};
+    core::CandidateBatch with_cut = s.batch;
+    std::vector<int> lanes;
+    for (int i = 0; i < with_cut.size(); ++i)
+      if (with_cut.stage()[i] == Stage::kPending) lanes.push_back(i);
+    ASSERT_TRUE((*engine)->Evaluate(&with_cut, lanes.data(), static_cast<int>(lanes.size()), nullptr, &cut).ok());
+    for (int i : lanes) {
+      SCOPED_TRACE("lane " + std::to_string(i));
+      ++lanes_total;
+      if (with_cut.stage()[i] == Stage::kPerceptionCut) {
+        ++cut_total;
+        EXPECT_GT(TotalCost(kPerc, with_cut.c_perc()[i], with_cut.c_speed()[i]), cut.c_max);
+        // A lane whose later sample is degenerate may be cut before it: it cannot win either.
+        if (full.stage()[i] == Stage::kPerceptionDegenerate) continue;
+        ASSERT_EQ(full.stage()[i], Stage::kPending);
+        EXPECT_GT(TotalCost(kPerc, full.c_perc()[i], full.c_speed()[i]), cut.c_max);
+        EXPECT_LE(with_cut.c_perc()[i], full.c_perc()[i]);
+      } else {
+        EXPECT_EQ(with_cut.stage()[i], full.stage()[i]);
+        EXPECT_TRUE(with_cut.c_perc()[i] == full.c_perc()[i] ||
+                    (std::isinf(with_cut.c_perc()[i]) && std::isinf(full.c_perc()[i])))
+            << with_cut.c_perc()[i] << " vs " << full.c_perc()[i];
+      }
+    }
+    // With the per-sample detail nothing is cut: the detail lists every sample.
+    core::CandidateBatch detailed = s.batch;
+    PerceptionDetail detail;
+    ASSERT_TRUE((*engine)->Evaluate(&detailed, lanes.data(), static_cast<int>(lanes.size()), &detail, &cut).ok());
+    for (int i : lanes) EXPECT_NE(detailed.stage()[i], Stage::kPerceptionCut);
+  }
+  std::printf("[ %s ] cut %d of %d lanes at the median c_tot\n", ToString(GetParam()), cut_total, lanes_total);
+  if (GetParam() == Backend::kSimd) {
+    EXPECT_GT(cut_total, lanes_total / 8);
+  } else {
+    EXPECT_EQ(cut_total, 0);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineContract,
                          ::testing::Values(Backend::kScalar, Backend::kSimd, Backend::kCuda),
                          [](const ::testing::TestParamInfo<Backend>& info) { return std::string(ToString(info.param)); });

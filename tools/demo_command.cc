@@ -55,7 +55,8 @@ cv::Scalar StageColour(core::Stage s) {  // BGR
   switch (s) {
     case core::Stage::kEvaluated: return {80, 220, 80};
     case core::Stage::kCollision: return {60, 60, 230};
-    case core::Stage::kPruned: return {160, 160, 160};
+    case core::Stage::kPruned:
+    case core::Stage::kPerceptionCut: return {160, 160, 160};
     case core::Stage::kPerceptionDegenerate: return {220, 80, 200};
     default: return {40, 160, 250};  // infeasible: input, speed, floor
   }

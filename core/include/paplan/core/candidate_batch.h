@@ -49,6 +49,7 @@ enum class Stage : std::uint8_t {
   kCollision,             // leaves the union of pyramids (SPEC §5)
   kPerceptionDegenerate,  // some sampled pose is degenerate, c_perc = +∞ (SPEC §6)
   kEvaluated,             // passed every stage; its costs are final
+  kPerceptionCut,         // cut short in the perception cost: its lower bound cannot win (CostCut, perception_engine.h); counted as pruned
   kPadding,               // not a candidate: a padding lane
 };
 const char* ToString(Stage stage);

@@ -16,6 +16,7 @@
 // An engine is not thread-safe (it owns its scratch buffers): use one per thread.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -47,6 +48,19 @@ struct PerceptionDetail {
   std::vector<SampleCost> samples;
 };
 
+// An exact early exit inside the perception cost (docs/scheduler.md, "Cutting the perception
+// cost short"). Every sample's term of c_perc is ≥ 0 (SPEC §6), so after the first j of a
+// lane's N samples the partial sum over 3N is a lower bound of c_perc, and float64 addition of
+// non-negative terms in the same order never decreases, so the bound is exact in floating
+// point too. A lane whose TotalCost(k_perc, bound, c_speed) exceeds c_max cannot win: the
+// engine stops it there and marks it kPerceptionCut (SPEC §7's pruning, carried into the cost, and
+// counted as pruned), with
+// c_perc the bound reached. A degenerate sample ends its lane at once (c_perc = +∞ either way).
+struct CostCut {
+  double k_perc = 0.0;
+  double c_max = std::numeric_limits<double>::infinity();
+};
+
 class PerceptionEngine {
  public:
   virtual ~PerceptionEngine() = default;
@@ -65,8 +79,10 @@ class PerceptionEngine {
   // Other stages are left as they are: perception is the last stage (SPEC §7), and the
   // scheduler marks a lane kEvaluated once it has c_tot. Fails only on set-up or device errors
   // (no scene, a CUDA failure); a degenerate candidate is data, not an error.
+  // With a cut (and no detail), a lane may end early as kPerceptionCut (CostCut); the float32 backends
+  // on the CPU cut, the others evaluate every lane to the end, which is also exact.
   virtual core::Status Evaluate(core::CandidateBatch* batch, const int* lanes, int count,
-                                PerceptionDetail* detail = nullptr) = 0;
+                                PerceptionDetail* detail = nullptr, const CostCut* cut = nullptr) = 0;
   // The same for every real lane whose stage is kPending.
   core::Status EvaluatePending(core::CandidateBatch* batch, PerceptionDetail* detail = nullptr);
 };

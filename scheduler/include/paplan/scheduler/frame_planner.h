@@ -134,7 +134,9 @@ struct Counters {
   // The SPEC §9 counters: generated = pruned + infeasible + colliding + perception_degenerate
   // + evaluated.
   long long generated() const;
-  long long pruned() const { return count(core::Stage::kPruned); }
+  long long pruned() const { return Named("pruned"); }
+  // Of pruned: cut short inside the perception cost (kernels::CostCut).
+  long long perception_cut() const { return count(core::Stage::kPerceptionCut); }
   long long infeasible() const { return Named("infeasible"); }
   long long colliding() const { return count(core::Stage::kCollision); }
   long long perception_degenerate() const { return count(core::Stage::kPerceptionDegenerate); }
