@@ -26,6 +26,7 @@
 #include "paplan/core/flatness.h"
 #include "paplan/core/frame.h"
 #include "paplan/scheduler/planner_session.h"
+#include "testing/rappids_scenes.h"
 #include "testing/real_frames.h"
 
 namespace {
@@ -113,6 +114,56 @@ const std::vector<FrameScene>& RealScenes() {
   return scenes;
 }
 
+// RAPPIDS's scenes (test/testing/rappids_scenes.h) at 640×480 with f = 386.643, the resolution
+// of RAPPIDS's own `Benchmarker --test_type 2 --w 640 --h 480 --f 386.643 --cx 320 --cy 240`
+// (bench/compare_rappids_frame.py runs the two side by side): two 0.2 m bars at 1.5–3 m and no
+// return beyond. The scene's camera frame becomes the default forward mount of a vehicle at
+// (0, 0, 1.5) with its drawn velocity and acceleration (camera frame → world through R_BC), the
+// attitude that acceleration needs, the goal 30 m ahead (RAPPIDS explores along the optical
+// axis); 150 features at random pixels, on a bar at its depth or, where there is no return,
+// 5–15 m away.
+const std::vector<FrameScene>& RappidsFrameScenes() {
+  static const std::vector<FrameScene> scenes = [] {
+    std::vector<FrameScene> out;
+    paplan::testing::RappidsSceneSpec spec;
+    spec.width = 640;
+    spec.height = 480;
+    spec.f = 386.643;
+    spec.cx = 320.0;
+    spec.cy = 240.0;
+    paplan::testing::RappidsSceneGenerator gen(1, spec);
+    for (int k = 0; k < 8; ++k) {
+      const paplan::testing::RappidsScene scene = gen.Next();
+      FrameScene f{scene.Depth(paplan::testing::RappidsPolicy()), {}};
+      scheduler::FrameInput& in = f.input;
+      in.camera = core::Camera();
+      in.camera.fx = in.camera.fy = spec.f;
+      in.camera.cx = spec.cx;
+      in.camera.cy = spec.cy;
+      in.config.depth = paplan::testing::RappidsPolicy();
+      in.state.p = Vec3(0.0, 0.0, 1.5);
+      in.state.v = in.camera.R_BC * scene.state.v;
+      in.state.a = in.camera.R_BC * scene.state.a;
+      in.state.R_WB = core::AttitudeFromAcceleration(in.state.a, 0.0);
+      in.goal = in.state.p + Vec3(30.0, 0.0, 0.0);
+      std::mt19937_64 rng(100 + static_cast<std::uint64_t>(k));
+      std::uniform_int_distribution<int> pu(0, spec.width - 1), pv(0, spec.height - 1);
+      std::uniform_real_distribution<double> far(5.0, 15.0);
+      const core::Mat3 R_WC = in.state.R_WB * in.camera.R_BC;
+      const Vec3 t_WC = in.state.p + in.state.R_WB * in.camera.t_BC;
+      while (in.features.size() < 150) {
+        const int u = pu(rng), v = pv(rng);
+        const float d = f.depth.at(u, v);
+        const double depth = d > 0.0f && d < 10.0f ? static_cast<double>(d) : far(rng);
+        in.features.push_back(t_WC + R_WC * in.camera.Deproject(u, v, depth));
+      }
+      out.push_back(std::move(f));
+    }
+    return out;
+  }();
+  return scenes;
+}
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -171,14 +222,14 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
   std::printf(
       "{\"bench\": \"frame\", \"scene\": \"%s\", \"depth\": \"640x480\", \"features\": 150, \"threads\": %d, "
       "\"budget_ms\": %.1f, \"prune\": %s, \"safety_net\": %s, \"frames\": %lld, \"generated_per_frame\": %.0f, "
-      "\"evaluated_per_frame\": %.0f, \"pruned_per_frame\": %.0f, \"infeasible_per_frame\": %.0f, "
+      "\"evaluated_per_frame\": %.0f, \"pruned_per_frame\": %.0f, \"perception_cut_per_frame\": %.0f, \"infeasible_per_frame\": %.0f, "
       "\"colliding_per_frame\": %.0f, \"frame_ms_p50\": %.2f, \"frame_ms_p99\": %.2f, \"overrun_ms_p50\": %.3f, "
       "\"overrun_ms_p99\": %.3f, \"setup_ms_p50\": %.2f, \"verifier_build_ms_p50\": %.1f, \"cold_frame_ms\": %.1f, "
       "\"stage_cpu_ms\": {\"generate\": %.2f, \"prune\": %.2f, \"feasibility\": %.2f, \"collision\": %.2f, "
       "\"perception\": %.2f, \"select\": %.2f, \"verify\": %.2f}}\n",
       name, kThreads, kBudgetMs, prune ? "true" : "false", safety_net ? "true" : "false", frames,
       static_cast<double>(sum.generated()) / n, static_cast<double>(sum.evaluated()) / n, static_cast<double>(sum.pruned()) / n,
-      static_cast<double>(sum.infeasible()) / n, static_cast<double>(sum.colliding()) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
+      static_cast<double>(sum.perception_cut()) / n, static_cast<double>(sum.infeasible()) / n, static_cast<double>(sum.colliding()) / n, Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.99),
       Percentile(overrun_ms, 0.5), Percentile(overrun_ms, 0.99), Percentile(setup_ms, 0.5),
       Percentile(verifier_ms, 0.5), cold_frame_ms, cpu.generate_ms / n, cpu.prune_ms / n, cpu.feasibility_ms / n,
       cpu.collision_ms / n, cpu.perception_ms / n, cpu.select_ms / n, cpu.verify_ms / n);
@@ -263,6 +314,8 @@ void BM_Frame_OpenScene_Prune(benchmark::State& state) { RunFrames(state, "open"
 void BM_Frame_OpenScene_NoPrune_NoSafetyNet(benchmark::State& state) {
   RunFrames(state, "open", OpenScenes(), false, false);
 }
+void BM_Frame_RappidsScenes_Prune(benchmark::State& state) { RunFrames(state, "rappids", RappidsFrameScenes(), true); }
+void BM_Frame_RappidsScenes_NoPrune(benchmark::State& state) { RunFrames(state, "rappids", RappidsFrameScenes(), false); }
 void BM_Frame_RealFrames_NoPrune(benchmark::State& state) { RunFrames(state, "real", RealScenes(), false); }
 void BM_Frame_RealFrames_Prune(benchmark::State& state) { RunFrames(state, "real", RealScenes(), true); }
 void BM_Frame_RealFrames_NoPrune_NoSafetyNet(benchmark::State& state) {
@@ -271,6 +324,8 @@ void BM_Frame_RealFrames_NoPrune_NoSafetyNet(benchmark::State& state) {
 BENCHMARK(BM_Frame_OpenScene_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_OpenScene_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_OpenScene_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_RappidsScenes_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
+BENCHMARK(BM_Frame_RappidsScenes_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_NoPrune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_Prune)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();
 BENCHMARK(BM_Frame_RealFrames_NoPrune_NoSafetyNet)->Unit(benchmark::kMillisecond)->Iterations(40)->UseRealTime();

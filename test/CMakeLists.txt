@@ -116,6 +116,13 @@ add_test(NAME SimTradeoff
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(SimTradeoff PROPERTIES TIMEOUT 120)
 
+# The decided-candidates comparison against RAPPIDS (bench/compare_rappids_frame.py).
+if(TARGET paplan_bench)
+  add_test(NAME CompareRappidsFrame
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare_rappids_frame_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(CompareRappidsFrame PROPERTIES TIMEOUT 120)
+endif()
+
 # The streaming planner `paplan run` and the Python module (README "Interfaces").
 paplan_test(run_command_test opencv_core opencv_imgcodecs)
 add_dependencies(run_command_test paplan)
