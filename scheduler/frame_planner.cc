@@ -26,6 +26,8 @@ using Clock = std::chrono::steady_clock;
 using core::Stage;
 
 constexpr int kKeepBest = 8;  // fallbacks kept for the safety net
+// Budget mode's perception calls: lanes per call (about 0.5 ms of work at 150 features).
+constexpr int kPerceiveGroup = 16;
 
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -332,27 +334,54 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       ++cnt.batches;
       run.Head(b, kBatchSize, std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)), &batch,
                &cnt.stage_ms);
-      // Lane by lane, each decided lane entering the list at once, so that the next one meets
-      // the best bound so far: its speed cost may prune it now (the bound may change at any
-      // time in this mode, SPEC §8), and the perception cost may be cut short.
-      // Only the lanes that finished count; a lane cut by the deadline was never decided.
-      for (int lane = 0; lane < kBatchSize && !past_deadline(&cnt); ++lane) {
+      // The lanes through collision one by one, each decided lane entering the list at once,
+      // so that the next meets the best bound so far (its speed cost may prune it now: the
+      // bound may change at any time in this mode, SPEC §8); then the perception cost of the
+      // survivors in groups of kPerceiveGroup, one engine call each (a call on many lanes runs
+      // its kernels at their batch rate), cut short against the list's entry (CostCut).
+      // Only the lanes that finished count; a lane cut by the deadline was never decided. The
+      // clock is read before each lane's collision check and each group, not for the lanes that
+      // the head already decided; the selection's time is the rest of the loop.
+      const Clock::time_point loop_start = Clock::now();
+      const double staged_before = cnt.stage_ms.collision_ms + cnt.stage_ms.perception_ms;
+      int survivors[kBatchSize];
+      int n_survivors = 0;
+      bool out_of_time = false;
+      auto perceive = [&] {
+        if (n_survivors == 0) return;
+        if (past_deadline(&cnt)) {
+          out_of_time = true;
+          return;
+        }
+        {
+          ScopedTimer timer(&cnt.stage_ms.perception_ms);
+          const std::optional<kernels::CostCut> cut = run.Cut(local.entry());
+          LaneRunner::Perceive(engine.get(), batch, survivors, n_survivors, cut ? &*cut : nullptr);
+        }
+        for (int i = 0; i < n_survivors; ++i)
+          run.FinishLane(batch, survivors[i], &cnt, &local, &local_rescue, records ? &local_records : nullptr);
+        n_survivors = 0;
+      };
+      for (int lane = 0; lane < kBatchSize && !out_of_time; ++lane) {
         Stage& st = batch.stage()[lane];
         if (st == Stage::kPending && in.config.prune &&
             batch.c_speed()[lane] >= std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)))
           st = Stage::kPruned;
         if (st == Stage::kPending) {
+          if (past_deadline(&cnt)) break;
           ScopedTimer timer(&cnt.stage_ms.collision_ms);
           run.Collide(batch, lane);
         }
         if (st == Stage::kPending && run.use_perception()) {
-          ScopedTimer timer(&cnt.stage_ms.perception_ms);
-          const std::optional<kernels::CostCut> cut = run.Cut(local.entry());
-          LaneRunner::Perceive(engine.get(), batch, &lane, 1, cut ? &*cut : nullptr);
+          survivors[n_survivors++] = lane;
+          if (n_survivors == kPerceiveGroup) perceive();
+        } else {
+          run.FinishLane(batch, lane, &cnt, &local, &local_rescue, records ? &local_records : nullptr);
         }
-        ScopedTimer timer(&cnt.stage_ms.select_ms);
-        run.FinishLane(batch, lane, &cnt, &local, &local_rescue, records ? &local_records : nullptr);
       }
+      if (!out_of_time) perceive();
+      cnt.stage_ms.select_ms +=
+          std::max(0.0, MsSince(loop_start) - (cnt.stage_ms.collision_ms + cnt.stage_ms.perception_ms - staged_before));
       double cur = shared_bound.load();
       while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
       }

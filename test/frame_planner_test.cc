@@ -261,7 +261,8 @@ TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
   ASSERT_FALSE(times.empty());
   for (const auto& t : times) EXPECT_LT(t, deadline);  // every collision check began before the deadline
   EXPECT_TRUE(r.counters.deadline_hit);
-  EXPECT_GE(r.counters.deadline_checks, r.counters.generated());  // a clock check before every candidate
+  // A clock check before every collision check (the lanes the head decided need none).
+  EXPECT_GE(r.counters.deadline_checks, static_cast<long long>(times.size()));
   EXPECT_GT(r.counters.generated(), 0);
   ExpectCountersAddUp(r.counters);
   EXPECT_EQ(static_cast<long long>(times.size()), r.counters.colliding() + r.counters.perception_degenerate() +
