@@ -185,24 +185,6 @@ void DepthMesh::LayOutTiles(int W, int H) {
       t.count = static_cast<std::size_t>(t.u1 - t.u0) * (t.v1 - t.v0);
       first += t.count;
     }
-  tile_order_.resize(tiles_.size());
-  for (std::size_t i = 0; i < tiles_.size(); ++i) tile_order_[i] = static_cast<int>(i);
-  auto off_centre = [&](int i) {
-    const Tile& t = tiles_[static_cast<std::size_t>(i)];
-    return std::hypot(0.5 * (t.u0 + t.u1) - 0.5 * blocks_u_, 0.5 * (t.v0 + t.v1) - 0.5 * blocks_v_);
-  };
-  std::stable_sort(tile_order_.begin(), tile_order_.end(), [&](int a, int b) { return off_centre(a) < off_centre(b); });
-}
-
-int DepthMesh::BuildTilesUntil(std::chrono::steady_clock::time_point until) const {
-  int built = 0;
-  for (const int t : tile_order_) {
-    if (std::chrono::steady_clock::now() >= until) break;
-    bool now = false;
-    EnsureTile(t, &now);
-    built += now;
-  }
-  return built;
 }
 
 int DepthMesh::tiles_built() const { return tiles_built_.load(); }
@@ -218,10 +200,9 @@ core::Status DepthMesh::BuildTile(Tile* tile) const {
   return Commit(tile->scene, device, "the depth mesh");
 }
 
-bool DepthMesh::EnsureTile(int t, bool* built) const {
+bool DepthMesh::EnsureTile(int t) const {
   Tile& tile = tiles_[static_cast<std::size_t>(t)];
   std::call_once(tile_once_[static_cast<std::size_t>(t)], [&] {
-    if (built) *built = true;
     tile.ok = BuildTile(&tile).ok();
     tiles_built_.fetch_add(1);
   });

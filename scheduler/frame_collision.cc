@@ -79,13 +79,6 @@ double FrameCollisionStage::PrepareVerifier() {
   return ms;
 }
 
-double FrameCollisionStage::PrepareVerifierUntil(std::chrono::steady_clock::time_point until) {
-  const auto t0 = std::chrono::steady_clock::now();
-  PrepareVerifier();
-  if (mesh_) mesh_->BuildTilesUntil(until);
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
 bool FrameCollisionStage::Verify(const core::Trajectory& traj) {
   PrepareVerifier();
   if (!mesh_) return false;

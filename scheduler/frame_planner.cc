@@ -406,7 +406,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       // before they take the searches: wait (briefly) until they have started.
       const Clock::time_point give_up = std::min(deadline, Clock::now() + std::chrono::milliseconds(2));
       while (started.load() < workers - 1 && Clock::now() < give_up) std::this_thread::yield();
-      tbb::this_task_arena::isolate([&] { verifier_ms = collision.PrepareVerifierUntil(deadline); });
+      tbb::this_task_arena::isolate([&] { verifier_ms = collision.PrepareVerifier(); });
     }
     search();
     group.wait();

@@ -55,9 +55,6 @@ class CheckedOrRemembered final : public CollisionStage {
     return remembered_ || frame_.Verify(traj) || frame_.RememberedFree(traj);
   }
   double PrepareVerifier() override { return frame_.PrepareVerifier(); }
-  double PrepareVerifierUntil(std::chrono::steady_clock::time_point until) override {
-    return frame_.PrepareVerifierUntil(until);
-  }
   bool SeesObstacleAt(const core::Vec3& p_W, double r) override { return frame_.SeesObstacleAt(p_W, r); }
   long long pyramids() const override { return frame_.pyramids(); }
   // The last IsFree passed on the memory alone.

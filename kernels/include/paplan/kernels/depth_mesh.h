@@ -41,7 +41,6 @@
 #include <embree3/rtcore.h>
 
 #include <atomic>
-#include <chrono>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -133,10 +132,6 @@ class DepthMesh {
   // Tiles in all, and those built so far (1 and 1 without tiles).
   int tiles() const { return static_cast<int>(tiles_.size()); }
   int tiles_built() const;
-  // Builds the tiles no query has built yet, those nearest the image centre first (where
-  // trajectories towards a goal ahead go), until `until` or all are built; thread-safe with
-  // the queries. Returns how many it built.
-  int BuildTilesUntil(std::chrono::steady_clock::time_point until) const;
   const core::Camera& camera() const { return camera_; }
   double min_check_depth() const { return params_.min_check_depth; }
 
@@ -155,8 +150,8 @@ class DepthMesh {
   double Query(const core::Vec3& p_C, double radius, bool any) const;
   core::Status Fill(const core::DepthImage& depth);  // the buffers, then the Embree builds
   void LayOutTiles(int W, int H);
-  // Builds tile t if no query has yet (*built: whether this call did); false when its build failed.
-  bool EnsureTile(int t, bool* built = nullptr) const;
+  // Builds tile t if no query has yet; false when its build failed.
+  bool EnsureTile(int t) const;
   core::Status BuildTile(Tile* tile) const;
   // The tiles whose blocks meet pixels [u0, u1] × [v0, v1] (clamped to the image), as f(t).
   template <typename F>
@@ -172,7 +167,6 @@ class DepthMesh {
   double far_depth_ = 0.0;
   int blocks_u_ = 0, blocks_v_ = 0, tile_side_ = 1, tiles_u_ = 0;
   mutable std::vector<Tile> tiles_;
-  std::vector<int> tile_order_;                        // nearest the image centre first
   mutable std::unique_ptr<std::once_flag[]> tile_once_;
   mutable std::atomic<int> tiles_built_{0};
 };

@@ -59,13 +59,12 @@ class FrameCollisionStage final : public CollisionStage {
   // the planning radius in the memory; always true with blind_zone = unchecked.
   bool BlindZoneFree(const core::Trajectory& traj) override;
   bool RememberedFree(const core::Trajectory& traj) override;
-  // Builds the Embree mesh once (thread-safe; later calls wait for the first). An Embree
-  // failure makes every Verify fail, so the frame has no verified choice. Runs the build under
-  // an isolated TBB context (kernels/depth_mesh.h).
+  // Lays out the Embree mesh once (thread-safe; later calls wait for the first): its vertices,
+  // its triangles tile by tile and the field-of-view walls. The tiles' BVHs are built by the
+  // Verify calls that reach them (kernels/depth_mesh.h, "Tiles"), so a frame pays for the part
+  // of the mesh its verified trajectories come near. An Embree failure makes every Verify that
+  // needs it fail, so the frame has no verified choice. Builds run under an isolated TBB context.
   double PrepareVerifier() override;
-  // PrepareVerifier, then the mesh's tiles nearest the image centre first, until `until` or
-  // all are built.
-  double PrepareVerifierUntil(std::chrono::steady_clock::time_point until) override;
   // How many Verify calls needed the full mesh (a trajectory deeper than the capped mesh).
   long long full_mesh_verifications() const { return full_mesh_uses_.load(); }
   long long pyramids() const override { return set_->size(); }

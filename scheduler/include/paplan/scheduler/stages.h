@@ -8,8 +8,6 @@
 
 #include <cstdint>
 
-#include <chrono>
-
 #include "paplan/core/trajectory.h"
 
 namespace paplan::scheduler {
@@ -34,11 +32,6 @@ class CollisionStage {
   // search, in deterministic mode before the safety net. Verify prepares on first use if it
   // was not called. Returns the wall time it took in ms (0 when already prepared).
   virtual double PrepareVerifier() { return 0.0; }
-  // PrepareVerifier, then more of what Verify may need (the Embree mesh's tiles), until
-  // `until`: budget mode's worker calls it while the others search, so that the safety net
-  // after the deadline finds the mesh built where it looks. Whatever is left is built by the
-  // Verify calls that need it. The default prepares only. Returns the wall time in ms.
-  virtual double PrepareVerifierUntil(std::chrono::steady_clock::time_point) { return PrepareVerifier(); }
   // Whether the frame sees an obstacle on the trajectory: a measured point within the planning
   // radius of it. Unlike a failed IsFree (which also fails for what the view does not cover),
   // this is evidence against a trajectory that an earlier frame cleared; the receding horizon
