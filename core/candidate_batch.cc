@@ -125,12 +125,22 @@ void CandidateBatch::FillPadding(int from, int to) {
   }
 }
 
+double CandidateBatch::SpeedCost(const Trajectory& traj, const Vec3& goal) {
+  const double T = traj.duration();
+  return -((goal - traj.Position(0.0)).norm() - (goal - traj.Position(T)).norm()) / T;
+}
+
 int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
                         std::uint64_t id, double yaw_end, double yaw_rate0, double yaw_acc0) {
   PAPLAN_DCHECK(T > 0.0);
+  return Add(Trajectory::MinJerk(p0, v0, a0, pf, T), pf, yaw0, id, yaw_end, yaw_rate0, yaw_acc0);
+}
+
+int CandidateBatch::Add(const Trajectory& traj, const Vec3& pf, double yaw0, std::uint64_t id, double yaw_end,
+                        double yaw_rate0, double yaw_acc0) {
+  const double T = traj.duration();
   if (size_ + 1 > static_cast<int>(stride_)) Grow(2 * static_cast<int>(stride_));
   const int i = size_++;
-  const Trajectory traj = Trajectory::MinJerk(p0, v0, a0, pf, T);
   for (int axis = 0; axis < 3; ++axis) {
     for (int k = 0; k < Trajectory::kOrder; ++k) coeff(axis, k)[i] = traj.c(axis, k);
     Column(kPf + axis)[i] = pf[axis];
@@ -158,9 +168,8 @@ int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Ve
   stage_[static_cast<std::size_t>(i)] = Stage::kPending;
   Column(kCPerc)[i] = kInf;
   Column(kCTot)[i] = kInf;
-  // c_speed = −(‖g − s(0)‖ − ‖g − s(T)‖)/T (SPEC §7), the same expression as the reference.
-  const Vec3& g = yaw_.goal;
-  Column(kCSpeed)[i] = -((g - traj.Position(0.0)).norm() - (g - traj.Position(T)).norm()) / T;
+  // The same expression as the reference (kernels::SpeedCost).
+  Column(kCSpeed)[i] = SpeedCost(traj, yaw_.goal);
   return i;
 }
 

@@ -129,11 +129,15 @@ class LaneRunner {
     return kernels::CostCut{cfg_.k_perc, entry};
   }
 
-  // Batch b's candidates (SPEC §2), the exact speed-cost bound and feasibility (SPEC §4), for
-  // the whole batch: n lanes, of which the first goal_candidates of batch 0 end at the goal once
-  // it is within reach. The sampler still draws for those lanes, so every other lane is the
-  // same with and without them.
-  void Head(std::uint64_t b, int n, double bound, core::CandidateBatch* batch, StageTimes* t) const {
+  // Batch b's n candidates (SPEC §2), of which the first goal_candidates of batch 0 end at the
+  // goal once it is within reach (the sampler still draws for those, so every other candidate
+  // is the same with and without them); the exact speed-cost bound; feasibility (SPEC §4).
+  // A candidate the bound prunes is counted (and recorded) here and never enters the batch:
+  // its trajectory is built for its c_speed, and nothing else is paid for it. So the batch's
+  // lanes are the survivors, ids ascending.
+  void Head(std::uint64_t b, int n, double bound, core::CandidateBatch* batch, Counters* cnt,
+            std::vector<CandidateRecord>* records) const {
+    StageTimes* t = &cnt->stage_ms;
     {
       ScopedTimer timer(&t->generate_ms);
       batch->Reset(cfg_.yaw_policy(in_.goal));
@@ -161,16 +165,16 @@ class LaneRunner {
           const core::Vec3 e = d.head<2>().norm() > 1e-6 ? d : core::Vec3(in_.goal - in_.state.p);
           yaw_end = core::AwareEndYaw(in_.yaw, std::atan2(e.y(), e.x()) + spread(*yaw_rng));
         }
-        batch->Add(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T, in_.yaw,
-                   b * kBatchSize + static_cast<std::uint64_t>(i), yaw_end, in_.yaw_rate, in_.yaw_acceleration);
+        const std::uint64_t id = b * kBatchSize + static_cast<std::uint64_t>(i);
+        const core::Trajectory traj = core::Trajectory::MinJerk(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T);
+        // c_speed ≥ the best c_tot so far cannot win, since c_perc ≥ 0 (SPEC §7).
+        if (cfg_.prune && core::CandidateBatch::SpeedCost(traj, in_.goal) >= bound) {
+          ++cnt->by_stage[static_cast<int>(Stage::kPruned)];
+          if (records) records->push_back({id, s.pf_W, s.T, Stage::kPruned});
+          continue;
+        }
+        batch->Add(traj, s.pf_W, in_.yaw, id, yaw_end, in_.yaw_rate, in_.yaw_acceleration);
       }
-    }
-    {
-      ScopedTimer timer(&t->prune_ms);
-      // c_speed ≥ the best c_tot so far cannot win, since c_perc ≥ 0 (SPEC §7).
-      if (cfg_.prune)
-        for (int lane = 0; lane < n; ++lane)
-          if (batch->c_speed()[lane] >= bound) batch->stage()[lane] = Stage::kPruned;
     }
     ScopedTimer timer(&t->feasibility_ms);
     Feasibility(batch);
@@ -265,7 +269,8 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
     const int n = static_cast<int>(std::min<long long>(kBatchSize, n_total - static_cast<long long>(b) * kBatchSize));
     Counters cnt;
     ++cnt.batches;
-    run.Head(b, n, top->bound(), &batch, &cnt.stage_ms);  // the bound: the best after batch b − 1 (SPEC §8)
+    run.Head(b, n, top->bound(), &batch, &cnt, records);  // the bound: the best after batch b − 1 (SPEC §8)
+    const int m = batch.size();  // the candidates the bound left
 
     // Collision: in parallel when the stage keeps new pyramids private until EndBatch, else in
     // candidate order on this thread. Either way the pyramid set grows deterministically.
@@ -273,19 +278,19 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
       ScopedTimer timer(&cnt.stage_ms.collision_ms);
       if (collision.DeterministicInParallel()) {
         arena.execute([&] {
-          tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
+          tbb::parallel_for(tbb::blocked_range<int>(0, m, 4), [&](const tbb::blocked_range<int>& r) {
             for (int lane = r.begin(); lane < r.end(); ++lane) run.Collide(batch, lane);
           });
         });
         collision.EndBatch();
       } else {
-        for (int lane = 0; lane < n; ++lane) run.Collide(batch, lane);
+        for (int lane = 0; lane < m; ++lane) run.Collide(batch, lane);
       }
     }
 
     if (run.use_perception()) {
       pending.clear();
-      for (int lane = 0; lane < n; ++lane)
+      for (int lane = 0; lane < m; ++lane)
         if (batch.stage()[lane] == Stage::kPending) pending.push_back(lane);
       // The list's entry after batch b − 1, as for the pruning bound: the same for every thread count.
       const std::optional<kernels::CostCut> cut = run.Cut(top->entry());
@@ -298,7 +303,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
                           });
       });
     }
-    run.Finish(batch, n, &cnt, top, rescue, records);
+    run.Finish(batch, m, &cnt, top, rescue, records);
     AddCounts(total, cnt);
   }
   total->stage_ms.perception_ms += perc_ms.combine(std::plus<double>());
@@ -332,8 +337,8 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     while (!stop.load(std::memory_order_relaxed) && !past_deadline(&cnt)) {
       const std::uint64_t b = next_batch.fetch_add(1);
       ++cnt.batches;
-      run.Head(b, kBatchSize, std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)), &batch,
-               &cnt.stage_ms);
+      run.Head(b, kBatchSize, std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)), &batch, &cnt,
+               records ? &local_records : nullptr);
       // The lanes through collision one by one, each decided lane entering the list at once,
       // so that the next meets the best bound so far (its speed cost may prune it now: the
       // bound may change at any time in this mode, SPEC §8); then the perception cost of the
@@ -362,7 +367,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
           run.FinishLane(batch, survivors[i], &cnt, &local, &local_rescue, records ? &local_records : nullptr);
         n_survivors = 0;
       };
-      for (int lane = 0; lane < kBatchSize && !out_of_time; ++lane) {
+      for (int lane = 0; lane < batch.size() && !out_of_time; ++lane) {
         Stage& st = batch.stage()[lane];
         if (st == Stage::kPending && in.config.prune &&
             batch.c_speed()[lane] >= std::min(local.bound(), shared_bound.load(std::memory_order_relaxed)))
@@ -576,9 +581,10 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   } else {
     RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top, &rescue,
               in.record_candidates ? &result.candidates : nullptr);
-    std::sort(result.candidates.begin(), result.candidates.end(),
-              [](const CandidateRecord& a, const CandidateRecord& b) { return a.id < b.id; });
   }
+  // By id (the head records its pruned candidates before the batch's others are decided).
+  std::sort(result.candidates.begin(), result.candidates.end(),
+            [](const CandidateRecord& a, const CandidateRecord& b) { return a.id < b.id; });
 
   // Safety net: the chosen trajectory must pass the independent verification.
   const auto search_end = Clock::now();

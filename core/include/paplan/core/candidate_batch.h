@@ -84,6 +84,12 @@ class CandidateBatch {
   int Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
           std::uint64_t id, double yaw_end = std::numeric_limits<double>::quiet_NaN(), double yaw_rate0 = 0.0,
           double yaw_acc0 = 0.0);
+  // The same for a candidate already built by Trajectory::MinJerk (the scheduler builds it first
+  // to prune on its SpeedCost before paying for the rest).
+  int Add(const Trajectory& traj, const Vec3& pf, double yaw0, std::uint64_t id,
+          double yaw_end = std::numeric_limits<double>::quiet_NaN(), double yaw_rate0 = 0.0, double yaw_acc0 = 0.0);
+  // c_speed = −(‖g − s(0)‖ − ‖g − s(T)‖)/T (SPEC §7), exactly as Add computes it.
+  static double SpeedCost(const Trajectory& traj, const Vec3& goal);
   // kAware: the lane's initial yaw rate and acceleration (ψ̇₀ = c[1], ψ̈₀ = 2 c[2] of its
   // quintic, exactly); 0 under the other modes.
   double yaw_rate0(int lane) const;
