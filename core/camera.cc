@@ -1,6 +1,8 @@
 #include "paplan/core/camera.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace paplan::core {
@@ -46,6 +48,30 @@ Status Camera::Validate(const char* p) const {
     return bad("R_BC", "must be a rotation matrix (orthonormal, det +1)");
   if (!t_BC.allFinite()) return bad("t_BC", "must be finite");
   return Status::Ok();
+}
+
+void Camera::BallImageBounds(const Vec3& p, double r, double* u0, double* u1, double* v0, double* v1) const {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!(p.z() - r > 1e-9)) {
+    *u0 = *v0 = -inf;
+    *u1 = *v1 = inf;
+    return;
+  }
+  double xl = inf, xh = -inf, yl = inf, yh = -inf;
+  for (const double z : {p.z() - r, p.z() + r}) {
+    for (const double x : {p.x() - r, p.x() + r}) {
+      xl = std::min(xl, x / z);
+      xh = std::max(xh, x / z);
+    }
+    for (const double y : {p.y() - r, p.y() + r}) {
+      yl = std::min(yl, y / z);
+      yh = std::max(yh, y / z);
+    }
+  }
+  *u0 = fx * xl + cx;
+  *u1 = fx * xh + cx;
+  *v0 = fy * yl + cy;
+  *v1 = fy * yh + cy;
 }
 
 }  // namespace paplan::core

@@ -69,32 +69,6 @@ core::Status Commit(RTCScene scene, RTCDevice device, const char* what) {
   return core::Status::Ok();
 }
 
-// The pixel rectangle [u0, u1] × [v0, v1] that holds the image of the ball B(p, r): the image
-// of its bounding box, whose extremes in x/z and y/z are at its corners; the whole plane when
-// the ball reaches the camera's plane.
-void PixelBounds(const core::Camera& cam, const Vec3& p, double r, double* u0, double* u1, double* v0, double* v1) {
-  const double inf = std::numeric_limits<double>::infinity();
-  if (!(p.z() - r > 1e-9)) {
-    *u0 = *v0 = -inf;
-    *u1 = *v1 = inf;
-    return;
-  }
-  double xl = inf, xh = -inf, yl = inf, yh = -inf;
-  for (const double z : {p.z() - r, p.z() + r}) {
-    for (const double x : {p.x() - r, p.x() + r}) {
-      xl = std::min(xl, x / z);
-      xh = std::max(xh, x / z);
-    }
-    for (const double y : {p.y() - r, p.y() + r}) {
-      yl = std::min(yl, y / z);
-      yh = std::max(yh, y / z);
-    }
-  }
-  *u0 = cam.fx * xl + cam.cx;
-  *u1 = cam.fx * xh + cam.cx;
-  *v0 = cam.fy * yl + cam.cy;
-  *v1 = cam.fy * yh + cam.cy;
-}
 
 }  // namespace
 
@@ -455,7 +429,7 @@ double DepthMesh::Query(const Vec3& p, double radius, bool any) const {
   };
   if (ask(wall_scene_, nullptr)) {
     double u0, u1, v0, v1;
-    PixelBounds(camera_, p, radius, &u0, &u1, &v0, &v1);
+    camera_.BallImageBounds(p, radius, &u0, &u1, &v0, &v1);
     bool failed = false;
     // A tile whose depth range misses [Z − r, Z + r] holds no triangle within r of p: it is
     // neither asked nor built (the slack covers the float vertices).

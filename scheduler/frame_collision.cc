@@ -125,13 +125,12 @@ bool FrameCollisionStage::SeesObstacleAt(const core::Vec3& p_W, double r) {
 
 bool FrameCollisionStage::SeesObstacleNear(const core::Vec3& p, double r) const {
   if (!(p.z() > r)) return false;  // the sphere reaches the camera: nothing in the image bounds it
-  const double f = std::max(camera_.fx, camera_.fy);
-  const core::Vec2 c = camera_.Project(p);
-  const double half = r * f / (p.z() - r) + 1.0;  // the sphere's image footprint, px
-  const int u0 = std::max(0, static_cast<int>(std::floor(c.x() - half)));
-  const int u1 = std::min(depth_.width() - 1, static_cast<int>(std::ceil(c.x() + half)));
-  const int v0 = std::max(0, static_cast<int>(std::floor(c.y() - half)));
-  const int v1 = std::min(depth_.height() - 1, static_cast<int>(std::ceil(c.y() + half)));
+  // The ball's image footprint (its bounding box's), one pixel added each side.
+  double bu0, bu1, bv0, bv1;
+  camera_.BallImageBounds(p, r, &bu0, &bu1, &bv0, &bv1);
+  const auto clamp = [](double x, int hi) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi))); };
+  const int u0 = clamp(std::floor(bu0 - 1.0), depth_.width() - 1), u1 = clamp(std::ceil(bu1 + 1.0), depth_.width() - 1);
+  const int v0 = clamp(std::floor(bv0 - 1.0), depth_.height() - 1), v1 = clamp(std::ceil(bv1 + 1.0), depth_.height() - 1);
   for (int v = v0; v <= v1; ++v)
     for (int u = u0; u <= u1; ++u) {
       const float d = depth_.at(u, v);

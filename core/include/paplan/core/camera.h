@@ -32,6 +32,10 @@ struct Camera {
     return Vec3((u - cx) * depth / fx, (v - cy) * depth / fy, depth);
   }
   bool InImage(double u, double v) const { return u >= 0.0 && u < width && v >= 0.0 && v < height; }
+  // A pixel rectangle [u0, u1] × [v0, v1] that holds the image of the ball B(p_C, r): the image
+  // of its bounding box, whose extremes of x/z and y/z lie at the box's corners; unbounded
+  // (±∞) when the ball reaches the camera's plane (p_C.z() − r ≤ 0).
+  void BallImageBounds(const Vec3& p_C, double r, double* u0, double* u1, double* v0, double* v1) const;
 };
 
 }  // namespace paplan::core

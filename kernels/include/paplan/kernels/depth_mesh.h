@@ -25,7 +25,7 @@
 // and projects into it (a triangle through the camera centre's rays at its vertices' pixels
 // projects onto the 2D triangle of those pixels). So a triangle within r of p lies in a block
 // that meets the image of p's ball, which is inside the image of the ball's bounding box
-// (PixelBounds) and that has a vertex as deep as Z − r or deeper and one as shallow as Z + r
+// (Camera::BallImageBounds) and that has a vertex as deep as Z − r or deeper and one as shallow as Z + r
 // or shallower, and a triangle that cuts the segment from the camera centre to p lies in a
 // block that holds p's pixel. A query asks the tiles of those blocks, one pixel of margin
 // added for float rounding, building each on first use, and the walls (a scene of their own):
