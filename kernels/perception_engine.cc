@@ -296,7 +296,7 @@ class SimdEngine final : public FloatEngine {
 
  protected:
   bool CanCut() const override { return true; }
-  Status EvaluatePoses(int first, int total) override {
+  Status EvaluatePoses(int first, int count) override {
     const FeatureTable f = feature_table();
     const std::size_t scratch = 3 * (static_cast<std::size_t>(f.count) + 2 * kFeaturePad);
     if (scratch > scratch_size_) {
@@ -306,8 +306,8 @@ class SimdEngine final : public FloatEngine {
     // Poses in chunks so that the float64 Λ buffer stays small and in cache.
     const InformationFn information = kernels_.information[static_cast<int>(SimdAxis::kFeaturesCompacted)];
     const double scale = 1.0 / static_cast<double>(kcam_.sigma2);
-    for (int p0 = first; p0 < first + total; p0 += kChunk) {
-      const int n = std::min(kChunk, first + total - p0);
+    for (int p0 = first; p0 < first + count; p0 += kChunk) {
+      const int n = std::min(kChunk, first + count - p0);
       const std::size_t p = static_cast<std::size_t>(p0);
       information(kcam_, f, poses_, p0, n, scratch_.get(), info_.get(), kInfoStride, &visible_[p]);
       kernels_.finish(info_.get(), kInfoStride, &visible_[p], n, scale, perception_.min_visible_features,

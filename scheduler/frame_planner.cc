@@ -26,7 +26,7 @@ using Clock = std::chrono::steady_clock;
 using core::Stage;
 
 constexpr int kKeepBest = 8;  // fallbacks kept for the safety net
-// Budget mode's perception calls: lanes per call (about 0.5 ms of work at 150 features).
+// Budget mode's perception calls: lanes per call (about 0.3 ms of work at 150 features).
 constexpr int kPerceiveGroup = 16;
 
 double MsSince(Clock::time_point t0) {
