@@ -232,8 +232,9 @@ class RosNodeTest(unittest.TestCase):
                     pubs["odometry"].publish(ros_testing.odometry(t0 + s, p0 + v0 * s + 0.5 * a_W * s * s, q_WB,
                                                                   R_BW @ (v0 + a_W * s)))
                     time.sleep(0.3)
-                    pubs["depth"].publish(ros_testing.depth_image(t0 + s, depth_mm))
+                    # Counted before the frame goes out: its reply may arrive before the next line runs.
                     n = len(counters) + 1
+                    pubs["depth"].publish(ros_testing.depth_image(t0 + s, depth_mm))
                     self.assertTrue(ros_testing.wait_until(lambda: len(counters) >= n, 30), ros_testing.read_log(log))
             self.assertIsNone(node.poll(), ros_testing.read_log(log))
             runs[ns] = counters
