@@ -67,6 +67,9 @@ TEST_F(PlanCommand, PrintsTheChoiceAndCountersThatAddUp) {
                                                  c["evaluated"].get<long long>());
   EXPECT_GT(c["pyramids"].get<int>(), 0);
   EXPECT_GT(c["colliding"].get<int>(), 0);  // the pillar and the wall reject some candidates
+  // Of the pruned, those cut short inside the perception cost (the default backend cuts).
+  EXPECT_GE(c["perception_cut"].get<long long>(), 0);
+  EXPECT_LE(c["perception_cut"].get<long long>(), c["pruned"].get<long long>());
   for (const char* k : {"generate", "feasibility", "collision", "perception", "total"})
     EXPECT_TRUE(c["stage_ms"][k].is_number()) << k;
   EXPECT_TRUE(c["overrun_ms"].is_number());

@@ -45,6 +45,7 @@ nlohmann::json CountersJson(const scheduler::Counters& c) {
       {"batches", c.batches},
       {"safety_net_rejections", c.safety_net_rejections},
       {"rescued", c.rescued},
+      {"perception_cut", c.perception_cut()},
       {"deadline_hit", c.deadline_hit},
       {"stage_ms",
        {{"setup", t.setup_ms},
