@@ -271,23 +271,23 @@ core::Status DepthMesh::Fill(const core::DepthImage& depth) {
   auto valid = [&](unsigned id) { return !std::isnan(mesh_vertex_[3 * static_cast<std::size_t>(id) + 2]); };
   // Tile by tile, so that each tile's quads are one range of the buffer.
   for (Tile& tile : tiles_) {
-   z_lo = std::numeric_limits<float>::infinity();
-   z_hi = -std::numeric_limits<float>::infinity();
-   for (int v = tile.v0; v < tile.v1; ++v) {
-    for (int u = tile.u0; u < tile.u1; ++u) {
-      const auto a = static_cast<unsigned>(v * W + u), b = a + 1, c = a + static_cast<unsigned>(W), d = c + 1;
-      const bool va = valid(a), vb = valid(b), vc = valid(c), vd = valid(d);
-      const int n = va + vb + vc + vd;
-      if (n == 4) quad(a, b, d, c, 2);
-      else if (n < 3) quad(nan_vertex, nan_vertex, nan_vertex, nan_vertex, 0);
-      else if (!va) quad(b, d, c, c, 1);
-      else if (!vb) quad(a, d, c, c, 1);
-      else if (!vc) quad(a, b, d, d, 1);
-      else quad(a, b, c, c, 1);
+    z_lo = std::numeric_limits<float>::infinity();
+    z_hi = -std::numeric_limits<float>::infinity();
+    for (int v = tile.v0; v < tile.v1; ++v) {
+      for (int u = tile.u0; u < tile.u1; ++u) {
+        const auto a = static_cast<unsigned>(v * W + u), b = a + 1, c = a + static_cast<unsigned>(W), d = c + 1;
+        const bool va = valid(a), vb = valid(b), vc = valid(c), vd = valid(d);
+        const int n = va + vb + vc + vd;
+        if (n == 4) quad(a, b, d, c, 2);
+        else if (n < 3) quad(nan_vertex, nan_vertex, nan_vertex, nan_vertex, 0);
+        else if (!va) quad(b, d, c, c, 1);
+        else if (!vb) quad(a, d, c, c, 1);
+        else if (!vc) quad(a, b, d, d, 1);
+        else quad(a, b, c, c, 1);
+      }
     }
-   }
-   tile.z_min = z_lo;
-   tile.z_max = z_hi;
+    tile.z_min = z_lo;
+    tile.z_max = z_hi;
   }
 
   // The walls: frustum side planes through the outer pixel edges, from l to far.
