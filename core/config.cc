@@ -133,7 +133,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
                      "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
                      "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
-                     "memory_keyframe_m", "memory_drift_per_m", "launch_clearance", "way_out",
+                     "memory_keyframe_m", "memory_drift_per_m", "memory_keep_cleared", "launch_clearance", "way_out",
                      "sampling_attitude", "altitude_band", "rest_clearance", "rest_cost", "yaw_spread",
                      "yaw_rate_max"});
     PlannerConfig c;
@@ -200,6 +200,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     c.memory.frames = static_cast<int>(o.Integer("memory_frames", c.memory.frames, 0, limits::kMaxMemoryFrames));
     c.memory.keyframe_distance = o.PositiveNumber("memory_keyframe_m", c.memory.keyframe_distance, limits::kMaxPosition);
     c.memory.drift_per_m = o.Number("memory_drift_per_m", c.memory.drift_per_m, 0.0, 1.0);
+    c.memory.keep_cleared = o.Bool("memory_keep_cleared", c.memory.keep_cleared);
     c.memory.launch_clearance = o.Number("launch_clearance", c.memory.launch_clearance, 0.0, limits::kMaxPosition);
     return c;
   });

@@ -94,6 +94,8 @@ void FrameMemory::Reset() {
   keyframes_.clear();
   has_launch_ = false;
   odometer_ = 0.0;
+  cleared_.clear();
+  cleared_grid_.clear();
 }
 
 void FrameMemory::Add(const DepthImage& depth, const Camera& camera, const Mat3& R_WC, const Vec3& t_WC) {
@@ -108,6 +110,16 @@ void FrameMemory::Add(const DepthImage& depth, const Camera& camera, const Mat3&
       keep = moved >= config_.keyframe_distance || std::fabs(turn.angle()) >= config_.keyframe_angle;
     }
     if (keep && config_.frames > 0) {
+      // A keyframe of (about) the same viewpoint is superseded: a vehicle turning round on the
+      // spot keeps one view per direction, not the last `frames` of its turns, and the frames
+      // of its approach, which saw the space round it from afar, stay.
+      keyframes_.erase(std::remove_if(keyframes_.begin(), keyframes_.end(),
+                                      [&](const DepthView& k) {
+                                        const Eigen::AngleAxisd turn(k.R_WC().transpose() * last.R_WC());
+                                        return (k.t_WC() - last.t_WC()).norm() < config_.keyframe_distance &&
+                                               std::fabs(turn.angle()) < config_.keyframe_angle;
+                                      }),
+                       keyframes_.end());
       keyframes_.push_back(last);
       while (static_cast<int>(keyframes_.size()) > config_.frames) keyframes_.pop_front();
     }
@@ -132,6 +144,61 @@ bool FrameMemory::BallFree(const Vec3& p_W, double r) const {
   for (auto it = keyframes_.rbegin(); it != keyframes_.rend(); ++it)
     if (it->BallFree(p_W, r + DriftBound(*it))) return true;
   return false;
+}
+
+namespace {
+// The cleared-ball grid's cell side, m: at least the largest margin r − radius_true a cleared
+// ball can give (0.2 m with the defaults; AddCleared drops balls with a larger one to it).
+constexpr double kClearedCell = 0.25;
+}  // namespace
+
+std::int64_t FrameMemory::ClearedCell(const Vec3& p, int dx, int dy, int dz) {
+  const auto cell = [](double x, int d) {
+    return static_cast<std::int64_t>(std::floor(x / kClearedCell)) + d + (std::int64_t{1} << 20);
+  };
+  return (cell(p.x(), dx) << 42) | (cell(p.y(), dy) << 21) | cell(p.z(), dz);
+}
+
+void FrameMemory::IndexCleared() {
+  cleared_grid_.clear();
+  for (int i = 0; i < static_cast<int>(cleared_.size()); ++i) cleared_grid_[ClearedCell(cleared_[i].centre)].push_back(i);
+}
+
+void FrameMemory::AddCleared(const std::vector<Vec3>& centres_W, double r) {
+  if (!config_.keep_cleared) return;
+  // A ball gives only its margin r − radius_true, capped at the grid's cell.
+  const double radius = std::min(r, config_.radius_true + kClearedCell);
+  if (!(radius > config_.radius_true)) return;
+  for (const Vec3& c : centres_W) cleared_.push_back({c, radius, odometer_});
+  const auto spent = [&](const Cleared& b) {
+    return config_.drift_per_m * (odometer_ - b.odometer) >= b.radius - config_.radius_true;
+  };
+  while (!cleared_.empty() && (static_cast<int>(cleared_.size()) > kMaxCleared || spent(cleared_.front())))
+    cleared_.pop_front();
+  IndexCleared();
+}
+
+bool FrameMemory::ClearedHolds(const Vec3& p_W) const {
+  if (cleared_.empty()) return false;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        const auto it = cleared_grid_.find(ClearedCell(p_W, dx, dy, dz));
+        if (it == cleared_grid_.end()) continue;
+        for (const int i : it->second) {
+          const Cleared& b = cleared_[static_cast<std::size_t>(i)];
+          const double drift = config_.drift_per_m * (odometer_ - b.odometer);
+          if ((p_W - b.centre).norm() + config_.radius_true + drift <= b.radius) return true;
+        }
+      }
+  return false;
+}
+
+std::vector<Vec3> FrameMemory::ClearedCentres() const {
+  std::vector<Vec3> c;
+  c.reserve(cleared_.size());
+  for (const Cleared& b : cleared_) c.push_back(b.centre);
+  return c;
 }
 
 std::vector<double> SampleTimesAtSpacing(const Trajectory& traj, double spacing) {

@@ -39,6 +39,14 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
   if (!in.ok()) return in.status();
   auto step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
   if (frames_ == 1) planner_.ResetMargin();  // the cold frame says nothing about the next ones
+  // The trajectory now flown was cleared on this frame: keep its balls (core/frame_memory.h,
+  // "Cleared balls"). So is the incumbent's rest when it passed again: its balls are renewed at
+  // this frame's drift.
+  if (step.ok() && config_.memory.keep_cleared && planner_.incumbent() &&
+      (step->switched || step->incumbent_verified)) {
+    const core::Trajectory traj = step->switched ? planner_.incumbent()->trajectory() : step->incumbent_rest->trajectory();
+    memory_.AddCleared(collision_->ClearedSamples(traj), config_.radius_plan);
+  }
   if (step.ok()) step->frame.counters.stage_ms.setup_ms = setup_ms;
   return step;
 }

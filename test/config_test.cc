@@ -54,7 +54,8 @@ TEST(PlannerConfig, DefaultsAreTheSpecTable) {
 TEST(PlannerConfig, ReadsEveryOverride) {
   const auto c = ParsePlannerConfig(Parse(R"({"k_perc": 0, "seed": 42, "threads": 2, "candidates": 500,
       "prune": false, "safety_net": false, "invalid_depth": "max_range", "v_max": 3.5, "z_floor": 0.2,
-      "depth_range": [1, 3], "T_range": [0.5, 2], "sample_dt": 0.1, "min_visible_features": 8})"));
+      "depth_range": [1, 3], "T_range": [0.5, 2], "sample_dt": 0.1, "min_visible_features": 8,
+      "memory_keep_cleared": false, "radius_true": 0.2})"));
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(c->k_perc, 0.0);
   EXPECT_EQ(c->seed, 42u);
@@ -68,6 +69,9 @@ TEST(PlannerConfig, ReadsEveryOverride) {
   EXPECT_EQ(c->sampling.depth_max, 3.0);
   EXPECT_EQ(c->sampling.T_min, 0.5);
   EXPECT_EQ(c->perception.min_visible_features, 8);
+  EXPECT_FALSE(c->memory.keep_cleared);
+  EXPECT_FALSE(c->memory_config().keep_cleared);
+  EXPECT_EQ(c->memory_config().radius_true, 0.2);  // the memory's cleared balls hold the true radius
 }
 
 TEST(PlannerConfig, ErrorsNameTheField) {

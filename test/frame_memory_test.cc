@@ -4,6 +4,8 @@
 // the blind zone of a frame must be checked on what earlier frames saw.
 #include "paplan/core/frame_memory.h"
 
+#include <cmath>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -167,6 +169,84 @@ TEST(FrameMemory, KeepsTheApproachWhileHovering) {
   EXPECT_FALSE(memory.has_current());
 }
 
+// Cleared balls: a ball kept at the odometer of its frame holds the vehicle's true ball at a
+// point while |p − c| + radius_true + drift ≤ r; the grid answers exactly what a brute force
+// over every kept ball answers (the oracle shares none of the grid's code), and the drift since
+// the ball was kept shrinks what it holds.
+TEST(FrameMemory, ClearedBallsHoldTheTrueBallWithinTheirMarginLessTheDrift) {
+  const sim::World w = TrunkWorld();
+  FrameMemoryConfig mc;
+  mc.launch_clearance = 0.0;
+  mc.radius_true = 0.26;
+  mc.drift_per_m = 0.02;
+  FrameMemory memory(mc);
+  const View a = Take(w, Vec3(0, 0, 1.5), 0.0);
+  Remember(&memory, a);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Vec3> centres;
+  for (int i = 0; i < 300; ++i) centres.emplace_back(2.0 * u(rng), 2.0 * u(rng), 1.5 + 0.5 * u(rng));
+  memory.AddCleared(centres, 0.46);
+  EXPECT_EQ(memory.cleared(), 300);
+  EXPECT_TRUE(memory.ClearedHolds(centres[0]));
+  EXPECT_TRUE(memory.ClearedHolds(centres[0] + Vec3(0.19, 0.0, 0.0)));
+  const auto brute = [&](const Vec3& p, double drift) {
+    for (const Vec3& c : centres)
+      if ((p - c).norm() + 0.26 + drift <= 0.46) return true;
+    return false;
+  };
+  int held = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 p(2.2 * u(rng), 2.2 * u(rng), 1.5 + 0.7 * u(rng));
+    const bool h = memory.ClearedHolds(p);
+    ASSERT_EQ(h, brute(p, 0.0)) << p.transpose();
+    held += h;
+  }
+  EXPECT_GT(held, 1000);
+  // 5 m flown (0.1 m of drift): each ball now holds only within 0.1 m of its centre.
+  const View b = Take(w, Vec3(-5, 0, 1.5), M_PI);
+  Remember(&memory, b);
+  EXPECT_NEAR(memory.odometer(), 5.0, 1e-9);
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 p(2.2 * u(rng), 2.2 * u(rng), 1.5 + 0.7 * u(rng));
+    ASSERT_EQ(memory.ClearedHolds(p), brute(p, 0.1)) << p.transpose();
+  }
+  // Flown 10 m, the drift has used up the margin: the next AddCleared drops the old balls.
+  const View c = Take(w, Vec3(0, 0, 1.5), 0.0);
+  Remember(&memory, c);
+  EXPECT_FALSE(memory.ClearedHolds(centres[0] + Vec3(0.0, 0.0, 0.01)));
+  memory.AddCleared({Vec3(1.0, 1.0, 1.0)}, 0.46);
+  EXPECT_EQ(memory.cleared(), 1);
+  memory.Reset();
+  EXPECT_EQ(memory.cleared(), 0);
+  // Switched off, nothing is kept.
+  mc.keep_cleared = false;
+  FrameMemory off(mc);
+  off.AddCleared(centres, 0.46);
+  EXPECT_EQ(off.cleared(), 0);
+  EXPECT_FALSE(off.ClearedHolds(centres[0]));
+}
+
+// Turning round on the spot keeps one keyframe per direction, not the last `frames` turns: the
+// approach's keyframes, taken from afar, stay. Two full turns at 30° steps leave the approach's
+// frames and twelve of the spot's.
+TEST(FrameMemory, TurningOnTheSpotKeepsTheApproachFrames) {
+  const sim::World w = TrunkWorld();
+  FrameMemoryConfig mc;
+  mc.frames = 16;
+  FrameMemory memory(mc);
+  for (int i = 0; i <= 4; ++i) Remember(&memory, Take(w, Vec3(0.35 * i, 0, 1.5), 0.0));
+  EXPECT_EQ(memory.keyframes(), 4);
+  const Vec3 spot(1.4, 0, 1.5);
+  // A ball only the approach's frames hold: 1 m ahead of the spot.
+  const Vec3 ahead = spot + Vec3(1.0, 0.0, 0.0);
+  ASSERT_TRUE(memory.BallFree(ahead, 0.3));
+  for (int k = 1; k <= 24; ++k) Remember(&memory, Take(w, spot, k * M_PI / 6.0));
+  EXPECT_EQ(memory.keyframes(), 4 + 12);
+  Remember(&memory, Take(w, spot, M_PI / 2.0));  // the current view looks aside
+  EXPECT_TRUE(memory.BallFree(ahead, 0.3));
+}
+
 // The launch ball clears what the first frame cannot see, within launch_clearance (less the
 // ball's radius), and not beyond; a floor cuts it.
 TEST(FrameMemory, LaunchBallClearsTheStartOnly) {
@@ -286,6 +366,65 @@ TEST(RecedingHorizon, KeepsAnIncumbentTheViewHasLeftWhileTheMemoryClearsIt) {
   EXPECT_FALSE(r2.incumbent_verified);
   EXPECT_FALSE(r2.obstacle_seen);
   EXPECT_NE(r2.status, StepStatus::kBraking);
+}
+
+// A dead end that no view can clear a way out of: the vehicle flies at a wall 2.4 m ahead, the
+// goal behind it, and comes to rest about 0.6 m in front of it. The estimator is taken to drift
+// up to 10 % of the path (memory_drift_per_m 0.1): the current view cannot see the vehicle's own
+// ball (it reaches the camera), and the approach's views, 1.8 m back, would have to clear it
+// grown by up to 0.18 m, which the wall leaves no room for. With the balls cleared on the way in
+// kept (memory_keep_cleared, the default) the way out turns in place (yaw_mode aware): the true
+// ball at the rest is inside the ball cleared round the end of the trajectory that brought the
+// vehicle there, cleared on a frame taken a few centimetres before. Without them nothing clears
+// and the vehicle hovers.
+TEST(PlannerSession, TurnsInPlaceAtADeadEndOnTheBallsClearedOnTheWayIn) {
+  sim::World w("dead end");
+  w.AddPlane(sim::VerticalPlane(Vec3(2.4, 0.0, 3.0), Vec3(-1.0, 0.0, 0.0), 10.0, 3.0), 0.0, "wall");
+  w.AddPlane(sim::HorizontalPlane(Vec3(2.0, 0.0, 0.0), 12.0, 12.0, true), 0.0, "ground", false);
+  ASSERT_TRUE(w.Build(1).ok());
+  const sim::DepthCameraOptions o = core::ExactCamera();
+  const auto fly = [&](bool keep_cleared, int* way_outs, std::optional<Choice>* first_way_out) {
+    core::PlannerConfig config;
+    config.candidates = 256;
+    config.k_perc = 0.0;
+    config.yaw_mode = core::YawMode::kAware;
+    config.memory.keep_cleared = keep_cleared;
+    config.memory.drift_per_m = 0.1;
+    PlannerSession session(config);
+    FrameData frame;
+    frame.camera = o.camera;
+    frame.state.p = Vec3(0.0, 0.0, 1.5);
+    frame.goal = Vec3(6.0, 0.0, 1.5);
+    *way_outs = 0;
+    int at_rest = 0;
+    for (int k = 0; k < 150 && at_rest < 30; ++k) {
+      const double t = k / 15.0;
+      const core::View v = core::Take(w, frame.state.p, 0.0);
+      session.config().seed = 7 + k;
+      const StepResult r = session.Step(frame, v.depth, t).value();
+      if (r.way_out) {
+        if (*way_outs == 0) *first_way_out = session.incumbent()->choice;
+        ++*way_outs;
+      }
+      if (session.incumbent()) {
+        const Incumbent& inc = *session.incumbent();
+        testing::FollowTo(inc.trajectory(), inc.t_start, std::min(t + 1.0 / 15.0, inc.t_start + inc.choice.T), &frame);
+      }
+      at_rest = frame.state.v.norm() < 1e-3 ? at_rest + 1 : 0;
+    }
+    return frame.state.p;
+  };
+  int kept = 0, forgotten = 0;
+  std::optional<Choice> turn, none;
+  const Vec3 rest = fly(true, &kept, &turn);
+  EXPECT_GT(rest.x(), 1.0);
+  EXPECT_LT(rest.x() + 0.46, 2.4);
+  ASSERT_GE(kept, 1);
+  ASSERT_TRUE(turn.has_value());
+  EXPECT_TRUE(std::isfinite(turn->yaw_end));  // a turn in place
+  EXPECT_LT((turn->pf - turn->p0).norm(), 1e-9);
+  EXPECT_LT((fly(false, &forgotten, &none) - rest).norm(), 0.05);  // (about) the same rest
+  EXPECT_EQ(forgotten, 0);
 }
 
 }  // namespace

@@ -73,8 +73,9 @@ struct PlannerConfig {
   // chosen. 0 (the default) turns it off; it needs the safety net's mesh (safety_net).
   int rescue_candidates = 0;
   BlindZone blind_zone = BlindZone::kMemory;
-  // At rest with nothing free, back off or step aside into space the memory saw free
-  // (docs/scheduler.md, rule 7) instead of hovering.
+  // At rest with nothing free, turn in place (aware), back off, step aside, go back along the
+  // flown path or climb, into space the memory saw free (docs/scheduler.md, rule 7), instead of
+  // hovering.
   bool way_out = true;
   FrameMemoryConfig memory;  // see memory_config()
   // Room to rest (docs/scheduler.md, "Room to rest"): a candidate whose end point (where it
@@ -90,6 +91,7 @@ struct PlannerConfig {
     FrameMemoryConfig m = memory;
     m.has_floor = has_floor;
     m.z_floor = z_floor;
+    m.radius_true = radius_true;
     return m;
   }
 

@@ -37,9 +37,23 @@
 // Its default, 1.5 m ≈ min_check_depth + radius_plan, is the assumption RAPPIDS makes of every
 // frame (the first min_check_depth of a trajectory, swept by the planning sphere, is free),
 // made here once, at launch. Above a configured floor (z_floor) the ball is cut at the floor.
+//
+// Cleared balls: the samples of each trajectory the planner chose, with the planning-radius
+// balls the frame cleared round them (by the pyramids' verifier or by a view), are kept with
+// the odometer at that frame (AddCleared). Such a ball stays free in a static world; what ages
+// is where it lies in the current estimate's frame, by the same drift bound d as a view. A
+// later sample p is held by it when the vehicle's true ball fits inside it after the drift:
+// |p − c| + radius_true + d ≤ r_c (ClearedHolds). That is the certificate the receding horizon
+// already keeps an incumbent on (docs/scheduler.md, "Safety of the receding horizon", item 3),
+// given to every trajectory that stays within δ − d of a cleared sample (δ = r_c − radius_true,
+// 0.2 m): a turn in place where the vehicle rests, the first decimetres of every candidate
+// along the one being flown, a way back along the flown path. A sample so held is not itself
+// kept as cleared (its ball is only radius_true + d), so the certificates never chain.
 #pragma once
 
+#include <cstdint>
 #include <deque>
+#include <unordered_map>
 #include <vector>
 
 #include "paplan/core/camera.h"
@@ -57,6 +71,8 @@ struct FrameMemoryConfig {
   double launch_clearance = 1.5;   // m, free ball assumed around the first frame's position
   bool has_floor = false;          // cut the launch ball at z_floor
   double z_floor = 0.0;
+  bool keep_cleared = true;        // keep the chosen trajectories' cleared balls (above)
+  double radius_true = 0.26;       // m, the vehicle's true radius: what a cleared ball must hold
 };
 
 // One depth frame as free space, at its capture pose (world frame: x_W = R_WC x_C + t_WC).
@@ -99,11 +115,20 @@ class FrameMemory {
   // Whether the ball B(p_W, r) is free by the launch ball or by a view, each with r grown by
   // its drift bound: the current view first, then the keyframes, newest first.
   bool BallFree(const Vec3& p_W, double r) const;
+  // Keeps the balls B(c, r) as cleared at the current odometer (keep_cleared; the oldest go
+  // beyond kMaxCleared, and those whose drift bound has used up r − radius_true).
+  void AddCleared(const std::vector<Vec3>& centres_W, double r);
+  // Whether the vehicle's true ball at p_W lies in a cleared ball after its drift (above).
+  bool ClearedHolds(const Vec3& p_W) const;
+  // The centres of the cleared balls, oldest first (the way back along the flown path).
+  std::vector<Vec3> ClearedCentres() const;
+  int cleared() const { return static_cast<int>(cleared_.size()); }
+  static constexpr int kMaxCleared = 4096;
   // The drift bound of a view, m: drift_per_m × the path flown since it.
   double DriftBound(const DepthView& view) const { return config_.drift_per_m * (odometer_ - view.odometer()); }
 
   // Whether every sample of traj_W (spacing ≤ r/4, the safety net's) that `needs(p_W)` picks
-  // has a free ball of radius r.
+  // has a free ball of radius r, or is held by a cleared ball.
   template <class Needs>
   bool TrajectoryFree(const Trajectory& traj_W, double r, Needs needs) const;
 
@@ -119,6 +144,18 @@ class FrameMemory {
   bool has_launch_ = false;
   Vec3 launch_center_ = Vec3::Zero();
   double odometer_ = 0.0;             // estimated camera path length since Reset, m
+
+  struct Cleared {
+    Vec3 centre;
+    double radius;
+    double odometer;
+  };
+  // The cell of the cleared-ball grid that holds p (cells of kClearedCell, which exceeds every
+  // margin r − radius_true the planner uses, so a query reads its cell and the 26 round it).
+  static std::int64_t ClearedCell(const Vec3& p, int dx = 0, int dy = 0, int dz = 0);
+  void IndexCleared();
+  std::deque<Cleared> cleared_;  // oldest first
+  std::unordered_map<std::int64_t, std::vector<int>> cleared_grid_;  // cell → indices into cleared_
 };
 
 // The sample times of traj at spatial spacing ≤ spacing (from its maximum speed), first and
@@ -129,7 +166,7 @@ template <class Needs>
 bool FrameMemory::TrajectoryFree(const Trajectory& traj_W, double r, Needs needs) const {
   for (const double t : SampleTimesAtSpacing(traj_W, r / 4.0)) {
     const Vec3 p = traj_W.Position(t);
-    if (needs(p) && !BallFree(p, r)) return false;
+    if (needs(p) && !BallFree(p, r) && !ClearedHolds(p)) return false;
   }
   return true;
 }

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 
+#include "paplan/core/frame_memory.h"
 #include "paplan/core/trajectory.h"
 
 namespace paplan::scheduler {
@@ -49,6 +50,9 @@ class CollisionStage {
   // remembered frames): the check for a trajectory that leaves the current view. Stages
   // without a memory return false.
   virtual bool RememberedFree(const core::Trajectory&) { return false; }
+  // The frame memory the stage checks against (nullptr without one): the way out reads the
+  // cleared balls from it.
+  virtual const core::FrameMemory* memory() const { return nullptr; }
   // Trajectories that passed the pyramids but not the blind zone, this frame.
   virtual long long blind_zone_rejections() const { return 0; }
   // Pyramids built so far for this frame.
