@@ -164,6 +164,12 @@ class LaneRunner {
           // At the goal itself (the goal candidates) the yaw faces the goal from the start.
           const core::Vec3 e = d.head<2>().norm() > 1e-6 ? d : core::Vec3(in_.goal - in_.state.p);
           yaw_end = core::AwareEndYaw(in_.yaw, std::atan2(e.y(), e.x()) + spread(*yaw_rng));
+          // A turn larger than the yaw rate limit allows in T goes as far as it does (5 % under
+          // the limit, from rest), towards that yaw: facing away from the goal (after a way out
+          // turned round) the candidates turn back over the next replans instead of all failing
+          // the limit.
+          const double reach = 0.95 * cfg_.yaw_rate_max * s.T / core::kYawBlendPeakRate;
+          yaw_end = in_.yaw + std::clamp(yaw_end - in_.yaw, -reach, reach);
         }
         const std::uint64_t id = b * kBatchSize + static_cast<std::uint64_t>(i);
         const core::Trajectory traj = core::Trajectory::MinJerk(in_.state.p, in_.state.v, in_.state.a, s.pf_W, s.T);
@@ -219,6 +225,14 @@ class LaneRunner {
     return collision_.SeesObstacleAt(pf, cfg_.radius_plan + cfg_.rest_clearance);
   }
 
+  // Whether the lane ends within kDeadEndRadius of a dead end (FrameInput::dead_ends).
+  bool NearDeadEnd(const core::CandidateBatch& batch, int lane) const {
+    const core::Vec3 pf(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
+    for (const core::Vec3& d : in_.dead_ends)
+      if ((pf - d).norm() <= kDeadEndRadius) return true;
+    return false;
+  }
+
   // Final costs, counts and the offer to the top list for lanes [0, n); colliding lanes are
   // offered to *rescue (when given) for a second opinion.
   void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top, RescueList* rescue,
@@ -237,6 +251,7 @@ class LaneRunner {
       c_tot = kernels::TotalCost(cfg_.k_perc, batch.c_perc()[lane], batch.c_speed()[lane]);
       // Room to rest, for the lanes that could enter the list: the cost only adds.
       if (cfg_.rest_clearance > 0.0 && c_tot < top->entry() && TightRest(batch, lane)) c_tot += cfg_.rest_cost;
+      if (!in_.dead_ends.empty() && c_tot < top->entry() && NearDeadEnd(batch, lane)) c_tot += cfg_.rest_cost;
       st = Stage::kEvaluated;
       top->Offer(MakeChoice(batch, lane));
     } else if (st == Stage::kCollision && rescue) {

@@ -11,6 +11,8 @@ namespace {
 using core::kPi;
 // The way out's climb, m (WayOut).
 constexpr double kWayOutClimb = 0.6;
+// The way out's smallest turn in place, rad (20°): a smaller one does not change the view.
+constexpr double kWayOutMinTurn = 0.35;
 // A rest shorter than this has arrived: the vehicle hovers at the end point.
 constexpr double kMinRestS = 1e-3;
 }  // namespace
@@ -75,21 +77,30 @@ void StartYaw(const FrameInput& in, Choice* c) {
 
 // The first of `specs` that passes feasibility and the collision check (CheckedOrRemembered)
 // and, with the safety net on, the verification. Perception plays no part: these are taken for
-// their safety, evaluated with k_perc = 0 (c_perc is not computed) and never pruned.
+// their safety, evaluated with k_perc = 0 (c_perc is not computed) and never pruned. Except
+// where `keep_view` (when given) marks a spec: that one is evaluated with the frame's k_perc,
+// so that with k_perc > 0 it is not taken when some pose along it sees fewer than
+// min_visible_features (perception-degenerate: a turn in place towards a blank view loses the
+// VIO).
 core::Expected<std::optional<Choice>> FirstCleared(const FrameInput& in, CollisionStage& frame,
-                                                   kernels::Backend backend, const std::vector<Choice>& specs) {
+                                                   kernels::Backend backend, const std::vector<Choice>& specs,
+                                                   std::size_t* index = nullptr,
+                                                   const std::vector<bool>* keep_view = nullptr) {
   CheckedOrRemembered collision(frame);
   FrameInput safe_in = in;
   safe_in.config.k_perc = 0.0;
-  for (const Choice& spec : specs) {
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const Choice& spec = specs[i];
     Choice c;
-    const auto stage = EvaluateOne(safe_in, collision, backend, spec, &c);
+    const bool view = keep_view && (*keep_view)[i];
+    const auto stage = EvaluateOne(view ? in : safe_in, collision, backend, spec, &c);
     if (!stage.ok()) return stage.status();
     if (*stage != core::Stage::kEvaluated) continue;
     if (in.config.safety_net) {
       collision.PrepareVerifier();
       if (!collision.Verify(c.trajectory())) continue;
     }
+    if (index) *index = i;
     return std::optional<Choice>(c);
   }
   return std::optional<Choice>();
@@ -109,14 +120,20 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
 }
 
 // The way out of a dead end: from (near) rest, trajectories that back off from the goal's
-// direction (diagonally, then straight) or step aside, 1.5 m then 0.8 m, then climb (0.6 m,
-// then 0.3 m: straight up, or backing off diagonally), each cleared like a stop (what lies
-// behind or beside the camera by the frame memory). When the yaw is a decision
-// variable (yaw_mode aware), turning in place comes first: 60° and then 120° to either side of
-// the goal's direction, the side that turns least first, each a stop of its own duration (its
-// end point that of StopCandidate, at the yaw rate limit), so the camera looks elsewhere from
-// where the vehicle rests.
-core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStage& frame, kernels::Backend backend) {
+// direction (diagonally, then straight) or step aside, 1.5 m then 0.8 m, then go back along the
+// flown path (to a cleared ball's centre), then climb (0.6 m, then 0.3 m: straight up, or
+// backing off diagonally), each cleared like a stop (what lies behind or beside the camera by
+// the frame memory). When the yaw is a decision variable (yaw_mode aware), turning in place
+// comes first: 60°, 120° and 180° to either side of the goal's direction, the side that turns
+// least first, each a stop of its own duration (its end point that of StopCandidate, at the yaw
+// rate limit), so the camera looks elsewhere from where the vehicle rests; a turn is not taken
+// if it turns the features out of view (FirstCleared's keep_view).
+//
+// Each way out has a key (its kind: which turn, which move); one whose key is in `taken` (taken
+// from this place before) is left out, so that a vehicle that rests at the same dead end again
+// tries the next way out instead of the same one. *kind is the key of the one returned.
+core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStage& frame, kernels::Backend backend,
+                                             const std::vector<int>& taken, int* kind) {
   core::Vec3 ahead = in.goal - in.state.p;
   ahead.z() = 0.0;
   if (ahead.norm() < 1e-6) return std::optional<Choice>();
@@ -124,9 +141,20 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
   const core::Vec3 left(-ahead.y(), ahead.x(), 0.0);
   const core::Vec3 directions[] = {(-ahead + left).normalized(), (-ahead - left).normalized(), -ahead, left, -left};
   std::vector<Choice> specs;
+  std::vector<int> keys;
+  std::vector<bool> turns;  // the turns in place keep enough features in view (FirstCleared)
+  int key = 0;              // the key of the next way out
+  const auto add = [&](const Choice& spec) {
+    if (std::find(taken.begin(), taken.end(), key) == taken.end()) {
+      specs.push_back(spec);
+      keys.push_back(key);
+      turns.push_back(std::isfinite(spec.yaw_end));
+    }
+    ++key;
+  };
   if (in.config.yaw_mode == core::YawMode::kAware) {
     const double to_goal = std::atan2(ahead.y(), ahead.x());
-    for (const double turn : {kPi / 3.0, 2.0 * kPi / 3.0}) {
+    for (const double turn : {kPi / 3.0, 2.0 * kPi / 3.0, kPi}) {
       double ends[] = {core::AwareEndYaw(in.yaw, to_goal + turn), core::AwareEndYaw(in.yaw, to_goal - turn)};
       if (std::fabs(ends[1] - in.yaw) < std::fabs(ends[0] - in.yaw)) std::swap(ends[0], ends[1]);
       for (const double end : ends) {
@@ -136,7 +164,11 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
         Choice spec = StopCandidate(in.state, in.yaw, T);
         StartYaw(in, &spec);
         spec.yaw_end = end;
-        specs.push_back(spec);
+        // Already looking there (the last way out turned this way): the view would not change.
+        if (delta < kWayOutMinTurn)
+          ++key;
+        else
+          add(spec);
       }
     }
   }
@@ -148,10 +180,25 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
     spec.pf = in.state.p + displacement;
     spec.T = 2.0 * std::sqrt(displacement.norm());  // gentle: peak speed ≈ 1.9 d / T
     StartYaw(in, &spec);
-    specs.push_back(spec);
+    add(spec);
   };
   for (const double distance : {1.5, 0.8})
     for (const core::Vec3& d : directions) move(distance * d);
+  // Then back along the flown path: to the centre of a cleared ball (core/frame_memory.h) about
+  // 1.5, 1 or 0.6 m away, the one farthest from the goal of those within 0.2 m of that distance.
+  // Where the path came in straight, the cleared balls hold the whole way back.
+  const std::vector<core::Vec3> centres = frame.memory() ? frame.memory()->ClearedCentres() : std::vector<core::Vec3>();
+  for (const double distance : {1.5, 1.0, 0.6}) {
+    const core::Vec3* back = nullptr;
+    for (const core::Vec3& c : centres)
+      if (std::fabs((c - in.state.p).norm() - distance) <= 0.2 &&
+          (!back || (c - in.goal).norm() > (*back - in.goal).norm()))
+        back = &c;
+    if (back)
+      move(*back - in.state.p);
+    else
+      ++key;
+  }
   // Then climbing: straight up, then backing off diagonally while climbing. The frames that saw
   // the space behind a vehicle were often taken higher on the way in, and a view from above
   // holds what one at the vehicle's height cannot (the vertical field of view is narrow).
@@ -160,7 +207,10 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
     move(rise * up);
     for (int i = 0; i < 3; ++i) move(0.8 * directions[i] + rise * up);
   }
-  return FirstCleared(in, frame, backend, specs);
+  std::size_t index = 0;
+  auto out = FirstCleared(in, frame, backend, specs, &index, &turns);
+  if (out.ok() && *out) *kind = keys[index];
+  return out;
 }
 
 }  // namespace
@@ -176,20 +226,25 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   // Under yaw_mode aware every trajectory of the frame starts at the yaw rate and acceleration
   // of the incumbent at this time (the yaw being flown; 0 without one): the yaw rate stays
   // continuous across replans (core/yaw_policy.h).
-  // (The frame is copied only then.)
+  // The dead ends met so far enter the frame's costs (FrameInput::dead_ends).
+  // (The frame is copied only for these.)
   std::optional<core::YawProfile> incumbent_yaw;
-  std::optional<FrameInput> with_yaw_rate;
+  std::optional<FrameInput> adjusted;
   if (frame_in.config.yaw_mode == core::YawMode::kAware && incumbent_) {
     const Choice& c = incumbent_->choice;
     incumbent_yaw.emplace(incumbent_->trajectory(), frame_in.config.yaw_policy(frame_in.goal), c.yaw0, c.yaw_end,
                           c.yaw_rate0, c.yaw_acc0);
     const double elapsed = t_now - incumbent_->t_start;
-    with_yaw_rate.emplace(frame_in);
+    adjusted.emplace(frame_in);
     double unused;
-    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &with_yaw_rate->yaw_rate);
-    with_yaw_rate->yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
+    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &adjusted->yaw_rate);
+    adjusted->yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
   }
-  const FrameInput& in = with_yaw_rate ? *with_yaw_rate : frame_in;
+  if (!way_outs_.empty()) {
+    if (!adjusted) adjusted.emplace(frame_in);
+    adjusted->dead_ends = dead_ends();
+  }
+  const FrameInput& in = adjusted ? *adjusted : frame_in;
 
   if (incumbent_) {
     const double elapsed = t_now - incumbent_->t_start;
@@ -258,9 +313,14 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
     // At rest with nothing ahead that clears: a way out that changes the view (backing off or
     // stepping aside into space the memory saw free), rather than hovering for ever.
     if (!r.incumbent_rest && in.config.way_out && in.state.v.norm() < kWayOutSpeed) {
-      auto out = WayOut(in, collision, backend);
+      std::vector<int> taken;
+      for (const WayOutTaken& w : way_outs_)
+        if ((w.p - in.state.p).norm() <= kWayOutSamePlace) taken.push_back(w.kind);
+      int kind = -1;
+      auto out = WayOut(in, collision, backend, taken, &kind);
       if (!out.ok()) return out.status();
       if (*out) {
+        way_outs_.push_back({in.state.p, kind});
         incumbent_ = Incumbent{**out, t_now, in.odometer};
         r.switched = true;
         r.way_out = true;
@@ -269,6 +329,16 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
     }
   }
   return r;
+}
+
+std::vector<core::Vec3> RecedingHorizonPlanner::dead_ends() const {
+  std::vector<core::Vec3> ends;
+  for (const WayOutTaken& w : way_outs_) {
+    bool known = false;
+    for (const core::Vec3& e : ends) known = known || (e - w.p).norm() <= kDeadEndRadius;
+    if (!known) ends.push_back(w.p);
+  }
+  return ends;
 }
 
 }  // namespace paplan::scheduler

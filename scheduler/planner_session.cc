@@ -7,6 +7,7 @@ PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backe
 
 void PlannerSession::Reset() {
   planner_.Reset();
+  planner_.ForgetDeadEnds();
   memory_.Reset();
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "paplan/core/feasibility.h"
+#include "paplan/core/yaw_policy.h"
 #include "testing/planner_scenes.h"
 
 namespace paplan::scheduler {
@@ -181,6 +182,93 @@ TEST(RecedingHorizon, TurnsInPlaceOutOfADeadEndWhenTheYawIsADecision) {
   std::printf("turn in place: %.2f s, peak yaw rate %.2f rad/s\n", tr.duration(), peak);
 }
 
+// A turn in place that would leave too few features in view (fewer than min_visible_features at
+// some pose: perception-degenerate) loses the VIO: with k_perc > 0 the way out does not take it.
+// Here the only features are on the end wall, 12 m ahead: every turn of 60° or more looks away
+// from them, so the way out backs off instead, facing them; the agnostic planner (k_perc = 0),
+// which does not see features, turns.
+TEST(RecedingHorizon, AWayOutDoesNotTurnTheFeaturesOutOfView) {
+  FrameInput in = AtRestGoalAhead();
+  in.config.yaw_mode = core::YawMode::kAware;
+  std::vector<core::Vec3> end_wall;
+  for (const core::Vec3& f : in.features)
+    if (f.x() == 12.0) end_wall.push_back(f);
+  ASSERT_GE(end_wall.size(), 10u);
+  in.features = end_wall;
+  WallStage wall(in.state.p.x() + 0.5, 0.46);
+  RecedingHorizonPlanner aware;
+  ASSERT_TRUE(aware.Step(in, 0.0, wall).value().way_out);
+  const Choice& back = aware.incumbent()->choice;
+  EXPECT_FALSE(std::isfinite(back.yaw_end));
+  EXPECT_LT(back.pf.x(), in.state.p.x() - 0.5);
+
+  in.config.k_perc = 0.0;
+  RecedingHorizonPlanner agnostic;
+  ASSERT_TRUE(agnostic.Step(in, 0.0, wall).value().way_out);
+  EXPECT_TRUE(std::isfinite(agnostic.incumbent()->choice.yaw_end));
+}
+
+// At the same dead end again (the way out flown, and back at rest where it began, with nothing
+// to follow), the planner takes the next way out, not the same one; the place is a dead end
+// (one, however often it is met), and candidates ending within kDeadEndRadius of it cost
+// rest_cost more.
+TEST(RecedingHorizon, TakesTheNextWayOutAtADeadEndItMetBefore) {
+  FrameInput in = AtRestGoalAhead();
+  WallStage wall(in.state.p.x() + 0.5, 0.46);
+  RecedingHorizonPlanner planner;
+  ASSERT_TRUE(planner.Step(in, 0.0, wall).value().way_out);
+  const core::Vec3 first = planner.incumbent()->choice.pf;
+  planner.Reset();  // back at rest where it began, nothing to follow
+  ASSERT_TRUE(planner.Step(in, 1.0, wall).value().way_out);
+  const core::Vec3 second = planner.incumbent()->choice.pf;
+  EXPECT_GT((second - first).norm(), 0.1);
+  planner.Reset();
+  in.state.p.y() += 0.1;  // within kWayOutSamePlace: the same dead end
+  ASSERT_TRUE(planner.Step(in, 2.0, wall).value().way_out);
+  const core::Vec3 third = planner.incumbent()->choice.pf - core::Vec3(0.0, 0.1, 0.0);
+  EXPECT_GT((third - first).norm(), 0.1);
+  EXPECT_GT((third - second).norm(), 0.1);
+  ASSERT_EQ(planner.dead_ends().size(), 1u);
+  EXPECT_EQ(planner.dead_ends()[0], AtRestGoalAhead().state.p);
+  planner.ForgetDeadEnds();
+  EXPECT_TRUE(planner.dead_ends().empty());
+}
+
+// The dead-end cost: the frame's best end point, made a dead end, is no longer chosen; the
+// new choice ends more than kDeadEndRadius from it, and every evaluated candidate that ends
+// within it carries rest_cost (the cost only adds, so the pruning stays exact).
+TEST(FramePlanner, ADeadEndCostsTheCandidatesEndingNearIt) {
+  FrameInput in = RoomScene(6, 1.0);
+  in.config.candidates = 512;
+  in.record_candidates = true;
+  WallStage wall(8.0, 0.46);
+  const FrameResult before = PlanFrame(in, wall).value();
+  ASSERT_TRUE(before.best.has_value());
+  in.dead_ends = {before.best->pf};
+  const FrameResult after = PlanFrame(in, wall).value();
+  ASSERT_TRUE(after.best.has_value());
+  EXPECT_GT((after.best->pf - before.best->pf).norm(), kDeadEndRadius);
+  EXPECT_GT(after.best->c_tot, before.best->c_tot);
+}
+
+// Facing away from the goal (a way out turned round): under the aware rule each candidate's
+// end yaw turns towards the goal's direction only as far as the yaw rate limit allows in its
+// duration, so candidates stay feasible (before, a turn of ~π in T ≤ 4 s failed the limit for
+// every one) and the yaw comes round over the next replans.
+TEST(AwareYaw, FacingAwayFromTheGoalTheCandidatesTurnBackWithinTheRateLimit) {
+  FrameInput in = RoomScene(8, 0.0);
+  in.config.candidates = 256;
+  in.config.yaw_mode = core::YawMode::kAware;
+  in.goal = in.state.p + core::Vec3(-8.0, 0.0, 0.0);  // behind the camera, as after a turn round
+  NoCollisionStage free_space;
+  const FrameResult r = PlanFrame(in, free_space).value();
+  ASSERT_TRUE(r.best.has_value());
+  EXPECT_GT(r.counters.by_stage[static_cast<int>(core::Stage::kEvaluated)], 100);
+  const double reach = 0.95 * in.config.yaw_rate_max * r.best->T / core::kYawBlendPeakRate;
+  EXPECT_LE(std::fabs(r.best->yaw_end - in.yaw), reach + 1e-12);
+  EXPECT_GT(std::fabs(r.best->yaw_end - in.yaw), 0.5 * reach);  // it does turn towards the goal
+}
+
 // Under the aware rule the receding horizon re-checks the yaw being flown (its rest is the same
 // quintic, so a turn planned near the yaw-rate limit stays feasible while it is flown), and a
 // new plan starts at the incumbent's yaw rate and acceleration: the commanded yaw rate is
@@ -339,6 +427,47 @@ TEST(RecedingHorizon, BrakesOnAVerifiedStopWhenTheIncumbentFailsAndNothingIsFree
     EXPECT_FALSE(feasible && wall.IsFree(longer, 0)) << "T " << T;
   }
   EXPECT_LT(stop.duration(), kStopDurations[std::size(kStopDurations) - 1]);  // the wall rules the longest out
+}
+
+// The way back along the flown path: the vehicle came in along a corridor at 150° from the
+// goal's direction (30° off straight back), the only free space, and rests at its end. None of
+// the fixed way outs (back off at 135°, 180° or 225°, step aside, 1.5 or 0.8 m, climb) stays in
+// it; the cleared balls of the approach (the stage's frame memory) mark the path, and the way out
+// goes back to the one about 1.5 m away.
+TEST(RecedingHorizon, GoesBackAlongTheFlownPathWhenNoOtherWayOutClears) {
+  class Corridor final : public CollisionStage {
+   public:
+    Corridor(const core::Vec3& end, const core::Vec3& back) : end_(end), back_(back.normalized()) {
+      std::vector<core::Vec3> path;
+      for (int i = 0; i <= 30; ++i) path.push_back(end_ + 0.1 * i * back_);
+      memory_.AddCleared(path, 0.46);
+    }
+    bool IsFree(const core::Trajectory& traj, std::uint64_t) override {
+      for (int k = 0; k <= 50; ++k) {
+        const core::Vec3 d = traj.Position(traj.duration() * k / 50.0) - end_;
+        const double along = d.dot(back_);
+        if (along < -0.05 || along > 3.0 || (d - along * back_).norm() > 0.15) return false;
+      }
+      return true;
+    }
+    bool Verify(const core::Trajectory& traj) override { return IsFree(traj, 0); }
+    const core::FrameMemory* memory() const override { return &memory_; }
+    long long pyramids() const override { return 0; }
+
+   private:
+    core::Vec3 end_, back_;
+    core::FrameMemory memory_;
+  };
+  FrameInput in = AtRestGoalAhead();
+  const core::Vec3 back(std::cos(5.0 * kPi / 6.0), std::sin(5.0 * kPi / 6.0), 0.0);
+  Corridor corridor(in.state.p, back);
+  RecedingHorizonPlanner planner;
+  const StepResult r = planner.Step(in, 0.0, corridor).value();
+  EXPECT_FALSE(r.frame.best.has_value());
+  ASSERT_TRUE(r.way_out);
+  const core::Vec3 end = planner.incumbent()->choice.pf;
+  EXPECT_NEAR((end - in.state.p).norm(), 1.5, 0.2);
+  EXPECT_LT(((end - in.state.p) - (end - in.state.p).dot(back) * back).norm(), 1e-9);  // on the path
 }
 
 // A dead end: at rest 0.5 m in front of a wall, with the goal beyond it, every candidate

@@ -65,10 +65,16 @@ struct FrameData {
   bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
 };
 
+// A candidate ending within this distance (m) of a dead end costs rest_cost more.
+inline constexpr double kDeadEndRadius = 1.0;
+
 // What one frame is planned from: its data and the planner's configuration.
 struct FrameInput : FrameData {
   core::PlannerConfig config;
   double odometer = 0.0;  // m, the estimated path flown so far (PlannerSession: its frame memory's)
+  // Dead ends (RecedingHorizonPlanner: where the vehicle came to rest with nothing free and took
+  // a way out): a candidate ending within kDeadEndRadius of one costs config.rest_cost more.
+  std::vector<core::Vec3> dead_ends;
 };
 
 // The frame data of a parsed FRAME.json (SPEC §9); its `planner` block is the configuration.

@@ -14,8 +14,11 @@
 // radius_true; otherwise the space it was cleared in is still free and it is kept. Only when no stop passes either does it keep following the incumbent,
 // which ends at rest and was cleared when it was chosen (recursive feasibility), and report
 // kNoSolution. (6) At rest with nothing free and nothing left to follow, it takes a way out:
-// backing off from the goal's direction or stepping aside, cleared like a stop (way_out). The
-// argument for these rules is in docs/scheduler.md ("Safety of the receding horizon").
+// turning in place (yaw_mode aware), backing off from the goal's direction, stepping aside,
+// going back along the flown path or climbing, cleared like a stop (way_out); not one it took
+// from the same place before, and the place becomes a dead end that the frame's costs avoid
+// (FrameInput::dead_ends). The argument for these rules is in docs/scheduler.md ("Safety of the
+// receding horizon").
 //
 // Times are seconds on the caller's clock (e.g. simulation time). The rest of a min-jerk
 // trajectory to rest is itself the min-jerk trajectory from the current state to the same end
@@ -61,6 +64,9 @@ Choice StopCandidate(const core::VehicleState& state, double yaw, double T);
 // Below this speed (m/s) a vehicle with nothing free and nothing left to follow takes a way
 // out (PlannerConfig::way_out).
 inline constexpr double kWayOutSpeed = 0.3;
+// A way out already taken from within this distance (m) of where the vehicle rests is not taken
+// again, and it becomes a dead end (FrameInput::dead_ends).
+inline constexpr double kWayOutSamePlace = 0.3;
 // The stop durations tried, s; the longest (gentlest) verified one is taken.
 inline constexpr double kStopDurations[] = {0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0};
 
@@ -83,10 +89,20 @@ class RecedingHorizonPlanner {
   // Forgets the frames observed so far (the cold first frame, which allocates the mesh).
   void ResetMargin() { margin_ = MeasuredMargin(); }
   static constexpr int kMarginWindow = MeasuredMargin::kWindow;
+  // The dead ends (where way outs were taken) and the way outs taken there: a new flight
+  // forgets them (PlannerSession::Reset).
+  void ForgetDeadEnds() { way_outs_.clear(); }
+  // Where way outs were taken, one point per dead end (each kDeadEndRadius from the others).
+  std::vector<core::Vec3> dead_ends() const;
 
  private:
   std::optional<Incumbent> incumbent_;
   MeasuredMargin margin_;
+  struct WayOutTaken {
+    core::Vec3 p;  // where the vehicle rested
+    int kind;      // which of the way outs (WayOut's keys)
+  };
+  std::vector<WayOutTaken> way_outs_;
 };
 
 }  // namespace paplan::scheduler
