@@ -110,17 +110,11 @@ bool FrameCollisionStage::RememberedFree(const core::Trajectory& traj) {
   return memory_->TrajectoryFree(traj, radius_plan_, [](const core::Vec3&) { return true; });
 }
 
-std::vector<core::Vec3> FrameCollisionStage::ClearedSamples(const core::Trajectory& traj) {
-  PrepareVerifier();
-  const core::Trajectory traj_C = traj.Transformed(R_WC_.transpose(), t_WC_);
-  // The mesh leaves out what lies beyond its depth: it answers only for trajectories it covers.
-  const kernels::DepthMesh* mesh = mesh_ && mesh_->Covers(traj_C, radius_plan_) ? mesh_.get() : full_mesh_.get();
+std::vector<core::Vec3> FrameCollisionStage::ClearedSamples(const core::Trajectory& traj) const {
   std::vector<core::Vec3> cleared;
   for (const double t : core::SampleTimesAtSpacing(traj, radius_plan_ / 4.0)) {
-    const core::Vec3 p_W = traj.Position(t), p_C = traj_C.Position(t);
-    if (memory_->BallFree(p_W, radius_plan_) ||
-        (mesh && p_C.z() >= min_check_depth_ && mesh->IsFree(p_C, radius_plan_)))
-      cleared.push_back(p_W);
+    const core::Vec3 p_W = traj.Position(t);
+    if (memory_->BallFree(p_W, radius_plan_)) cleared.push_back(p_W);
   }
   return cleared;
 }

@@ -39,7 +39,7 @@
 // made here once, at launch. Above a configured floor (z_floor) the ball is cut at the floor.
 //
 // Cleared balls: the samples of each trajectory the planner chose, with the planning-radius
-// balls the frame cleared round them (by the pyramids' verifier or by a view), are kept with
+// balls a view cleared round them (the frame's own among them), are kept with
 // the odometer at that frame (AddCleared). Such a ball stays free in a static world; what ages
 // is where it lies in the current estimate's frame, by the same drift bound d as a view. A
 // later sample p is held by it when the vehicle's true ball fits inside it after the drift:
