@@ -144,31 +144,31 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
   std::vector<int> keys;
   std::vector<bool> turns;  // the turns in place keep enough features in view (FirstCleared)
   int key = 0;              // the key of the next way out
-  const auto add = [&](const Choice& spec) {
-    if (std::find(taken.begin(), taken.end(), key) == taken.end()) {
-      specs.push_back(spec);
-      keys.push_back(key);
-      turns.push_back(std::isfinite(spec.yaw_end));
-    }
-    ++key;
+  const auto add_keyed = [&](const Choice& spec, int k) {
+    if (std::find(taken.begin(), taken.end(), k) != taken.end()) return;
+    specs.push_back(spec);
+    keys.push_back(k);
+    turns.push_back(std::isfinite(spec.yaw_end));
   };
+  const auto add = [&](const Choice& spec) { add_keyed(spec, key++); };
   if (in.config.yaw_mode == core::YawMode::kAware) {
     const double to_goal = std::atan2(ahead.y(), ahead.x());
     for (const double turn : {kPi / 3.0, 2.0 * kPi / 3.0, kPi}) {
-      double ends[] = {core::AwareEndYaw(in.yaw, to_goal + turn), core::AwareEndYaw(in.yaw, to_goal - turn)};
-      if (std::fabs(ends[1] - in.yaw) < std::fabs(ends[0] - in.yaw)) std::swap(ends[0], ends[1]);
-      for (const double end : ends) {
+      // Keyed by the side of the goal's direction, whichever is tried first.
+      std::pair<double, int> ends[] = {{core::AwareEndYaw(in.yaw, to_goal + turn), key},
+                                       {core::AwareEndYaw(in.yaw, to_goal - turn), key + 1}};
+      key += 2;
+      if (std::fabs(ends[1].first - in.yaw) < std::fabs(ends[0].first - in.yaw)) std::swap(ends[0], ends[1]);
+      for (const auto& [end, end_key] : ends) {
         const double delta = std::fabs(end - in.yaw);
+        // Already looking there (the last way out turned this way): the view would not change.
+        if (delta < kWayOutMinTurn) continue;
         // 5 % under the limit, so that the feasibility check's strict bound passes.
         const double T = std::max(1.0, core::kYawBlendPeakRate * delta / (0.95 * in.config.yaw_rate_max));
         Choice spec = StopCandidate(in.state, in.yaw, T);
         StartYaw(in, &spec);
         spec.yaw_end = end;
-        // Already looking there (the last way out turned this way): the view would not change.
-        if (delta < kWayOutMinTurn)
-          ++key;
-        else
-          add(spec);
+        add_keyed(spec, end_key);
       }
     }
   }
@@ -321,6 +321,7 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
       if (!out.ok()) return out.status();
       if (*out) {
         way_outs_.push_back({in.state.p, kind});
+        if (way_outs_.size() > kMaxWayOuts) way_outs_.erase(way_outs_.begin());
         incumbent_ = Incumbent{**out, t_now, in.odometer};
         r.switched = true;
         r.way_out = true;

@@ -102,7 +102,8 @@ class RecedingHorizonPlanner {
     core::Vec3 p;  // where the vehicle rested
     int kind;      // which of the way outs (WayOut's keys)
   };
-  std::vector<WayOutTaken> way_outs_;
+  std::vector<WayOutTaken> way_outs_;  // the last kMaxWayOuts
+  static constexpr std::size_t kMaxWayOuts = 256;
 };
 
 }  // namespace paplan::scheduler
