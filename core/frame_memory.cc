@@ -153,10 +153,14 @@ constexpr double kClearedCell = 0.25;
 }  // namespace
 
 std::int64_t FrameMemory::ClearedCell(const Vec3& p, int dx, int dy, int dz) {
+  // 21 bits a coordinate (cells of 0.25 m: ±262 km, far beyond limits::kMaxPosition), unsigned
+  // so that the shifts are defined.
   const auto cell = [](double x, int d) {
-    return static_cast<std::int64_t>(std::floor(x / kClearedCell)) + d + (std::int64_t{1} << 20);
+    const double f = std::clamp(std::floor(x / kClearedCell), -1e6, 1e6);  // (a cast beyond int64 is undefined)
+    const auto c = static_cast<std::int64_t>(f) + d + (std::int64_t{1} << 20);
+    return static_cast<std::uint64_t>(c) & ((std::uint64_t{1} << 21) - 1);
   };
-  return (cell(p.x(), dx) << 42) | (cell(p.y(), dy) << 21) | cell(p.z(), dz);
+  return static_cast<std::int64_t>((cell(p.x(), dx) << 42) | (cell(p.y(), dy) << 21) | cell(p.z(), dz));
 }
 
 void FrameMemory::IndexCleared() {
@@ -169,7 +173,8 @@ void FrameMemory::AddCleared(const std::vector<Vec3>& centres_W, double r) {
   // A ball gives only its margin r − radius_true, capped at the grid's cell.
   const double radius = std::min(r, config_.radius_true + kClearedCell);
   if (!(radius > config_.radius_true)) return;
-  for (const Vec3& c : centres_W) cleared_.push_back({c, radius, odometer_});
+  for (const Vec3& c : centres_W)
+    if (c.allFinite()) cleared_.push_back({c, radius, odometer_});
   const auto spent = [&](const Cleared& b) {
     return config_.drift_per_m * (odometer_ - b.odometer) >= b.radius - config_.radius_true;
   };
@@ -179,7 +184,7 @@ void FrameMemory::AddCleared(const std::vector<Vec3>& centres_W, double r) {
 }
 
 bool FrameMemory::ClearedHolds(const Vec3& p_W) const {
-  if (cleared_.empty()) return false;
+  if (cleared_.empty() || !p_W.allFinite()) return false;
   for (int dx = -1; dx <= 1; ++dx)
     for (int dy = -1; dy <= 1; ++dy)
       for (int dz = -1; dz <= 1; ++dz) {
