@@ -116,6 +116,10 @@ add_test(NAME SimTradeoff
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(SimTradeoff PROPERTIES TIMEOUT 120)
 
+# The paper-style comparison over a sweep (tools/sim/paper_table.py) on a made-up sweep folder.
+add_test(NAME SimPaperTable COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/paper_table_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(SimPaperTable PROPERTIES TIMEOUT 60)
+
 # The decided-candidates comparison against RAPPIDS (bench/compare_rappids_frame.py).
 if(TARGET paplan_bench)
   add_test(NAME CompareRappidsFrame
