@@ -186,7 +186,7 @@ Vec3 CandidateBatch::a0(int lane) const {
 
 Trajectory CandidateBatch::trajectory(int lane) const {
   PAPLAN_DCHECK(IsReal(lane));
-  return Trajectory::MinJerk(p0(lane), v0(lane), a0(lane), Vec3(pf(0)[lane], pf(1)[lane], pf(2)[lane]),
+  return Trajectory::MinJerk(p0(lane), v0(lane), a0(lane), end_point(lane),
                              T()[lane]);
 }
 

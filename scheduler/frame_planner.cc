@@ -89,7 +89,7 @@ Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
   c.p0 = batch.p0(lane);
   c.v0 = batch.v0(lane);
   c.a0 = batch.a0(lane);
-  c.pf = core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
+  c.pf = batch.end_point(lane);
   c.T = batch.T()[lane];
   c.yaw0 = batch.yaw0()[lane];
   c.yaw_end = batch.yaw_end()[lane];
@@ -221,13 +221,12 @@ class LaneRunner {
 
   // Whether the frame shows a surface within radius_plan + rest_clearance of the lane's end point.
   bool TightRest(const core::CandidateBatch& batch, int lane) const {
-    const core::Vec3 pf(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
-    return collision_.SeesObstacleAt(pf, cfg_.radius_plan + cfg_.rest_clearance);
+    return collision_.SeesObstacleAt(batch.end_point(lane), cfg_.radius_plan + cfg_.rest_clearance);
   }
 
   // Whether the lane ends within kDeadEndRadius of a dead end (FrameInput::dead_ends).
   bool NearDeadEnd(const core::CandidateBatch& batch, int lane) const {
-    const core::Vec3 pf(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]);
+    const core::Vec3 pf = batch.end_point(lane);
     for (const core::Vec3& d : in_.dead_ends)
       if ((pf - d).norm() <= kDeadEndRadius) return true;
     return false;
@@ -259,7 +258,7 @@ class LaneRunner {
     }
     ++cnt->by_stage[static_cast<int>(st)];
     if (records)
-      records->push_back({batch.id()[lane], core::Vec3(batch.pf(0)[lane], batch.pf(1)[lane], batch.pf(2)[lane]),
+      records->push_back({batch.id()[lane], batch.end_point(lane),
                           batch.T()[lane], st});
   }
 

@@ -146,7 +146,7 @@ TEST_P(PerceptionEngineYawModes, MatchesTheFloat64ReferenceForEveryYawMode) {
   core::CandidateBatch b(policy);
   // Under kAware each candidate turns by its own angle, up to ±3.6 rad (wrapped to the short way).
   for (int i = 0; i < s.batch.size(); ++i)
-    b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), core::Vec3(s.batch.pf(0)[i], s.batch.pf(1)[i], s.batch.pf(2)[i]),
+    b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), s.batch.end_point(i),
           s.batch.T()[i], s.batch.yaw0()[i], s.batch.id()[i], s.batch.yaw0()[i] + 1.2 * (i % 7 - 3));
   s.batch = b;
   Errors err;

@@ -172,7 +172,7 @@ core::CandidateBatch WithYawMode(const testing::PerceptionScene& s, core::YawMod
   policy.mode = mode;
   core::CandidateBatch b(policy);
   for (int i = 0; i < s.batch.size(); ++i)
-    b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), core::Vec3(s.batch.pf(0)[i], s.batch.pf(1)[i], s.batch.pf(2)[i]),
+    b.Add(s.batch.p0(i), s.batch.v0(i), s.batch.a0(i), s.batch.end_point(i),
           s.batch.T()[i], s.batch.yaw0()[i], s.batch.id()[i]);
   const core::Vec3 p0 = s.goal - core::Vec3(2.0, 0.0, 0.0);
   const int n = s.batch.size();

@@ -135,6 +135,7 @@ class CandidateBatch {
   Vec3 p0(int lane) const;
   Vec3 v0(int lane) const;
   Vec3 a0(int lane) const;
+  Vec3 end_point(int lane) const { return Vec3(pf(0)[lane], pf(1)[lane], pf(2)[lane]); }
 
   // c_tot = k_perc c_perc + c_speed (SPEC §7) for every real lane; padding lanes stay +∞.
   void UpdateTotalCost(double k_perc);
