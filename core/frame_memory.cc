@@ -199,6 +199,15 @@ bool FrameMemory::ClearedHolds(const Vec3& p_W) const {
   return false;
 }
 
+std::vector<Vec3> FrameMemory::SamplesFreeInViews(const Trajectory& traj_W, double r) const {
+  std::vector<Vec3> free;
+  for (const double t : SampleTimesAtSpacing(traj_W, r / 4.0)) {
+    const Vec3 p = traj_W.Position(t);
+    if (BallFree(p, r)) free.push_back(p);
+  }
+  return free;
+}
+
 std::vector<Vec3> FrameMemory::ClearedCentres() const {
   std::vector<Vec3> c;
   c.reserve(cleared_.size());

@@ -110,15 +110,6 @@ bool FrameCollisionStage::RememberedFree(const core::Trajectory& traj) {
   return memory_->TrajectoryFree(traj, radius_plan_, [](const core::Vec3&) { return true; });
 }
 
-std::vector<core::Vec3> FrameCollisionStage::ClearedSamples(const core::Trajectory& traj) const {
-  std::vector<core::Vec3> cleared;
-  for (const double t : core::SampleTimesAtSpacing(traj, radius_plan_ / 4.0)) {
-    const core::Vec3 p_W = traj.Position(t);
-    if (memory_->BallFree(p_W, radius_plan_)) cleared.push_back(p_W);
-  }
-  return cleared;
-}
-
 bool FrameCollisionStage::SeesObstacle(const core::Trajectory& traj) {
   const core::Trajectory traj_C = traj.Transformed(R_WC_.transpose(), t_WC_);
   const double r = radius_plan_, T = traj_C.duration();

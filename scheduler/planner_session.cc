@@ -46,7 +46,7 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
   if (step.ok() && config_.memory.keep_cleared && planner_.incumbent() &&
       (step->switched || step->incumbent_verified)) {
     const core::Trajectory traj = step->switched ? planner_.incumbent()->trajectory() : step->incumbent_rest->trajectory();
-    memory_.AddCleared(collision_->ClearedSamples(traj), config_.radius_plan);
+    memory_.AddCleared(memory_.SamplesFreeInViews(traj, config_.radius_plan), config_.radius_plan);
   }
   if (step.ok()) step->frame.counters.stage_ms.setup_ms = setup_ms;
   return step;

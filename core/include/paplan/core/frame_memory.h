@@ -120,6 +120,10 @@ class FrameMemory {
   void AddCleared(const std::vector<Vec3>& centres_W, double r);
   // Whether the vehicle's true ball at p_W lies in a cleared ball after its drift (above).
   bool ClearedHolds(const Vec3& p_W) const;
+  // The samples of traj_W (TrajectoryFree's) whose balls of radius r a view clears (BallFree:
+  // the current view among them, which clears what its image holds): what AddCleared keeps.
+  // Samples held only by cleared balls are left out, so that holds never chain.
+  std::vector<Vec3> SamplesFreeInViews(const Trajectory& traj_W, double r) const;
   // The centres of the cleared balls, oldest first (the way back along the flown path).
   std::vector<Vec3> ClearedCentres() const;
   int cleared() const { return static_cast<int>(cleared_.size()); }

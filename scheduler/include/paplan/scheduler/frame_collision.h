@@ -59,10 +59,6 @@ class FrameCollisionStage final : public CollisionStage {
   // the planning radius in the memory; always true with blind_zone = unchecked.
   bool BlindZoneFree(const core::Trajectory& traj) override;
   bool RememberedFree(const core::Trajectory& traj) override;
-  // The samples of traj (≤ r/4 apart, world frame) whose planning-radius balls a view of the
-  // memory clears (this frame's among them, which clears what it holds in its image): samples
-  // held only by cleared balls are left out (core/frame_memory.h, "Cleared balls").
-  std::vector<core::Vec3> ClearedSamples(const core::Trajectory& traj) const;
   const core::FrameMemory* memory() const override { return memory_; }
   // Lays out the Embree mesh once (thread-safe; later calls wait for the first): its vertices,
   // its triangles tile by tile and the field-of-view walls. The tiles' BVHs are built by the
