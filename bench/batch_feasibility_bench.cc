@@ -1,6 +1,7 @@
 // SPEC §4 checks per candidate: the scalar functions (as the scheduler calls them per lane)
 // against CheckFeasibilityBatch. Items = candidates. Candidates are drawn as SPEC §2
 // says (core::CandidateSampler, §10 ranges) from a vehicle at 1 m/s; kBatches batches cycled.
+// The second argument is the tilt limit in degrees (90: none, SPEC §4; 25: the simulator's).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -36,9 +37,15 @@ std::vector<core::CandidateBatch> MakeBatches(int n) {
 
 void ResetStages(core::CandidateBatch* b) { std::fill(b->stage(), b->stage() + b->size(), core::Stage::kPending); }
 
+kernels::FeasibilityLimits Limits(const benchmark::State& state) {
+  kernels::FeasibilityLimits lim;
+  lim.tilt_max = static_cast<double>(state.range(1)) * core::kPi / 180.0;
+  return lim;
+}
+
 void BM_Feasibility_Scalar(benchmark::State& state) {
   auto batches = MakeBatches(static_cast<int>(state.range(0)));
-  const kernels::FeasibilityLimits lim;
+  const kernels::FeasibilityLimits lim = Limits(state);
   std::size_t k = 0;
   for (auto _ : state) {
     core::CandidateBatch& b = batches[k];
@@ -50,6 +57,8 @@ void BM_Feasibility_Scalar(benchmark::State& state) {
         b.stage()[i] = core::Stage::kSpeedLimit;
       } else if (core::CheckInputFeasibility(traj, lim.input) != core::InputFeasibility::kFeasible) {
         b.stage()[i] = core::Stage::kInfeasibleInput;
+      } else if (!core::WithinTiltLimit(traj, lim.tilt_max)) {
+        b.stage()[i] = core::Stage::kTiltLimit;
       }
     }
     benchmark::DoNotOptimize(b.stage());
@@ -60,7 +69,7 @@ void BM_Feasibility_Scalar(benchmark::State& state) {
 
 void BM_Feasibility_Batch(benchmark::State& state) {
   auto batches = MakeBatches(static_cast<int>(state.range(0)));
-  const kernels::FeasibilityLimits lim;
+  const kernels::FeasibilityLimits lim = Limits(state);
   std::size_t k = 0;
   kernels::FeasibilityCounts counts, total;
   for (auto _ : state) {
@@ -70,15 +79,16 @@ void BM_Feasibility_Batch(benchmark::State& state) {
     kernels::CheckFeasibilityBatch(&b, lim, &counts);
     total.speed_scalar += counts.speed_scalar;
     total.input_scalar += counts.input_scalar;
+    total.tilt_scalar += counts.tilt_scalar;
     benchmark::DoNotOptimize(b.stage());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
   state.counters["scalar_fallback"] = benchmark::Counter(
-      static_cast<double>(total.speed_scalar + total.input_scalar) / static_cast<double>(state.iterations() * state.range(0)));
+      static_cast<double>(total.speed_scalar + total.input_scalar + total.tilt_scalar) / static_cast<double>(state.iterations() * state.range(0)));
 }
 
-BENCHMARK(BM_Feasibility_Scalar)->ArgName("candidates")->Arg(64);
-BENCHMARK(BM_Feasibility_Batch)->ArgName("candidates")->Arg(64);
+BENCHMARK(BM_Feasibility_Scalar)->ArgNames({"candidates", "tilt_deg"})->Args({64, 90})->Args({64, 25});
+BENCHMARK(BM_Feasibility_Batch)->ArgNames({"candidates", "tilt_deg"})->Args({64, 90})->Args({64, 25});
 
 }  // namespace

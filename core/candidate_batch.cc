@@ -24,6 +24,7 @@ const char* ToString(Stage stage) {
     case Stage::kInfeasibleInput: return "infeasible_input";
     case Stage::kSpeedLimit: return "speed_limit";
     case Stage::kFloor: return "floor";
+    case Stage::kTiltLimit: return "tilt_limit";
     case Stage::kCollision: return "collision";
     case Stage::kPerceptionDegenerate: return "perception_degenerate";
     case Stage::kEvaluated: return "evaluated";

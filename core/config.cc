@@ -130,7 +130,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     const JsonObject o(j, path);
     o.RejectUnknown({"k_perc", "seed", "threads", "candidates", "budget_ms", "prune", "safety_net", "radius_true",
                      "radius_plan", "min_check_depth", "invalid_depth", "invalid_depth_m", "max_range_m",
-                     "f_min", "f_max", "w_max", "v_max", "z_floor", "depth_range", "T_range", "sample_dt",
+                     "f_min", "f_max", "w_max", "v_max", "tilt_max_deg", "z_floor", "depth_range", "T_range", "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
                      "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
                      "memory_keyframe_m", "memory_drift_per_m", "memory_keep_cleared", "launch_clearance", "way_out",
@@ -160,6 +160,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     if (!(c.limits.f_max > c.limits.f_min)) o.Fail("f_max", "must be > planner.f_min");
     c.limits.w_max = o.PositiveNumber("w_max", c.limits.w_max, limits::kMaxBodyRate);
     c.v_max = o.PositiveNumber("v_max", c.v_max, limits::kMaxVelocity);
+    if (o.Has("tilt_max_deg")) c.tilt_max = o.PositiveNumber("tilt_max_deg", 90.0, 90.0) * kPi / 180.0;
     if (o.Has("z_floor")) {
       c.has_floor = true;
       c.z_floor = o.Number("z_floor", 0.0, -limits::kMaxPosition, limits::kMaxPosition);

@@ -102,4 +102,23 @@ double MinHeight(const Trajectory& traj) {
   return lo;
 }
 
+double MaxTiltExcess(const Trajectory& traj, double tan2_tilt_max) {
+  const Polynomial ax = traj.Axis(0, 2), ay = traj.Axis(1, 2);
+  const Polynomial fz = traj.Axis(2, 2) + Polynomial({kGravity});
+  const Polynomial e = ax * ax + ay * ay - fz * fz * tan2_tilt_max;
+  const double T = traj.duration();
+  double lo, hi;
+  Range(e, e.Derivative(), 0.0, T, &lo, &hi);
+  return hi;
+}
+
+bool HasTiltLimit(double tilt_max) { return tilt_max < 0.5 * kPi - 1e-12; }
+
+bool WithinTiltLimit(const Trajectory& traj, double tilt_max) {
+  if (!HasTiltLimit(tilt_max)) return true;
+  if (!(traj.Acceleration(0.0).z() + kGravity > 0.0)) return false;
+  const double t = std::tan(tilt_max);
+  return MaxTiltExcess(traj, t * t) <= 0.0;
+}
+
 }  // namespace paplan::core

@@ -7,6 +7,7 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -198,6 +199,24 @@ HWY_INLINE V SectionCode(D d, const Axes& ax, const core::InputLimits& lim, V t1
   return code;
 }
 
+// A bound check's per-lane verdict: kPass where `pass`, else kFail where `fail`, else kUnknown.
+HWY_INLINE void StoreVerdict(D d, M pass, M fail, double* out) {
+  hn::Store(hn::IfThenElse(pass, hn::Set(d, verdict::kPass),
+                           hn::IfThenElse(fail, hn::Set(d, verdict::kFail), hn::Set(d, verdict::kUnknown))),
+            d, out);
+}
+
+// Whether the polynomial (n coefficients in s = t/T) exceeds `above` (or, with below, falls
+// under it) at one of the five witness times s = 0, 1/4, 1/2, 3/4, 1.
+HWY_INLINE M Witness(D d, const V* p, int n, V level, bool below) {
+  M m = hn::Not(hn::Eq(hn::Zero(d), hn::Zero(d)));
+  for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+    const V v = Horner(d, p, n, hn::Set(d, s));
+    m = hn::Or(m, below ? hn::Lt(v, level) : hn::Gt(v, level));
+  }
+  return m;
+}
+
 // The scalar recursion's verdict from the per-section codes (sections numbered heap-style:
 // children of s are 2s + 1 and 2s + 2): kFeasible, kInfeasible, kIndeterminable or kAmbiguous.
 int Walk(const double* codes, int lane, int stride, int s, int depth) {
@@ -214,13 +233,15 @@ int Walk(const double* codes, int lane, int stride, int s, int depth) {
 }
 
 void FeasibilityVerdicts(const core::CandidateBatch& batch, const FeasibilityLimits& lim, std::int8_t* speed,
-                         std::int8_t* input, std::int8_t* floor) {
+                         std::int8_t* input, std::int8_t* tilt, std::int8_t* floor) {
   const D d;
   const int N = static_cast<int>(hn::Lanes(d));
   constexpr int kSections = (1 << (kMaxSectionDepth + 1)) - 1;
   constexpr int kMaxLanes = HWY_MAX_BYTES / sizeof(double);
   HWY_ALIGN double codes[kSections * kMaxLanes];
-  HWY_ALIGN double lane_out[3][kMaxLanes] = {};
+  HWY_ALIGN double lane_out[4][kMaxLanes] = {};
+  const bool has_tilt = core::HasTiltLimit(lim.tilt_max);
+  const double tan2 = has_tilt ? std::tan(lim.tilt_max) * std::tan(lim.tilt_max) : 0.0;
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
   for (int i0 = 0; i0 < batch.padded_size(); i0 += N) {
     V c[3][6];
@@ -243,13 +264,8 @@ void FeasibilityVerdicts(const core::CandidateBatch& batch, const FeasibilityLim
     for (int m = 0; m <= 8; ++m) q[m] = hn::Mul(q[m], Tp[m]);
     const V vmax2 = hn::Set(d, lim.v_max * lim.v_max);
     const V ms = hn::Set(d, kDecisionMargin * lim.v_max * lim.v_max);
-    const M speed_ok = hn::Lt(BernsteinBound(d, q, 8, 2, true), hn::Sub(vmax2, ms));
-    M speed_bad = hn::Not(hn::Eq(zero, zero));
-    for (double s : {0.0, 0.25, 0.5, 0.75, 1.0})
-      speed_bad = hn::Or(speed_bad, hn::Gt(Horner(d, q, 9, hn::Set(d, s)), hn::Add(vmax2, ms)));
-    hn::Store(hn::IfThenElse(speed_ok, hn::Set(d, verdict::kPass),
-                             hn::IfThenElse(speed_bad, hn::Set(d, verdict::kFail), hn::Set(d, verdict::kUnknown))),
-              d, lane_out[0]);
+    StoreVerdict(d, hn::Lt(BernsteinBound(d, q, 8, 2, true), hn::Sub(vmax2, ms)),
+                 Witness(d, q, 9, hn::Add(vmax2, ms), false), lane_out[0]);
 
     // Floor: z(t) ≥ z_floor, degree 5.
     if (lim.has_floor) {
@@ -257,22 +273,40 @@ void FeasibilityVerdicts(const core::CandidateBatch& batch, const FeasibilityLim
       for (int k = 0; k < 6; ++k) z[k] = hn::Mul(c[2][k], Tp[k]);
       const V zf = hn::Set(d, lim.z_floor);
       const V mz = hn::Set(d, kDecisionMargin * (lim.z_floor < 0 ? -lim.z_floor : lim.z_floor) + kDecisionMargin);
-      const M above = hn::Gt(BernsteinBound(d, z, 5, 2, false), hn::Add(zf, mz));
-      M below = hn::Not(hn::Eq(zero, zero));
-      for (double s : {0.0, 0.25, 0.5, 0.75, 1.0})
-        below = hn::Or(below, hn::Lt(Horner(d, z, 6, hn::Set(d, s)), hn::Sub(zf, mz)));
-      hn::Store(hn::IfThenElse(above, hn::Set(d, verdict::kPass),
-                               hn::IfThenElse(below, hn::Set(d, verdict::kFail), hn::Set(d, verdict::kUnknown))),
-                d, lane_out[2]);
+      StoreVerdict(d, hn::Gt(BernsteinBound(d, z, 5, 2, false), hn::Add(zf, mz)),
+                   Witness(d, z, 6, hn::Sub(zf, mz), true), lane_out[2]);
     }
 
-    // Input feasibility: the recursion's sections, level by level while some lane bisects.
     Axes ax;
     for (int a = 0; a < 3; ++a) {
       for (int k = 0; k < 4; ++k) ax.acc[a][k] = hn::Mul(hn::Set(d, (k + 1.0) * (k + 2.0)), c[a][k + 2]);
       for (int k = 0; k < 3; ++k) ax.jerk[a][k] = hn::Mul(hn::Set(d, k + 1.0), ax.acc[a][k + 1]);
       for (int k = 0; k < 2; ++k) ax.snap[a][k] = hn::Mul(hn::Set(d, k + 1.0), ax.jerk[a][k + 1]);
     }
+
+    // Tilt: e(t) = a_x² + a_y² − k (a_z + g)², degree 6, in s = t/T, and a_z(0) + g > 0.
+    if (has_tilt) {
+      V fz[4];
+      for (int k = 0; k < 4; ++k) fz[k] = ax.acc[2][k];
+      fz[0] = hn::Add(fz[0], hn::Set(d, core::kGravity));
+      V e[7];
+      for (V& x : e) x = zero;
+      const V negk = hn::Set(d, -tan2);
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) {
+          e[i + j] = hn::MulAdd(ax.acc[0][i], ax.acc[0][j], e[i + j]);
+          e[i + j] = hn::MulAdd(ax.acc[1][i], ax.acc[1][j], e[i + j]);
+          e[i + j] = hn::MulAdd(hn::Mul(negk, fz[i]), fz[j], e[i + j]);
+        }
+      for (int m = 0; m <= 6; ++m) e[m] = hn::Mul(e[m], Tp[m]);
+      const V me = hn::Set(d, kDecisionMargin * (1.0 + tan2) * lim.input.f_max * lim.input.f_max);
+      const V mz = hn::Set(d, kDecisionMargin * lim.input.f_max);
+      const M up = hn::Gt(fz[0], mz), down = hn::Lt(fz[0], hn::Neg(mz));
+      StoreVerdict(d, hn::And(up, hn::Lt(BernsteinBound(d, e, 6, 2, true), hn::Neg(me))),
+                   hn::Or(down, Witness(d, e, 7, me, false)), lane_out[3]);
+    }
+
+    // Input feasibility: the recursion's sections, level by level while some lane bisects.
     HWY_ALIGN double t1s[kSections * kMaxLanes], t2s[kSections * kMaxLanes];
     hn::Store(zero, d, t1s);
     hn::Store(T, d, t2s);
@@ -301,6 +335,7 @@ void FeasibilityVerdicts(const core::CandidateBatch& batch, const FeasibilityLim
       const int i = i0 + l;
       speed[i] = static_cast<std::int8_t>(lane_out[0][l]);
       floor[i] = lim.has_floor ? static_cast<std::int8_t>(lane_out[2][l]) : verdict::kPass;
+      tilt[i] = has_tilt ? static_cast<std::int8_t>(lane_out[3][l]) : verdict::kPass;
       // Sections below a decided one were never stored for this group: Walk stops before them.
       const int w = Walk(codes, l, N, 0, 0);
       input[i] = w == kFeasible ? verdict::kPass : w == kAmbiguous ? verdict::kUnknown : verdict::kFail;
@@ -319,7 +354,7 @@ HWY_EXPORT(FeasibilityVerdicts);
 
 namespace {
 using VerdictsFn = void (*)(const core::CandidateBatch&, const FeasibilityLimits&, std::int8_t*, std::int8_t*,
-                            std::int8_t*);
+                            std::int8_t*, std::int8_t*);
 // Picked once per process (the chosen target cannot change while it runs).
 VerdictsFn Verdicts() {
   static const VerdictsFn fn = [] {
@@ -332,14 +367,15 @@ VerdictsFn Verdicts() {
 
 void CheckFeasibilityBatch(core::CandidateBatch* batch, const FeasibilityLimits& lim, FeasibilityCounts* counts) {
   const std::size_t n = static_cast<std::size_t>(batch->padded_size());
-  std::vector<std::int8_t> speed(n), input(n), floor(n);
-  Verdicts()(*batch, lim, speed.data(), input.data(), floor.data());
+  std::vector<std::int8_t> speed(n), input(n), tilt(n), floor(n);
+  Verdicts()(*batch, lim, speed.data(), input.data(), tilt.data(), floor.data());
+  const bool has_tilt = core::HasTiltLimit(lim.tilt_max);
   FeasibilityCounts c;
   for (int i = 0; i < batch->size(); ++i) {
     core::Stage& st = batch->stage()[i];
     if (st != core::Stage::kPending) continue;
     const std::size_t li = static_cast<std::size_t>(i);
-    // The scalar order: speed limit, input feasibility, floor; each consulted only if needed.
+    // The scalar order: speed limit, input feasibility, tilt, floor; each consulted only if needed.
     bool fast = speed[li] == verdict::kFail;
     if (speed[li] == verdict::kUnknown) {
       ++c.speed_scalar;
@@ -361,6 +397,19 @@ void CheckFeasibilityBatch(core::CandidateBatch* batch, const FeasibilityLimits&
     if (infeasible) {
       st = core::Stage::kInfeasibleInput;
       continue;
+    }
+    if (has_tilt) {
+      bool tilted = tilt[li] == verdict::kFail;
+      if (tilt[li] == verdict::kUnknown) {
+        ++c.tilt_scalar;
+        tilted = !core::WithinTiltLimit(batch->trajectory(i), lim.tilt_max);
+      } else {
+        ++c.tilt_vector;
+      }
+      if (tilted) {
+        st = core::Stage::kTiltLimit;
+        continue;
+      }
     }
     if (!lim.has_floor) continue;
     bool low = floor[li] == verdict::kFail;

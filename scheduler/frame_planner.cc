@@ -192,6 +192,7 @@ class LaneRunner {
     kernels::FeasibilityLimits limits;
     limits.input = cfg_.limits;
     limits.v_max = cfg_.v_max;
+    limits.tilt_max = cfg_.tilt_max;
     limits.has_floor = cfg_.has_floor;
     limits.z_floor = cfg_.z_floor;
     kernels::CheckFeasibilityBatch(batch, limits);
@@ -511,7 +512,8 @@ const char* CounterName(Stage stage) {
     case Stage::kPerceptionCut: return "pruned";
     case Stage::kInfeasibleInput:
     case Stage::kSpeedLimit:
-    case Stage::kFloor: return "infeasible";
+    case Stage::kFloor:
+    case Stage::kTiltLimit: return "infeasible";
     case Stage::kCollision: return "colliding";
     case Stage::kPerceptionDegenerate: return "perception_degenerate";
     case Stage::kEvaluated: return "evaluated";

@@ -1,8 +1,8 @@
 // CheckFeasibilityBatch gives exactly the stage codes of the scalar SPEC §4 checks.
 //
 // The oracle is the scheduler's scalar order: core::MaxSpeed > v_max → kSpeedLimit, else
-// core::CheckInputFeasibility != kFeasible → kInfeasibleInput, else MinHeight < z_floor →
-// kFloor. Candidates range from hover-like to aggressive, and the limits are also set exactly at
+// core::CheckInputFeasibility != kFeasible → kInfeasibleInput, else !WithinTiltLimit →
+// kTiltLimit, else MinHeight < z_floor → kFloor. Candidates range from hover-like to aggressive, and the limits are also set exactly at
 // candidates' own extremes so that the borderline (scalar fallback) path is exercised.
 #include "paplan/kernels/batch_feasibility.h"
 
@@ -19,6 +19,7 @@ using core::Vec3;
 Stage ScalarStage(const core::Trajectory& traj, const FeasibilityLimits& lim) {
   if (core::MaxSpeed(traj) > lim.v_max) return Stage::kSpeedLimit;
   if (core::CheckInputFeasibility(traj, lim.input) != core::InputFeasibility::kFeasible) return Stage::kInfeasibleInput;
+  if (!core::WithinTiltLimit(traj, lim.tilt_max)) return Stage::kTiltLimit;
   if (lim.has_floor && core::MinHeight(traj) < lim.z_floor) return Stage::kFloor;
   return Stage::kPending;
 }
@@ -55,6 +56,8 @@ void ExpectSameStages(core::CandidateBatch b, const FeasibilityLimits& lim, Feas
   total->speed_scalar += c.speed_scalar;
   total->input_vector += c.input_vector;
   total->input_scalar += c.input_scalar;
+  total->tilt_vector += c.tilt_vector;
+  total->tilt_scalar += c.tilt_scalar;
   total->floor_vector += c.floor_vector;
   total->floor_scalar += c.floor_scalar;
 }
@@ -72,12 +75,17 @@ TEST(BatchFeasibility, GivesTheScalarStageCodesForRandomCandidates) {
       lim.v_max = 3.0;
       lim.input.w_max = 5.0;
       ExpectSameStages(b, lim, &total);
+      lim.tilt_max = 0.35;  // 20°: rejects the aggressive lanes
+      ExpectSameStages(b, lim, &total);
     }
   }
+  EXPECT_GT(total.tilt_vector, 10 * total.tilt_scalar);
   const int vec = total.speed_vector + total.input_vector, sca = total.speed_scalar + total.input_scalar;
-  std::printf("decided in vector code: speed %d, input %d, floor %d; scalar fallback: speed %d, input %d, floor %d\n",
-              total.speed_vector, total.input_vector, total.floor_vector, total.speed_scalar, total.input_scalar,
-              total.floor_scalar);
+  std::printf(
+      "decided in vector code: speed %d, input %d, tilt %d, floor %d; scalar fallback: speed %d, input %d, tilt %d, "
+      "floor %d\n",
+      total.speed_vector, total.input_vector, total.tilt_vector, total.floor_vector, total.speed_scalar,
+      total.input_scalar, total.tilt_scalar, total.floor_scalar);
   EXPECT_GT(vec, 10 * sca) << "the bounds should decide most lanes";
 }
 
@@ -93,9 +101,20 @@ TEST(BatchFeasibility, LimitsAtACandidatesOwnExtremeFallBackToTheScalarVerdict) 
     lim.input.f_max = 1e3;
     lim.input.w_max = 1e3;
     ExpectSameStages(b, lim, &total);
+    // The tilt limit at the candidate's own peak tilt (from the exact excess polynomial's root).
+    double lo = 0.0, hi = 0.5 * core::kPi;
+    for (int k = 0; k < 60; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (core::WithinTiltLimit(traj, mid) ? hi : lo) = mid;
+    }
+    lim.v_max = 1e3;
+    lim.has_floor = false;
+    lim.tilt_max = hi;
+    ExpectSameStages(b, lim, &total);
   }
   EXPECT_GT(total.speed_scalar, 0);
   EXPECT_GT(total.floor_scalar, 0);
+  EXPECT_GT(total.tilt_scalar, 0);
 }
 
 TEST(BatchFeasibility, HandlesASingleCandidateAndLeavesPaddingAlone) {

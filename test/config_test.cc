@@ -134,6 +134,22 @@ TEST(PlannerConfig, FlightSamplingAndRoomToRestDefaultOffAndReadTheirValues) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"rest_cost": -1})")).status(), "planner.rest_cost");
 }
 
+TEST(PlannerConfig, TheTiltLimitIsOffByDefaultAndReadInDegrees) {
+  const auto d = ParsePlannerConfig(json::object());
+  ASSERT_TRUE(d.ok());
+  EXPECT_FALSE(HasTiltLimit(d->tilt_max));  // SPEC §4 has no tilt limit
+  const auto c = ParsePlannerConfig(Parse(R"({"tilt_max_deg": 25})"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_NEAR(c->tilt_max, 25.0 * kPi / 180.0, 1e-15);
+  EXPECT_TRUE(HasTiltLimit(c->tilt_max));
+  const auto none = ParsePlannerConfig(Parse(R"({"tilt_max_deg": 90})"));
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(HasTiltLimit(none->tilt_max));
+  for (const char* bad : {R"({"tilt_max_deg": 0})", R"({"tilt_max_deg": 91})", R"({"tilt_max_deg": -5})",
+                          R"({"tilt_max_deg": "steep"})"})
+    ExpectFieldError(ParsePlannerConfig(Parse(bad)).status(), "planner.tilt_max_deg");
+}
+
 TEST(PlannerConfig, ReadsTheAwareYawAndItsLimits) {
   const auto d = ParsePlannerConfig(json::object());
   ASSERT_TRUE(d.ok());

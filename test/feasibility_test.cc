@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -13,6 +15,7 @@ namespace {
 
 struct Sampled {
   double f_min = 1e9, f_max = 0.0, w_max = 0.0, speed_max = 0.0, z_min = 1e9;
+  double tilt_max = 0.0;  // rad: the angle of the body z axis from vertical
 };
 
 // Dense sampling oracle. ω here is the roll/pitch rate (p, q): the part Mueller's ‖j‖/f bound
@@ -28,6 +31,7 @@ Sampled Sample(const Trajectory& tr, int n) {
     s.w_max = std::max(s.w_max, std::hypot(fs.omega.x(), fs.omega.y()));
     s.speed_max = std::max(s.speed_max, fs.velocity.norm());
     s.z_min = std::min(s.z_min, fs.position.z());
+    s.tilt_max = std::max(s.tilt_max, std::acos(std::clamp(fs.R_WB(2, 2), -1.0, 1.0)));
   }
   return s;
 }
@@ -99,6 +103,39 @@ TEST(Floor, MinHeightIsExactAgainstDenseSampling) {
     EXPECT_LE(exact, s.z_min + 1e-9);
     EXPECT_GE(exact, s.z_min - 1e-4);
   }
+}
+
+// The tilt limit is exact: against the body z axis of dense sampling (its attitude from
+// flatness, not the test's polynomial), every accepted trajectory stays within the limit and
+// every rejected one leaves it, up to what 4000 samples can miss. Limits are drawn round each
+// trajectory's own sampled tilt so that both verdicts occur, and at 90° nothing is rejected.
+TEST(TiltLimit, WithinTiltLimitIsExactAgainstTheSampledAttitude) {
+  std::mt19937_64 rng(79);
+  std::uniform_real_distribution<double> u(0.8, 1.25);
+  int accepted = 0, rejected = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const Trajectory tr = testing::RandomTrajectory(rng);
+    const Sampled s = Sample(tr, 4000);
+    EXPECT_TRUE(WithinTiltLimit(tr, 0.5 * kPi)) << "trial " << i << ": 90° is no limit";
+    if (!(s.f_min > 0.1) || s.tilt_max > 1.4) continue;  // near zero thrust the tilt is undefined
+    const double limit = s.tilt_max * u(rng);
+    if (WithinTiltLimit(tr, limit)) {
+      ++accepted;
+      EXPECT_LE(s.tilt_max, limit + 1e-9) << "trial " << i;
+    } else {
+      ++rejected;
+      EXPECT_GT(s.tilt_max, limit * (1.0 - 1e-4)) << "trial " << i;
+    }
+  }
+  EXPECT_GT(accepted, 200);
+  EXPECT_GT(rejected, 200);
+}
+
+TEST(TiltLimit, RejectsAThrustThatPointsDownAtTheStart) {
+  // Accelerating downward at more than g: the thrust points down, whatever the limit.
+  const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 5), Vec3::Zero(), Vec3(0, 0, -15), Vec3(0, 0, 4), 2.0);
+  EXPECT_FALSE(WithinTiltLimit(tr, 80.0 * kPi / 180.0));
+  EXPECT_TRUE(WithinTiltLimit(tr, 0.5 * kPi));
 }
 
 }  // namespace

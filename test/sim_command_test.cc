@@ -2,12 +2,14 @@
 // same seed giving the same metrics, and bad options.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
+#include "paplan/core/types.h"
 #include "testing/run_command.h"
 
 namespace paplan {
@@ -142,8 +144,10 @@ TEST_F(SimCommand, BothPlannersFlyTheIndoorRoomRoundTheBoxToTheGoal) {
   }
   for (const json& run : metrics["runs"]) {
     if (run["end"] != "goal") continue;
-    // Round the box: the straight line is 3.7 m to the 0.3 m goal circle; the way round is longer.
-    EXPECT_GT(run["path_length_m"].get<double>(), 3.8) << run["planner"] << " run " << run["run"];
+    // Round the box: the straight line, 3.7 m to the 0.3 m goal circle, passes 0.2 m from the
+    // box's edge, less than the true radius (0.26 m); the way round is longer and keeps it.
+    EXPECT_GT(run["path_length_m"].get<double>(), 3.72) << run["planner"] << " run " << run["run"];
+    EXPECT_GT(run["min_clearance_m"].get<double>(), 0.26) << run["planner"] << " run " << run["run"];
   }
 }
 
@@ -212,11 +216,46 @@ TEST_F(SimCommand, TheSamplingOptionsReachThePlanner) {
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_NE(b.err.find("sampling level, altitude band 0.2 m, rest clearance 0.4 m, rescue 64"), std::string::npos)
       << b.err;
-  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --out '" + spec.string() + "'");
+  const auto p = Sim(args + " --sampling-attitude body --altitude-band 0 --rest-clearance 0 --rescue-candidates 0 --out '" +
+                     spec.string() + "'");
   ASSERT_EQ(p.exit_code, 0) << p.err;
   EXPECT_NE(p.err.find("sampling body, altitude band 0 m, rest clearance 0 m, rescue 0"), std::string::npos) << p.err;
   EXPECT_GT(lowest(banded), 1.2 - 0.2 - 0.05);
   EXPECT_LT(lowest(spec), 1.2 - 0.2 - 0.05);
+}
+
+// The tilt limit reaches the planner: with 20° no frame of the flight tilts more (the vehicle
+// tracks the plan exactly, so its attitude is the plan's), and without a limit the agnostic
+// planner's launch does (the attitude from frames.csv's true quaternion).
+TEST_F(SimCommand, TheTiltLimitBoundsTheFlownAttitude) {
+  const std::string args = "--world plane --planner agnostic --runs 1 --seed 3 --candidates 300 --max-duration-s 6";
+  auto steepest = [](const std::filesystem::path& dir) {
+    std::istringstream csv(testing::ReadFile(dir / "frames.csv"));
+    std::string line, cell;
+    std::getline(csv, line);
+    std::vector<std::string> header;
+    for (std::istringstream h(line); std::getline(h, cell, ',');) header.push_back(cell);
+    auto col = [&](const std::string& name) {
+      return static_cast<int>(std::find(header.begin(), header.end(), name) - header.begin());
+    };
+    const int qx = col("qx_true"), qy = col("qy_true");
+    double deg = 0.0;
+    while (std::getline(csv, line)) {
+      std::vector<std::string> row;
+      for (std::istringstream r(line); std::getline(r, cell, ',');) row.push_back(cell);
+      const double x = std::stod(row[static_cast<std::size_t>(qx)]), y = std::stod(row[static_cast<std::size_t>(qy)]);
+      deg = std::max(deg, std::acos(std::clamp(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) * 180.0 / core::kPi);
+    }
+    return deg;
+  };
+  const auto limited = dir_.path() / "limited", free = dir_.path() / "free";
+  const auto l = Sim(args + " --tilt-max-deg 20 --out '" + limited.string() + "'");
+  ASSERT_EQ(l.exit_code, 0) << l.err;
+  EXPECT_NE(l.err.find("tilt limit 20 deg"), std::string::npos) << l.err;
+  const auto f = Sim(args + " --tilt-max-deg 90 --out '" + free.string() + "'");
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  EXPECT_LE(steepest(limited), 20.0 + 1e-6);
+  EXPECT_GT(steepest(free), 25.0);
 }
 
 TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
@@ -243,6 +282,9 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--altitude-band -1" + out, "--altitude-band"},
            {"--rest-clearance -0.5" + out, "--rest-clearance"},
            {"--rescue-candidates 2000" + out, "--rescue-candidates"},
+           {"--tilt-max-deg 0" + out, "--tilt-max-deg"},
+           {"--tilt-max-deg 95" + out, "--tilt-max-deg"},
+           {"--tilt-max-deg nan" + out, "--tilt-max-deg"},
            {"--k-perc -1" + out, "--k-perc"},
            {"--compare --k-perc 10" + out, "--k-perc"}}) {
     const auto r = Sim(args);

@@ -54,12 +54,14 @@ struct SimCommandOptions {
   std::string yaw_mode = "goal";  // goal|velocity|aware: the yaw rule planned and flown (core/yaw_policy.h)
   double yaw_spread = -1.0;       // rad, planner.yaw_spread under the aware rule; < 0: the planner's default
   double v_max = 0.0;             // m/s; 0: the planner config's default (planner.v_max)
+  // planner.tilt_max_deg (core::WithinTiltLimit; docs/scheduler.md, "The tilt limit"); 90: none.
+  double tilt_max_deg = 25.0;
   // How candidates are sampled (core/candidate_sampler.h; docs/simulator.md, "The flight settings"):
   // level, or SPEC §2's body; and the altitude band around the goal's height, m (0: none).
   std::string sampling_attitude = "level";
   double altitude_band = 0.6;
   double rest_clearance = 0.4;  // m, planner.rest_clearance (docs/scheduler.md, "Room to rest"); 0: off
-  int rescue_candidates = 0;    // planner.rescue_candidates (docs/scheduler.md); 0: off
+  int rescue_candidates = 64;   // planner.rescue_candidates (docs/scheduler.md); 0: off
 };
 int RunSim(const SimCommandOptions& opt);
 

@@ -114,8 +114,11 @@ int main(int argc, char** argv) {
                       "Room to rest: end points with a surface within radius_plan + this cost more, m; 0: off (default 0.4)")
       ->check(CLI::Range(0.0, 1000.0));
   sim_cmd->add_option("--rescue-candidates", simo.rescue_candidates,
-                      "Colliding candidates given the Embree second opinion per frame (default 0: off)")
+                      "Colliding candidates given the Embree second opinion per frame (default 64; 0: off)")
       ->check(CLI::Range(0, 1024));
+  sim_cmd->add_option("--tilt-max-deg", simo.tilt_max_deg,
+                      "The tilt limit: the thrust stays within this many degrees of vertical; 90: none (default 25)")
+      ->check(FiniteIn(0.0, 90.0, true));
   sim_cmd->add_option("--v-max", simo.v_max, "The planner's speed limit, m/s (default: planner.v_max)")
       ->check(FiniteIn(0.0, limits::kMaxVelocity, true));
 

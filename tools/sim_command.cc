@@ -66,12 +66,13 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
   for (const sim::SimOptions& so : runs) {
     std::fprintf(stderr,
                  "sim: %s%s, planner %s (k_perc %g), exposure %.3g ms, yaw %s%s, v_max %g m/s, sampling %s, altitude band %g m, "
-                 "rest clearance %g m, rescue %d, %d run(s), seed %llu\n",
+                 "rest clearance %g m, rescue %d, tilt limit %g deg, %d run(s), seed %llu\n",
                  prefix.c_str(), so.world.c_str(), so.planner.c_str(), so.k_perc, so.features.camera.exposure_s * 1e3,
                  core::ToString(so.yaw_mode),
                  so.yaw_mode == core::YawMode::kAware ? (" (spread " + std::to_string(popt.config.yaw_spread).substr(0, 5) + " rad)").c_str() : "",
                  popt.config.v_max, core::ToString(popt.config.sampling.attitude),
-                 popt.config.sampling.altitude_band, popt.config.rest_clearance, popt.config.rescue_candidates, so.runs, static_cast<unsigned long long>(so.seed));
+                 popt.config.sampling.altitude_band, popt.config.rest_clearance, popt.config.rescue_candidates,
+                 popt.config.tilt_max * 180.0 / core::kPi, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
     });
@@ -131,6 +132,8 @@ int RunSim(const SimCommandOptions& opt) {
   if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
     throw UsageError("--yaw-mode: expected goal, velocity or aware, got \"" + opt.yaw_mode + "\"");
   if (!(std::isfinite(opt.v_max) && opt.v_max >= 0.0)) throw UsageError("--v-max: must be a finite number > 0");
+  if (!(std::isfinite(opt.tilt_max_deg) && opt.tilt_max_deg > 0.0 && opt.tilt_max_deg <= 90.0))
+    throw UsageError("--tilt-max-deg: must be a number in (0, 90]");
   if (std::isnan(opt.yaw_spread) || opt.yaw_spread > core::kPi)
     throw UsageError("--yaw-spread: must be a number in [0, pi]");
   if (opt.yaw_spread >= 0.0 && yaw_mode != core::YawMode::kAware)
@@ -159,6 +162,9 @@ int RunSim(const SimCommandOptions& opt) {
   popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
   if (opt.v_max > 0.0) popt.config.v_max = opt.v_max;
+  // The tilt limit (docs/scheduler.md, "The tilt limit"): SPEC §4's thrust limits let the
+  // vehicle tilt 70°, and a forward camera pitched that far loses the features the VIO tracks.
+  popt.config.tilt_max = opt.tilt_max_deg * core::kPi / 180.0;
   // Sampling that does not dive (docs/scheduler.md, "Sampling that does not dive"): the aware planner's perception
   // cost favours the floor's features, and a camera pitched by acceleration pulls end points
   // down; both take the vehicle to its minimum height, where the vertical window closes.
@@ -167,10 +173,9 @@ int RunSim(const SimCommandOptions& opt) {
   // Room to rest (docs/scheduler.md): stopping against a trunk leaves nothing to clear.
   popt.config.rest_clearance = opt.rest_clearance;
   if (opt.yaw_spread >= 0.0) popt.config.yaw_spread = opt.yaw_spread;
-  // The Embree second opinion for the pyramids' conservative rejections, off by default: in the
-  // forest it raises the aware planner's mean speed from 2.4 to 3.2 m/s, but the candidates it
-  // rescues are the fastest, and indoors the aware planner then no longer slows down in the
-  // dark (docs/simulator.md, "The flight settings").
+  // The Embree second opinion for the pyramids' conservative rejections (64 by default): in the
+  // forest it raises the aware planner's mean speed from 2.2 to 2.6 m/s under the tilt limit
+  // (docs/simulator.md, "The flight settings").
   popt.config.rescue_candidates = opt.rescue_candidates;
 
   // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one

@@ -46,6 +46,7 @@ enum class Stage : std::uint8_t {
   kInfeasibleInput,       // thrust or body-rate limits violated, or indeterminable (SPEC §4)
   kSpeedLimit,            // max ‖ṡ‖ > v_max (SPEC §4)
   kFloor,                 // z(t) < z_floor somewhere (SPEC §4)
+  kTiltLimit,             // the thrust tilts more than tilt_max from vertical somewhere (core::WithinTiltLimit)
   kCollision,             // leaves the union of pyramids (SPEC §5)
   kPerceptionDegenerate,  // some sampled pose is degenerate, c_perc = +∞ (SPEC §6)
   kEvaluated,             // passed every stage; its costs are final

@@ -50,6 +50,9 @@ struct PlannerConfig {
   DepthPolicy depth;
   InputLimits limits;
   double v_max = 5.0;                  // m/s
+  // The tilt limit (core::WithinTiltLimit): the thrust direction stays within tilt_max of
+  // vertical along every candidate. JSON planner.tilt_max_deg; π/2 (90°): no limit.
+  double tilt_max = 0.5 * kPi;         // rad
   bool has_floor = false;
   double z_floor = 0.0;                // m, only when has_floor
   SamplingRange sampling;

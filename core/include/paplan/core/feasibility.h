@@ -29,4 +29,18 @@ double MaxSpeed(const Trajectory& traj);
 // min over [0, T] of z(t), exactly, from the roots of ż.
 double MinHeight(const Trajectory& traj);
 
+// The tilt limit: the angle between the thrust direction s̈ + g e_z and e_z stays ≤ tilt_max
+// over [0, T]. A tilt_max of π/2 or more is no limit. With k = tan² tilt_max the test is exact:
+// the thrust's z component is positive at t = 0 and the degree-6 polynomial
+//   e(t) = a_x² + a_y² − k (a_z + g)²
+// has max over [0, T] ≤ 0 (from the roots of ė). Where e ≤ 0 the z component can reach 0 only
+// with zero thrust, so it keeps its sign; a zero-thrust instant fails input feasibility anyway.
+bool WithinTiltLimit(const Trajectory& traj, double tilt_max);
+
+// max over [0, T] of e(t) above, exactly.
+double MaxTiltExcess(const Trajectory& traj, double tan2_tilt_max);
+
+// Whether tilt_max limits anything (it is below π/2).
+bool HasTiltLimit(double tilt_max);
+
 }  // namespace paplan::core
