@@ -190,25 +190,39 @@ TEST_F(SimCommand, TheSpeedLimitAndTheYawRuleReachThePlannerAndTheVehicle) {
   EXPECT_GT(f["runs"][0]["mean_speed_m_s"].get<double>(), 1.5);
 }
 
+// The named columns of DIR/frames.csv, one row per frame (every run), as numbers.
+std::vector<std::vector<double>> FramesColumns(const std::filesystem::path& dir, const std::vector<std::string>& names) {
+  std::istringstream csv(testing::ReadFile(dir / "frames.csv"));
+  std::string line, cell;
+  std::getline(csv, line);
+  std::vector<std::string> header;
+  for (std::istringstream h(line); std::getline(h, cell, ',');) header.push_back(cell);
+  std::vector<std::size_t> index;
+  for (const std::string& name : names) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    index.push_back(static_cast<std::size_t>(it - header.begin()));
+  }
+  std::vector<std::vector<double>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream r(line); std::getline(r, cell, ',');) cells.push_back(cell);
+    std::vector<double> row;
+    for (std::size_t k : index) row.push_back(k < cells.size() ? std::stod(cells[k]) : std::nan(""));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 // The sampling options reach the planner: the progress line names them, and a tight altitude
 // band keeps the flight near the goal's height (1.2 m), which SPEC §2's sampling at the
 // body's attitude, unbanded, leaves (the aware planner goes down to the floor's features).
 TEST_F(SimCommand, TheSamplingOptionsReachThePlanner) {
   const std::string args = "--world plane --runs 1 --seed 3 --candidates 200 --max-duration-s 15";
-  // The lowest true height of the flight, from frames.csv's z_true_m column.
+  // The lowest true height of the flight.
   auto lowest = [](const std::filesystem::path& dir) {
-    std::istringstream csv(testing::ReadFile(dir / "frames.csv"));
-    std::string line, cell;
-    std::getline(csv, line);
-    int column = 0;
-    for (std::istringstream header(line); std::getline(header, cell, ','); ++column)
-      if (cell == "z_true_m") break;
     double low = 1e9;
-    while (std::getline(csv, line)) {
-      std::istringstream row(line);
-      for (int c = 0; c <= column; ++c) std::getline(row, cell, ',');
-      low = std::min(low, std::stod(cell));
-    }
+    for (const std::vector<double>& row : FramesColumns(dir, {"z_true_m"})) low = std::min(low, row[0]);
     return low;
   };
   const auto banded = dir_.path() / "banded", spec = dir_.path() / "spec";
@@ -229,23 +243,11 @@ TEST_F(SimCommand, TheSamplingOptionsReachThePlanner) {
 // planner's launch does (the attitude from frames.csv's true quaternion).
 TEST_F(SimCommand, TheTiltLimitBoundsTheFlownAttitude) {
   const std::string args = "--world plane --planner agnostic --runs 1 --seed 3 --candidates 300 --max-duration-s 6";
+  // The steepest true tilt of the flight, from the true attitude's quaternion.
   auto steepest = [](const std::filesystem::path& dir) {
-    std::istringstream csv(testing::ReadFile(dir / "frames.csv"));
-    std::string line, cell;
-    std::getline(csv, line);
-    std::vector<std::string> header;
-    for (std::istringstream h(line); std::getline(h, cell, ',');) header.push_back(cell);
-    auto col = [&](const std::string& name) {
-      return static_cast<int>(std::find(header.begin(), header.end(), name) - header.begin());
-    };
-    const int qx = col("qx_true"), qy = col("qy_true");
     double deg = 0.0;
-    while (std::getline(csv, line)) {
-      std::vector<std::string> row;
-      for (std::istringstream r(line); std::getline(r, cell, ',');) row.push_back(cell);
-      const double x = std::stod(row[static_cast<std::size_t>(qx)]), y = std::stod(row[static_cast<std::size_t>(qy)]);
-      deg = std::max(deg, std::acos(std::clamp(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) * 180.0 / core::kPi);
-    }
+    for (const std::vector<double>& q : FramesColumns(dir, {"qx_true", "qy_true"}))
+      deg = std::max(deg, std::acos(std::clamp(1.0 - 2.0 * (q[0] * q[0] + q[1] * q[1]), -1.0, 1.0)) * 180.0 / core::kPi);
     return deg;
   };
   const auto limited = dir_.path() / "limited", free = dir_.path() / "free";
