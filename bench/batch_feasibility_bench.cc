@@ -84,8 +84,9 @@ void BM_Feasibility_Batch(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
-  state.counters["scalar_fallback"] = benchmark::Counter(
-      static_cast<double>(total.speed_scalar + total.input_scalar + total.tilt_scalar) / static_cast<double>(state.iterations() * state.range(0)));
+  const double scalar = static_cast<double>(total.speed_scalar + total.input_scalar + total.tilt_scalar);
+  state.counters["scalar_fallback"] =
+      benchmark::Counter(scalar / static_cast<double>(state.iterations() * state.range(0)));
 }
 
 BENCHMARK(BM_Feasibility_Scalar)->ArgNames({"candidates", "tilt_deg"})->Args({64, 90})->Args({64, 25});

@@ -130,7 +130,8 @@ Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::s
     const JsonObject o(j, path);
     o.RejectUnknown({"k_perc", "seed", "threads", "candidates", "budget_ms", "prune", "safety_net", "radius_true",
                      "radius_plan", "min_check_depth", "invalid_depth", "invalid_depth_m", "max_range_m",
-                     "f_min", "f_max", "w_max", "v_max", "tilt_max_deg", "z_floor", "depth_range", "T_range", "sample_dt",
+                     "f_min", "f_max", "w_max", "v_max", "tilt_max_deg", "z_floor", "depth_range", "T_range",
+                     "sample_dt",
                      "min_visible_features", "yaw_hold_radius", "yaw_mode", "goal_tolerance",
                      "edge_margin_px", "goal_candidates", "rescue_candidates", "blind_zone", "memory_frames",
                      "memory_keyframe_m", "memory_drift_per_m", "memory_keep_cleared", "launch_clearance", "way_out",

@@ -2,8 +2,9 @@
 //
 // The oracle is the scheduler's scalar order: core::MaxSpeed > v_max → kSpeedLimit, else
 // core::CheckInputFeasibility != kFeasible → kInfeasibleInput, else !WithinTiltLimit →
-// kTiltLimit, else MinHeight < z_floor → kFloor. Candidates range from hover-like to aggressive, and the limits are also set exactly at
-// candidates' own extremes so that the borderline (scalar fallback) path is exercised.
+// kTiltLimit, else MinHeight < z_floor → kFloor. Candidates range from hover-like to
+// aggressive, and the limits are also set exactly at candidates' own extremes so that the
+// borderline (scalar fallback) path is exercised.
 #include "paplan/kernels/batch_feasibility.h"
 
 #include <gtest/gtest.h>

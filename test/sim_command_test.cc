@@ -191,7 +191,8 @@ TEST_F(SimCommand, TheSpeedLimitAndTheYawRuleReachThePlannerAndTheVehicle) {
 }
 
 // The named columns of DIR/frames.csv, one row per frame (every run), as numbers.
-std::vector<std::vector<double>> FramesColumns(const std::filesystem::path& dir, const std::vector<std::string>& names) {
+std::vector<std::vector<double>> FramesColumns(const std::filesystem::path& dir,
+                                               const std::vector<std::string>& names) {
   std::istringstream csv(testing::ReadFile(dir / "frames.csv"));
   std::string line, cell;
   std::getline(csv, line);
@@ -247,7 +248,8 @@ TEST_F(SimCommand, TheTiltLimitBoundsTheFlownAttitude) {
   auto steepest = [](const std::filesystem::path& dir) {
     double deg = 0.0;
     for (const std::vector<double>& q : FramesColumns(dir, {"qx_true", "qy_true"}))
-      deg = std::max(deg, std::acos(std::clamp(1.0 - 2.0 * (q[0] * q[0] + q[1] * q[1]), -1.0, 1.0)) * 180.0 / core::kPi);
+      deg = std::max(deg, std::acos(std::clamp(1.0 - 2.0 * (q[0] * q[0] + q[1] * q[1]), -1.0, 1.0)) * 180.0 /
+                              core::kPi);
     return deg;
   };
   const auto limited = dir_.path() / "limited", free = dir_.path() / "free";
