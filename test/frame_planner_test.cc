@@ -8,6 +8,7 @@
 #include <cstring>
 #include <mutex>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "paplan/core/feasibility.h"
@@ -311,6 +312,8 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
 // until_a_check until the search has also checked a collision (at most 10 s): on a loaded
 // machine, or under the sanitizers, the other worker may take longer than 60 ms to start and
 // reach its first check, while a search that does not run beside the preparation never does.
+// It waits asleep, polling every 100 µs: a spinning wait would take a core from the search it
+// waits for (two cores, and ctest runs another test beside this one).
 class SlowVerifierStage final : public CollisionStage {
  public:
   using Clock = std::chrono::steady_clock;
@@ -330,8 +333,7 @@ class SlowVerifierStage final : public CollisionStage {
       if (elapsed < std::chrono::milliseconds(60)) return true;
       return until_a_check_ && check_count_.load() == checks_before && elapsed < std::chrono::seconds(10);
     };
-    while (waiting()) {
-    }
+    while (waiting()) std::this_thread::sleep_for(std::chrono::microseconds(100));
     end_ = Clock::now();
     return 60.0;
   }
@@ -359,8 +361,10 @@ class SlowVerifierStage final : public CollisionStage {
 TEST(FramePlanner, BudgetModeBuildsTheVerifierOnOneWorkerWhileTheOthersSearch) {
   FrameInput in = RoomScene(6);
   // The sanitizers slow the search's first batch (sampling and the input checks) ten times or
-  // more: the deadline must leave the other worker time to reach its first check.
-  in.config.budget_ms = testing::kSanitized ? 1500.0 : 150.0;
+  // more, and a loaded machine may start the other worker late: the deadline must leave it
+  // time to reach its first check. The search then runs to the deadline, so this is the test's
+  // time.
+  in.config.budget_ms = testing::kSanitized ? 5000.0 : 300.0;
   in.config.threads = 2;
   SlowVerifierStage stage(/*until_a_check=*/true);
   const FrameResult r = PlanFrame(in, stage).value();
