@@ -132,35 +132,48 @@ TEST(SimWorlds, ForestTrunksStandInTheWayButLeaveGapsToPass) {
 }
 
 // forest_dense (docs/simulator.md, "Worlds"): 0.25 trunks per m² of its field (x 2–23 m, y ±10 m),
-// radii 0.2–0.5 m, at least 0.8 m of bark between two trunks, 2 m clear round the start and the
-// goal, and the straight line blocked, for every seed tried.
+// the forest's diameters 0.2–0.5 m (forest_dense_thick: radii 0.2–0.5 m), at least 0.8 m of bark
+// between two trunks, 2 m clear round the start and the goal, and the straight line blocked, for
+// every seed tried.
 TEST(SimWorlds, TheDenseForestHasAQuarterTrunkPerSquareMetreWithGapsAndAClearStartAndGoal) {
-  for (std::uint64_t seed : {1, 2, 3}) {
-    const World w = MakeWorld("forest_dense", seed).value();
-    std::vector<const Cylinder*> trunks;
-    for (const Primitive& p : w.primitives())
-      if (p.kind == PrimitiveKind::kCylinder) trunks.push_back(&p.cylinder);
-    EXPECT_EQ(trunks.size(), 105u) << "0.25 / m² over 21 m × 20 m, seed " << seed;
-    double narrowest = 1e9;
-    for (std::size_t i = 0; i < trunks.size(); ++i) {
-      const Cylinder& c = *trunks[i];
-      EXPECT_GE(c.radius, 0.2);
-      EXPECT_LE(c.radius, 0.5);
-      EXPECT_GE(c.base.x(), 2.0);
-      EXPECT_LE(c.base.x(), 23.0);
-      EXPECT_LE(std::abs(c.base.y()), 10.0);
-      EXPECT_GE((c.base - w.start).head<2>().norm(), 2.0) << "seed " << seed;
-      EXPECT_GE((c.base - w.goal).head<2>().norm(), 2.0) << "seed " << seed;
-      for (std::size_t j = i + 1; j < trunks.size(); ++j)
-        narrowest = std::min(narrowest, (c.base - trunks[j]->base).head<2>().norm() - c.radius - trunks[j]->radius);
+  struct Field {
+    const char* world;
+    double r_min, r_max;
+  };
+  for (const Field& field : {Field{"forest_dense", 0.1, 0.25}, Field{"forest_dense_thick", 0.2, 0.5}}) {
+    for (std::uint64_t seed : {1, 2, 3}) {
+      const World w = MakeWorld(field.world, seed).value();
+      std::vector<const Cylinder*> trunks;
+      for (const Primitive& p : w.primitives())
+        if (p.kind == PrimitiveKind::kCylinder) trunks.push_back(&p.cylinder);
+      EXPECT_EQ(trunks.size(), 105u) << "0.25 / m² over 21 m × 20 m, " << field.world << " " << seed;
+      double narrowest = 1e9, r_lo = 1e9, r_hi = 0.0;
+      for (std::size_t i = 0; i < trunks.size(); ++i) {
+        const Cylinder& c = *trunks[i];
+        r_lo = std::min(r_lo, c.radius);
+        r_hi = std::max(r_hi, c.radius);
+        EXPECT_GE(c.base.x(), 2.0);
+        EXPECT_LE(c.base.x(), 23.0);
+        EXPECT_LE(std::abs(c.base.y()), 10.0);
+        EXPECT_GE((c.base - w.start).head<2>().norm(), 2.0) << field.world << " " << seed;
+        EXPECT_GE((c.base - w.goal).head<2>().norm(), 2.0) << field.world << " " << seed;
+        for (std::size_t j = i + 1; j < trunks.size(); ++j)
+          narrowest = std::min(narrowest, (c.base - trunks[j]->base).head<2>().norm() - c.radius - trunks[j]->radius);
+      }
+      // The radii fill their range: within it, and the extremes of 105 uniform draws near its ends.
+      EXPECT_GE(r_lo, field.r_min);
+      EXPECT_LE(r_hi, field.r_max);
+      EXPECT_LT(r_lo, field.r_min + 0.1 * (field.r_max - field.r_min)) << field.world << " " << seed;
+      EXPECT_GT(r_hi, field.r_max - 0.1 * (field.r_max - field.r_min)) << field.world << " " << seed;
+      EXPECT_GE(narrowest, 0.8) << field.world << " " << seed;
+      EXPECT_LE(SegmentClearance(w, w.start, w.goal), kRadiusTrue)
+          << "the straight line hits a trunk, " << field.world << " " << seed;
+      EXPECT_GT(Density(w, "forest floor"), 0.25);
     }
-    EXPECT_GE(narrowest, 0.8) << "seed " << seed;
-    EXPECT_LE(SegmentClearance(w, w.start, w.goal), kRadiusTrue) << "the straight line hits a trunk, seed " << seed;
-    EXPECT_GT(Density(w, "forest floor"), 0.25);
+    const World dense = MakeWorld(field.world).value();
+    EXPECT_NEAR((dense.goal - dense.start).norm(), 25.0, 1e-12);
+    EXPECT_EQ(dense.default_exposure_s, 0.5e-3);
   }
-  const World dense = MakeWorld("forest_dense").value();
-  EXPECT_NEAR((dense.goal - dense.start).norm(), 25.0, 1e-12);
-  EXPECT_EQ(dense.default_exposure_s, 0.5e-3);
 }
 
 TEST(SimWorlds, BlankWallHasFeaturesOnlyBehindTheStart) {
@@ -217,8 +230,10 @@ TEST(SimWorlds, TheSeededForestsArePinned) {
     std::uint64_t hash;
   };
   const Pin pins[] = {{"forest", 1, 63, 0x0b6ef02a6dbc9f38ull},       {"forest", 2, 65, 0x82bf144bbb941d00ull},
-                      {"road", 1, 40, 0xf48a181c0e95ab50ull},         {"forest_dense", 1, 105, 0xccc2a7c246f526d9ull},
-                      {"forest_dense", 2, 105, 0x28ea2f0f1ea0d717ull}};
+                      {"road", 1, 40, 0xf48a181c0e95ab50ull},         {"forest_dense", 1, 105, 0xc54887bd3aecdd4full},
+                      {"forest_dense", 2, 105, 0x179d7f7225756839ull},
+                      {"forest_dense_thick", 1, 105, 0xccc2a7c246f526d9ull},
+                      {"forest_dense_thick", 2, 105, 0x28ea2f0f1ea0d717ull}};
   for (const Pin& pin : pins) {
     int trunks = 0;
     const std::uint64_t hash = TrunkHash(MakeWorld(pin.world, pin.seed).value(), &trunks);

@@ -138,13 +138,16 @@ World Forest(std::uint64_t seed) {
 }
 
 // A dense forest in the spirit of ethz-asl/forest_gen: about kDenseTreesPerM2 trunks per m² of
-// the field (x 2–23 m, y ±10 m), radii 0.2–0.5 m, rejection-sampled (Poisson-disc-like) with
-// at least 0.8 m of bark between any two trunks (the vehicle's 2 × 0.26 m fits, the planner's
-// 2 × 0.46 m not always), and none within 2 m of the start or the goal.
+// the field (x 2–23 m, y ±10 m), rejection-sampled (Poisson-disc-like) with at least 0.8 m of
+// bark between any two trunks (the vehicle's 2 × 0.26 m fits, the planner's 2 × 0.46 m not
+// always), and none within 2 m of the start or the goal. `forest_dense` has the forest's trunks,
+// diameters 0.2–0.5 m (radii 0.1–0.25 m); `forest_dense_thick` the same field with radii
+// 0.2–0.5 m (docs/simulator.md, "Worlds"). Both draw from one seed stream: a seed places their
+// trunks alike until the radii differ.
 constexpr double kDenseTreesPerM2 = 0.25;
 
-World ForestDense(std::uint64_t seed) {
-  World w("forest_dense");
+World DenseField(const char* name, double r_min, double r_max, std::uint64_t seed) {
+  World w(name);
   const double field_end = 23.0, field_half = 10.0;
   const double floor_end = 28.0;
   const double floor_half = 0.5 * (floor_end + kGroundHalf);
@@ -152,7 +155,7 @@ World ForestDense(std::uint64_t seed) {
              "forest floor", false);
   w.AddPlane(HorizontalPlane(Vec3(floor_end + 0.5 * kGroundHalf, 0.0, 0.0), 0.5 * kGroundHalf, kGroundHalf, true),
              0.05, "grass", false);
-  TreeField trees{Vec2(2.0, -field_half), Vec2(field_end, field_half), 0.0, 0.2, 0.5, 10.0, 0.25, 20000};
+  TreeField trees{Vec2(2.0, -field_half), Vec2(field_end, field_half), 0.0, r_min, r_max, 10.0, 0.25, 20000};
   trees.gap = 0.8;
   trees.count = static_cast<int>(std::lround(kDenseTreesPerM2 * (field_end - 2.0) * 2.0 * field_half));
   w.start = Vec3(0.0, 0.0, 1.5);
@@ -163,6 +166,9 @@ World ForestDense(std::uint64_t seed) {
   w.plot_max = Vec2(27.0, 11.0);
   return w;
 }
+
+World ForestDense(std::uint64_t seed) { return DenseField("forest_dense", 0.1, 0.25, seed); }
+World ForestDenseThick(std::uint64_t seed) { return DenseField("forest_dense_thick", 0.2, 0.5, seed); }
 
 // A textured ground plane with the goal 6 m ahead.
 World GroundPlane(const std::string& name) {
@@ -215,8 +221,10 @@ const WorldEntry kWorlds[] = {
      "30 m at 1.5 m height through random tree trunks (two fixed ones on the straight line); the floor has "
      "more features than the trunks; 0.5 ms exposure (cloudy)"},
     {"forest_dense", ForestDense,
-     "25 m at 1.5 m height through a dense forest: 0.25 trunks/m² of radius 0.2–0.5 m, at least 0.8 m apart, "
-     "clear start and goal; the forest's floor and light (0.5 ms)"},
+     "25 m at 1.5 m height through a dense forest: 0.25 trunks/m² of the forest's trunks (diameter 0.2–0.5 m), "
+     "at least 0.8 m apart, clear start and goal; the forest's floor and light (0.5 ms)"},
+    {"forest_dense_thick", ForestDenseThick,
+     "forest_dense with trunks twice as thick (radius 0.2–0.5 m): narrower gaps, the view filled sooner"},
     {"plane", [](std::uint64_t) { return GroundPlane("plane"); }, "an open textured ground plane; goal 6 m ahead"},
     {"box", [](std::uint64_t) { return BoxWorld(); }, "the plane with one textured box in the way; goal 6 m ahead"},
     {"blank_wall", BlankWall,

@@ -1,6 +1,7 @@
 // The world catalogue of the simulator (docs/simulator.md, "Worlds"): the three scenes of the
-// paper's experiments (indoor, road, forest), a harder dense forest (forest_dense) and small
-// worlds for tests (plane, box, blank_wall). One table in worlds.cc holds each world's name, builder and description;
+// paper's experiments (indoor, road, forest), a harder dense forest (forest_dense, and
+// forest_dense_thick with trunks twice as thick) and small worlds for tests (plane, box,
+// blank_wall). One table in worlds.cc holds each world's name, builder and description;
 // WorldNames, WorldCatalogue and MakeWorld read it.
 // Every world is built (landmarks sampled, Embree scene committed) from the seed. The
 // geometry of the random forests depends on the seed as well, so keep it fixed across runs
