@@ -110,6 +110,9 @@ World Road(std::uint64_t seed) {
   return w;
 }
 
+// The forest's trunk radii, m (diameters 0.2–0.5 m); forest_dense has the same trunks.
+constexpr double kForestRadiusMin = 0.1, kForestRadiusMax = 0.25;
+
 World Forest(std::uint64_t seed) {
   World w("forest");
   const double forest_end = 33.0;
@@ -118,7 +121,7 @@ World Forest(std::uint64_t seed) {
              "forest floor", false);
   w.AddPlane(HorizontalPlane(Vec3(forest_end + 0.5 * kGroundHalf, 0.0, 0.0), 0.5 * kGroundHalf, kGroundHalf, true), 0.05,
              "grass", false);
-  TreeField trees{Vec2(2.0, -9.0), Vec2(29.0, 9.0), 2.3, 0.1, 0.25, 10.0, 0.25, 2000};
+  TreeField trees{Vec2(2.0, -9.0), Vec2(29.0, 9.0), 2.3, kForestRadiusMin, kForestRadiusMax, 10.0, 0.25, 2000};
   w.start = Vec3(0.0, 0.0, 1.5);
   w.goal = Vec3(30.0, 0.0, 1.5);
   // Two trunks on the straight line, so that no run can fly it blind.
@@ -167,7 +170,9 @@ World DenseField(const char* name, double r_min, double r_max, std::uint64_t see
   return w;
 }
 
-World ForestDense(std::uint64_t seed) { return DenseField("forest_dense", 0.1, 0.25, seed); }
+World ForestDense(std::uint64_t seed) {
+  return DenseField("forest_dense", kForestRadiusMin, kForestRadiusMax, seed);
+}
 World ForestDenseThick(std::uint64_t seed) { return DenseField("forest_dense_thick", 0.2, 0.5, seed); }
 
 // A textured ground plane with the goal 6 m ahead.
