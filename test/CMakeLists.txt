@@ -110,9 +110,10 @@ add_test(NAME SimRelativeDrift
 set_tests_properties(SimRelativeDrift PROPERTIES TIMEOUT 120)
 
 # The trade-off curve (docs/simulator.md): k_perc 0 on the aware side is the agnostic planner at
-# its default 5 m/s, so those two points must agree exactly; a bad list exits 2.
+# its default 5 m/s, so those two points must agree exactly (in every error, pooled over two world
+# seeds); a bad list exits 2.
 add_test(NAME SimTradeoff
-  COMMAND bash -c "rm -rf tradeoff && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --k-percs 0,100 --v-maxes 2,5 --paplan $<TARGET_FILE:paplan> >/dev/null 2>&1 && test -f tradeoff/tradeoff.png && /usr/bin/python3 -c \"import json; r = json.load(open('tradeoff/tradeoff.json'))['worlds']['plane']; a, g = r['aware'][0], r['agnostic'][1]; assert (a['k_perc'], g['v_max']) == (0, 5); keys = ('error_m', 'speed_m_s', 'vio_failures', 'goal_reached'); assert [a[k] for k in keys] == [g[k] for k in keys], (a, g); assert 0 < r['agnostic'][0]['speed_m_s'] <= 2.0\" && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py bad --k-percs 1,x 2>/dev/null; test $? -eq 2"
+  COMMAND bash -c "rm -rf tradeoff && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --world-seeds 1,2 --k-percs 0,100 --v-maxes 2,5 --paplan $<TARGET_FILE:paplan> >/dev/null 2>&1 && test -f tradeoff/tradeoff.png && /usr/bin/python3 -c \"import json; r = json.load(open('tradeoff/tradeoff.json'))['worlds']['plane']; a, g = r['aware'][0], r['agnostic'][1]; assert (a['k_perc'], g['v_max']) == (0, 5); keys = ('error_m', 'speed_m_s', 'vio_failures', 'goal_reached'); assert [a[k] for k in keys] == [g[k] for k in keys], (a, g); assert 0 < r['agnostic'][0]['speed_m_s'] <= 2.0; assert a['runs'] == 2 and 0 < a['rms_error_m'] and a['rms_error_difference'] == 0, a\" && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py bad --k-percs 1,x 2>/dev/null; test $? -eq 2"
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(SimTradeoff PROPERTIES TIMEOUT 120)
 

@@ -232,6 +232,7 @@ TEST(SimClosedLoop, TheSummaryAveragesOnlyTheRunsWhoseVioDidNotFail) {
   for (int i = 0; i < 3; ++i) {
     RunMetrics& m = runs[static_cast<std::size_t>(i)].metrics;
     m.final_pos_error_m = err[i];
+    m.rms_pos_error_m = 0.5 * err[i];
     m.mean_speed_m_s = speed[i];
     m.mean_pos_std_m = 0.01 * (i + 1);
     m.mean_angular_velocity_rad_s = 1.0;
@@ -244,6 +245,7 @@ TEST(SimClosedLoop, TheSummaryAveragesOnlyTheRunsWhoseVioDidNotFail) {
   EXPECT_EQ(s.runs, 3);
   EXPECT_EQ(s.runs_in_means, 2);
   EXPECT_DOUBLE_EQ(s.mean_final_pos_error_m, 0.2);
+  EXPECT_DOUBLE_EQ(s.mean_rms_pos_error_m, 0.1);
   EXPECT_DOUBLE_EQ(s.mean_speed_m_s, 1.5);
   EXPECT_DOUBLE_EQ(s.mean_pos_std_m, 0.015);
   EXPECT_EQ(s.vio_failures, 1);

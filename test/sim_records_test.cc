@@ -91,7 +91,7 @@ TEST(SimRecords, EveryFrameOfEveryRunIsARowThatAgreesWithTheRunsMetrics) {
   for (const RunResult& run : r.runs) {
     const RunMetrics& m = run.metrics;
     SCOPED_TRACE("run " + std::to_string(m.run) + " (" + ToString(m.end_reason) + ")");
-    double features = 0.0, pos_std = 0.0, chord = 0.0, speed_integral = 0.0;
+    double features = 0.0, pos_std = 0.0, chord = 0.0, speed_integral = 0.0, squared_error = 0.0;
     int pos_std_frames = 0;
     for (std::size_t k = 0; k < run.frames.size(); ++k, ++next) {
       const auto& row = rows[next];
@@ -100,6 +100,9 @@ TEST(SimRecords, EveryFrameOfEveryRunIsARowThatAgreesWithTheRunsMetrics) {
       EXPECT_EQ(Num(row.at("frame")), static_cast<double>(k));
       EXPECT_NEAR(Num(row.at("t_s")), k / o.depth.rate_hz, 1e-8);
       features += Num(row.at("features_in_fov"));
+      squared_error += (Vec3(Num(row.at("x_est_m")), Num(row.at("y_est_m")), Num(row.at("z_est_m"))) -
+                        Vec3(Num(row.at("x_true_m")), Num(row.at("y_true_m")), Num(row.at("z_true_m"))))
+                           .squaredNorm();
       if (!row.at("pos_std_m").empty()) {
         pos_std += Num(row.at("pos_std_m"));
         ++pos_std_frames;
@@ -130,6 +133,8 @@ TEST(SimRecords, EveryFrameOfEveryRunIsARowThatAgreesWithTheRunsMetrics) {
     const auto& last = rows[next - 1];
     // Exactly what the metrics average (to the CSV's 9 digits).
     EXPECT_NEAR(features / run.frames.size(), m.mean_features_in_fov, 1e-9);
+    EXPECT_NEAR(std::sqrt(squared_error / run.frames.size()), m.rms_pos_error_m, 1e-7);
+    EXPECT_LE(m.rms_pos_error_m, m.max_pos_error_m);
     ASSERT_GT(pos_std_frames, 0);
     EXPECT_NEAR(pos_std / pos_std_frames, m.mean_pos_std_m, 1e-8);
     const Vec3 p_true(Num(last.at("x_true_m")), Num(last.at("y_true_m")), Num(last.at("z_true_m")));

@@ -75,7 +75,7 @@ TEST(SimReport, MetricsJsonHoldsTheRunsAndTheSummaryFields) {
   EXPECT_EQ(j["runs"][0]["vio_failure"], true);
   EXPECT_EQ(j["runs"][0]["end"], "vio_failure");
   const nlohmann::json& s = j["summary"];
-  for (const char* key : {"mean_final_pos_error_m", "mean_pos_std_m", "mean_angular_velocity_rad_s",
+  for (const char* key : {"mean_final_pos_error_m", "mean_rms_pos_error_m", "mean_pos_std_m", "mean_angular_velocity_rad_s",
                           "mean_features_in_fov", "mean_speed_m_s", "vio_failures", "collisions", "goal_reached"})
     EXPECT_TRUE(s.contains(key)) << key;
   EXPECT_EQ(s["vio_failures"], 1);

@@ -139,6 +139,7 @@ class Flight {
     const double error = (est.p_WB - state.position).norm();
     m.final_pos_error_m = error;
     m.max_pos_error_m = std::max(m.max_pos_error_m, error);
+    squared_error_sum_ += error * error;
     m.flight_time_s = t;
     m.final_goal_distance_m = (state.position - world_.goal).norm();
     // Turning in place (a way out that changes the view) is not resting.
@@ -280,6 +281,7 @@ class Flight {
     RunMetrics& m = result_.metrics;
     m.mean_features_in_fov = features_sum_ / m.frames;
     m.mean_pos_std_m = pos_std_frames_ > 0 ? pos_std_sum_ / pos_std_frames_ : kNaN;
+    m.rms_pos_error_m = std::sqrt(squared_error_sum_ / m.frames);
     m.mean_angular_velocity_rad_s = m.flight_time_s > 0.0 ? angular_integral_ / m.flight_time_s : 0.0;
     m.mean_speed_m_s = m.flight_time_s > 0.0 ? m.path_length_m / m.flight_time_s : 0.0;
     return std::move(result_);
@@ -309,7 +311,7 @@ class Flight {
   Rng sensor_rng_, imu_rng_;
   core::FlatState previous_;  // the true state at the previous frame, for the IMU
   RunResult result_;
-  double angular_integral_ = 0.0, pos_std_sum_ = 0.0, features_sum_ = 0.0;
+  double angular_integral_ = 0.0, pos_std_sum_ = 0.0, features_sum_ = 0.0, squared_error_sum_ = 0.0;
   int pos_std_frames_ = 0;
   bool resting_ = true;
   Rest rest_;
@@ -383,7 +385,7 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
 SimSummary Summarize(const std::vector<RunResult>& runs) {
   SimSummary s;
   s.runs = static_cast<int>(runs.size());
-  double e = 0.0, sd = 0.0, w = 0.0, f = 0.0, v = 0.0, g = 0.0;
+  double e = 0.0, rms = 0.0, sd = 0.0, w = 0.0, f = 0.0, v = 0.0, g = 0.0;
   int sd_runs = 0;
   for (const RunResult& r : runs) {
     const RunMetrics& m = r.metrics;
@@ -395,6 +397,7 @@ SimSummary Summarize(const std::vector<RunResult>& runs) {
     if (m.vio_failure) continue;
     ++s.runs_in_means;
     e += m.final_pos_error_m;
+    rms += m.rms_pos_error_m;
     w += m.mean_angular_velocity_rad_s;
     f += m.mean_features_in_fov;
     v += m.mean_speed_m_s;
@@ -406,6 +409,7 @@ SimSummary Summarize(const std::vector<RunResult>& runs) {
   }
   const double n = s.runs_in_means;
   s.mean_final_pos_error_m = n > 0 ? e / n : kNaN;
+  s.mean_rms_pos_error_m = n > 0 ? rms / n : kNaN;
   s.mean_angular_velocity_rad_s = n > 0 ? w / n : kNaN;
   s.mean_features_in_fov = n > 0 ? f / n : kNaN;
   s.mean_speed_m_s = n > 0 ? v / n : kNaN;

@@ -17,7 +17,8 @@ import os
 import re
 import sys
 
-METRICS = [("final_pos_error_m", "final position error"), ("mean_pos_std_m", "position std"),
+METRICS = [("final_pos_error_m", "final position error"), ("rms_pos_error_m", "RMS position error"),
+           ("mean_pos_std_m", "position std"),
            ("mean_angular_velocity_rad_s", "angular velocity"), ("mean_features_in_fov", "features in view"),
            ("mean_speed_m_s", "speed")]
 WORLDS = [("indoor", "indoor, 8 ms"), ("road", "road, 0.05 ms"), ("forest", "forest, 0.5 ms")]
@@ -55,7 +56,9 @@ def main():
                 print("paper_table: no %s %s run with a working VIO under %s (suffix %r)" % (world, planner, out, suffix),
                       file=sys.stderr)
                 sys.exit(2)
-            means[(world, planner)] = {k: sum(r[k] for r in runs) / len(runs) for k, _ in METRICS}
+            # A sweep flown before a metric existed has n/a for it.
+            means[(world, planner)] = {k: sum(r[k] for r in runs) / len(runs) if all(k in r for r in runs) else None
+                                       for k, _ in METRICS}
             counts.append("%s %s %d" % (world, planner, len(runs)))
     print("| | " + " | ".join(title for _, title in WORLDS) + " |")
     print("| --- |" + " --- |" * len(WORLDS))
@@ -63,7 +66,7 @@ def main():
         cells = []
         for world, _ in WORLDS:
             a, g = means[(world, "aware")][key], means[(world, "agnostic")][key]
-            cell = signed(100.0 * (a - g) / g) if g != 0 else "n/a"
+            cell = signed(100.0 * (a - g) / g) if a is not None and g else "n/a"
             if name in PAPER[world]:
                 cell += " (%s)" % signed(PAPER[world][name])
             cells.append(cell)

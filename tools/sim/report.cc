@@ -62,6 +62,7 @@ nlohmann::json ToJson(const RunMetrics& m) {
   return {{"run", m.run},
           {"seed", m.seed},
           {"final_pos_error_m", Num(m.final_pos_error_m)},
+          {"rms_pos_error_m", Num(m.rms_pos_error_m)},
           {"mean_pos_std_m", Num(m.mean_pos_std_m)},
           {"mean_angular_velocity_rad_s", Num(m.mean_angular_velocity_rad_s)},
           {"mean_features_in_fov", Num(m.mean_features_in_fov)},
@@ -82,6 +83,7 @@ nlohmann::json ToJson(const RunMetrics& m) {
 
 nlohmann::json ToJson(const SimSummary& s) {
   return {{"mean_final_pos_error_m", Num(s.mean_final_pos_error_m)},
+          {"mean_rms_pos_error_m", Num(s.mean_rms_pos_error_m)},
           {"mean_pos_std_m", Num(s.mean_pos_std_m)},
           {"mean_angular_velocity_rad_s", Num(s.mean_angular_velocity_rad_s)},
           {"mean_features_in_fov", Num(s.mean_features_in_fov)},

@@ -4,20 +4,24 @@ trade-off curve").
 
 The aware planner flies at each k_perc of --k-percs (`paplan sim --planner aware --k-perc K`), the
 agnostic planner at each speed limit of --v-maxes (`paplan sim --planner agnostic --v-max V`), the
-same runs and seeds for every point. A point is the mean final position error and the mean speed
-over the runs whose VIO did not fail (as the simulator's reports take their means), with the
-number of VIO failures beside it. The question it answers is the paper's claim without the speed
+same runs and seeds for every point, in each world seed of --world-seeds, under the yaw rule
+--yaw-mode. A point pools the runs of every world seed whose VIO did not fail (as the simulator's
+reports take their means): their mean speed, mean final position error, mean RMS position error
+over the flight (metrics.json's rms_pos_error_m) and mean position std, each error with its
+standard error over the runs. The question it answers is the paper's claim without the speed
 confound: at equal mean speed, is the aware planner's error lower? For each aware point the
-agnostic error at the same speed is read off the agnostic curve (linear interpolation between its
-two nearest points in speed; none outside its speed range).
+agnostic value at the same speed is read off the agnostic curve (linear interpolation between its
+two nearest points in speed; none outside its speed range), and the difference is given in per
+cent with its standard error (the two points' standard errors combined, the agnostic one
+interpolated like its mean).
 
-    tools/sim/tradeoff.py OUT [--worlds indoor,road,forest] [--runs 10] [--seed 1] [--world-seed 1]
-        [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
+    tools/sim/tradeoff.py OUT [--worlds indoor,road,forest] [--runs 10] [--seed 1] [--world-seeds 1]
+        [--yaw-mode goal] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
 
-Writes OUT/<world>/k<K>/ and OUT/<world>/v<V>/ (paplan sim's outputs), OUT/tradeoff.json,
+Writes OUT/<world>/k<K>/ws<S>/ and OUT/<world>/v<V>/ws<S>/ (paplan sim's outputs), OUT/tradeoff.json,
 OUT/tradeoff.md (the table and the equal-speed comparison, also printed) and OUT/tradeoff.png (one
-panel per world; without matplotlib, a warning and no figure). Progress goes to stderr. Bad
-arguments: one line naming the option, exit 2.
+column per world: final and RMS error against speed, with standard-error bars; without matplotlib,
+a warning and no figure). Progress goes to stderr. Bad arguments: one line naming the option, exit 2.
 """
 import argparse
 import json
@@ -44,31 +48,87 @@ def number_list(name, text, positive):
     return values
 
 
+# The per-point errors and their metrics.json keys (per run).
+ERRORS = (("error_m", "final_pos_error_m", "final pos. error"), ("rms_error_m", "rms_pos_error_m", "RMS pos. error"),
+          ("pos_std_m", "mean_pos_std_m", "pos. std"))
+
+
+def mean_and_se(values):
+    """The mean and its standard error (None, None for no value; s.e. 0 for one)."""
+    values = [v for v in values if v is not None]
+    if not values:
+        return None, None
+    m = sum(values) / len(values)
+    if len(values) < 2:
+        return m, 0.0
+    var = sum((v - m) ** 2 for v in values) / (len(values) - 1)
+    return m, math.sqrt(var / len(values))
+
+
 def fly(paplan, out, world, args, extra):
-    os.makedirs(out, exist_ok=True)
-    cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
-           "--world-seed", str(args.world_seed), "--out", out] + extra
-    sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
-    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    if done.returncode != 0:
-        fail("tradeoff.py: paplan sim failed (exit %d): %s" % (done.returncode, done.stderr.strip()[-500:]))
-    with open(os.path.join(out, "metrics.json")) as f:
-        s = json.load(f)["summary"]
-    return {"error_m": s["mean_final_pos_error_m"], "speed_m_s": s["mean_speed_m_s"],
-            "vio_failures": s["vio_failures"], "runs": s["runs"], "goal_reached": s["goal_reached"]}
+    """One point: the flights of every world seed, pooled."""
+    runs, total = [], 0
+    for ws in args.world_seeds:
+        d = os.path.join(out, "ws%d" % ws)
+        os.makedirs(d, exist_ok=True)
+        cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
+               "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra
+        sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
+        done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if done.returncode != 0:
+            fail("tradeoff.py: paplan sim failed (exit %d): %s" % (done.returncode, done.stderr.strip()[-500:]))
+        with open(os.path.join(d, "metrics.json")) as f:
+            runs += json.load(f)["runs"]
+    kept = [r for r in runs if not r["vio_failure"]]
+    point = {"speed_m_s": mean_and_se([r["mean_speed_m_s"] for r in kept])[0],
+             "vio_failures": len(runs) - len(kept), "runs": len(runs),
+             "goal_reached": sum(1 for r in runs if r["goal_reached"])}
+    for key, field, _ in ERRORS:
+        point[key], point[key.replace("_m", "_se_m")] = mean_and_se([r[field] for r in kept])
+    return point
 
 
-def agnostic_error_at(points, speed):
-    """The agnostic error at `speed`, linearly between the two points around it; None outside."""
-    pts = sorted((p["speed_m_s"], p["error_m"]) for p in points if p["error_m"] is not None and p["speed_m_s"] is not None)
-    for (s0, e0), (s1, e1) in zip(pts, pts[1:]):
+def agnostic_at(points, speed, key):
+    """The agnostic value of `key` at `speed` and its standard error, linearly between the two points
+    around it; (None, None) outside."""
+    se_key = key.replace("_m", "_se_m")
+    pts = sorted((p["speed_m_s"], p[key], p[se_key]) for p in points
+                 if p[key] is not None and p["speed_m_s"] is not None)
+    for (s0, e0, u0), (s1, e1, u1) in zip(pts, pts[1:]):
         if s0 <= speed <= s1:
-            return e0 if s1 == s0 else e0 + (e1 - e0) * (speed - s0) / (s1 - s0)
-    return None
+            a = 0.0 if s1 == s0 else (speed - s0) / (s1 - s0)
+            return e0 + (e1 - e0) * a, math.hypot((1 - a) * u0, a * u1)
+    return None, None
 
 
-def fmt(x, digits):
-    return "n/a" if x is None else ("%." + str(digits) + "f") % x
+def compare(aware, agnostic):
+    """Each aware point's difference from the agnostic curve at its speed, per error."""
+    for p in aware:
+        for key, _, _ in ERRORS:
+            ref, ref_se = (None, None) if p["speed_m_s"] is None or p[key] is None else agnostic_at(agnostic, p["speed_m_s"], key)
+            name = key[:-2]
+            p["agnostic_%s_at_speed_m" % name] = ref
+            if ref in (None, 0.0):
+                p["%s_difference" % name] = p["%s_difference_se" % name] = None
+            else:
+                p["%s_difference" % name] = (p[key] - ref) / ref
+                p["%s_difference_se" % name] = math.hypot(p[key.replace("_m", "_se_m")], ref_se) / ref
+        p["difference"] = p["error_difference"]  # the final error's, under its first name
+
+
+def fmt(x, digits, scale=1.0):
+    return "n/a" if x is None else ("%." + str(digits) + "f") % (scale * x)
+
+
+def mm(p, key):
+    """An error in mm with its standard error."""
+    se = p[key.replace("_m", "_se_m")]
+    return "n/a" if p[key] is None else "%.1f ± %.1f" % (1e3 * p[key], 1e3 * se)
+
+
+def diff(p, name):
+    d, se = p["%s_difference" % name], p["%s_difference_se" % name]
+    return "n/a" if d is None else "%+.0f ± %.0f %%" % (100 * d, 100 * se)
 
 
 def main():
@@ -77,7 +137,8 @@ def main():
     ap.add_argument("--worlds", default="indoor,road,forest")
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--world-seed", type=int, default=1)
+    ap.add_argument("--world-seeds", "--world-seed", dest="world_seeds", default="1")
+    ap.add_argument("--yaw-mode", default="goal")
     ap.add_argument("--k-percs", default="0,10,30,100,300")
     ap.add_argument("--v-maxes", default="1.5,2,2.5,3,5")
     ap.add_argument("--paplan", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build",
@@ -87,42 +148,48 @@ def main():
         fail("tradeoff.py: --runs: must be >= 1, got %d" % args.runs)
     k_percs = number_list("--k-percs", args.k_percs, positive=False)
     v_maxes = number_list("--v-maxes", args.v_maxes, positive=True)
+    seeds = number_list("--world-seeds", args.world_seeds, positive=False)
+    if any(s != int(s) for s in seeds):
+        fail("tradeoff.py: --world-seeds: expected comma-separated whole numbers, got \"%s\"" % args.world_seeds)
+    args.world_seeds = [int(s) for s in seeds]
+    if args.yaw_mode not in ("goal", "velocity", "aware"):
+        fail("tradeoff.py: --yaw-mode: expected goal, velocity or aware, got \"%s\"" % args.yaw_mode)
     worlds = [w for w in args.worlds.split(",") if w]
     if not worlds:
         fail("tradeoff.py: --worlds: expected world names, got \"%s\"" % args.worlds)
     if not os.access(args.paplan, os.X_OK):
         fail("tradeoff.py: --paplan: %s is not an executable (run tools/setup.sh first)" % args.paplan)
 
-    result = {"runs": args.runs, "seed": args.seed, "world_seed": args.world_seed, "worlds": {}}
+    result = {"runs": args.runs, "seed": args.seed, "world_seeds": args.world_seeds, "yaw_mode": args.yaw_mode,
+              "worlds": {}}
     for w in worlds:
         aware = [dict(k_perc=k, **fly(args.paplan, os.path.join(args.out, w, "k%g" % k), w, args,
                                       ["--planner", "aware", "--k-perc", "%g" % k])) for k in k_percs]
         agnostic = [dict(v_max=v, **fly(args.paplan, os.path.join(args.out, w, "v%g" % v), w, args,
                                         ["--planner", "agnostic", "--v-max", "%g" % v])) for v in v_maxes]
-        for p in aware:
-            ref = agnostic_error_at(agnostic, p["speed_m_s"]) if p["speed_m_s"] is not None and p["error_m"] is not None else None
-            p["agnostic_error_at_speed_m"] = ref
-            p["difference"] = None if ref in (None, 0.0) else (p["error_m"] - ref) / ref
+        compare(aware, agnostic)
         result["worlds"][w] = {"aware": aware, "agnostic": agnostic}
 
     with open(os.path.join(args.out, "tradeoff.json"), "w") as f:
         json.dump(result, f, indent=2)
     lines = ["# Trade-off: position error against mean speed", "",
-             "%d run(s) per point, seed %d, world seed %d. Means over the runs whose VIO did not fail." %
-             (args.runs, args.seed, args.world_seed), "",
-             "| world | planner | k_perc | v_max [m/s] | mean speed [m/s] | final pos. error [m] | VIO failures | goal | "
-             "agnostic error at that speed [m] | difference |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "%d run(s) per point and world seed, seed %d, world seed(s) %s, yaw rule %s. Means over the runs "
+             "whose VIO did not fail, ± their standard error; errors in mm. The differences are the aware "
+             "point's against the agnostic curve at the same mean speed." %
+             (args.runs, args.seed, ", ".join(str(s) for s in args.world_seeds), args.yaw_mode), "",
+             "| world | planner | k_perc | v_max [m/s] | mean speed [m/s] | final pos. error | RMS pos. error | "
+             "pos. std | VIO failures | goal | final error at equal speed | RMS error at equal speed | "
+             "pos. std at equal speed |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for w, r in result["worlds"].items():
         for p in r["aware"]:
-            lines.append("| %s | aware | %g | 5 | %s | %s | %d / %d | %d | %s | %s |" % (
-                w, p["k_perc"], fmt(p["speed_m_s"], 2), fmt(p["error_m"], 4), p["vio_failures"], p["runs"],
-                p["goal_reached"], fmt(p["agnostic_error_at_speed_m"], 4),
-                "n/a" if p["difference"] is None else "%+.0f %%" % (100 * p["difference"])))
+            lines.append("| %s | aware | %g | 5 | %s | %s | %s | %s | %d / %d | %d | %s | %s | %s |" % (
+                w, p["k_perc"], fmt(p["speed_m_s"], 2), mm(p, "error_m"), mm(p, "rms_error_m"), fmt(p["pos_std_m"], 1, 1e3),
+                p["vio_failures"], p["runs"], p["goal_reached"], diff(p, "error"), diff(p, "rms_error"), diff(p, "pos_std")))
         for p in r["agnostic"]:
-            lines.append("| %s | agnostic | 0 | %g | %s | %s | %d / %d | %d | | |" % (
-                w, p["v_max"], fmt(p["speed_m_s"], 2), fmt(p["error_m"], 4), p["vio_failures"], p["runs"],
-                p["goal_reached"]))
+            lines.append("| %s | agnostic | 0 | %g | %s | %s | %s | %s | %d / %d | %d | | | |" % (
+                w, p["v_max"], fmt(p["speed_m_s"], 2), mm(p, "error_m"), mm(p, "rms_error_m"), fmt(p["pos_std_m"], 1, 1e3),
+                p["vio_failures"], p["runs"], p["goal_reached"]))
     text = "\n".join(lines) + "\n\n![position error against mean speed](tradeoff.png)\n"
     with open(os.path.join(args.out, "tradeoff.md"), "w") as f:
         f.write(text)
@@ -135,22 +202,26 @@ def main():
     except ImportError:
         sys.stderr.write("tradeoff.py: warning: no matplotlib (install python3-matplotlib): no tradeoff.png\n")
         return 0
-    fig, axes = plt.subplots(1, len(worlds), figsize=(5 * len(worlds), 4.2), squeeze=False)
-    for ax, w in zip(axes[0], worlds):
+    fig, axes = plt.subplots(2, len(worlds), figsize=(5 * len(worlds), 8), squeeze=False)
+    for col, w in enumerate(worlds):
         r = result["worlds"][w]
-        for key, label, color, tag in (("aware", "aware, k_perc", "tab:blue", "k_perc"),
-                                       ("agnostic", "agnostic, v_max", "tab:red", "v_max")):
-            pts = [p for p in r[key] if p["speed_m_s"] is not None and p["error_m"] is not None]
-            pts.sort(key=lambda p: p["speed_m_s"])
-            ax.plot([p["speed_m_s"] for p in pts], [p["error_m"] for p in pts], "o-", color=color, label=label)
-            for p in pts:
-                ax.annotate("%g" % p[tag], (p["speed_m_s"], p["error_m"]), textcoords="offset points", xytext=(4, 4),
-                            fontsize=8, color=color)
-        ax.set_title(w)
-        ax.set_xlabel("mean speed [m/s]")
-        ax.set_ylabel("final position error [m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        for row, (key, _, title) in enumerate(ERRORS[:2]):
+            ax = axes[row][col]
+            for planner, label, color, tag in (("aware", "aware, k_perc", "tab:blue", "k_perc"),
+                                               ("agnostic", "agnostic, v_max", "tab:red", "v_max")):
+                pts = sorted((p for p in r[planner] if p["speed_m_s"] is not None and p[key] is not None),
+                             key=lambda p: p["speed_m_s"])
+                ax.errorbar([p["speed_m_s"] for p in pts], [1e3 * p[key] for p in pts],
+                            yerr=[1e3 * p[key.replace("_m", "_se_m")] for p in pts], fmt="o-", color=color,
+                            capsize=3, label=label)
+                for p in pts:
+                    ax.annotate("%g" % p[tag], (p["speed_m_s"], 1e3 * p[key]), textcoords="offset points",
+                                xytext=(4, 4), fontsize=8, color=color)
+            ax.set_title("%s: %s" % (w, title))
+            ax.set_xlabel("mean speed [m/s]")
+            ax.set_ylabel("%s [mm]" % title)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "tradeoff.png"), dpi=100)
     return 0

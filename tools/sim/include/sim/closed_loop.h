@@ -183,6 +183,7 @@ struct RunMetrics {
   int run = 0;
   std::uint64_t seed = 0;
   double final_pos_error_m = 0.0;            // ‖p̂ − p‖ at the last frame
+  double rms_pos_error_m = 0.0;              // root mean square of ‖p̂ − p‖ over the frames
   double mean_pos_std_m = 0.0;               // over frames with a pos_std; NaN if none
   double mean_angular_velocity_rad_s = 0.0;  // time average of ‖ω‖ over the flight
   double mean_features_in_fov = 0.0;         // over frames
@@ -214,6 +215,7 @@ struct SimSummary {
   int runs = 0;
   int runs_in_means = 0;
   double mean_final_pos_error_m = 0.0;
+  double mean_rms_pos_error_m = 0.0;
   double mean_pos_std_m = 0.0;
   double mean_angular_velocity_rad_s = 0.0;
   double mean_features_in_fov = 0.0;

@@ -2,7 +2,7 @@
 // paper-style comparison table, the per-frame records (records.h) and the figures (figures.h).
 //
 // metrics.json for one planner: {"world", "planner", "k_perc", "exposure_ms", "seed",
-// "runs": [per-run metrics], "summary": {mean_final_pos_error_m, mean_pos_std_m,
+// "runs": [per-run metrics], "summary": {mean_final_pos_error_m, mean_rms_pos_error_m, mean_pos_std_m,
 // mean_angular_velocity_rad_s, mean_features_in_fov, mean_speed_m_s, vio_failures, collisions,
 // goal_reached, runs, runs_in_means}}. For several planners (`--compare`): "runs" holds every
 // run with its "planner", "summary" maps each planner's name to its summary, and "planners"
