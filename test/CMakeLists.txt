@@ -111,11 +111,15 @@ set_tests_properties(SimRelativeDrift PROPERTIES TIMEOUT 120)
 
 # The trade-off curve (docs/simulator.md): k_perc 0 on the aware side is the agnostic planner at
 # its default 5 m/s, so those two points must agree exactly (in every error, pooled over two world
-# seeds); a bad list exits 2.
+# seeds); --resume re-tabulates the same folders without flying, to the same tradeoff.json; a bad
+# list exits 2.
 add_test(NAME SimTradeoff
-  COMMAND bash -c "rm -rf tradeoff && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --world-seeds 1,2 --k-percs 0,100 --v-maxes 2,5 --paplan $<TARGET_FILE:paplan> >/dev/null 2>&1 && test -f tradeoff/tradeoff.png && /usr/bin/python3 -c \"import json; r = json.load(open('tradeoff/tradeoff.json'))['worlds']['plane']; a, g = r['aware'][0], r['agnostic'][1]; assert (a['k_perc'], g['v_max']) == (0, 5); keys = ('error_m', 'speed_m_s', 'vio_failures', 'goal_reached'); assert [a[k] for k in keys] == [g[k] for k in keys], (a, g); assert 0 < r['agnostic'][0]['speed_m_s'] <= 2.0; assert a['runs'] == 2 and 0 < a['rms_error_m'] and a['rms_error_difference'] == 0, a\" && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py bad --k-percs 1,x 2>/dev/null; test $? -eq 2"
+  COMMAND bash -c "rm -rf tradeoff && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --world-seeds 1,2 --k-percs 0,100 --v-maxes 2,5 --paplan $<TARGET_FILE:paplan> >/dev/null 2>&1 && test -f tradeoff/tradeoff.png && /usr/bin/python3 -c \"import json; r = json.load(open('tradeoff/tradeoff.json'))['worlds']['plane']; a, g = r['aware'][0], r['agnostic'][1]; assert (a['k_perc'], g['v_max']) == (0, 5); keys = ('error_m', 'speed_m_s', 'vio_failures', 'goal_reached'); assert [a[k] for k in keys] == [g[k] for k in keys], (a, g); assert 0 < r['agnostic'][0]['speed_m_s'] <= 2.0; assert a['runs'] == 2 and 0 < a['rms_error_m'] and a['rms_error_difference'] == 0, a\" && cp tradeoff/tradeoff.json first.json && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --world-seeds 1,2 --k-percs 0,100 --v-maxes 2,5 --resume --paplan /bin/true 2>resume.log >/dev/null && cmp first.json tradeoff/tradeoff.json && test $(grep -c 'kept (--resume)' resume.log) -eq 8 && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py bad --k-percs 1,x 2>/dev/null; test $? -eq 2"
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(SimTradeoff PROPERTIES TIMEOUT 120)
+# Its equal-speed reading (interpolation, the end point within 5 % in speed, standard errors), without
+# flights.
+add_test(NAME SimTradeoffEqualSpeed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tradeoff_test.py ${PROJECT_SOURCE_DIR})
 
 # The paper-style comparison over a sweep (tools/sim/paper_table.py) on a made-up sweep folder.
 add_test(NAME SimPaperTable COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/paper_table_test.sh ${PROJECT_SOURCE_DIR})

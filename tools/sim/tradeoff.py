@@ -11,12 +11,17 @@ over the flight (metrics.json's rms_pos_error_m) and mean position std, each err
 standard error over the runs. The question it answers is the paper's claim without the speed
 confound: at equal mean speed, is the aware planner's error lower? For each aware point the
 agnostic value at the same speed is read off the agnostic curve (linear interpolation between its
-two nearest points in speed; none outside its speed range), and the difference is given in per
-cent with its standard error (the two points' standard errors combined, the agnostic one
-interpolated like its mean).
+two nearest points in speed; outside its speed range, its end point when that is within 5 % in
+speed, else none), and the difference is given in per cent with its standard error (the two
+points' standard errors combined, the agnostic one interpolated like its mean).
 
     tools/sim/tradeoff.py OUT [--worlds indoor,road,forest] [--runs 10] [--seed 1] [--world-seeds 1]
         [--yaw-mode goal] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
+        [--resume]
+
+--resume keeps every flight whose metrics.json is already in its folder: an interrupted sweep goes
+on where it stopped, and a finished one is re-tabulated without flying (it must have been flown
+with the same options; the folders do not record them).
 
 Writes OUT/<world>/k<K>/ws<S>/ and OUT/<world>/v<V>/ws<S>/ (paplan sim's outputs), OUT/tradeoff.json,
 OUT/tradeoff.md (the table and the equal-speed comparison, also printed) and OUT/tradeoff.png (one
@@ -53,6 +58,11 @@ ERRORS = (("error_m", "final_pos_error_m", "final pos. error"), ("rms_error_m", 
           ("pos_std_m", "mean_pos_std_m", "pos. std"))
 
 
+# How close in mean speed an aware point must be to the end of the agnostic curve to be compared
+# with it when it lies outside the curve's speed range.
+SPEED_MATCH = 0.05
+
+
 def mean_and_se(values):
     """The mean and its standard error (None, None for no value; s.e. 0 for one)."""
     values = [v for v in values if v is not None]
@@ -71,6 +81,11 @@ def fly(paplan, out, world, args, extra):
     for ws in args.world_seeds:
         d = os.path.join(out, "ws%d" % ws)
         os.makedirs(d, exist_ok=True)
+        if args.resume and os.path.isfile(os.path.join(d, "metrics.json")):
+            sys.stderr.write("tradeoff: %s: kept (--resume)\n" % d)
+            with open(os.path.join(d, "metrics.json")) as f:
+                runs += json.load(f)["runs"]
+            continue
         cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
                "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra
         sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
@@ -90,7 +105,8 @@ def fly(paplan, out, world, args, extra):
 
 def agnostic_at(points, speed, key):
     """The agnostic value of `key` at `speed` and its standard error, linearly between the two points
-    around it; (None, None) outside."""
+    around it, or, just outside the curve, the nearest point when its speed is within 5 % of `speed`
+    (the issue's "equal mean speed, within 5 %"); (None, None) otherwise."""
     se_key = key.replace("_m", "_se_m")
     pts = sorted((p["speed_m_s"], p[key], p[se_key]) for p in points
                  if p[key] is not None and p["speed_m_s"] is not None)
@@ -98,6 +114,9 @@ def agnostic_at(points, speed, key):
         if s0 <= speed <= s1:
             a = 0.0 if s1 == s0 else (speed - s0) / (s1 - s0)
             return e0 + (e1 - e0) * a, math.hypot((1 - a) * u0, a * u1)
+    for s0, e0, u0 in pts[:1] + pts[-1:]:
+        if abs(speed - s0) <= SPEED_MATCH * speed:
+            return e0, u0
     return None, None
 
 
@@ -139,6 +158,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--world-seeds", "--world-seed", dest="world_seeds", default="1")
     ap.add_argument("--yaw-mode", default="goal")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the flights whose metrics.json is already there (an interrupted sweep)")
     ap.add_argument("--k-percs", default="0,10,30,100,300")
     ap.add_argument("--v-maxes", default="1.5,2,2.5,3,5")
     ap.add_argument("--paplan", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build",
