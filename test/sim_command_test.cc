@@ -25,6 +25,15 @@ class SimCommand : public ::testing::Test {
   testing::TempDir dir_;
 };
 
+// The --world help is the catalogue's: the scenes, then the test worlds apart.
+TEST_F(SimCommand, TheWorldHelpListsTheCatalogue) {
+  const auto r = Sim("--help");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("indoor|road|forest|forest_dense|forest_dense_thick (or a test world: plane|box|blank_wall)"),
+            std::string::npos)
+      << r.out;
+}
+
 // The agnostic planner flies the plane at up to 3.8 m/s under 8 ms of exposure and loses the
 // VIO now and then (1 of the 16 flights of seed 3's runs 1–8 for both planners, 0.3 m before the
 // goal): of 2 runs per planner, one must arrive, and none may collide.

@@ -254,6 +254,11 @@ TEST(SimWorlds, TheCatalogueNamesAndDescribesEveryWorldOnce) {
     EXPECT_EQ(MakeWorld(names[i]).value().name(), names[i]);
   }
   for (const char* paper : {"indoor", "road", "forest"}) EXPECT_EQ(seen.count(paper), 1u) << paper;
+  // The test worlds are marked, the scenes are not.
+  for (const WorldInfo& w : catalogue) {
+    const bool small = w.name == "plane" || w.name == "box" || w.name == "blank_wall";
+    EXPECT_EQ(w.for_tests, small) << w.name;
+  }
   // The error lists the catalogue.
   const std::string message = MakeWorld("moon").status().message();
   for (const std::string& n : names) EXPECT_NE(message.find(n), std::string::npos) << n;

@@ -64,6 +64,8 @@ struct SimCommandOptions {
   int rescue_candidates = 64;   // planner.rescue_candidates (docs/scheduler.md); 0: off
 };
 int RunSim(const SimCommandOptions& opt);
+// The --world help: the catalogue's worlds, the test worlds apart.
+std::string SimWorldHelp();
 
 struct DemoOptions {
   unsigned long long seed = 1;

@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
 
   SimCommandOptions simo;
   auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
-  sim_cmd->add_option("--world", simo.world, "indoor|road|forest|forest_dense|forest_dense_thick (or a test world)");
+  sim_cmd->add_option("--world", simo.world, SimWorldHelp());
   sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
   sim_cmd->add_option("--k-perc", simo.k_perc, "The perception weight of --planner's runs (default: aware 100, agnostic 0)")

@@ -101,6 +101,15 @@ void CheckOutputFolder(const std::string& out) {
 
 }  // namespace
 
+std::string SimWorldHelp() {
+  std::string scenes, tests;
+  for (const sim::WorldInfo& w : sim::WorldCatalogue()) {
+    std::string& list = w.for_tests ? tests : scenes;
+    list += (list.empty() ? "" : "|") + w.name;
+  }
+  return scenes + " (or a test world: " + tests + ")";
+}
+
 int RunSim(const SimCommandOptions& opt) {
   std::vector<double> sweep_ms;
   if (opt.exposure_sweep_given) {

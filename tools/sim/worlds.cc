@@ -213,6 +213,7 @@ struct WorldEntry {
   const char* name;
   World (*build)(std::uint64_t seed);  // the geometry and the mission, before World::Build
   const char* description;
+  bool for_tests = false;
 };
 
 const WorldEntry kWorlds[] = {
@@ -230,11 +231,14 @@ const WorldEntry kWorlds[] = {
      "at least 0.8 m apart, clear start and goal; the forest's floor and light (0.5 ms)"},
     {"forest_dense_thick", ForestDenseThick,
      "forest_dense with trunks twice as thick (radius 0.2–0.5 m): narrower gaps, the view filled sooner"},
-    {"plane", [](std::uint64_t) { return GroundPlane("plane"); }, "an open textured ground plane; goal 6 m ahead"},
-    {"box", [](std::uint64_t) { return BoxWorld(); }, "the plane with one textured box in the way; goal 6 m ahead"},
+    {"plane", [](std::uint64_t) { return GroundPlane("plane"); }, "an open textured ground plane; goal 6 m ahead",
+     true},
+    {"box", [](std::uint64_t) { return BoxWorld(); }, "the plane with one textured box in the way; goal 6 m ahead",
+     true},
     {"blank_wall", BlankWall,
      "a textured wall behind the start (the vehicle starts facing it), blank surfaces elsewhere: turning round "
-     "loses every feature"},
+     "loses every feature",
+     true},
 };
 
 }  // namespace
@@ -247,7 +251,7 @@ std::vector<std::string> WorldNames() {
 
 std::vector<WorldInfo> WorldCatalogue() {
   std::vector<WorldInfo> out;
-  for (const WorldEntry& e : kWorlds) out.push_back({e.name, e.description});
+  for (const WorldEntry& e : kWorlds) out.push_back({e.name, e.description, e.for_tests});
   return out;
 }
 

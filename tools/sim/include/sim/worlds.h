@@ -22,6 +22,7 @@ std::vector<std::string> WorldNames();
 struct WorldInfo {
   std::string name;
   std::string description;  // one line: the scene, the mission and the light level
+  bool for_tests = false;   // a small world for the tests, not a scene to fly experiments in
 };
 // The names with their descriptions, in catalogue order.
 std::vector<WorldInfo> WorldCatalogue();
