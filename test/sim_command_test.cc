@@ -88,18 +88,19 @@ TEST_F(SimCommand, FliesTheOpenWorldToTheGoalAndWritesTheReport) {
   EXPECT_EQ(next, rows.size());
 }
 
-// The fidelity options (docs/simulator.md): the D435 depth sensor, one frame of planning latency
-// and the rigid-body vehicle fly together, and metrics.json and report.md say which were used;
-// the defaults are written too.
+// The fidelity options (docs/simulator.md): the D435 depth sensor, one frame of planning latency,
+// the rigid-body vehicle and the VIO's oracle map fly together, and metrics.json and report.md
+// say which were used; the defaults are written too.
 TEST_F(SimCommand, TheDepthSensorAndTheLatencyAreOptionsThatTheOutputsName) {
   const auto out = dir_.path() / "fidelity", plain = dir_.path() / "plain";
   const auto r = Sim("--world plane --runs 1 --seed 3 --candidates 200 --max-duration-s 4 --depth-sensor d435 "
-                     "--latency-frames 1 --vehicle rigid --out '" + out.string() + "'");
+                     "--latency-frames 1 --vehicle rigid --vio-map true --out '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json metrics = json::parse(testing::ReadFile(out / "metrics.json"));
   EXPECT_EQ(metrics["depth_sensor"], "d435");
   EXPECT_EQ(metrics["latency_frames"], 1);
   EXPECT_EQ(metrics["vehicle"], "rigid");
+  EXPECT_EQ(metrics["vio_map"], "true");
   EXPECT_EQ(metrics["summary"]["collisions"], 0);
   EXPECT_GT(metrics["runs"][0]["path_length_m"].get<double>(), 1.0);
   EXPECT_NE(testing::ReadFile(out / "report.md").find("sensor model `d435`; planning latency 1 frame(s)"),
@@ -111,6 +112,7 @@ TEST_F(SimCommand, TheDepthSensorAndTheLatencyAreOptionsThatTheOutputsName) {
   EXPECT_EQ(defaults["depth_sensor"], "default");
   EXPECT_EQ(defaults["latency_frames"], 0);
   EXPECT_EQ(defaults["vehicle"], "perfect");
+  EXPECT_EQ(defaults["vio_map"], "estimated");
   EXPECT_NE(defaults["runs"][0]["path_length_m"], metrics["runs"][0]["path_length_m"]);
 }
 
@@ -282,6 +284,7 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--latency-frames 16" + out, "--latency-frames"},
            {"--latency-frames -1" + out, "--latency-frames"},
            {"--vehicle drone" + out, "--vehicle"},
+           {"--vio-map perfect" + out, "--vio-map"},
            {"--backend gpu" + out, "--backend"},
            {"--budget-ms 0" + out, "--budget-ms"},
            {"--budget-ms nan" + out, "--budget-ms"},

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <functional>
+#include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
@@ -203,14 +204,18 @@ struct Flight {
   std::vector<VioEstimate> est;
   std::vector<core::FlatState> truth;
   std::vector<int> observed;
+  std::map<int, Vec3> map;  // the VIO's map at the end
 };
+// known_map: Vio::SetKnownMap's points (empty: the VIO triangulates its map).
 Flight Fly(const World& w, const FeatureSensorOptions& fo, const VioOptions& vo, double T,
-           const std::function<core::FlatState(double)>& motion, std::uint64_t seed) {
+           const std::function<core::FlatState(double)>& motion, std::uint64_t seed,
+           const std::vector<Vec3>& known_map = {}) {
   Flight f;
   Vio vio(vo, fo.camera);
   Rng sensor(seed), imu(seed + 1);
   core::FlatState prev = motion(0.0);
   vio.Initialize(prev.R_WB, prev.position);
+  vio.SetKnownMap(known_map);
   for (int k = 0; k * (1.0 / 15.0) <= T + 1e-9; ++k) {
     const double t = k / 15.0;
     const core::FlatState s = motion(t);
@@ -220,6 +225,7 @@ Flight Fly(const World& w, const FeatureSensorOptions& fo, const VioOptions& vo,
     f.observed.push_back(static_cast<int>(ff.observations.size()));
     prev = s;
   }
+  f.map = vio.MapById();
   return f;
 }
 
@@ -250,6 +256,34 @@ TEST(SimVio, ErrorStaysSmallWithManyFeaturesAndNoMotionBlur) {
   std::printf("6 m over a textured plane: max position error %.4f m (seed 3)\n", worst);
   EXPECT_LT(worst, 0.05);
   EXPECT_GT(worst, 0.0) << "the estimate is not the truth";
+}
+
+// The oracle map (docs/simulator.md, "The VIO model"): every landmark is mapped exactly where it
+// is, and the estimate, which no longer drifts through a map made from its own poses, stays closer
+// to the truth than the VIO's own at 3 px of pixel noise (under half its mean squared error).
+TEST(SimVio, WithTheTrueMapTheLandmarksAreExactAndTheEstimateDoesNotDriftThroughTheMap) {
+  const World w = MakeWorld("plane").value();
+  std::vector<Vec3> truth;
+  for (const Landmark& l : w.landmarks()) truth.push_back(l.position);
+  FeatureSensorOptions fo;  // SPEC §10's camera: σ_n 3 px, 8 ms
+  double error[2] = {0.0, 0.0};
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const Flight own = Fly(w, fo, VioOptions(), 5.0, StraightFlight(w), seed);
+    const Flight oracle = Fly(w, fo, VioOptions(), 5.0, StraightFlight(w), seed, truth);
+    ASSERT_GT(oracle.map.size(), 100u);
+    for (const auto& [id, X] : oracle.map) EXPECT_EQ(X, truth[static_cast<std::size_t>(id)]) << id;
+    int moved = 0;
+    for (const auto& [id, X] : own.map) moved += X != truth[static_cast<std::size_t>(id)] ? 1 : 0;
+    EXPECT_EQ(moved, static_cast<int>(own.map.size())) << "the VIO's own map is triangulated, not the truth";
+    for (std::size_t k = 0; k < own.est.size(); ++k) EXPECT_EQ(oracle.est[k].status, VioStatus::kTracking) << k;
+    for (std::size_t k = 0; k < own.est.size(); ++k) {
+      error[0] += (own.est[k].p_WB - own.truth[k].position).squaredNorm() / own.est.size();
+      error[1] += (oracle.est[k].p_WB - oracle.truth[k].position).squaredNorm() / own.est.size();
+    }
+  }
+  std::printf("RMS error over 3 seeds: own map %.4f m, true map %.4f m\n", std::sqrt(error[0] / 3), std::sqrt(error[1] / 3));
+  EXPECT_LT(error[1], 0.5 * error[0]);
+  EXPECT_GT(error[1], 0.0) << "the pixel noise still moves the estimate";
 }
 
 TEST(SimVio, ErrorAndReportedStdGrowWithPixelNoise) {

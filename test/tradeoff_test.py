@@ -1,13 +1,15 @@
 #!/usr/bin/python3
 """tools/sim/tradeoff.py's equal-speed reading, without flights: interpolation between the agnostic
-points, the end point within 5 % in speed, nothing beyond, the standard errors, and the pooled
-mean and standard error of a point's runs.
+points, the end point within 5 % in speed, nothing beyond, the standard errors, the pooled mean
+and standard error of a point's runs, and the paplan sim command lines of a point (a fake paplan).
 
     test/tradeoff_test.py SOURCE_DIR
 """
+import argparse
 import math
 import os
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.join(sys.argv[1], "tools", "sim"))
 import tradeoff  # noqa: E402
@@ -55,4 +57,35 @@ for name in ("error", "rms_error", "pos_std"):
     close(aware[0]["%s_difference" % name], -0.2)
     close(aware[0]["%s_difference_se" % name], 0.0)
 close(aware[0]["difference"], -0.2)
+# fly(): one paplan sim per world seed, with the yaw rule and --sim-args, the runs pooled. A fake
+# paplan records its arguments and writes a metrics.json of two runs, one whose VIO failed.
+with tempfile.TemporaryDirectory() as tmp:
+    fake = os.path.join(tmp, "paplan")
+    with open(fake, "w") as f:
+        f.write("""#!/bin/sh
+echo "$@" >> "%s/calls"
+while [ "$1" != --out ]; do shift; done
+cat > "$2/metrics.json" <<'JSON'
+{"runs": [{"vio_failure": false, "goal_reached": true, "mean_speed_m_s": 2.0, "final_pos_error_m": 0.01,
+           "rms_pos_error_m": 0.005, "mean_pos_std_m": 0.02},
+          {"vio_failure": true, "goal_reached": false, "mean_speed_m_s": 9.0, "final_pos_error_m": 9.0,
+           "rms_pos_error_m": 9.0, "mean_pos_std_m": 9.0}]}
+JSON
+""" % tmp)
+    os.chmod(fake, 0o755)
+    args = argparse.Namespace(runs=2, seed=5, world_seeds=[1, 2], yaw_mode="aware", resume=False,
+                              sim_args=["--vio-map", "true"])
+    p = tradeoff.fly(fake, os.path.join(tmp, "out"), "road", args, ["--planner", "aware", "--k-perc", "30"])
+    with open(os.path.join(tmp, "calls")) as f:
+        calls = f.read().splitlines()
+    assert len(calls) == 2, calls
+    for ws, call in zip((1, 2), calls):
+        want = ("sim --world road --runs 2 --seed 5 --world-seed %d --yaw-mode aware --out %s/out/ws%d "
+                "--planner aware --k-perc 30 --vio-map true" % (ws, tmp, ws))
+        assert call == want, (call, want)
+    assert (p["runs"], p["vio_failures"], p["goal_reached"]) == (4, 2, 2), p
+    close(p["speed_m_s"], 2.0)
+    close(p["error_m"], 0.01)
+    close(p["rms_error_m"], 0.005)
+    close(p["error_se_m"], 0.0)
 print("tradeoff: ok")

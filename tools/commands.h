@@ -51,6 +51,7 @@ struct SimCommandOptions {
   std::string depth_sensor = "default";  // sim::DepthSensorModel: default | ideal | d435
   int latency_frames = 0;                // plans start this many frame periods after their frame
   std::string vehicle = "perfect";       // perfect (tracks the plan exactly) | rigid (sim/vehicle.h)
+  std::string vio_map = "estimated";     // estimated (triangulated) | true (the oracle map, sim/vio.h)
   std::string yaw_mode = "goal";  // goal|velocity|aware: the yaw rule planned and flown (core/yaw_policy.h)
   double yaw_spread = -1.0;       // rad, planner.yaw_spread under the aware rule; < 0: the planner's default
   double v_max = 0.0;             // m/s; 0: the planner config's default (planner.v_max)

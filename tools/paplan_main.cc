@@ -100,6 +100,9 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--depth-sensor", simo.depth_sensor, "Depth sensor model: default|ideal|d435 (docs/simulator.md)");
   sim_cmd->add_option("--latency-frames", simo.latency_frames, "Planning latency in depth frames (default 0)")
       ->check(CLI::Range(0, 15));
+  sim_cmd->add_option("--vio-map", simo.vio_map,
+                      "estimated (triangulated from the estimated poses, default) or true (the world's landmarks: an "
+                      "oracle without drift through the map)");
   sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
   sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity|aware: the yaw rule planned and flown (default goal)");
   sim_cmd->add_option("--yaw-spread", simo.yaw_spread,

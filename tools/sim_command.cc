@@ -53,6 +53,7 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.depth = std::move(depth).value();
     so.latency_frames = opt.latency_frames;
     so.vehicle.rigid_body = opt.vehicle == "rigid";
+    so.vio_known_map = opt.vio_map == "true";
     so.yaw_mode = yaw_mode;
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
@@ -137,6 +138,8 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--latency-frames: must be in [0, 15], got " + std::to_string(opt.latency_frames));
   if (opt.vehicle != "perfect" && opt.vehicle != "rigid")
     throw UsageError("--vehicle: expected perfect or rigid, got \"" + opt.vehicle + "\"");
+  if (opt.vio_map != "estimated" && opt.vio_map != "true")
+    throw UsageError("--vio-map: expected estimated or true, got \"" + opt.vio_map + "\"");
   core::YawMode yaw_mode = core::YawMode::kFaceGoal;
   if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
     throw UsageError("--yaw-mode: expected goal, velocity or aware, got \"" + opt.yaw_mode + "\"");

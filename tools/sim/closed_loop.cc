@@ -81,6 +81,12 @@ class Flight {
     sensor_rng_.seed(DeriveSeed(m.seed, kSensorStream));
     imu_rng_.seed(DeriveSeed(m.seed, kImuStream));
     vio_.Initialize(vehicle_.state().R_WB, vehicle_.state().position);
+    if (o.vio_known_map) {
+      std::vector<Vec3> points;
+      points.reserve(world.landmarks().size());
+      for (const Landmark& l : world.landmarks()) points.push_back(l.position);
+      vio_.SetKnownMap(std::move(points));
+    }
     previous_ = vehicle_.state();
     m.min_clearance_m = world.Distance(vehicle_.state().position);
   }

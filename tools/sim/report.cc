@@ -109,6 +109,7 @@ nlohmann::json ToJson(const SimResult& r) {
           {"depth_sensor", r.options.depth.model},
           {"latency_frames", r.options.latency_frames},
           {"vehicle", r.options.vehicle.rigid_body ? "rigid" : "perfect"},
+          {"vio_map", r.options.vio_known_map ? "true" : "estimated"},
           {"runs", runs},
           {"summary", ToJson(r.summary)}};
 }
@@ -161,6 +162,7 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
      << FormatFixed(o.features.camera.fx, 1) << " px); depth camera " << o.depth.camera.width << "×" << o.depth.camera.height
  << " at " << FormatFixed(o.depth.rate_hz, 0) << " Hz, sensor model `" << o.depth.model << "`; planning latency "
      << o.latency_frames << " frame(s); vehicle " << (o.vehicle.rigid_body ? "rigid body" : "perfect tracking")
+     << "; VIO map " << (o.vio_known_map ? "the true landmarks (oracle)" : "triangulated")
      << "; true radius " << FormatFixed(o.radius_true_m, 2)
      << " m. The metrics are defined in docs/simulator.md; the means leave out the runs whose VIO failed, as the "
         "paper's do.\n\n";

@@ -17,9 +17,10 @@ points' standard errors combined, the agnostic one interpolated like its mean).
 
     tools/sim/tradeoff.py OUT [--worlds indoor,road,forest] [--runs 10] [--seed 1] [--world-seeds 1]
         [--yaw-mode goal] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
-        [--resume]
+        [--sim-args "--vio-map true"] [--resume]
 
---resume keeps every flight whose metrics.json is already in its folder: an interrupted sweep goes
+--sim-args adds paplan sim options to every flight (a fidelity option, the oracle map). --resume
+keeps every flight whose metrics.json is already in its folder: an interrupted sweep goes
 on where it stopped, and a finished one is re-tabulated without flying (it must have been flown
 with the same options; the folders do not record them).
 
@@ -32,6 +33,7 @@ import argparse
 import json
 import math
 import os
+import shlex
 import subprocess
 import sys
 
@@ -87,7 +89,7 @@ def fly(paplan, out, world, args, extra):
                 runs += json.load(f)["runs"]
             continue
         cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
-               "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra
+               "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra + args.sim_args
         sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
         done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if done.returncode != 0:
@@ -158,6 +160,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--world-seeds", "--world-seed", dest="world_seeds", default="1")
     ap.add_argument("--yaw-mode", default="goal")
+    ap.add_argument("--sim-args", default="",
+                    help="more paplan sim options for every flight, e.g. \"--vio-map true\"")
     ap.add_argument("--resume", action="store_true",
                     help="keep the flights whose metrics.json is already there (an interrupted sweep)")
     ap.add_argument("--k-percs", default="0,10,30,100,300")
@@ -165,6 +169,10 @@ def main():
     ap.add_argument("--paplan", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build",
                                                      "tools", "paplan"))
     args = ap.parse_args()
+    try:
+        args.sim_args = shlex.split(args.sim_args)
+    except ValueError as e:
+        fail("tradeoff.py: --sim-args: %s" % e)
     if args.runs < 1:
         fail("tradeoff.py: --runs: must be >= 1, got %d" % args.runs)
     k_percs = number_list("--k-percs", args.k_percs, positive=False)

@@ -304,6 +304,15 @@ void Vio::UpdateTrack(Track* track, const FeatureObservation& obs, const Mat3& R
   track->views.push_back(v);
   if (static_cast<int>(track->views.size()) > options_.max_views) track->views.erase(track->views.begin() + 1);
   track->last_seen = frame_;
+  if (!known_map_.empty()) {
+    // The oracle map: the landmark where it truly is, with no uncertainty.
+    if (!track->mapped && obs.id >= 0 && obs.id < static_cast<int>(known_map_.size())) {
+      track->mapped = true;
+      track->X = known_map_[static_cast<std::size_t>(obs.id)];
+      track->covariance = Mat3::Zero();
+    }
+    return;
+  }
   Triangulation tri;
   if (!track->mapped) {
     if (!Triangulate(*track, &tri)) return;

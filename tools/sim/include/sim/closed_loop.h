@@ -135,6 +135,10 @@ struct SimOptions {
   core::DepthPolicy depth_policy = {core::InvalidDepthPolicy::kMaxRange, 0.5, 20.0};
   FeatureSensorOptions features;  // features.camera.exposure_s is the light level
   VioOptions vio;                 // vio.imu is also the noise SimulateImu draws
+  // The VIO's map: false (the default) triangulates it from the estimated poses; true gives the
+  // VIO the world's landmarks exactly (Vio::SetKnownMap), an oracle that separates the error of
+  // localisation from the drift through the map.
+  bool vio_known_map = false;
   VehicleOptions vehicle;
 
   Status Validate() const;

@@ -190,6 +190,12 @@ class Vio {
 
   // The VIO starts from a known pose: it defines its world frame there.
   void Initialize(const Mat3& R_WB, const Vec3& p_WB);
+  // An oracle for experiments, not a VIO (docs/simulator.md, "The VIO model"): landmark i enters
+  // the map at points_W[i], exactly, when it is first observed, and is never re-triangulated, so
+  // the estimate is pure localisation against a perfect map, with no drift through the map.
+  // The points are in the world frame, which is the VIO's when it was initialised at the true
+  // start pose. Empty (the default): the map is triangulated from the estimated poses.
+  void SetKnownMap(std::vector<Vec3> points_W) { known_map_ = std::move(points_W); }
   VioEstimate Process(const FeatureFrame& frame, const ImuMeasurement& imu);
 
   const VioEstimate& last() const { return last_; }
@@ -215,6 +221,7 @@ class Vio {
   VioOptions options_;
   core::Camera camera_;
   std::map<int, Track> tracks_;
+  std::vector<Vec3> known_map_;
   Mat3 R_WB_ = Mat3::Identity();
   Vec3 p_WB_ = Vec3::Zero();
   Mat6 P_ = Mat6::Zero();  // posterior covariance of e
