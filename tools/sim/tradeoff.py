@@ -65,6 +65,11 @@ ERRORS = (("error_m", "final_pos_error_m", "final pos. error"), ("rms_error_m", 
 SPEED_MATCH = 0.05
 
 
+def se(key):
+    """The key of an error's standard error: error_m -> error_se_m."""
+    return key[:-2] + "_se_m"
+
+
 def mean_and_se(values):
     """The mean and its standard error (None, None for no value; s.e. 0 for one)."""
     values = [v for v in values if v is not None]
@@ -79,29 +84,28 @@ def mean_and_se(values):
 
 def fly(paplan, out, world, args, extra):
     """One point: the flights of every world seed, pooled."""
-    runs, total = [], 0
+    runs = []
     for ws in args.world_seeds:
         d = os.path.join(out, "ws%d" % ws)
         os.makedirs(d, exist_ok=True)
-        if args.resume and os.path.isfile(os.path.join(d, "metrics.json")):
+        metrics = os.path.join(d, "metrics.json")
+        if args.resume and os.path.isfile(metrics):
             sys.stderr.write("tradeoff: %s: kept (--resume)\n" % d)
-            with open(os.path.join(d, "metrics.json")) as f:
-                runs += json.load(f)["runs"]
-            continue
-        cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
-               "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra + args.sim_args
-        sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
-        done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        if done.returncode != 0:
-            fail("tradeoff.py: paplan sim failed (exit %d): %s" % (done.returncode, done.stderr.strip()[-500:]))
-        with open(os.path.join(d, "metrics.json")) as f:
+        else:
+            cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
+                   "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra + args.sim_args
+            sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
+            done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            if done.returncode != 0:
+                fail("tradeoff.py: paplan sim failed (exit %d): %s" % (done.returncode, done.stderr.strip()[-500:]))
+        with open(metrics) as f:
             runs += json.load(f)["runs"]
     kept = [r for r in runs if not r["vio_failure"]]
     point = {"speed_m_s": mean_and_se([r["mean_speed_m_s"] for r in kept])[0],
              "vio_failures": len(runs) - len(kept), "runs": len(runs),
              "goal_reached": sum(1 for r in runs if r["goal_reached"])}
     for key, field, _ in ERRORS:
-        point[key], point[key.replace("_m", "_se_m")] = mean_and_se([r[field] for r in kept])
+        point[key], point[se(key)] = mean_and_se([r[field] for r in kept])
     return point
 
 
@@ -109,8 +113,7 @@ def agnostic_at(points, speed, key):
     """The agnostic value of `key` at `speed` and its standard error, linearly between the two points
     around it, or, just outside the curve, the nearest point when its speed is within 5 % of `speed`
     (the issue's "equal mean speed, within 5 %"); (None, None) otherwise."""
-    se_key = key.replace("_m", "_se_m")
-    pts = sorted((p["speed_m_s"], p[key], p[se_key]) for p in points
+    pts = sorted((p["speed_m_s"], p[key], p[se(key)]) for p in points
                  if p[key] is not None and p["speed_m_s"] is not None)
     for (s0, e0, u0), (s1, e1, u1) in zip(pts, pts[1:]):
         if s0 <= speed <= s1:
@@ -133,7 +136,7 @@ def compare(aware, agnostic):
                 p["%s_difference" % name] = p["%s_difference_se" % name] = None
             else:
                 p["%s_difference" % name] = (p[key] - ref) / ref
-                p["%s_difference_se" % name] = math.hypot(p[key.replace("_m", "_se_m")], ref_se) / ref
+                p["%s_difference_se" % name] = math.hypot(p[se(key)], ref_se) / ref
         p["difference"] = p["error_difference"]  # the final error's, under its first name
 
 
@@ -143,13 +146,12 @@ def fmt(x, digits, scale=1.0):
 
 def mm(p, key):
     """An error in mm with its standard error."""
-    se = p[key.replace("_m", "_se_m")]
-    return "n/a" if p[key] is None else "%.1f ± %.1f" % (1e3 * p[key], 1e3 * se)
+    return "n/a" if p[key] is None else "%.1f ± %.1f" % (1e3 * p[key], 1e3 * p[se(key)])
 
 
 def diff(p, name):
-    d, se = p["%s_difference" % name], p["%s_difference_se" % name]
-    return "n/a" if d is None else "%+.0f ± %.0f %%" % (100 * d, 100 * se)
+    d, d_se = p["%s_difference" % name], p["%s_difference_se" % name]
+    return "n/a" if d is None else "%+.0f ± %.0f %%" % (100 * d, 100 * d_se)
 
 
 def main():
@@ -241,7 +243,7 @@ def main():
                 pts = sorted((p for p in r[planner] if p["speed_m_s"] is not None and p[key] is not None),
                              key=lambda p: p["speed_m_s"])
                 ax.errorbar([p["speed_m_s"] for p in pts], [1e3 * p[key] for p in pts],
-                            yerr=[1e3 * p[key.replace("_m", "_se_m")] for p in pts], fmt="o-", color=color,
+                            yerr=[1e3 * p[se(key)] for p in pts], fmt="o-", color=color,
                             capsize=3, label=label)
                 for p in pts:
                     ax.annotate("%g" % p[tag], (p["speed_m_s"], 1e3 * p[key]), textcoords="offset points",
