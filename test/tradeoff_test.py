@@ -1,13 +1,16 @@
 #!/usr/bin/python3
 """tools/sim/tradeoff.py's equal-speed reading, without flights: interpolation between the agnostic
 points, the end point within 5 % in speed, nothing beyond, the standard errors, the pooled mean
-and standard error of a point's runs, and the paplan sim command lines of a point (a fake paplan).
+and standard error of a point's runs, the paplan sim command lines of a point and the agnostic
+curve's own yaw rule (a fake paplan).
 
     test/tradeoff_test.py SOURCE_DIR
 """
 import argparse
+import json
 import math
 import os
+import subprocess
 import sys
 import tempfile
 
@@ -73,9 +76,10 @@ cat > "$2/metrics.json" <<'JSON'
 JSON
 """ % tmp)
     os.chmod(fake, 0o755)
-    args = argparse.Namespace(runs=2, seed=5, world_seeds=[1, 2], yaw_mode="aware", resume=False,
+    # The yaw rule is fly()'s argument, not args.yaw_mode: the agnostic curve may fly another.
+    args = argparse.Namespace(runs=2, seed=5, world_seeds=[1, 2], yaw_mode="goal", resume=False,
                               sim_args=["--vio-map", "true"])
-    p = tradeoff.fly(fake, os.path.join(tmp, "out"), "road", args, ["--planner", "aware", "--k-perc", "30"])
+    p = tradeoff.fly(fake, os.path.join(tmp, "out"), "road", args, "aware", ["--planner", "aware", "--k-perc", "30"])
     with open(os.path.join(tmp, "calls")) as f:
         calls = f.read().splitlines()
     assert len(calls) == 2, calls
@@ -88,4 +92,26 @@ JSON
     close(p["error_m"], 0.01)
     close(p["rms_error_m"], 0.005)
     close(p["error_se_m"], 0.0)
+
+    # --agnostic-yaw-mode: the aware points fly --yaw-mode, the agnostic curve its own rule, and
+    # tradeoff.json and tradeoff.md name both; a bad rule is one line and exit 2.
+    os.remove(os.path.join(tmp, "calls"))
+    script = os.path.join(sys.argv[1], "tools", "sim", "tradeoff.py")
+    out = os.path.join(tmp, "mixed")
+    done = subprocess.run([sys.executable, script, out, "--worlds", "road", "--runs", "1", "--k-percs", "0,30",
+                           "--v-maxes", "2", "--yaw-mode", "aware", "--agnostic-yaw-mode", "goal", "--paplan", fake],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert done.returncode == 0, done
+    with open(os.path.join(tmp, "calls")) as f:
+        calls = f.read().splitlines()
+    rules = [(c.split(" --planner ")[1].split()[0], c.split(" --yaw-mode ")[1].split()[0]) for c in calls]
+    assert rules == [("aware", "aware"), ("aware", "aware"), ("agnostic", "goal")], rules
+    with open(os.path.join(out, "tradeoff.json")) as f:
+        r = json.load(f)
+    assert (r["yaw_mode"], r["agnostic_yaw_mode"]) == ("aware", "goal"), r
+    with open(os.path.join(out, "tradeoff.md")) as f:
+        assert "yaw rule aware (the agnostic curve: goal)" in f.read()
+    done = subprocess.run([sys.executable, script, out, "--agnostic-yaw-mode", "sideways", "--paplan", fake],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "--agnostic-yaw-mode" in done.stderr, done
 print("tradeoff: ok")

@@ -5,7 +5,8 @@ trade-off curve").
 The aware planner flies at each k_perc of --k-percs (`paplan sim --planner aware --k-perc K`), the
 agnostic planner at each speed limit of --v-maxes (`paplan sim --planner agnostic --v-max V`), the
 same runs and seeds for every point, in each world seed of --world-seeds, under the yaw rule
---yaw-mode. A point pools the runs of every world seed whose VIO did not fail (as the simulator's
+--yaw-mode (the agnostic curve under --agnostic-yaw-mode when it is given: the aware planner
+choosing its view under `aware` against the paper's baseline facing the goal). A point pools the runs of every world seed whose VIO did not fail (as the simulator's
 reports take their means): their mean speed, mean final position error, mean RMS position error
 over the flight (metrics.json's rms_pos_error_m) and mean position std, each error with its
 standard error over the runs. The question it answers is the paper's claim without the speed
@@ -16,7 +17,7 @@ speed, else none), and the difference is given in per cent with its standard err
 points' standard errors combined, the agnostic one interpolated like its mean).
 
     tools/sim/tradeoff.py OUT [--worlds indoor,road,forest] [--runs 10] [--seed 1] [--world-seeds 1]
-        [--yaw-mode goal] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
+        [--yaw-mode goal] [--agnostic-yaw-mode MODE] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
         [--sim-args "--vio-map true"] [--resume]
 
 --sim-args adds paplan sim options to every flight (a fidelity option, the oracle map). --resume
@@ -82,8 +83,8 @@ def mean_and_se(values):
     return m, math.sqrt(var / len(values))
 
 
-def fly(paplan, out, world, args, extra):
-    """One point: the flights of every world seed, pooled."""
+def fly(paplan, out, world, args, yaw_mode, extra):
+    """One point: the flights of every world seed under the yaw rule yaw_mode, pooled."""
     runs = []
     for ws in args.world_seeds:
         d = os.path.join(out, "ws%d" % ws)
@@ -93,7 +94,7 @@ def fly(paplan, out, world, args, extra):
             sys.stderr.write("tradeoff: %s: kept (--resume)\n" % d)
         else:
             cmd = [paplan, "sim", "--world", world, "--runs", str(args.runs), "--seed", str(args.seed),
-                   "--world-seed", str(ws), "--yaw-mode", args.yaw_mode, "--out", d] + extra + args.sim_args
+                   "--world-seed", str(ws), "--yaw-mode", yaw_mode, "--out", d] + extra + args.sim_args
             sys.stderr.write("tradeoff: %s\n" % " ".join(cmd[1:]))
             done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
             if done.returncode != 0:
@@ -162,6 +163,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--world-seeds", "--world-seed", dest="world_seeds", default="1")
     ap.add_argument("--yaw-mode", default="goal")
+    ap.add_argument("--agnostic-yaw-mode", default=None,
+                    help="the agnostic curve's yaw rule (default: --yaw-mode)")
     ap.add_argument("--sim-args", default="",
                     help="more paplan sim options for every flight, e.g. \"--vio-map true\"")
     ap.add_argument("--resume", action="store_true",
@@ -183,8 +186,11 @@ def main():
     if any(s != int(s) for s in seeds):
         fail("tradeoff.py: --world-seeds: expected comma-separated whole numbers, got \"%s\"" % args.world_seeds)
     args.world_seeds = [int(s) for s in seeds]
-    if args.yaw_mode not in ("goal", "velocity", "aware"):
-        fail("tradeoff.py: --yaw-mode: expected goal, velocity or aware, got \"%s\"" % args.yaw_mode)
+    if args.agnostic_yaw_mode is None:
+        args.agnostic_yaw_mode = args.yaw_mode
+    for option, mode in (("--yaw-mode", args.yaw_mode), ("--agnostic-yaw-mode", args.agnostic_yaw_mode)):
+        if mode not in ("goal", "velocity", "aware"):
+            fail("tradeoff.py: %s: expected goal, velocity or aware, got \"%s\"" % (option, mode))
     worlds = [w for w in args.worlds.split(",") if w]
     if not worlds:
         fail("tradeoff.py: --worlds: expected world names, got \"%s\"" % args.worlds)
@@ -192,12 +198,12 @@ def main():
         fail("tradeoff.py: --paplan: %s is not an executable (run tools/setup.sh first)" % args.paplan)
 
     result = {"runs": args.runs, "seed": args.seed, "world_seeds": args.world_seeds, "yaw_mode": args.yaw_mode,
-              "worlds": {}}
+              "agnostic_yaw_mode": args.agnostic_yaw_mode, "worlds": {}}
     for w in worlds:
-        aware = [dict(k_perc=k, **fly(args.paplan, os.path.join(args.out, w, "k%g" % k), w, args,
+        aware = [dict(k_perc=k, **fly(args.paplan, os.path.join(args.out, w, "k%g" % k), w, args, args.yaw_mode,
                                       ["--planner", "aware", "--k-perc", "%g" % k])) for k in k_percs]
         agnostic = [dict(v_max=v, **fly(args.paplan, os.path.join(args.out, w, "v%g" % v), w, args,
-                                        ["--planner", "agnostic", "--v-max", "%g" % v])) for v in v_maxes]
+                                        args.agnostic_yaw_mode, ["--planner", "agnostic", "--v-max", "%g" % v])) for v in v_maxes]
         compare(aware, agnostic)
         result["worlds"][w] = {"aware": aware, "agnostic": agnostic}
 
@@ -207,7 +213,9 @@ def main():
              "%d run(s) per point and world seed, seed %d, world seed(s) %s, yaw rule %s. Means over the runs "
              "whose VIO did not fail, ± their standard error; errors in mm. The differences are the aware "
              "point's against the agnostic curve at the same mean speed." %
-             (args.runs, args.seed, ", ".join(str(s) for s in args.world_seeds), args.yaw_mode), "",
+             (args.runs, args.seed, ", ".join(str(s) for s in args.world_seeds),
+              args.yaw_mode if args.agnostic_yaw_mode == args.yaw_mode else
+              "%s (the agnostic curve: %s)" % (args.yaw_mode, args.agnostic_yaw_mode)), "",
              "| world | planner | k_perc | v_max [m/s] | mean speed [m/s] | final pos. error | RMS pos. error | "
              "pos. std | VIO failures | goal | final error at equal speed | RMS error at equal speed | "
              "pos. std at equal speed |",
