@@ -246,8 +246,11 @@ def main():
         r = result["worlds"][w]
         for row, (key, _, title) in enumerate(ERRORS[:2]):
             ax = axes[row][col]
-            for planner, label, color, tag in (("aware", "aware, k_perc", "tab:blue", "k_perc"),
-                                               ("agnostic", "agnostic, v_max", "tab:red", "v_max")):
+            # With two yaw rules the legend names each curve's.
+            rules = ((" (%s yaw)" % args.yaw_mode, " (%s yaw)" % args.agnostic_yaw_mode)
+                     if args.agnostic_yaw_mode != args.yaw_mode else ("", ""))
+            for planner, label, color, tag in (("aware", "aware, k_perc" + rules[0], "tab:blue", "k_perc"),
+                                               ("agnostic", "agnostic, v_max" + rules[1], "tab:red", "v_max")):
                 pts = sorted((p for p in r[planner] if p["speed_m_s"] is not None and p[key] is not None),
                              key=lambda p: p["speed_m_s"])
                 ax.errorbar([p["speed_m_s"] for p in pts], [1e3 * p[key] for p in pts],
