@@ -6,8 +6,8 @@ The aware planner flies at each k_perc of --k-percs (`paplan sim --planner aware
 agnostic planner at each speed limit of --v-maxes (`paplan sim --planner agnostic --v-max V`), the
 same runs and seeds for every point, in each world seed of --world-seeds, under the yaw rule
 --yaw-mode (the agnostic curve under --agnostic-yaw-mode when it is given: the aware planner
-choosing its view under `aware` against the paper's baseline facing the goal). A point pools the runs of every world seed whose VIO did not fail (as the simulator's
-reports take their means): their mean speed, mean final position error, mean RMS position error
+choosing its view under `aware` against the paper's baseline facing the goal). A point pools the
+runs of every world seed whose VIO did not fail (as the simulator's reports take their means): their mean speed, mean final position error, mean RMS position error
 over the flight (metrics.json's rms_pos_error_m) and mean position std, each error with its
 standard error over the runs. The question it answers is the paper's claim without the speed
 confound: at equal mean speed, is the aware planner's error lower? For each aware point the
@@ -17,8 +17,8 @@ speed, else none), and the difference is given in per cent with its standard err
 points' standard errors combined, the agnostic one interpolated like its mean).
 
     tools/sim/tradeoff.py OUT [--worlds indoor,road,forest] [--runs 10] [--seed 1] [--world-seeds 1]
-        [--yaw-mode goal] [--agnostic-yaw-mode MODE] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5] [--paplan build/tools/paplan]
-        [--sim-args "--vio-map true"] [--resume]
+        [--yaw-mode goal] [--agnostic-yaw-mode MODE] [--k-percs 0,10,30,100,300] [--v-maxes 1.5,2,2.5,3,5]
+        [--paplan build/tools/paplan] [--sim-args "--vio-map true"] [--resume]
 
 --sim-args adds paplan sim options to every flight (a fidelity option, the oracle map). --resume
 keeps every flight whose metrics.json is already in its folder: an interrupted sweep goes
@@ -242,13 +242,13 @@ def main():
         sys.stderr.write("tradeoff.py: warning: no matplotlib (install python3-matplotlib): no tradeoff.png\n")
         return 0
     fig, axes = plt.subplots(2, len(worlds), figsize=(5 * len(worlds), 8), squeeze=False)
+    # With two yaw rules the legend names each curve's.
+    rules = ((" (%s yaw)" % args.yaw_mode, " (%s yaw)" % args.agnostic_yaw_mode)
+             if args.agnostic_yaw_mode != args.yaw_mode else ("", ""))
     for col, w in enumerate(worlds):
         r = result["worlds"][w]
         for row, (key, _, title) in enumerate(ERRORS[:2]):
             ax = axes[row][col]
-            # With two yaw rules the legend names each curve's.
-            rules = ((" (%s yaw)" % args.yaw_mode, " (%s yaw)" % args.agnostic_yaw_mode)
-                     if args.agnostic_yaw_mode != args.yaw_mode else ("", ""))
             for planner, label, color, tag in (("aware", "aware, k_perc" + rules[0], "tab:blue", "k_perc"),
                                                ("agnostic", "agnostic, v_max" + rules[1], "tab:red", "v_max")):
                 pts = sorted((p for p in r[planner] if p["speed_m_s"] is not None and p[key] is not None),
