@@ -35,7 +35,10 @@ using paplan::core::Vec3;
 namespace core = paplan::core;
 namespace scheduler = paplan::scheduler;
 
+// The benchmarks plan with the paper profile (SPEC §10, core/planner_options.h): their figures
+// compare with RAPPIDS's configuration, and stay comparable from version to version.
 struct FrameScene {
+  explicit FrameScene(core::DepthImage d) : depth(std::move(d)) { input.config = core::PlannerConfig(core::Profile::kPaper); }
   core::DepthImage depth;
   scheduler::FrameInput input;  // camera, state, goal, features, config (seed set per frame)
 };
@@ -62,7 +65,7 @@ const std::vector<FrameScene>& OpenScenes() {
     const core::Camera cam;  // 640×480, f = 386
     const core::DepthImage depth = OpenSceneDepth(cam);
     for (std::uint64_t s = 1; s <= 8; ++s) {
-      FrameScene f{depth, {}};
+      FrameScene f(depth);
       scheduler::FrameInput& in = f.input;
       in.camera = cam;
       in.state.p = Vec3(0.0, 0.0, 1.5);
@@ -91,7 +94,7 @@ const std::vector<FrameScene>& RealScenes() {
     for (int k = paplan::testing::kFirstRealFrame; k < paplan::testing::kEndRealFrame; k += 5) {
       auto depth = paplan::testing::LoadRealDepth(k, policy);
       if (!depth.ok()) continue;
-      FrameScene f{std::move(depth).value(), {}};
+      FrameScene f(std::move(depth).value());
       scheduler::FrameInput& in = f.input;
       in.camera = cam;
       in.state.p = Vec3(0.0, 0.0, 1.5);
@@ -134,7 +137,7 @@ const std::vector<FrameScene>& RappidsFrameScenes() {
     paplan::testing::RappidsSceneGenerator gen(1, spec);
     for (int k = 0; k < 8; ++k) {
       const paplan::testing::RappidsScene scene = gen.Next();
-      FrameScene f{scene.Depth(paplan::testing::RappidsPolicy()), {}};
+      FrameScene f(scene.Depth(paplan::testing::RappidsPolicy()));
       scheduler::FrameInput& in = f.input;
       in.camera = core::Camera();
       in.camera.fx = in.camera.fy = spec.f;
@@ -269,7 +272,7 @@ void BM_Frame_KitchenStream(benchmark::State& state) {
     f.features = k.features;
     data.push_back(std::move(f));
   }
-  core::PlannerConfig config;
+  core::PlannerConfig config(core::Profile::kPaper);
   config.radius_plan = 0.26;
   config.depth = policy;
   config.prune = false;

@@ -14,6 +14,7 @@ add_library(paplan_core
   frame.cc
   json_reader.cc
   polynomial.cc
+  planner_options.cc
   pyramid_builder.cc
   trajectory.cc
   yaw_policy.cc

@@ -15,6 +15,7 @@
 #include <tbb/task_group.h>
 #include <tbb/task_arena.h>
 
+#include "paplan/core/seed.h"
 #include "paplan/kernels/batch_feasibility.h"
 #include "paplan/kernels/perception_reference.h"
 
@@ -150,7 +151,10 @@ class LaneRunner {
       const bool aware = cfg_.yaw_mode == core::YawMode::kAware;
       std::optional<std::mt19937_64> yaw_rng;
       if (aware) yaw_rng.emplace(StreamSeed(cfg_.seed ^ kYawStreamSalt, b));
-      std::uniform_real_distribution<double> spread(-cfg_.yaw_spread, cfg_.yaw_spread);
+      // The perception-agnostic planner (k_perc 0) has no reason to prefer a view: its end yaw
+      // faces the goal, as the baseline's does under the goal rule.
+      const double yaw_spread = cfg_.k_perc > 0.0 ? cfg_.yaw_spread : 0.0;
+      std::uniform_real_distribution<double> spread(-yaw_spread, yaw_spread);
       for (int i = 0; i < n; ++i) {
         core::CandidateSample s = sampler.Next();
         if (i < n_goal) {
@@ -192,7 +196,7 @@ class LaneRunner {
     kernels::FeasibilityLimits limits;
     limits.input = cfg_.limits;
     limits.v_max = cfg_.v_max;
-    limits.tilt_max = cfg_.tilt_max;
+    limits.tilt_max = cfg_.tilt_max_rad();
     limits.has_floor = cfg_.has_floor;
     limits.z_floor = cfg_.z_floor;
     kernels::CheckFeasibilityBatch(batch, limits);
@@ -441,16 +445,26 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
 // the frame memory clears on its own (it leaves the view where an earlier frame saw free
 // space), is scored like any candidate; its count moves
 // from colliding to evaluated (or perception_degenerate). In candidate order in both modes, so
-// deterministic mode stays deterministic.
+// deterministic mode stays deterministic. In budget mode (`end` given) it stops before a
+// candidate that would end past the frame's budget, at the longest one so far: the second opinion
+// is part of the margin, not a reason to miss the deadline.
 void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend backend, const RescueList& rescue,
-            TopK* top, FrameResult* result) {
+            std::optional<Clock::time_point> end, TopK* top, FrameResult* result) {
   if (rescue.items.empty()) return;
   const LaneRunner run(in, collision);
   const EnginePtr engine = run.use_perception() ? MakeEngine(in, backend) : nullptr;
   Counters& cnt = result->counters;
   core::CandidateBatch batch(in.config.yaw_policy(in.goal));
+  Clock::duration longest = Clock::duration::zero();
   for (const Choice& c : rescue.items) {
     if (c.c_speed >= top->entry()) break;
+    const Clock::time_point item_start = Clock::now();
+    if (end && item_start + longest >= *end) break;
+    struct Longest {
+      Clock::time_point from;
+      Clock::duration* longest;
+      ~Longest() { *longest = std::max(*longest, Clock::now() - from); }
+    } timing{item_start, &longest};
     const core::Trajectory traj = c.trajectory();
     const bool mesh_free = in.config.safety_net && collision.Verify(traj) && collision.BlindZoneFree(traj);
     if (!mesh_free && !collision.RememberedFree(traj)) continue;
@@ -562,6 +576,8 @@ std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
   return z ^ (z >> 31);
 }
 
+std::uint64_t FrameSeed(std::uint64_t seed, std::uint64_t frame) { return core::DeriveSeed(seed, frame); }
+
 double FrameBudgetMs(const core::PlannerConfig& config) {
   return config.budget_ms > 0.0 ? config.budget_ms : 1000.0 / core::kFrameRateHz;
 }
@@ -606,7 +622,10 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   const auto search_end = Clock::now();
   if (cfg.safety_net) result.counters.stage_ms.verifier_build_ms += collision.PrepareVerifier();  // 0 if built
   const auto t0 = Clock::now();
-  Rescue(in, collision, backend, rescue, &top, &result);
+  std::optional<Clock::time_point> rescue_end;
+  if (!DeterministicMode(cfg))
+    rescue_end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(FrameBudgetMs(cfg)));
+  Rescue(in, collision, backend, rescue, rescue_end, &top, &result);
   // Every listed candidate passed IsFree (its blind zone included) or the second opinion.
   for (const Choice& c : top.items) {
     const core::Trajectory traj = c.trajectory();

@@ -6,6 +6,7 @@ PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backe
     : config_(config), backend_(backend), memory_(config.memory_config()) {}
 
 void PlannerSession::Reset() {
+  steps_ = 0;
   planner_.Reset();
   planner_.ForgetDeadEnds();
   memory_.Reset();
@@ -15,11 +16,12 @@ void PlannerSession::Reset() {
 PlannerSession::~PlannerSession() { collision_.reset(); }
 
 core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, const core::DepthImage& depth,
-                                                      double* setup_ms) {
+                                                      std::uint64_t seed, double* setup_ms) {
   collision_.reset();  // the last frame's mesh goes back to the cache before this frame's build
   FrameInput in;
   static_cast<FrameData&>(in) = frame;
   in.config = config_;
+  in.config.seed = seed;
   const auto t0 = Clock::now();
   // Create checks the image against the camera before the frame enters the memory; the stage
   // reads the memory only when it checks trajectories.
@@ -36,8 +38,10 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
 core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const core::DepthImage& depth, double t_now,
                                                 Clock::time_point arrival) {
   double setup_ms = 0.0;
-  auto in = BeginFrame(frame, depth, &setup_ms);
+  // Frame k of the session draws its candidates from FrameSeed(seed, k), whoever steps it.
+  auto in = BeginFrame(frame, depth, FrameSeed(config_.seed, steps_), &setup_ms);
   if (!in.ok()) return in.status();
+  ++steps_;
   auto step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
   if (frames_ == 1) planner_.ResetMargin();  // the cold frame says nothing about the next ones
   // The trajectory now flown was cleared on this frame: keep its balls (core/frame_memory.h,
@@ -55,7 +59,7 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
 core::Expected<FrameResult> PlannerSession::Plan(const FrameData& frame, const core::DepthImage& depth,
                                                  Clock::time_point arrival) {
   double setup_ms = 0.0;
-  auto in = BeginFrame(frame, depth, &setup_ms);
+  auto in = BeginFrame(frame, depth, config_.seed, &setup_ms);
   if (!in.ok()) return in.status();
   auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms());
   if (!r.ok()) return r.status();

@@ -24,8 +24,10 @@ void ExpectFieldError(const Status& s, const std::string& field) {
   EXPECT_EQ(s.message().find('\n'), std::string::npos) << "one line: " << s.message();
 }
 
+// The paper profile is SPEC §10's table (planner_options_test.cc checks it value by value, and
+// the flight profile against it).
 TEST(PlannerConfig, DefaultsAreTheSpecTable) {
-  const auto c = ParsePlannerConfig(json::object());
+  const auto c = ParsePlannerConfig(Parse(R"({"profile": "paper"})"));
   ASSERT_TRUE(c.ok());
   EXPECT_EQ(c->k_perc, 100.0);
   EXPECT_EQ(c->radius_true, 0.26);
@@ -111,8 +113,8 @@ TEST(PlannerConfig, YawModeDefaultsToTheGoalAndReadsVelocity) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"yaw_mode": 1})")).status(), "planner.yaw_mode");
 }
 
-TEST(PlannerConfig, FlightSamplingAndRoomToRestDefaultOffAndReadTheirValues) {
-  const auto d = ParsePlannerConfig(json::object());
+TEST(PlannerConfig, FlightSamplingAndRoomToRestAreOffInThePaperProfileAndReadTheirValues) {
+  const auto d = ParsePlannerConfig(Parse(R"({"profile": "paper"})"));
   ASSERT_TRUE(d.ok());
   EXPECT_EQ(d->sampling.attitude, SamplingAttitude::kBody);  // SPEC §2
   EXPECT_EQ(d->sampling.altitude_band, 0.0);
@@ -128,23 +130,26 @@ TEST(PlannerConfig, FlightSamplingAndRoomToRestDefaultOffAndReadTheirValues) {
   const Status bad = ParsePlannerConfig(Parse(R"({"sampling_attitude": "gimbal"})")).status();
   ExpectFieldError(bad, "planner.sampling_attitude");
   EXPECT_NE(bad.message().find("gimbal"), std::string::npos) << bad.message();
-  ExpectFieldError(ParsePlannerConfig(Parse(R"({"altitude_band": 0})")).status(), "planner.altitude_band");
+  ExpectFieldError(ParsePlannerConfig(Parse(R"({"altitude_band": -1})")).status(), "planner.altitude_band");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"altitude_band": "wide"})")).status(), "planner.altitude_band");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"rest_clearance": -0.1})")).status(), "planner.rest_clearance");
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"rest_cost": -1})")).status(), "planner.rest_cost");
 }
 
-TEST(PlannerConfig, TheTiltLimitIsOffByDefaultAndReadInDegrees) {
+TEST(PlannerConfig, TheTiltLimitIsTheFlightProfilesAndReadInDegrees) {
   const auto d = ParsePlannerConfig(json::object());
   ASSERT_TRUE(d.ok());
-  EXPECT_FALSE(HasTiltLimit(d->tilt_max));  // SPEC §4 has no tilt limit
-  const auto c = ParsePlannerConfig(Parse(R"({"tilt_max_deg": 25})"));
+  EXPECT_EQ(d->tilt_max_deg, 25.0);  // the flight profile's
+  const auto paper = ParsePlannerConfig(Parse(R"({"profile": "paper"})"));
+  ASSERT_TRUE(paper.ok());
+  EXPECT_FALSE(HasTiltLimit(paper->tilt_max_rad()));  // SPEC §4 has no tilt limit
+  const auto c = ParsePlannerConfig(Parse(R"({"tilt_max_deg": 30})"));
   ASSERT_TRUE(c.ok()) << c.status().message();
-  EXPECT_NEAR(c->tilt_max, 25.0 * kPi / 180.0, 1e-15);
-  EXPECT_TRUE(HasTiltLimit(c->tilt_max));
+  EXPECT_NEAR(c->tilt_max_rad(), 30.0 * kPi / 180.0, 1e-15);
+  EXPECT_TRUE(HasTiltLimit(c->tilt_max_rad()));
   const auto none = ParsePlannerConfig(Parse(R"({"tilt_max_deg": 90})"));
   ASSERT_TRUE(none.ok());
-  EXPECT_FALSE(HasTiltLimit(none->tilt_max));
+  EXPECT_FALSE(HasTiltLimit(none->tilt_max_rad()));
   for (const char* bad : {R"({"tilt_max_deg": 0})", R"({"tilt_max_deg": 91})", R"({"tilt_max_deg": -5})",
                           R"({"tilt_max_deg": "steep"})"})
     ExpectFieldError(ParsePlannerConfig(Parse(bad)).status(), "planner.tilt_max_deg");

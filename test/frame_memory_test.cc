@@ -384,8 +384,9 @@ TEST(PlannerSession, TurnsInPlaceAtADeadEndOnTheBallsClearedOnTheWayIn) {
   ASSERT_TRUE(w.Build(1).ok());
   const sim::DepthCameraOptions o = core::ExactCamera();
   const auto fly = [&](bool keep_cleared, int* way_outs, std::optional<Choice>* first_way_out) {
-    core::PlannerConfig config;
+    core::PlannerConfig config(core::Profile::kPaper);  // the rule under test alone
     config.candidates = 256;
+    config.seed = 7;
     config.k_perc = 0.0;
     config.yaw_mode = core::YawMode::kAware;
     config.memory.keep_cleared = keep_cleared;
@@ -400,7 +401,6 @@ TEST(PlannerSession, TurnsInPlaceAtADeadEndOnTheBallsClearedOnTheWayIn) {
     for (int k = 0; k < 150 && at_rest < 30; ++k) {
       const double t = k / 15.0;
       const core::View v = core::Take(w, frame.state.p, 0.0);
-      session.config().seed = 7 + k;
       const StepResult r = session.Step(frame, v.depth, t).value();
       if (r.way_out) {
         if (*way_outs == 0) *first_way_out = session.incumbent()->choice;

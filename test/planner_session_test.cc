@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
+#include "paplan/core/seed.h"
+
 #include "testing/depth_scenes.h"
 #include "testing/planner_scenes.h"
 
@@ -64,15 +68,15 @@ TEST(PlannerSession, ThePublishModeFollowsTheConfiguration) {
 
 TEST(PlannerSession, StepsKeepTheIncumbentAcrossFramesLikeTheRecedingHorizonPlanner) {
   WallFrame f = MakeWallFrame(5);
+  f.in.config.seed = 40;
   PlannerSession session(f.in.config);
   RecedingHorizonPlanner reference;
   double t = 0.0;
   FrameData frame = f.in;
   for (int k = 0; k < 5; ++k) {
-    session.config().seed = 40 + k;
     FrameInput in = f.in;
     static_cast<FrameData&>(in) = frame;
-    in.config.seed = 40 + k;
+    in.config.seed = FrameSeed(40, static_cast<std::uint64_t>(k));  // the session's rule for frame k
     auto stage = FrameCollisionStage::Create(f.depth, in.camera, in.state, in.config).value();
     const StepResult want = reference.Step(in, t, *stage).value();
     const StepResult got = session.Step(frame, f.depth, t).value();
@@ -84,6 +88,61 @@ TEST(PlannerSession, StepsKeepTheIncumbentAcrossFramesLikeTheRecedingHorizonPlan
     t += 1.0 / 15.0;
     testing::FollowTo(session.incumbent()->trajectory(), session.incumbent()->t_start, t, &frame);
   }
+}
+
+// Frame k of a session draws with FrameSeed(seed, k), k counted from construction or Reset(): a
+// replay of the same frames gives the same choices, and a frame that fails uses no index.
+TEST(PlannerSession, FrameKPlansWithTheSeedOfFrameK) {
+  EXPECT_EQ(FrameSeed(7, 0), core::DeriveSeed(7, 0));
+  EXPECT_NE(FrameSeed(7, 0), FrameSeed(7, 1));
+  WallFrame f = MakeWallFrame(9);
+  f.in.config.seed = 11;
+  auto run = [&](PlannerSession& session, bool with_bad_frame) {
+    std::vector<FrameResult> out;
+    FrameData frame = f.in;
+    core::Camera other = frame.camera;
+    other.width = 80;
+    other.cx = 40;
+    FrameData bad = frame;
+    bad.camera = other;
+    double t = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      if (with_bad_frame && k == 1) {
+        EXPECT_FALSE(session.Step(bad, f.depth, t).ok());
+      }
+      out.push_back(session.Step(frame, f.depth, t).value().frame);
+      t += 1.0 / 15.0;
+      if (session.incumbent()) testing::FollowTo(session.incumbent()->trajectory(), session.incumbent()->t_start, t, &frame);
+    }
+    return out;
+  };
+  PlannerSession a(f.in.config), b(f.in.config);
+  const auto first = run(a, false);
+  const auto replay = run(b, true);
+  a.Reset();
+  const auto after_reset = run(a, false);
+  ASSERT_EQ(first.size(), 3u);
+  for (std::size_t k = 0; k < first.size(); ++k) {
+    SCOPED_TRACE("frame " + std::to_string(k));
+    {
+      SCOPED_TRACE("a bad frame between");
+      ExpectSameChoice(first[k], replay[k]);
+    }
+    SCOPED_TRACE("after Reset");
+    ExpectSameChoice(first[k], after_reset[k]);
+  }
+  // Frame 0's choice is the one-frame search's with the seed FrameSeed(11, 0); Plan draws with
+  // the configured seed itself.
+  PlannerSession c(f.in.config);
+  c.config().seed = FrameSeed(11, 0);
+  const FrameResult zero = c.Plan(f.in, f.depth).value();
+  ASSERT_TRUE(zero.best.has_value() && first[0].best.has_value());
+  EXPECT_EQ(zero.best->id, first[0].best->id);
+  EXPECT_EQ(zero.best->c_tot, first[0].best->c_tot);
+  PlannerSession d(f.in.config);
+  const FrameResult unseeded = d.Plan(f.in, f.depth).value();
+  ASSERT_TRUE(unseeded.best.has_value());
+  EXPECT_NE(unseeded.best->pf, zero.best->pf);
 }
 
 TEST(PlannerSession, ADepthImageOfTheWrongSizeIsAnErrorNotAPlan) {

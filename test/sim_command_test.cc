@@ -290,7 +290,6 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--budget-ms nan" + out, "--budget-ms"},
            {"--budget-ms 40 --candidates 100" + out, "--budget-ms"},
            {"--yaw-mode sideways" + out, "--yaw-mode"},
-           {"--yaw-mode goal --yaw-spread 0.2" + out, "--yaw-spread"},  // only with --yaw-mode aware
            {"--yaw-mode aware --yaw-spread 4" + out, "--yaw-spread"},
            {"--v-max 0" + out, "--v-max"},
            {"--v-max nan" + out, "--v-max"},

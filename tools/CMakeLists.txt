@@ -12,6 +12,7 @@ target_link_libraries(paplan_cli PUBLIC paplan::scheduler paplan_sim nlohmann_js
 
 add_executable(paplan
   paplan_main.cc
+  config_command.cc
   cost_command.cc
   plan_command.cc
   run_command.cc

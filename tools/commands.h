@@ -2,6 +2,7 @@
 // input (see cli_common.h).
 #pragma once
 
+#include <map>
 #include <string>
 
 namespace paplan::tools {
@@ -22,6 +23,7 @@ int RunPlan(const PlanOptions& opt);
 // `paplan run [FILE|DIR|-]`: the streaming planner (SPEC §9, docs/input_formats.md).
 struct StreamOptions {
   std::string input = "-";  // a JSON-lines file, a directory of FRAME.json files, or "-" (stdin)
+  bool print_config = false;  // print the first frame's resolved planner configuration, plan nothing
   int threads = -1;         // -1: planner.threads of the first frame
   std::string backend;      // "" = fastest available
 };
@@ -29,7 +31,9 @@ int RunStream(const StreamOptions& opt);
 
 struct SimCommandOptions {
   std::string world = "indoor";
-  std::string planner = "aware";  // aware (k_perc 100) | agnostic (k_perc 0)
+  // aware (k_perc: the planner's, 100 by default) | agnostic (k_perc 0) | FILE.json, a
+  // `planner` object as FRAME.json has it (SPEC §9), flown as aware unless its k_perc is 0.
+  std::string planner = "aware";
   bool compare = false;           // run both and write the comparison table
   double k_perc = -1.0;           // >= 0: this k_perc for --planner's runs (the trade-off curve); < 0: the planner's
   double exposure_ms = -1.0;      // < 0: the world's default light level
@@ -41,32 +45,36 @@ struct SimCommandOptions {
   unsigned long long seed = 1;
   unsigned long long world_seed = 1;
   std::string out;
-  long long candidates = 3000;    // per frame, deterministic mode (docs/simulator.md)
+  long long candidates = 0;       // > 0: per frame, deterministic mode; 0: the planner's, else kSimCandidates
   double budget_ms = 0.0;         // > 0: budget mode instead, to this per-frame budget
-  int threads = 0;                // 0: all cores
+  int threads = -1;               // >= 0: worker threads (0: all cores); < 0: the planner's
   double max_duration_s = 0.0;    // 0: the simulator's default
   bool verbose = false;           // per-frame planner counters on stderr
+  bool print_config = false;      // print the resolved planner configuration and fly nothing
   std::string backend;
+  // --profile and the planner options' own flags (core/planner_options.h: --tilt-max-deg,
+  // --yaw-mode, ...), as given: name → text. They override --planner FILE.json's values.
+  std::string profile;
+  std::map<std::string, std::string> planner_flags;
   // Simulator fidelity (docs/simulator.md); the defaults are the simulator's original behaviour.
   std::string depth_sensor = "default";  // sim::DepthSensorModel: default | ideal | d435
   int latency_frames = 0;                // plans start this many frame periods after their frame
   std::string vehicle = "perfect";       // perfect (tracks the plan exactly) | rigid (sim/vehicle.h)
   std::string vio_map = "estimated";     // estimated (triangulated) | true (the oracle map, sim/vio.h)
-  std::string yaw_mode = "goal";  // goal|velocity|aware: the yaw rule planned and flown (core/yaw_policy.h)
-  double yaw_spread = -1.0;       // rad, planner.yaw_spread under the aware rule; < 0: the planner's default
-  double v_max = 0.0;             // m/s; 0: the planner config's default (planner.v_max)
-  // planner.tilt_max_deg (core::WithinTiltLimit; docs/scheduler.md, "The tilt limit"); 90: none.
-  double tilt_max_deg = 25.0;
-  // How candidates are sampled (core/candidate_sampler.h; docs/simulator.md, "The flight settings"):
-  // level, or SPEC §2's body; and the altitude band around the goal's height, m (0: none).
-  std::string sampling_attitude = "level";
-  double altitude_band = 0.6;
-  double rest_clearance = 0.4;  // m, planner.rest_clearance (docs/scheduler.md, "Room to rest"); 0: off
-  int rescue_candidates = 64;   // planner.rescue_candidates (docs/scheduler.md); 0: off
 };
 int RunSim(const SimCommandOptions& opt);
 // The --world help: the catalogue's worlds, the test worlds apart.
 std::string SimWorldHelp();
+
+// `paplan config [FILE.json]`: the planner configuration a `planner` object (default {})
+// resolves to, as JSON; --defaults: the library's PlannerConfig{}; --markdown:
+// docs/configuration.md.
+struct ConfigOptions {
+  std::string file;
+  bool defaults = false;
+  bool markdown = false;
+};
+int RunConfig(const ConfigOptions& opt);
 
 struct DemoOptions {
   unsigned long long seed = 1;

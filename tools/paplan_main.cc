@@ -10,6 +10,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "paplan/core/limits.h"
+#include "paplan/core/planner_options.h"
 
 namespace {
 
@@ -61,11 +62,15 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--threads", run.threads, "Worker threads (default: planner.threads of the first frame, 0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   run_cmd->add_option("--backend", run.backend, "scalar|simd|cuda (default: the fastest available)");
+  run_cmd->add_flag("--print-config", run.print_config,
+                    "Print the planner configuration the first frame resolves to, and plan nothing");
 
   SimCommandOptions simo;
   auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
   sim_cmd->add_option("--world", simo.world, SimWorldHelp());
-  sim_cmd->add_option("--planner", simo.planner, "aware (k_perc = 100) or agnostic (k_perc = 0)");
+  sim_cmd->add_option("--planner", simo.planner,
+                      "aware (the planner's k_perc, 100 by default), agnostic (k_perc = 0), or a FILE.json holding a "
+                      "`planner` object as FRAME.json has it");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
   sim_cmd->add_option("--k-perc", simo.k_perc, "The perception weight of --planner's runs (default: aware 100, agnostic 0)")
       ->check(CLI::Range(0.0, 1e6));
@@ -85,14 +90,16 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--runs", simo.runs, "Flights per planner")->check(CLI::Range(1, 10000));
   sim_cmd->add_option("--seed", simo.seed, "Seed of the runs");
   sim_cmd->add_option("--world-seed", simo.world_seed, "Seed of the world's landmarks and trees");
-  sim_cmd->add_option("--out", simo.out, "Output directory")->required();
-  auto* sim_candidates = sim_cmd->add_option("--candidates", simo.candidates, "Candidates per frame (deterministic mode)")
+  sim_cmd->add_option("--out", simo.out, "Output directory (required unless --print-config)");
+  auto* sim_candidates = sim_cmd->add_option("--candidates", simo.candidates,
+                                             "Candidates per frame (deterministic mode; default: the planner's, else 3000)")
                              ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
   sim_cmd->add_option("--budget-ms", simo.budget_ms,
                       "Plan each frame in budget mode, to this wall-clock budget in ms (not deterministic)")
       ->check(FiniteIn(0.0, limits::kMaxBudgetMs, true))
       ->excludes(sim_candidates);
-  sim_cmd->add_option("--threads", simo.threads, "Worker threads (0 = all cores)")->check(threads_range);
+  sim_cmd->add_option("--threads", simo.threads, "Worker threads (0 = all cores; default: the planner's)")
+      ->check(threads_range);
   sim_cmd->add_option("--max-duration-s", simo.max_duration_s, "Flight time limit per run")
       ->check(FiniteIn(0.0, 3600.0, true));
   sim_cmd->add_flag("--verbose", simo.verbose, "Print the planner's counters for every frame");
@@ -104,26 +111,26 @@ int main(int argc, char** argv) {
                       "estimated (triangulated from the estimated poses, default) or true (the world's landmarks: an "
                       "oracle without drift through the map)");
   sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
-  sim_cmd->add_option("--yaw-mode", simo.yaw_mode, "goal|velocity|aware: the yaw rule planned and flown (default goal)");
-  sim_cmd->add_option("--yaw-spread", simo.yaw_spread,
-                      "Under --yaw-mode aware: end yaws are drawn within this many rad of facing the goal (default: planner.yaw_spread)")
-      ->check(CLI::Range(0.0, 3.14159265358979));
-  sim_cmd->add_option("--sampling-attitude", simo.sampling_attitude,
-                      "level|body: end points deprojected with roll and pitch removed (default level) or at the body's attitude (SPEC 2)");
-  sim_cmd->add_option("--altitude-band", simo.altitude_band,
-                      "Half-width of the band round the goal's height that end points are drawn in, m; 0: none (default 0.6)")
-      ->check(CLI::Range(0.0, 1000.0));
-  sim_cmd->add_option("--rest-clearance", simo.rest_clearance,
-                      "Room to rest: end points with a surface within radius_plan + this cost more, m; 0: off (default 0.4)")
-      ->check(CLI::Range(0.0, 1000.0));
-  sim_cmd->add_option("--rescue-candidates", simo.rescue_candidates,
-                      "Colliding candidates given the Embree second opinion per frame (default 64; 0: off)")
-      ->check(CLI::Range(0, 1024));
-  sim_cmd->add_option("--tilt-max-deg", simo.tilt_max_deg,
-                      "The tilt limit: the thrust stays within this many degrees of vertical; 90: none (default 25)")
-      ->check(FiniteIn(0.0, 90.0, true));
-  sim_cmd->add_option("--v-max", simo.v_max, "The planner's speed limit, m/s (default: planner.v_max)")
-      ->check(FiniteIn(0.0, limits::kMaxVelocity, true));
+  sim_cmd->add_option("--profile", simo.profile, "The planner's profile: flight (the default) or paper (SPEC 10)");
+  sim_cmd->add_flag("--print-config", simo.print_config,
+                    "Print the planner configuration the options resolve to, and fly nothing");
+  // One flag per planner option (core/planner_options.h, docs/configuration.md), read through
+  // the same declaration as FRAME.json's `planner`. The runs' seed, the mode and the threads
+  // have the flags above; k_perc has --k-perc.
+  for (const paplan::core::PlannerOption& o : paplan::core::PlannerOptions()) {
+    if (o.name == "seed" || o.name == "k_perc" || o.name == "candidates" || o.name == "budget_ms" ||
+        o.name == "threads")
+      continue;
+    const std::string name = o.name;
+    sim_cmd->add_option_function<std::string>(
+        paplan::core::SimFlagName(name), [&simo, name](const std::string& v) { simo.planner_flags[name] = v; },
+        o.help + (o.unit.empty() ? "" : " [" + o.unit + "]") + " (planner." + name + "; default: the profile's)");
+  }
+  ConfigOptions config;
+  auto* config_cmd = app.add_subcommand("config", "Print the planner configuration a `planner` object resolves to");
+  config_cmd->add_option("file", config.file, "A JSON file holding a `planner` object (default: {})");
+  config_cmd->add_flag("--defaults", config.defaults, "The library's default configuration (core::PlannerConfig{})");
+  config_cmd->add_flag("--markdown", config.markdown, "Print the configuration reference (docs/configuration.md)");
 
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Plan one frame of the built-in scene; print a table, draw a PNG");
@@ -160,6 +167,7 @@ int main(int argc, char** argv) {
     if (*run_cmd) return RunStream(run);
     if (*sim_cmd) return RunSim(simo);
     if (*demo_cmd) return RunDemo(demo);
+    if (*config_cmd) return RunConfig(config);
     if (*verify_cmd) return RunVerify(verify);
   } catch (const UsageError& e) {
     std::fprintf(stderr, "paplan: %s\n", e.what());

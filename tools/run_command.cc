@@ -32,6 +32,7 @@
 #include "commands.h"
 #include "paplan/core/frame.h"
 #include "paplan/core/json_reader.h"
+#include "paplan/core/planner_options.h"
 #include "paplan/scheduler/planner_session.h"
 
 namespace paplan::tools {
@@ -39,9 +40,6 @@ namespace paplan::tools {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The frame period that numbers a directory's frames without `t` (SPEC §10: 15 Hz).
-constexpr double kDefaultFramePeriodS = 1.0 / 15.0;
 
 // One input frame: where it came from ("frames.jsonl:3", "dir/f.json") and its parsed JSON, or
 // the message (without the label) of why it could not be read.
@@ -183,7 +181,6 @@ int RunStream(const StreamOptions& opt) {
   const kernels::Backend backend = ResolveBackend(opt.backend);
   FrameSource source(opt.input);
   std::optional<scheduler::PlannerSession> session;
-  std::uint64_t base_seed = 0;
   Inherited inherited;
   std::optional<double> last_t;
   bool any_error = false;
@@ -198,7 +195,7 @@ int RunStream(const StreamOptions& opt) {
     } else {
       try {
         nlohmann::json& j = *in.json;
-        t = PrepareFrame(&j, first, last_t, source.directory() ? kDefaultFramePeriodS * static_cast<double>(k) : -1.0,
+        t = PrepareFrame(&j, first, last_t, source.directory() ? core::kFramePeriodS * static_cast<double>(k) : -1.0,
                          &inherited);
         auto parsed = core::ParseFrame(j, source.base_dir());
         if (parsed.ok()) frame = std::move(parsed).value();
@@ -212,11 +209,12 @@ int RunStream(const StreamOptions& opt) {
     if (error.empty()) {
       if (first) {
         if (opt.threads >= 0) frame.planner.threads = opt.threads;
-        base_seed = frame.planner.seed;
+        if (opt.print_config) {
+          PrintJson(core::PlannerConfigJson(frame.planner));
+          return 0;
+        }
         session.emplace(frame.planner, backend);
       }
-      // Each frame draws its own candidates: frame k plans with seed StreamSeed(planner.seed, k).
-      session->config().seed = scheduler::StreamSeed(base_seed, static_cast<std::uint64_t>(k));
       // The budget counts from here: the frame has arrived and its depth image is decoded.
       const auto arrival = std::chrono::steady_clock::now();
       const auto step = session->Step(scheduler::FrameDataOf(frame), frame.depth, *t, arrival);

@@ -9,6 +9,8 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "paplan/core/json_reader.h"
+#include "paplan/core/planner_options.h"
 #include "paplan/core/yaw_policy.h"
 #include "sim/closed_loop.h"
 #include "sim/figures.h"
@@ -21,22 +23,70 @@ namespace paplan::tools {
 
 namespace {
 
-// The minimum height the simulator's planner flies at (planner z_floor), m: the ground is at 0.
-constexpr double kSimMinHeightM = 0.6;
+// The planners of one call, "original" (agnostic) first: label, k_perc. `label` is --planner's
+// (aware or agnostic, or what its FILE.json's k_perc makes it); aware flies the planner's k_perc.
+std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& opt, const std::string& label,
+                                                     const core::PlannerConfig& config) {
+  if (opt.compare) return {{"agnostic", 0.0}, {"aware", config.k_perc > 0.0 ? config.k_perc : 100.0}};
+  if (opt.k_perc >= 0.0) return {{label, opt.k_perc}};
+  return {{label, label == "aware" ? config.k_perc : 0.0}};
+}
 
-// The planners of one call, "original" (agnostic) first: label, k_perc.
-std::vector<std::pair<std::string, double>> Planners(const SimCommandOptions& opt) {
-  if (opt.compare) return {{"agnostic", 0.0}, {"aware", 100.0}};
-  if (opt.k_perc >= 0.0) return {{opt.planner, opt.k_perc}};
-  return {{opt.planner, opt.planner == "aware" ? 100.0 : 0.0}};
+bool IsPlannerName(const std::string& s) { return s == "aware" || s == "agnostic"; }
+
+// The `planner` object of the call: --planner FILE.json's, then --profile, then the options'
+// flags; each flag's text read as its option's JSON value.
+nlohmann::json PlannerObject(const SimCommandOptions& opt) {
+  nlohmann::json j = nlohmann::json::object();
+  if (!IsPlannerName(opt.planner)) {
+    if (!std::filesystem::is_regular_file(opt.planner))
+      throw UsageError("--planner: expected aware, agnostic or a planner FILE.json, got \"" + opt.planner + "\"");
+    auto doc = core::ReadJsonFile(opt.planner);
+    if (!doc.ok()) throw UsageError("--planner: " + doc.status().message());
+    if (!doc->is_object()) throw UsageError("--planner: " + opt.planner + ": expected a planner object");
+    j = std::move(doc).value();
+  }
+  if (!opt.profile.empty()) j["profile"] = opt.profile;
+  for (const auto& [name, text] : opt.planner_flags) {
+    const core::PlannerOption* o = core::FindPlannerOption(name);
+    auto v = core::OptionValueFromText(*o, text);
+    if (!v.ok()) throw UsageError(core::SimFlagName(name) + ": " + v.status().message());
+    j[name] = *v;
+  }
+  if (opt.candidates > 0) {
+    j["candidates"] = opt.candidates;
+    j.erase("budget_ms");
+  }
+  if (opt.budget_ms > 0.0) {
+    j["budget_ms"] = opt.budget_ms;
+    j.erase("candidates");
+  }
+  if (opt.threads >= 0) j["threads"] = opt.threads;
+  return j;
+}
+
+// The simulator's planner for the call; an error names the flag that set the field, or the file.
+SimPlannerOptions ResolvePlanner(const SimCommandOptions& opt, const nlohmann::json& planner) {
+  auto popt = ResolveSimPlanner(planner, "planner");
+  if (popt.ok()) return std::move(popt).value();
+  const std::string m = popt.status().message();
+  const std::string::size_type colon = m.find(':');
+  const std::string field = m.compare(0, 8, "planner.") == 0 && colon != std::string::npos ? m.substr(8, colon - 8) : "";
+  const std::string key = field.substr(0, field.find_first_of(".["));
+  if (opt.planner_flags.count(key) || (key == "profile" && !opt.profile.empty()))
+    throw UsageError((key == "profile" ? std::string("--profile") : core::SimFlagName(key)) + m.substr(8 + key.size()));
+  if (key == "candidates" || key == "budget_ms" || key == "threads")
+    throw UsageError(core::SimFlagName(key) + m.substr(8 + key.size()));
+  if (!IsPlannerName(opt.planner)) throw UsageError("--planner: " + opt.planner + ": " + m);
+  throw UsageError(m);
 }
 
 // The options of every planner's runs, validated before anything runs or is written.
 // exposure_ms < 0: the world's light level.
 std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimCommandOptions& opt, double exposure_ms,
-                                        core::YawMode yaw_mode) {
+                                        const std::string& planner_label, const core::PlannerConfig& config) {
   std::vector<sim::SimOptions> out;
-  for (const auto& [label, k_perc] : Planners(opt)) {
+  for (const auto& [label, k_perc] : Planners(opt, planner_label, config)) {
     sim::SimOptions so = sim::DefaultSimOptions(world);
     so.planner = label;
     so.k_perc = k_perc;
@@ -54,7 +104,8 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.latency_frames = opt.latency_frames;
     so.vehicle.rigid_body = opt.vehicle == "rigid";
     so.vio_known_map = opt.vio_map == "true";
-    so.yaw_mode = yaw_mode;
+    so.yaw_mode = config.yaw_mode;  // the rule planned is the rule flown
+    so.depth_policy = config.depth;  // the planner's invalid-depth policy, as on a real sensor
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
   }
@@ -73,7 +124,7 @@ std::vector<sim::SimResult> RunPlanners(const sim::World& world, const std::vect
                  so.yaw_mode == core::YawMode::kAware ? (" (spread " + std::to_string(popt.config.yaw_spread).substr(0, 5) + " rad)").c_str() : "",
                  popt.config.v_max, core::ToString(popt.config.sampling.attitude),
                  popt.config.sampling.altitude_band, popt.config.rest_clearance, popt.config.rescue_candidates,
-                 popt.config.tilt_max * 180.0 / core::kPi, so.runs, static_cast<unsigned long long>(so.seed));
+                 popt.config.tilt_max_deg, so.runs, static_cast<unsigned long long>(so.seed));
     auto r = sim::RunSimulation(world, so, MakeSimPlanner(popt), [&](const std::string& line) {
       std::fprintf(stderr, "sim: %s[%s] %s\n", prefix.c_str(), so.planner.c_str(), line.c_str());
     });
@@ -120,13 +171,10 @@ int RunSim(const SimCommandOptions& opt) {
     sweep_ms = std::move(list).value();
   }
   const kernels::Backend backend = ResolveBackend(opt.backend);
-  if (opt.planner != "aware" && opt.planner != "agnostic")
-    throw UsageError("--planner: expected aware or agnostic, got \"" + opt.planner + "\"");
   if (opt.runs < 1) throw UsageError("--runs: must be >= 1, got " + std::to_string(opt.runs));
   if (opt.k_perc >= 0.0 && opt.compare) throw UsageError("--k-perc: not with --compare (it sets --planner's k_perc)");
   if (std::isnan(opt.k_perc)) throw UsageError("--k-perc: must be a finite number >= 0");
-  if (opt.out.empty()) throw UsageError("--out: an output directory is required");
-  if (opt.candidates < 1) throw UsageError("--candidates: must be >= 1");
+  if (opt.out.empty() && !opt.print_config) throw UsageError("--out: an output directory is required");
   // paplan_main.cc checks the numbers' ranges; here what the options mean together, and the
   // output folder, before the first flight.
   if (!(std::isfinite(opt.max_duration_s) && opt.max_duration_s >= 0.0))
@@ -140,55 +188,25 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--vehicle: expected perfect or rigid, got \"" + opt.vehicle + "\"");
   if (opt.vio_map != "estimated" && opt.vio_map != "true")
     throw UsageError("--vio-map: expected estimated or true, got \"" + opt.vio_map + "\"");
-  core::YawMode yaw_mode = core::YawMode::kFaceGoal;
-  if (!core::ParseYawMode(opt.yaw_mode, &yaw_mode))
-    throw UsageError("--yaw-mode: expected goal, velocity or aware, got \"" + opt.yaw_mode + "\"");
-  if (!(std::isfinite(opt.v_max) && opt.v_max >= 0.0)) throw UsageError("--v-max: must be a finite number > 0");
-  if (!(std::isfinite(opt.tilt_max_deg) && opt.tilt_max_deg > 0.0 && opt.tilt_max_deg <= 90.0))
-    throw UsageError("--tilt-max-deg: must be a number in (0, 90]");
-  if (std::isnan(opt.yaw_spread) || opt.yaw_spread > core::kPi)
-    throw UsageError("--yaw-spread: must be a number in [0, pi]");
-  if (opt.yaw_spread >= 0.0 && yaw_mode != core::YawMode::kAware)
-    throw UsageError("--yaw-spread: only with --yaw-mode aware");
-  core::SamplingAttitude attitude = core::SamplingAttitude::kLevel;
-  if (!core::ParseSamplingAttitude(opt.sampling_attitude, &attitude))
-    throw UsageError("--sampling-attitude: expected level or body, got \"" + opt.sampling_attitude + "\"");
-  if (!(std::isfinite(opt.altitude_band) && opt.altitude_band >= 0.0))
-    throw UsageError("--altitude-band: must be a finite number >= 0");
-  if (!(std::isfinite(opt.rest_clearance) && opt.rest_clearance >= 0.0))
-    throw UsageError("--rest-clearance: must be a finite number >= 0");
-  if (opt.rescue_candidates < 0 || opt.rescue_candidates > 1024)
-    throw UsageError("--rescue-candidates: must be in [0, 1024], got " + std::to_string(opt.rescue_candidates));
+  // The planner: one `planner` object, read as every entry point reads it (sim_planner.h).
+  const nlohmann::json planner = PlannerObject(opt);
+  SimPlannerOptions popt = ResolvePlanner(opt, planner);
+  if (opt.print_config) {
+    // What the options resolved to (the same reader as FRAME.json's), and what the flights use.
+    nlohmann::json flown = core::PlannerConfigJson(popt.config);
+    flown["budget_ms"] = popt.budget_ms > 0.0 ? nlohmann::json(popt.budget_ms) : nlohmann::json();
+    flown.erase("seed");
+    PrintJson({{"planner", core::PlannerConfigJson(ValueOrThrow(core::ParsePlannerConfig(planner, "planner")))},
+               {"flown", flown},
+               {"seed", "each run's planner seed is derived from --seed (sim/closed_loop.h)"}});
+    return 0;
+  }
+  const std::string label =
+      IsPlannerName(opt.planner) ? opt.planner : (popt.config.k_perc > 0.0 ? "aware" : "agnostic");
   auto world = sim::MakeWorld(opt.world, opt.world_seed);
   if (!world.ok()) throw UsageError("--world: " + world.status().message());
-
-  SimPlannerOptions popt;
   popt.backend = backend;
-  popt.config.candidates = opt.candidates;
-  popt.config.threads = opt.threads;
-  // Every world's ground is at z = 0: the planner keeps its trajectories above the SPEC §4
-  // minimum height, so that end points sampled from a camera pitched down by acceleration do
-  // not take the vehicle down to where its planning sphere meets the ground (docs/simulator.md).
-  popt.config.has_floor = true;
-  popt.config.z_floor = kSimMinHeightM;
-  popt.budget_ms = opt.budget_ms;
   popt.verbose = opt.verbose;
-  if (opt.v_max > 0.0) popt.config.v_max = opt.v_max;
-  // The tilt limit (docs/scheduler.md, "The tilt limit"): SPEC §4's thrust limits let the
-  // vehicle tilt 70°, and a forward camera pitched that far loses the features the VIO tracks.
-  popt.config.tilt_max = opt.tilt_max_deg * core::kPi / 180.0;
-  // Sampling that does not dive (docs/scheduler.md, "Sampling that does not dive"): the aware planner's perception
-  // cost favours the floor's features, and a camera pitched by acceleration pulls end points
-  // down; both take the vehicle to its minimum height, where the vertical window closes.
-  popt.config.sampling.attitude = attitude;
-  popt.config.sampling.altitude_band = opt.altitude_band;
-  // Room to rest (docs/scheduler.md): stopping against a trunk leaves nothing to clear.
-  popt.config.rest_clearance = opt.rest_clearance;
-  if (opt.yaw_spread >= 0.0) popt.config.yaw_spread = opt.yaw_spread;
-  // The Embree second opinion for the pyramids' conservative rejections (64 by default): in the
-  // forest it raises the aware planner's mean speed from 2.2 to 2.6 m/s under the tilt limit
-  // (docs/simulator.md, "The flight settings").
-  popt.config.rescue_candidates = opt.rescue_candidates;
 
   // The figures are drawn by matplotlib after the flights (sim/figures.h); without it, one
   // warning and no figures.
@@ -198,7 +216,7 @@ int RunSim(const SimCommandOptions& opt) {
   };
 
   if (!opt.exposure_sweep_given) {
-    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms, yaw_mode);
+    const std::vector<sim::SimOptions> runs = RunOptions(*world, opt, opt.exposure_ms, label, popt.config);
     CheckOutputFolder(opt.out);
     const std::vector<sim::SimResult> results = RunPlanners(*world, runs, popt, "");
     const core::Status written = sim::WriteSimOutputs(opt.out, *world, results, &plotter);
@@ -212,7 +230,7 @@ int RunSim(const SimCommandOptions& opt) {
 
   // The sweep: every exposure's options are checked before the first flight.
   std::vector<std::vector<sim::SimOptions>> per_exposure;
-  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms, yaw_mode));
+  for (double ms : sweep_ms) per_exposure.push_back(RunOptions(*world, opt, ms, label, popt.config));
   CheckOutputFolder(opt.out);
   sim::Sweep sweep;
   sweep.world = opt.world;

@@ -10,6 +10,25 @@
 
 namespace paplan::tools {
 
+core::Expected<SimPlannerOptions> ResolveSimPlanner(const nlohmann::json& planner, const std::string& path) {
+  if (planner.is_object() && planner.contains("seed"))
+    return core::Status::InvalidArgument(path + ".seed: the simulator derives the planner's seed from the runs' seed (--seed)");
+  auto config = core::ParsePlannerConfig(planner, path);
+  if (!config.ok()) return config.status();
+  SimPlannerOptions popt;
+  popt.config = std::move(config).value();
+  if (!planner.contains("z_floor")) {
+    popt.config.has_floor = true;
+    popt.config.z_floor = kSimMinHeightM;
+  }
+  if (popt.config.budget_ms > 0.0) {
+    popt.budget_ms = popt.config.budget_ms;
+  } else if (popt.config.candidates <= 0) {
+    popt.config.candidates = kSimCandidates;
+  }
+  return popt;
+}
+
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
   core::PlannerConfig config = options.config;
   if (options.budget_ms > 0.0) {
@@ -25,7 +44,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     if (req.frame == 0) session->Reset();
     core::PlannerConfig& cfg = session->config();
     cfg.k_perc = req.k_perc;
-    cfg.seed = req.seed;
+    cfg.seed = req.seed;  // the flight's: the session derives each frame's (FrameSeed)
     cfg.yaw_hold_radius = req.yaw_hold_radius;
     cfg.yaw_mode = req.yaw_mode;
     scheduler::FrameData in;

@@ -3,7 +3,10 @@
 // whole flight) unless a frame budget is given.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
 #include "paplan/core/config.h"
+#include "paplan/core/status.h"
 #include "paplan/kernels/perception_engine.h"
 #include "sim/closed_loop.h"
 
@@ -17,6 +20,20 @@ struct SimPlannerOptions {
   kernels::Backend backend = kernels::Backend::kSimd;
   bool verbose = false;  // one stderr line per frame with the planner's counters
 };
+
+// The minimum height the simulator's planner flies at (planner.z_floor unless one is given), m:
+// every world's ground is at z = 0, and the planning sphere must not meet it.
+inline constexpr double kSimMinHeightM = 0.6;
+// Candidates per frame of a simulated flight unless planner.candidates or budget_ms is given.
+inline constexpr long long kSimCandidates = 3000;
+
+// The simulator's planner from a `planner` object (the FRAME.json one, SPEC §9; `paplan sim
+// --planner FILE.json`, its flags, Python's paplan.sim(config=...)), read by ParsePlannerConfig
+// like every other entry point's. What the simulator adds: the floor at kSimMinHeightM (the
+// worlds' ground) unless z_floor is given, and deterministic flights of kSimCandidates per
+// frame unless candidates or budget_ms is given. `seed` is an error: the runs' seed derives the
+// planner's (sim/closed_loop.h). Errors name the field under `path`.
+core::Expected<SimPlannerOptions> ResolveSimPlanner(const nlohmann::json& planner, const std::string& path = "planner");
 
 // A PlannerFn that owns its PlannerSession (the incumbent, the margin, and the safety net's
 // mesh storage, rebuilt in place from frame to frame); it starts afresh at request.frame == 0.

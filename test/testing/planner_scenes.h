@@ -16,7 +16,8 @@
 namespace paplan::testing {
 
 // A vehicle at (0, 0, 1.2) moving forward at v0 with yaw 0, goal 10 m ahead, features on the
-// walls, floor and end wall of a 12 m x 6 m room.
+// walls, floor and end wall of a 12 m x 6 m room. The configuration is the paper profile (SPEC
+// §10): the scheduler's tests check SPEC §7–8's rules, and a test of an extension turns it on.
 inline scheduler::FrameInput RoomScene(std::uint64_t seed, double forward_speed = 1.0, int n_features = 150) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -39,6 +40,7 @@ inline scheduler::FrameInput RoomScene(std::uint64_t seed, double forward_speed 
     else if (r < 0.85) in.features.emplace_back(1.0 + 11.0 * first, -3.0 + 6.0 * second, 0.0);
     else in.features.emplace_back(12.0, -3.0 + 6.0 * first, 3.0 * second);
   }
+  in.config = core::PlannerConfig(core::Profile::kPaper);
   in.config.seed = seed;
   in.config.threads = 1;
   return in;

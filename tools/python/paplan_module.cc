@@ -31,6 +31,7 @@
 #include "paplan/core/config.h"
 #include "paplan/core/frame.h"
 #include "paplan/core/json_reader.h"
+#include "paplan/core/planner_options.h"
 #include "paplan/kernels/depth_mesh.h"
 #include "paplan/scheduler/cost_evaluation.h"
 #include "paplan/scheduler/planner_session.h"
@@ -220,6 +221,7 @@ class Planner {
     last_t_.reset();
   }
   double margin_ms() const { return session_->margin_ms(); }
+  py::object Config() const { return FromJson(core::PlannerConfigJson(session_->config())); }
   std::string backend() const { return kernels::ToString(backend_); }
 
  private:
@@ -266,22 +268,33 @@ py::object Cost(const py::object& scenario, const std::string& backend_name) {
 }
 
 // `paplan sim` for one planner: the flights' metrics.json document (sim/report.h), nothing
-// written to disk. The keyword names are the CLI's options without the dashes.
+// written to disk. The keyword names are the CLI's options without the dashes; config is the
+// `planner` object (as `paplan sim --planner FILE.json` takes it: the yaw rule, the profile, any
+// option), read by the same reader (tools/sim_planner.h ResolveSimPlanner).
 py::object Sim(const std::string& world_name, const std::string& planner, int runs, unsigned long long seed,
-               unsigned long long world_seed, long long candidates, int threads, const py::object& exposure_ms,
-               const py::object& max_duration_s, const std::string& backend_name) {
+               unsigned long long world_seed, const py::object& candidates, const py::object& threads,
+               const py::object& exposure_ms, const py::object& max_duration_s, const std::string& backend_name,
+               const py::object& config) {
   if (planner != "aware" && planner != "agnostic")
     Fail("planner: expected aware or agnostic, got \"" + planner + "\"");
   if (runs < 1) Fail("runs: must be >= 1, got " + std::to_string(runs));
-  if (candidates < 1) Fail("candidates: must be >= 1, got " + std::to_string(candidates));
-  if (threads < 0) Fail("threads: must be >= 0, got " + std::to_string(threads));
+  json pj = config.is_none() ? json::object() : ToJson(config, "config");
+  if (!pj.is_object()) Fail("config: expected a dict (the `planner` object)");
+  if (!candidates.is_none()) {
+    pj["candidates"] = ToJson(candidates, "candidates");
+    pj.erase("budget_ms");
+  }
+  if (!threads.is_none()) pj["threads"] = ToJson(threads, "threads");
+  tools::SimPlannerOptions popt = Value(tools::ResolveSimPlanner(pj, "config"));
   const kernels::Backend backend = Backend(backend_name);
   auto world = sim::MakeWorld(world_name, world_seed);
   if (!world.ok()) Fail("world: " + world.status().message());
 
   sim::SimOptions so = sim::DefaultSimOptions(*world);
   so.planner = planner;
-  so.k_perc = planner == "aware" ? 100.0 : 0.0;
+  so.k_perc = planner == "aware" ? popt.config.k_perc : 0.0;
+  so.yaw_mode = popt.config.yaw_mode;  // the rule planned is the rule flown
+  so.depth_policy = popt.config.depth;  // the planner's invalid-depth policy, as on a real sensor
   so.runs = runs;
   so.seed = seed;
   so.world_seed = world_seed;
@@ -289,10 +302,7 @@ py::object Sim(const std::string& world_name, const std::string& planner, int ru
   if (!max_duration_s.is_none()) so.max_duration_s = max_duration_s.cast<double>();
   Check(so.Validate());
 
-  tools::SimPlannerOptions popt;
   popt.backend = backend;
-  popt.config.candidates = candidates;
-  popt.config.threads = threads;
   core::Expected<sim::SimResult> r = core::Status::InvalidArgument("");
   {
     py::gil_scoped_release release;
@@ -311,7 +321,9 @@ PYBIND11_MODULE(paplan, m) {
 
   py::class_<Planner>(m, "Planner",
                       "The planner across frames (scheduler::PlannerSession). config: the FRAME.json `planner` "
-                      "block as a dict (SPEC §10 defaults); backend: scalar|simd|cuda, '' = the fastest available.")
+                      "block as a dict (the flight profile's defaults, docs/configuration.md); backend: "
+                      "scalar|simd|cuda, '' = the fastest available. Step k since construction or reset() plans "
+                      "with the seed FrameSeed(config seed, k), as `paplan run` does.")
       .def(py::init<const py::object&, const std::string&>(), py::arg("config") = py::none(), py::arg("backend") = "")
       .def("plan", &Planner::Plan, py::arg("depth"), py::arg("camera"), py::arg("state"), py::arg("goal"),
            py::arg("landmarks"), py::kw_only(), py::arg("depth_scale_m") = 1e-3, py::arg("vio_camera") = py::none(),
@@ -325,14 +337,20 @@ PYBIND11_MODULE(paplan, m) {
            py::kw_only(), py::arg("depth_scale_m") = 1e-3,
            "Embree's verdict on a trajectory dict (p0, v0, a0, pf, T: a `best` or `incumbent`) against the depth "
            "image taken at `state`, as the safety net checks a choice: {free, samples, max_violation_m}.")
-      .def("reset", &Planner::Reset, "Forgets the incumbent (a new flight).")
+      .def("reset", &Planner::Reset, "Forgets the incumbent (a new flight); the next step is frame 0 again.")
+      .def_property_readonly("config", &Planner::Config,
+                             "The resolved configuration as a `planner` dict (profile and every option), as "
+                             "`paplan config` prints it.")
       .def_property_readonly("margin_ms", &Planner::margin_ms, "The budget-mode margin in use, ms.")
       .def_property_readonly("backend", &Planner::backend);
 
   m.def("cost", &Cost, py::arg("scenario"), py::kw_only(), py::arg("backend") = "",
         "The `paplan cost` output for a SCENARIO.json dict.");
   m.def("sim", &Sim, py::kw_only(), py::arg("world") = "indoor", py::arg("planner") = "aware", py::arg("runs") = 1,
-        py::arg("seed") = 1ULL, py::arg("world_seed") = 1ULL, py::arg("candidates") = 3000LL, py::arg("threads") = 0,
-        py::arg("exposure_ms") = py::none(), py::arg("max_duration_s") = py::none(), py::arg("backend") = "",
-        "Flies the closed loop (`paplan sim` for one planner); returns the metrics.json document as a dict.");
+        py::arg("seed") = 1ULL, py::arg("world_seed") = 1ULL, py::arg("candidates") = py::none(),
+        py::arg("threads") = py::none(), py::arg("exposure_ms") = py::none(), py::arg("max_duration_s") = py::none(),
+        py::arg("backend") = "", py::arg("config") = py::none(),
+        "Flies the closed loop (`paplan sim` for one planner); returns the metrics.json document as a dict. config: "
+        "the `planner` object as a dict (profile, yaw_mode, any option of docs/configuration.md); candidates: per "
+        "frame (default: config's, else 3000).");
 }

@@ -205,7 +205,8 @@ class Flight {
     req.k_perc = o_.k_perc;
     req.yaw_hold_radius = o_.yaw_hold_radius_m;
     req.yaw_mode = o_.yaw_mode;
-    req.seed = DeriveSeed(DeriveSeed(seed, kPlannerStream), k);
+    // The planner's session plans frame k with FrameSeed(req.seed, k) = DeriveSeed(req.seed, k).
+    req.seed = DeriveSeed(seed, kPlannerStream);
     AwareYaw flown;
     req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &flown);
     req.incumbent_yaw_end = flown.end;

@@ -23,6 +23,7 @@
 namespace paplan::core {
 
 inline constexpr double kFrameRateHz = 15.0;
+inline constexpr double kFramePeriodS = 1.0 / kFrameRateHz;  // s, between depth frames (SPEC §10)
 
 // What checks the part of a trajectory that the frame's pyramids and mesh leave out (nearer
 // than min_check_depth): the frame memory (frame_memory.h, docs/scheduler.md "The blind zone"),
@@ -37,7 +38,23 @@ struct PerceptionConfig {
   int min_visible_features = 6;
 };
 
+// The named profiles (SPEC §10): the configuration a PlannerConfig starts from, before any
+// explicit option (planner_options.h).
+//   kFlight: the default of every entry point: kPaper plus the settings measured to fly best in
+//            closed loop (the table in planner_options.cc, docs/configuration.md).
+//   kPaper:  SPEC §10's table exactly, with the extensions' neutral values: the paper's planner.
+enum class Profile : std::uint8_t { kFlight, kPaper };
+const char* ToString(Profile p);
+bool ParseProfile(const std::string& s, Profile* out);
+
+// The planner's configuration. The member initializers below are the `paper` profile; the
+// default constructor gives the `flight` profile (the paper's values with the flight table's
+// overrides applied, planner_options.cc), PlannerConfig(Profile::kPaper) the paper's.
 struct PlannerConfig {
+  PlannerConfig();  // the flight profile
+  explicit PlannerConfig(Profile profile);
+
+  Profile profile = Profile::kPaper;  // the profile these values started from
   double k_perc = 100.0;
   std::uint64_t seed = 0;
   int threads = 0;            // 0: all cores
@@ -50,9 +67,10 @@ struct PlannerConfig {
   DepthPolicy depth;
   InputLimits limits;
   double v_max = 5.0;                  // m/s
-  // The tilt limit (core::WithinTiltLimit): the thrust direction stays within tilt_max of
-  // vertical along every candidate. JSON planner.tilt_max_deg; π/2 (90°): no limit.
-  double tilt_max = 0.5 * kPi;         // rad
+  // The tilt limit (core::WithinTiltLimit): the thrust direction stays within tilt_max_deg of
+  // vertical along every candidate. 90°: no limit.
+  double tilt_max_deg = 90.0;          // degrees
+  double tilt_max_rad() const { return tilt_max_deg >= 90.0 ? 0.5 * kPi : tilt_max_deg * kPi / 180.0; }
   bool has_floor = false;
   double z_floor = 0.0;                // m, only when has_floor
   SamplingRange sampling;
@@ -73,7 +91,7 @@ struct PlannerConfig {
   // A second opinion for the pyramids' conservative rejections (docs/scheduler.md): after the
   // search, up to this many of the colliding candidates with the lowest c_speed that could still
   // win are checked on the frame's Embree mesh, and those it verifies are scored and may be
-  // chosen. 0 (the default) turns it off; it needs the safety net's mesh (safety_net).
+  // chosen. 0 turns it off (the paper profile); it needs the safety net's mesh (safety_net).
   int rescue_candidates = 0;
   BlindZone blind_zone = BlindZone::kMemory;
   // At rest with nothing free, turn in place (aware), back off, step aside, go back along the
@@ -85,7 +103,7 @@ struct PlannerConfig {
   // comes to rest) has a surface of the frame within radius_plan + rest_clearance costs
   // rest_cost more, c_tot = k_perc c_perc + c_speed + rest_cost [tight]. A vehicle that stops
   // close to a trunk has nothing left that the memory can clear round it; one that stops with
-  // room can still back off, step aside or see past it. 0 (the default) turns it off.
+  // room can still back off, step aside or see past it. 0 turns it off (the paper profile).
   double rest_clearance = 0.0;  // m
   double rest_cost = 10.0;      // m/s, the units of c_speed
 

@@ -204,5 +204,8 @@ void AddCounts(Counters* into, const Counters& c);
 
 // SplitMix64 of (seed, stream): the per-batch seeds.
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream);
+// The seed of a session's frame k (PlannerSession::Step): core::DeriveSeed(seed, k), the rule of
+// every entry point (`paplan run`, Python, the ROS node, the simulator's flights).
+std::uint64_t FrameSeed(std::uint64_t seed, std::uint64_t frame);
 
 }  // namespace paplan::scheduler

@@ -50,18 +50,21 @@ class PlannerSession {
   PlannerSession(const PlannerSession&) = delete;
   PlannerSession& operator=(const PlannerSession&) = delete;
 
-  // One receding-horizon step (planner.h) at time t_now, the capture time of the frame.
+  // One receding-horizon step (planner.h) at time t_now, the capture time of the frame. The
+  // session's k-th step since construction or Reset() (k from 0) draws its candidates with the
+  // seed FrameSeed(config().seed, k) (frame_planner.h); a frame that fails (a bad image) uses no
+  // index. So the same frames give the same choices through every entry point.
   // arrival is when the frame reached the planner: budget mode counts its deadline from it.
   // Fails when the image does not fit the camera or the backend cannot run the scene.
   core::Expected<StepResult> Step(const FrameData& frame, const core::DepthImage& depth, double t_now,
                                   Clock::time_point arrival = Clock::now());
 
   // One search of the frame, with no receding-horizon state (the incumbent is neither read nor
-  // changed): `paplan plan`, the demo and the frame benchmark.
+  // changed): `paplan plan`, the demo and the frame benchmark. It draws with config().seed.
   core::Expected<FrameResult> Plan(const FrameData& frame, const core::DepthImage& depth,
                                    Clock::time_point arrival = Clock::now());
 
-  // The configuration: a change applies from the next frame (e.g. a per-frame seed).
+  // The configuration: a change applies from the next frame.
   const core::PlannerConfig& config() const { return config_; }
   core::PlannerConfig& config() { return config_; }
   kernels::Backend backend() const { return backend_; }
@@ -70,7 +73,7 @@ class PlannerSession {
   // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
   void SetIncumbent(const Incumbent& incumbent) { planner_.SetIncumbent(incumbent); }
   // A new flight: forgets the incumbent and the frame memory (the next frame places the launch
-  // ball); the mesh storage and the margin stay.
+  // ball) and starts the frame index again at 0; the mesh storage and the margin stay.
   void Reset();
   // Forgets the incumbent only (the vehicle hovers and follows nothing).
   void ClearIncumbent() { planner_.Reset(); }
@@ -82,7 +85,8 @@ class PlannerSession {
 
  private:
   // The frame's planner input and collision stage; fills setup_ms.
-  core::Expected<FrameInput> BeginFrame(const FrameData& frame, const core::DepthImage& depth, double* setup_ms);
+  core::Expected<FrameInput> BeginFrame(const FrameData& frame, const core::DepthImage& depth, std::uint64_t seed,
+                                        double* setup_ms);
 
   core::PlannerConfig config_;
   kernels::Backend backend_;
@@ -90,7 +94,8 @@ class PlannerSession {
   core::FrameMemory memory_;
   kernels::DepthMeshCache mesh_cache_;
   std::unique_ptr<FrameCollisionStage> collision_;
-  long long frames_ = 0;  // frames begun
+  long long frames_ = 0;     // frames begun
+  std::uint64_t steps_ = 0;  // Step's frame index since construction or Reset()
 };
 
 }  // namespace paplan::scheduler

@@ -25,7 +25,8 @@
 // In closed_loop.cc each step is one method of the run's Flight: Sense (1), Record (the
 // frame's record and its metrics), Ends (2), Request (3), Plan (4) and FlyToNextFrame (5).
 // Seeds: run i draws everything from DeriveSeed(seed, i): sensor noise, IMU noise, depth noise
-// per frame and the planner's seed per frame. The same options and planner give bit-identical
+// per frame and the planner's seed (from which the planner's session derives each frame's,
+// scheduler::FrameSeed). The same options and planner give bit-identical
 // metrics.
 #pragma once
 
@@ -65,7 +66,7 @@ struct PlanRequest {
   double k_perc = 100.0;             // 100: perception-aware, 0: agnostic (SPEC §7)
   double yaw_hold_radius = 0.3;      // m (SPEC §3); the vehicle yaws by this rule
   core::YawMode yaw_mode = core::YawMode::kFaceGoal;  // the yaw rule planned and flown (core/yaw_policy.h)
-  std::uint64_t seed = 0;            // for the planner's sampling this frame
+  std::uint64_t seed = 0;            // the planner's seed for this flight (the same every frame)
   bool has_incumbent = false;
   core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
   // Under yaw_mode aware: its end yaw in the estimate's frame (NaN under the other rules), and
@@ -129,9 +130,10 @@ struct SimOptions {
   // minimum speed.
   core::YawMode yaw_mode = core::YawMode::kFaceGoal;
   DepthCameraOptions depth;       // its rate_hz is the frame rate of the loop
-  // Invalid pixels (sky, range limits, drop-outs) read as obstacles at max_range_m (SPEC §5's
-  // `max_range`, "for sky and long range"). The SPEC default `occupied` would put a wall at
-  // 0.5 m on every sky pixel and every drop-out, and no candidate would ever be free.
+  // Invalid pixels (sky, range limits, drop-outs) under the planner's policy: `paplan sim` and
+  // Python's paplan.sim set it from planner.invalid_depth. Here max_range (obstacles at
+  // max_range_m, SPEC §5's "for sky and long range"), the flight profile's: the paper profile's
+  // `occupied` puts a wall at 0.5 m on every sky pixel and every drop-out.
   core::DepthPolicy depth_policy = {core::InvalidDepthPolicy::kMaxRange, 0.5, 20.0};
   FeatureSensorOptions features;  // features.camera.exposure_s is the light level
   VioOptions vio;                 // vio.imu is also the noise SimulateImu draws
