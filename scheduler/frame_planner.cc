@@ -176,7 +176,7 @@ class LaneRunner {
         // c_speed ≥ the best c_tot so far cannot win, since c_perc ≥ 0 (SPEC §7).
         if (cfg_.prune && core::CandidateBatch::SpeedCost(traj, in_.goal) >= bound) {
           ++cnt->by_stage[static_cast<int>(Stage::kPruned)];
-          if (records) records->push_back({id, s.pf_W, s.T, Stage::kPruned});
+          if (records) records->push_back({id, s.pf_W, s.T, Stage::kPruned, std::numeric_limits<double>::quiet_NaN()});
           continue;
         }
         batch->Add(traj, s.pf_W, in_.yaw, id, yaw_end, in_.yaw_rate, in_.yaw_acceleration);
@@ -259,8 +259,8 @@ class LaneRunner {
     }
     ++cnt->by_stage[static_cast<int>(st)];
     if (records)
-      records->push_back({batch.id()[lane], batch.end_point(lane),
-                          batch.T()[lane], st});
+      records->push_back({batch.id()[lane], batch.end_point(lane), batch.T()[lane], st,
+                          st == Stage::kEvaluated ? batch.c_tot()[lane] : std::numeric_limits<double>::quiet_NaN()});
   }
 
  private:
@@ -467,7 +467,10 @@ void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend ba
     ++cnt.rescued;
     if (result->candidates.size() > 0)
       for (CandidateRecord& r : result->candidates)
-        if (r.id == c.id) r.stage = batch.stage()[0];
+        if (r.id == c.id) {
+          r.stage = batch.stage()[0];
+          if (r.stage == Stage::kEvaluated) r.c_tot = batch.c_tot()[0];
+        }
   }
 }
 

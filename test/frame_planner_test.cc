@@ -426,6 +426,36 @@ TEST(FramePlanner, GoalCandidatesEndAtAGoalWithinReach) {
   for (const auto& c : far.candidates) EXPECT_NE(c.pf, in.goal);
 }
 
+// A recorded candidate carries the c_tot it was ranked by when it was evaluated, NaN otherwise:
+// the choice's record holds the choice's cost, and no evaluated one is cheaper.
+TEST(FramePlanner, RecordsTheCostOfEachEvaluatedCandidate) {
+  FrameInput in = RoomScene(9, 1.0);
+  in.config.candidates = 256;
+  in.record_candidates = true;
+  WallStage wall(8.0, 0.46);
+  const FrameResult r = PlanFrame(in, wall).value();
+  ASSERT_TRUE(r.best.has_value());
+  ASSERT_EQ(static_cast<long long>(r.candidates.size()), r.counters.generated());
+  long long evaluated = 0;
+  bool found_best = false;
+  for (const CandidateRecord& c : r.candidates) {
+    if (c.stage != core::Stage::kEvaluated) {
+      EXPECT_TRUE(std::isnan(c.c_tot)) << "candidate " << c.id << " " << core::ToString(c.stage);
+      continue;
+    }
+    ++evaluated;
+    ASSERT_TRUE(std::isfinite(c.c_tot)) << "candidate " << c.id;
+    EXPECT_GE(c.c_tot, r.best->c_tot) << "candidate " << c.id;
+    if (c.id == r.best->id) {
+      found_best = true;
+      EXPECT_EQ(c.c_tot, r.best->c_tot);
+    }
+  }
+  EXPECT_TRUE(found_best);
+  EXPECT_EQ(evaluated, r.counters.evaluated());
+  EXPECT_GT(evaluated, 0);
+}
+
 // The frame's verifier mesh is capped below the candidates' reach; a chosen trajectory that
 // goes deeper is verified on the full mesh instead, with the full mesh's verdict.
 TEST(FrameCollisionStage, VerifiesDeepTrajectoriesOnTheFullMesh) {

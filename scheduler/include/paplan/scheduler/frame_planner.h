@@ -62,6 +62,11 @@ struct FrameData {
   double yaw_rate = 0.0, yaw_acceleration = 0.0;
   core::Vec3 goal = core::Vec3::Zero();
   std::vector<core::Vec3> features;
+  // Per feature, carried for the perception models; SPEC §6's cost ignores them. Each is empty
+  // or the same size as `features` (element i belongs to features[i]): the VIO's feature ids,
+  // and the features' 3×3 position covariances in the world frame (m²).
+  std::vector<std::int64_t> feature_ids;
+  std::vector<core::Mat3> feature_covariances;
   bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
 };
 
@@ -86,6 +91,8 @@ struct CandidateRecord {
   core::Vec3 pf = core::Vec3::Zero();  // world frame
   double T = 0.0;
   core::Stage stage = core::Stage::kPending;
+  // Its c_tot when stage is kEvaluated (the cost it was ranked by), NaN otherwise.
+  double c_tot = std::numeric_limits<double>::quiet_NaN();
 };
 
 // A candidate with its costs.
