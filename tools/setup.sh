@@ -28,6 +28,9 @@ packages=(
   libroscpp-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-msgs-dev
   python3-rospy python3-rosmaster python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-msgs
   python3-trajectory-msgs
+  # The ROS node's rviz markers (visualization_msgs/MarkerArray): the C++ headers, and the
+  # Python messages its test subscribes with; the test reads the rviz config with PyYAML.
+  libvisualization-msgs-dev python3-visualization-msgs python3-yaml
   # ros_launch_test: roslaunch runs the node from its launch file; the kitchen frames are read
   # with OpenCV and the poses turned into quaternions with SciPy.
   python3-roslaunch python3-opencv python3-scipy

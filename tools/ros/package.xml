@@ -14,4 +14,5 @@
   <depend>geometry_msgs</depend>
   <depend>trajectory_msgs</depend>
   <depend>std_msgs</depend>
+  <depend>visualization_msgs</depend>
 </package>

@@ -18,12 +18,24 @@
     <remap from="odometry" to="/vio/odometry"/>
     <remap from="landmarks" to="/vio/landmarks"/>
     <remap from="goal" to="/goal"/>
+    <!-- VINS-Fusion (vins_estimator): its features are a sensor_msgs/PointCloud, its odometry's
+         twist is in the world frame (child_frame_id "world"), which the node reads as such.
+    <remap from="landmarks_cloud" to="/vins_estimator/point_cloud"/>
+    <remap from="odometry" to="/vins_estimator/odometry"/>
+    -->
+    <!-- OpenVINS (ov_msckf): SLAM features as a PointCloud2 (x, y, z), odometry of the IMU;
+         its world frame is "global", so set frame_id to "global" for the outputs and rviz.
+    <remap from="landmarks" to="/ov_msckf/points_slam"/>
+    <remap from="odometry" to="/ov_msckf/odomimu"/>
+    -->
     <param name="backend" value=""/>
     <param name="frame_id" value="world"/>
     <param name="depth_scale_m" value="0.001"/>
     <param name="period_s" value="0.0667"/>
     <param name="estimate_acceleration" value="$(arg estimate_acceleration)"/>
     <param name="acceleration_tau_s" value="0.1"/>
+    <param name="markers" value="true"/>
+    <param name="markers_max_candidates" value="200"/>
     <param name="planner/budget_ms" value="$(arg budget_ms)"/>
     <param name="planner/k_perc" value="$(arg k_perc)"/>
     <param name="planner/radius_plan" value="$(arg radius_plan)"/>
@@ -35,4 +47,7 @@
       sigma_px: 3
     </rosparam>
   </node>
+  <!-- rviz with the node's markers and path (launch/paplan.rviz, fixed frame "world"):
+  <node name="rviz" pkg="rviz" type="rviz" args="-d $(find paplan)/launch/paplan.rviz"/>
+  -->
 </launch>
