@@ -149,18 +149,27 @@ else()
 endif()
 
 # The ROS 1 node (tools/ros): its own rosmaster on a free port, rospy publishers. ros_node_test
-# runs the node directly; ros_launch_test runs it through roslaunch and the launch file on the
-# real kitchen sequence, checking the plans with the Python module's Embree verifier.
+# runs the node directly; ros_vio_markers_test feeds it the landmark messages of VIOs
+# (VINS-Fusion, ROVIO, OpenVINS) and checks its rviz markers; ros_launch_test runs it through
+# roslaunch and the launch file on the real kitchen sequence, checking the plans with the Python
+# module's Embree verifier.
 set(_ros_skip "")
+set(_ros_vio_skip "")
 set(_ros_launch_skip "")
 if(NOT TARGET paplan_ros)
   set(_ros_skip "roscpp or the ROS message headers were not found when configuring")
+  set(_ros_vio_skip "${_ros_skip}")
   set(_ros_launch_skip "${_ros_skip}")
 else()
   execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rospy, rosmaster, rosgraph, numpy"
                   RESULT_VARIABLE _ros_py OUTPUT_QUIET ERROR_QUIET)
   if(NOT _ros_py EQUAL 0)
     set(_ros_skip "${PYTHON_EXECUTABLE} cannot import rospy, rosmaster and numpy (python3-rospy, python3-rosmaster)")
+  endif()
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rospy, rosmaster, rosgraph, numpy, visualization_msgs.msg, yaml"
+                  RESULT_VARIABLE _ros_vio_py OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _ros_vio_py EQUAL 0)
+    set(_ros_vio_skip "${PYTHON_EXECUTABLE} cannot import rospy, visualization_msgs and yaml (python3-rospy, python3-visualization-msgs, python3-yaml)")
   endif()
   execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rospy, rosmaster, roslaunch, numpy, scipy, cv2"
                   RESULT_VARIABLE _ros_launch_py OUTPUT_QUIET ERROR_QUIET)
@@ -177,6 +186,14 @@ if(_ros_skip STREQUAL "")
 else()
   add_test(NAME ros_node_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
   set_tests_properties(ros_node_test PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+if(_ros_vio_skip STREQUAL "")
+  add_test(NAME ros_vio_markers_test
+           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_vio.py $<TARGET_FILE:paplan_ros>)
+  set_tests_properties(ros_vio_markers_test PROPERTIES TIMEOUT 180)
+else()
+  add_test(NAME ros_vio_markers_test COMMAND sh -c "echo 'skipped: ${_ros_vio_skip}'; exit 77")
+  set_tests_properties(ros_vio_markers_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 if(_ros_launch_skip STREQUAL "")
   add_test(NAME ros_launch_test
