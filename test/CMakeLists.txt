@@ -218,3 +218,26 @@ option(PAPLAN_FUZZ "Build the libFuzzer targets of test/fuzz (needs clang)" OFF)
 if(PAPLAN_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# One stream, four entry points (test/conformance): the ROS node, `paplan run`, the Python module
+# and a PlannerSession stepped directly (session_stream) give the same choices and counters on
+# every frame of the kitchen stream, and resolve the planner to the same configuration. It needs
+# the Python module; without the ROS node it compares the other three and says so.
+add_executable(session_stream conformance/session_stream.cc)
+target_link_libraries(session_stream PRIVATE paplan_cli paplan::scheduler paplan_warnings)
+if(TARGET paplan_python AND _ros_launch_skip STREQUAL "")
+  add_test(NAME conformance_test
+           COMMAND ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/conformance/conformance_test.py $<TARGET_FILE:paplan>
+                   $<TARGET_FILE:session_stream> ${PAPLAN_DATA_DIR} $<TARGET_FILE:paplan_ros>)
+elseif(TARGET paplan_python)
+  add_test(NAME conformance_test
+           COMMAND ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/conformance/conformance_test.py $<TARGET_FILE:paplan>
+                   $<TARGET_FILE:session_stream> ${PAPLAN_DATA_DIR})
+else()
+  add_test(NAME conformance_test COMMAND sh -c "echo 'skipped: the Python module paplan is not built'; exit 77")
+  set_tests_properties(conformance_test PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+if(TARGET paplan_python)
+  set_tests_properties(conformance_test PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>")
+endif()

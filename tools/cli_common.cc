@@ -46,6 +46,7 @@ nlohmann::json CountersJson(const scheduler::Counters& c) {
       {"safety_net_rejections", c.safety_net_rejections},
       {"rescued", c.rescued},
       {"perception_cut", c.perception_cut()},
+      {"tilt_limited", c.tilt_limited()},
       {"deadline_hit", c.deadline_hit},
       {"stage_ms",
        {{"setup", t.setup_ms},

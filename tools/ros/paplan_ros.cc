@@ -32,14 +32,17 @@
 //                evaluated ones by c_tot on a colour ramp, the others by their reason),
 //                "trajectory" (LINE_STRIP through the published trajectory's points) and
 //                "features" (the frame's features in the depth camera's view, POINTS)
+//   config       std_msgs/String, latched: the resolved planner configuration (JSON, every
+//                option; core::PlannerConfigJson), published once at start
 //   counters     std_msgs/String: one `paplan run` output line (JSON, tools/cli_common.h
-//                StepJson) plus "dropped" and "rejected" (the node's counts so far), the frame's
+//                StepJson) plus "dropped" and "rejected" (the node's counts so far), "state"
+//                (p, v, a, R_WB: the state the frame was planned from), the frame's
 //                "landmarks", "landmarks_with_id" and "landmarks_with_covariance" (how many
 //                features it was planned with, and how many of them carried an id and a
 //                covariance), "candidates_recorded" (the frame's recorded candidates: zero
 //                unless markers were built) and "markers_published" (MarkerArrays so far)
-// Parameters (private): ~planner/<name> with the FRAME.json `planner` names (k_perc, budget_ms,
-// candidates, radius_plan, ...; SPEC §10 defaults), ~camera/<name> for the camera fields that
+// Parameters (private): ~planner/<name> with the FRAME.json `planner` names (profile, k_perc,
+// budget_ms, candidates, radius_plan, ...; the flight profile's defaults, docs/configuration.md), ~camera/<name> for the camera fields that
 // CameraInfo does not carry (exposure_s, sigma_px, R_BC, t_BC, z_min, z_max), ~depth_scale_m
 // (1e-3), ~backend ("" = fastest), ~frame_id ("world"), ~period_s (1/15: the frame period),
 // ~estimate_acceleration (true; false: the acceleration is taken as zero), ~acceleration_tau_s
@@ -78,6 +81,7 @@
 
 #include "cli_common.h"
 #include "paplan/core/config.h"
+#include "paplan/core/planner_options.h"
 #include "paplan/core/flatness.h"
 #include "paplan/core/yaw_policy.h"
 #include "paplan/scheduler/planner_session.h"
@@ -406,7 +410,7 @@ class Node {
     camera_params_ = ParamObject(pnh, "camera");
     pnh.param("depth_scale_m", depth_scale_m_, 1e-3);
     pnh.param("frame_id", frame_id_, std::string("world"));
-    pnh.param("period_s", period_s_, 1.0 / 15.0);
+    pnh.param("period_s", period_s_, core::kFramePeriodS);
     pnh.param("estimate_acceleration", estimate_acceleration_, true);
     double tau_s = 0.1;
     pnh.param("acceleration_tau_s", tau_s, tau_s);
@@ -427,6 +431,12 @@ class Node {
     trajectory_pub_ = nh.advertise<trajectory_msgs::MultiDOFJointTrajectory>("trajectory", 1);
     path_pub_ = nh.advertise<nav_msgs::Path>("path", 1);
     counters_pub_ = nh.advertise<std_msgs::String>("counters", 10);
+    // The resolved planner configuration (core/planner_options.h), latched: what the parameters
+    // gave, every option named, as `paplan config` prints it.
+    config_pub_ = nh.advertise<std_msgs::String>("config", 1, /*latch=*/true);
+    std_msgs::String resolved;
+    resolved.data = core::PlannerConfigJson(config_).dump();
+    config_pub_.publish(resolved);
     if (markers_) markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("markers", 1);
     subs_.push_back(nh.subscribe("camera_info", 1, &Node::OnCameraInfo, this));
     subs_.push_back(nh.subscribe("odometry", 10, &Node::OnOdometry, this));
@@ -564,7 +574,7 @@ class Node {
     // The candidates are recorded only for rviz: it costs memory and time per candidate.
     const bool build_markers = markers_ && markers_pub_.getNumSubscribers() > 0;
     frame.record_candidates = build_markers;
-    session_->config().seed = scheduler::StreamSeed(config_.seed, frames_++);
+    // The session plans its k-th frame with FrameSeed(planner.seed, k), as `paplan run` does.
     const auto step = session_->Step(frame, *depth, t, arrival);
     if (!step.ok()) return Reject("depth", step.status().message());
     last_t_ = t;
@@ -576,6 +586,14 @@ class Node {
     json out = tools::StepJson(*step, session_->incumbent(), t, backend_);
     out["dropped"] = dropped_;
     out["rejected"] = rejected_;
+    // The state the frame was planned from (odometry with the estimated acceleration), so that
+    // a log or a test can replay the frame through `paplan run` or Python.
+    json rows = json::array();
+    for (int r = 0; r < 3; ++r) rows.push_back({frame.state.R_WB(r, 0), frame.state.R_WB(r, 1), frame.state.R_WB(r, 2)});
+    out["state"] = {{"p", {frame.state.p.x(), frame.state.p.y(), frame.state.p.z()}},
+                    {"v", {frame.state.v.x(), frame.state.v.y(), frame.state.v.z()}},
+                    {"a", {frame.state.a.x(), frame.state.a.y(), frame.state.a.z()}},
+                    {"R_WB", rows}};
     out["landmarks"] = frame.features.size();
     out["landmarks_with_id"] = frame.feature_ids.size();
     out["landmarks_with_covariance"] = frame.feature_covariances.size();
@@ -726,7 +744,7 @@ class Node {
 
   core::PlannerConfig config_;
   json camera_params_;
-  double depth_scale_m_ = 1e-3, period_s_ = 1.0 / 15.0;
+  double depth_scale_m_ = 1e-3, period_s_ = core::kFramePeriodS;
   bool estimate_acceleration_ = true;
   std::optional<AccelerationEstimate> acceleration_;
   std::string frame_id_;
@@ -742,9 +760,8 @@ class Node {
   long long markers_published_ = 0;
   double odometry_stamp_ = -1e300;
   std::optional<double> last_t_;
-  std::uint64_t frames_ = 0;
   long long dropped_ = 0, rejected_ = 0;
-  ros::Publisher trajectory_pub_, path_pub_, counters_pub_, markers_pub_;
+  ros::Publisher trajectory_pub_, path_pub_, counters_pub_, config_pub_, markers_pub_;
   std::vector<ros::Subscriber> subs_;
 };
 

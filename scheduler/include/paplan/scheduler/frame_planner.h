@@ -150,6 +150,7 @@ struct Counters {
   long long pruned() const { return Named("pruned"); }
   // Of pruned: cut short inside the perception cost (kernels::CostCut).
   long long perception_cut() const { return count(core::Stage::kPerceptionCut); }
+  long long tilt_limited() const { return count(core::Stage::kTiltLimit); }  // of infeasible: the tilt limit
   long long infeasible() const { return Named("infeasible"); }
   long long colliding() const { return count(core::Stage::kCollision); }
   long long perception_degenerate() const { return count(core::Stage::kPerceptionDegenerate); }
