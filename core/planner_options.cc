@@ -351,6 +351,11 @@ const std::vector<FlightSetting>& FlightSettings() {
       {"rescue_candidates", 64,
        "Embree's second opinion on the pyramids' conservative rejections raised the aware planner's forest speed "
        "under the tilt limit from 2.15 to 2.62 m/s (docs/scheduler.md, \"Embree second opinion\")."},
+      {"yaw_mode", "aware",
+       "The yaw as a decision variable: over 10 world seeds never used to tune it (4–13), the aware rule took "
+       "the dense forest to more goals than facing the goal, and flew the road and the room faster, at the same "
+       "safety; confirmed on world seeds 1–3 and 14–16 (docs/results/flight_profile.md). With k_perc 0 the "
+       "end yaw faces the goal, so the agnostic baseline is the goal rule's."},
       {"invalid_depth", "max_range",
        "A hole in a depth image is mostly sky, range or a surface too oblique to return: as a wall at 0.5 m "
        "(occupied) it blocks every outdoor flight at once. As a surface at max_range_m the pyramids stay "

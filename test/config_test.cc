@@ -93,10 +93,13 @@ TEST(PlannerConfig, ErrorsNameTheField) {
   ExpectFieldError(ParsePlannerConfig(Parse("[]")).status(), "planner");
 }
 
-TEST(PlannerConfig, YawModeDefaultsToTheGoalAndReadsVelocity) {
+TEST(PlannerConfig, YawModeIsTheProfilesAndReadsVelocity) {
   const auto d = ParsePlannerConfig(json::object());
   ASSERT_TRUE(d.ok());
-  EXPECT_EQ(d->yaw_mode, YawMode::kFaceGoal);
+  EXPECT_EQ(d->yaw_mode, YawMode::kAware);  // the flight profile's
+  const auto paper = ParsePlannerConfig(Parse(R"({"profile": "paper"})"));
+  ASSERT_TRUE(paper.ok());
+  EXPECT_EQ(paper->yaw_mode, YawMode::kFaceGoal);  // SPEC §3
   const auto v = ParsePlannerConfig(Parse(R"({"yaw_mode": "velocity", "yaw_hold_radius": 0.5})"));
   ASSERT_TRUE(v.ok()) << v.status().message();
   EXPECT_EQ(v->yaw_mode, YawMode::kFaceVelocity);

@@ -136,7 +136,9 @@ TEST_F(RunCommand, UnderTheAwareYawTheStreamCarriesTheYawToFly) {
     EXPECT_LE(std::fabs(std::remainder(l["best"]["yaw_end"].get<double>() - facing, 2 * M_PI)), 0.3 + 1e-12);
   }
   EXPECT_EQ(lines[0]["best"]["yaw_rate0"], 0.0);
-  const auto g = Run(Frames(1));
+  std::vector<json> goal_rule = Frames(1);
+  goal_rule[0]["planner"]["yaw_mode"] = "goal";
+  const auto g = Run(goal_rule);
   ASSERT_EQ(g.exit_code, 0) << g.err;
   EXPECT_FALSE(Lines(g.out)[0]["best"].contains("yaw_end")) << g.out;
 }
@@ -372,10 +374,15 @@ TEST(RunCommandKitchen, StreamsTheRealSequenceInBudgetMode) {
 
 // Deterministic mode (3000 candidates a frame): independent of the machine. The first frame
 // (150) has no collision-free candidate among them (the camera faces the counter at arm's
-// length); from the first plan on, every frame flies a verified trajectory, new or kept.
+// length); from the first plan on, every frame flies a verified trajectory, new or kept. The
+// paper profile: the camera is handheld and does not follow the plan, and under the flight
+// profile's aware yaw rule frame 2's incumbent (planned to turn) no longer verifies from where
+// the camera went instead (no_solution, SPEC §7); conformance_test streams these frames under
+// the flight profile.
 TEST(RunCommandKitchen, PlansEveryFrameFromTheFirstPlanOnInDeterministicMode) {
   if (!testing::HaveRealFrames()) GTEST_SKIP() << "no real frames at " << testing::RealFramesDir();
-  const std::vector<json> frames = KitchenStream(KitchenPlanner({{"candidates", 3000}, {"seed", 1}}));
+  const std::vector<json> frames =
+      KitchenStream(KitchenPlanner({{"candidates", 3000}, {"seed", 1}, {"profile", "paper"}}));
   ASSERT_EQ(frames.size(), 50u);
   const std::vector<json> lines = RunKitchen(frames);
   ASSERT_EQ(lines.size(), frames.size());
