@@ -98,6 +98,18 @@ class RosNode:
         self.rt.stop(self.node)
         self.log.close()
 
+    def resolved(self):
+        """The latched `config` message, or None when the node exited (its exit code and log)."""
+        import rospy
+        from std_msgs.msg import String
+        config = []
+        self.handles.append(rospy.Subscriber("/config", String, lambda m: config.append(json.loads(m.data))))
+        self.rt.wait_until(lambda: config or self.node.poll() is not None, 30)
+        if config:
+            return config[0], None, None
+        self.node.wait(10)
+        return None, self.node.returncode, self.rt.read_log(self.log)
+
     @staticmethod
     def shutdown():
         if RosNode.master is not None:
@@ -216,6 +228,74 @@ class Conformance(unittest.TestCase):
         print("conformance: stream %s: %d frames, identical through %s" % (name, len(self.frames),
                                                                            ", ".join(sorted(outputs))))
         return reference, configs["run"]
+
+    def test_every_entry_point_resolves_the_defaults_alike(self):
+        """No planner settings anywhere: the ROS node with no parameters, `paplan run` with an empty
+        planner object, Python's Planner(), `paplan sim` with no planner flags and the library's
+        PlannerConfig{} (`paplan config --defaults`) resolve to one configuration, printed once."""
+        import paplan
+        configs = {}
+        stream = os.path.join(self.tmp.name, "empty.jsonl")
+        with open(stream, "w") as out:
+            out.write(json.dumps(json_frame(self.frames[0], numpy_state(self.frames[0]), 0.0, self.goal, self.camera,
+                                            {})) + "\n")
+        run = subprocess.run([PAPLAN, "run", "--print-config", stream], capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        configs["paplan run"] = json.loads(run.stdout)
+        sim = subprocess.run([PAPLAN, "sim", "--print-config"], capture_output=True, text=True, timeout=60)
+        self.assertEqual(sim.returncode, 0, sim.stderr)
+        sim = json.loads(sim.stdout)
+        configs["paplan sim"] = sim["planner"]
+        lib = subprocess.run([PAPLAN, "config", "--defaults"], capture_output=True, text=True, timeout=60)
+        self.assertEqual(lib.returncode, 0, lib.stderr)
+        configs["PlannerConfig{}"] = json.loads(lib.stdout)
+        configs["python"] = paplan.Planner().config
+        if NODE is not None:
+            import rospy
+            node = RosNode({})
+            rospy.delete_param("/paplan_ros/planner")  # no parameters at all
+            try:
+                configs["ros"], code, log = node.resolved()
+            finally:
+                node.stop()
+            self.assertIsNotNone(configs["ros"], "the node exited %s:\n%s" % (code, log))
+        reference = configs["PlannerConfig{}"]
+        print("conformance: the default configuration:\n" + json.dumps(reference, indent=1, sort_keys=True))
+        for who, config in configs.items():
+            self.assertEqual(config, reference, who)
+        self.assertEqual(reference["profile"], "flight")
+        # What the simulator adds to fly its worlds: their floor and a deterministic count.
+        flown = sim["flown"]
+        self.assertEqual(flown["z_floor"], 0.6)
+        self.assertEqual(flown["candidates"], 3000)
+        self.assertEqual({k: v for k, v in flown.items() if k not in ("z_floor", "candidates")},
+                         {k: v for k, v in reference.items() if k not in ("z_floor", "candidates", "seed")})
+
+    def test_a_bad_profile_is_one_line_naming_it_everywhere(self):
+        import paplan
+        stream = os.path.join(self.tmp.name, "bad.jsonl")
+        with open(stream, "w") as out:
+            out.write(json.dumps(json_frame(self.frames[0], numpy_state(self.frames[0]), 0.0, self.goal, self.camera,
+                                            {"profile": "race"})) + "\n")
+        for args in (["run", stream], ["sim", "--profile", "race", "--out", self.tmp.name]):
+            r = subprocess.run([PAPLAN] + args, capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertEqual(r.stdout, "")
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertIn("profile: expected flight or paper", r.stderr)
+        with self.assertRaisesRegex(ValueError, r"config\.profile: expected flight or paper"):
+            paplan.Planner({"profile": "race"})
+        with self.assertRaisesRegex(ValueError, r"config\.tilt_max_deg"):
+            paplan.sim(config={"tilt_max_deg": 120})
+        if NODE is not None:
+            node = RosNode({"profile": "race"})
+            try:
+                config, code, log = node.resolved()
+            finally:
+                node.stop()
+            self.assertIsNone(config)
+            self.assertEqual(code, 2, log)
+            self.assertIn("~planner.profile: expected flight or paper", log)
 
     def test_the_paper_profile_stream(self):
         lines, config = self.through_all("paper")
