@@ -273,6 +273,52 @@ TEST_F(SimCommand, TheTiltLimitBoundsTheFlownAttitude) {
   EXPECT_GT(steepest(free), 25.0);
 }
 
+// --planner FILE.json takes FRAME.json's `planner` object: the same flight as the same settings
+// given as flags, and the flags override the file's values. --print-config says what the
+// options resolved to, and flies nothing.
+TEST_F(SimCommand, APlannerFileIsTheSameAsItsFlags) {
+  const auto file = dir_.path() / "planner.json";
+  testing::WriteFile(file, R"({"profile": "paper", "tilt_max_deg": 30, "yaw_mode": "aware", "candidates": 150})");
+  const std::string args = " --world plane --runs 1 --seed 3 --max-duration-s 6";
+  const auto from_file = dir_.path() / "file", from_flags = dir_.path() / "flags";
+  const auto a = Sim("--planner '" + file.string() + "'" + args + " --out '" + from_file.string() + "'");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_NE(a.err.find("planner aware (k_perc 100)"), std::string::npos) << a.err;
+  EXPECT_NE(a.err.find("tilt limit 30 deg"), std::string::npos) << a.err;
+  const auto b = Sim("--profile paper --tilt-max-deg 30 --yaw-mode aware --candidates 150" + args + " --out '" +
+                     from_flags.string() + "'");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(testing::ReadFile(from_file / "metrics.json"), testing::ReadFile(from_flags / "metrics.json"));
+
+  const auto printed = Sim("--planner '" + file.string() + "' --tilt-max-deg 20 --print-config");
+  ASSERT_EQ(printed.exit_code, 0) << printed.err;
+  const json c = json::parse(printed.out);
+  EXPECT_EQ(c["planner"]["profile"], "paper");
+  EXPECT_EQ(c["planner"]["tilt_max_deg"], 20.0);  // the flag over the file
+  EXPECT_EQ(c["planner"]["yaw_mode"], "aware");
+  EXPECT_EQ(c["planner"]["sampling_attitude"], "body");  // the paper's
+  EXPECT_EQ(c["flown"]["z_floor"], 0.6);  // the worlds' floor
+  EXPECT_EQ(c["flown"]["candidates"], 150);
+  const auto defaults = Sim("--print-config");
+  ASSERT_EQ(defaults.exit_code, 0) << defaults.err;
+  const json d = json::parse(defaults.out);
+  EXPECT_EQ(d["planner"]["profile"], "flight");
+  EXPECT_EQ(d["flown"]["candidates"], 3000);
+  // A file with an unknown option, a bad value or a seed names it, with the file.
+  for (const auto& [text, field] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"tilt": 30})", "planner.tilt: unknown field"},
+           {R"({"rest_clearance": -1})", "planner.rest_clearance"},
+           {R"({"seed": 4})", "planner.seed: the simulator derives"},
+           {R"([1, 2])", "expected a planner object"}}) {
+    testing::WriteFile(file, text);
+    const auto r = Sim("--planner '" + file.string() + "' --out '" + (dir_.path() / "bad").string() + "'");
+    EXPECT_EQ(r.exit_code, 2) << text << ": " << r.err;
+    EXPECT_NE(r.err.find(field), std::string::npos) << text << ": " << r.err;
+    EXPECT_NE(r.err.find("--planner"), std::string::npos) << text << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
 TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
   const std::string out = " --out '" + (dir_.path() / "x").string() + "'";
   for (const auto& [args, field] : std::vector<std::pair<std::string, std::string>>{
@@ -301,6 +347,13 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--tilt-max-deg 95" + out, "--tilt-max-deg"},
            {"--tilt-max-deg nan" + out, "--tilt-max-deg"},
            {"--k-perc -1" + out, "--k-perc"},
+           {"--profile race" + out, "--profile"},
+           {"--planner nowhere.json" + out, "--planner"},
+           {"--yaw-rate-max 50" + out, "--yaw-rate-max"},  // more than w_max
+           {"--depth-range 4,2" + out, "--depth-range"},
+           {"--depth-range 4" + out, "--depth-range"},
+           {"--way-out maybe" + out, "--way-out"},
+           {"--z-floor low" + out, "--z-floor"},
            {"--compare --k-perc 10" + out, "--k-perc"}}) {
     const auto r = Sim(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
