@@ -81,6 +81,7 @@ struct DemoOptions {
   long long candidates = 2000;
   std::string png = "paplan_demo.png";  // "" = no picture
   std::string write_frame;               // a directory: the frame as FRAME.json + depth.png
+  std::string profile = "flight";        // the planner's profile: flight or paper (SPEC §10)
   std::string backend;
 };
 int RunDemo(const DemoOptions& opt);

@@ -141,7 +141,8 @@ void WriteFrame(const std::string& dir, const cv::Mat& depth_mm, const scheduler
   if (!cv::imwrite((d / "depth.png").string(), depth_mm)) throw UsageError("--write-frame: cannot write " + (d / "depth.png").string());
   nlohmann::json features = nlohmann::json::array();
   for (const Vec3& f : in.features) features.push_back(JsonVector(f));
-  nlohmann::json planner = {{"candidates", in.config.candidates},
+  nlohmann::json planner = {{"profile", core::ToString(in.config.profile)},
+                            {"candidates", in.config.candidates},
                             {"seed", in.config.seed},
                             {"k_perc", 100.0},
                             {"invalid_depth", "max_range"}};
@@ -177,6 +178,10 @@ int RunDemo(const DemoOptions& opt) {
   in.state.R_WB = core::AttitudeFromAcceleration(in.state.a, 0.0);
   in.goal = world.goal;
   in.features = world.LandmarkPositions();
+  core::Profile profile = core::Profile::kFlight;
+  if (!core::ParseProfile(opt.profile, &profile))
+    throw UsageError("--profile: expected flight or paper, got \"" + opt.profile + "\"");
+  in.config = core::PlannerConfig(profile);
   in.config.candidates = opt.candidates;
   in.config.seed = opt.seed;
   in.config.depth.invalid = core::InvalidDepthPolicy::kMaxRange;  // the sky is far, not a wall
@@ -190,8 +195,10 @@ int RunDemo(const DemoOptions& opt) {
   const core::DepthImage depth = rendered.ToDepthImage(in.config.depth);
 
   std::printf("paplan demo: one planning frame, vehicle at (0, 0, 1.2) m flying 1 m/s towards the goal (9, 0, 1.2) m\n");
-  std::printf("past a box and a pillar; depth %dx%d ray-cast, %zu landmark features, %lld candidates, %s backend.\n\n",
-              depth.width(), depth.height(), in.features.size(), opt.candidates, kernels::ToString(backend));
+  std::printf("past a box and a pillar; depth %dx%d ray-cast, %zu landmark features, %lld candidates, %s backend,\n"
+              "the %s profile (docs/configuration.md).\n\n",
+              depth.width(), depth.height(), in.features.size(), opt.candidates, kernels::ToString(backend),
+              core::ToString(profile));
   std::printf("%-8s %-14s | %6s %6s %5s | %5s %6s | %8s %7s %7s | %5s %5s %5s %5s %4s | %6s\n", "planner", "light",
               "end x", "end y", "T", "m/s", "rad/s", "c_perc", "c_speed", "c_tot", "prune", "infea", "coll", "eval",
               "pyr", "ms");

@@ -137,6 +137,7 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--seed", demo.seed, "Seed of the scene's landmarks, depth noise and candidates");
   demo_cmd->add_option("--candidates", demo.candidates, "Candidates per plan")
       ->check(CLI::Range(1LL, limits::kMaxPlanCandidates));
+  demo_cmd->add_option("--profile", demo.profile, "The planner's profile: flight (the default) or paper (SPEC 10)");
   demo_cmd->add_option("--png", demo.png, "Where to write the overlay (\"\" for none)");
   demo_cmd->add_option("--write-frame", demo.write_frame,
                        "Also write the frame (indoor light) as DIR/frame.json + DIR/depth.png, for `paplan plan`");

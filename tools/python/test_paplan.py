@@ -158,7 +158,53 @@ class CostTest(unittest.TestCase):
             paplan.cost(bad)
 
 
+class ConfigTest(unittest.TestCase):
+    def test_the_default_planner_is_the_flight_profile(self):
+        c = paplan.Planner().config
+        self.assertEqual(c["profile"], "flight")
+        self.assertEqual(c["tilt_max_deg"], 25.0)
+        self.assertEqual(c["yaw_mode"], "aware")
+        self.assertIsNone(c["candidates"])  # budget mode
+        p = paplan.Planner({"profile": "paper", "rescue_candidates": 4}).config
+        self.assertEqual(p["profile"], "paper")
+        self.assertEqual(p["tilt_max_deg"], 90.0)
+        self.assertEqual(p["rescue_candidates"], 4)  # an option over the profile
+        self.assertEqual(paplan.Planner(p).config, p)  # what it prints, it reads back
+
+    def test_each_step_draws_its_own_seed_and_reset_starts_again(self):
+        planner = paplan.Planner(CONFIG)
+        first = [planner.step(depth_mm(), CAMERA, state(0.0), GOAL, landmarks(), 0.0)]
+        first.append(planner.step(depth_mm(), CAMERA, state(0.0), GOAL, landmarks(), 0.0))
+        planner.reset()
+        again = [planner.step(depth_mm(), CAMERA, state(0.0), GOAL, landmarks(), 0.0)]
+        again.append(planner.step(depth_mm(), CAMERA, state(0.0), GOAL, landmarks(), 0.0))
+        for a, b in zip(first, again):
+            self.assertEqual(a["best"], b["best"])
+            self.assertEqual(a["counters"]["infeasible"], b["counters"]["infeasible"])
+        # Frame 1 plans the same frame with another seed: another search, not a copy of frame 0's.
+        once = paplan.Planner(CONFIG).plan(depth_mm(), CAMERA, state(0.0), GOAL, landmarks())
+        self.assertNotEqual((first[1]["counters"]["infeasible"], first[1]["counters"]["colliding"]),
+                            (once["counters"]["infeasible"], once["counters"]["colliding"]))
+
+    def test_bad_configuration_names_the_option(self):
+        with self.assertRaisesRegex(ValueError, r"^config\.profile: expected flight or paper"):
+            paplan.Planner({"profile": "race"})
+        with self.assertRaisesRegex(ValueError, r"^config\.rescue_candidates"):
+            paplan.Planner({"rescue_candidates": -1})
+        with self.assertRaisesRegex(ValueError, r"^config\.yaw_mode"):
+            paplan.sim(config={"yaw_mode": "spin"})
+        with self.assertRaisesRegex(ValueError, r"^config\.seed: the simulator derives"):
+            paplan.sim(config={"seed": 3})
+
+
 class SimTest(unittest.TestCase):
+    def test_the_planner_object_reaches_the_simulated_planner(self):
+        slow = paplan.sim(world="plane", runs=1, seed=3, candidates=200, max_duration_s=4.0,
+                          config={"v_max": 0.8, "yaw_mode": "goal"})
+        self.assertLessEqual(slow["runs"][0]["mean_speed_m_s"], 0.8)
+        fast = paplan.sim(world="plane", runs=1, seed=3, candidates=200, max_duration_s=4.0)
+        self.assertGreater(fast["runs"][0]["mean_speed_m_s"], 0.8)
+
     def test_flies_a_short_run_and_returns_the_metrics(self):
         out = paplan.sim(world="indoor", planner="aware", runs=1, seed=3, candidates=200, max_duration_s=2.0)
         self.assertEqual(out["planner"], "aware")

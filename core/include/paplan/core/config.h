@@ -1,4 +1,5 @@
-// Configuration with the SPEC §10 defaults, and its JSON form (SPEC §9).
+// The planner configuration (its options and profiles: planner_options.h), the camera and the
+// `cost` scenario, and their JSON form (SPEC §9).
 //
 // Every parser returns Expected<T>; its error names the field, e.g. "planner.v_max: must be
 // in (0, 100], got -1". Unknown fields are errors too, so that a typo does not silently fall

@@ -6,7 +6,7 @@
 //   "state":   {"p": [3], "v": [3], "a": [3], "R_WB": [[3],[3],[3]] or "q_WB": [w,x,y,z] or "yaw": rad},
 //   "goal":    [3],
 //   "features": [[3], ...],
-//   "planner": {...}        (optional, every field with the SPEC §10 default; config.h)
+//   "planner": {...}        (optional: the flight profile and any option of planner_options.h)
 //   "vio_camera": {...}     (optional, as `camera`: the camera whose features the perception
 //                            cost uses, when it is not the depth camera; SPEC is silent)
 // }
