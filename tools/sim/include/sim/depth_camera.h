@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "paplan/core/config.h"
 #include "paplan/core/camera.h"
 #include "paplan/core/depth_image.h"
 #include "sim/world.h"
@@ -40,7 +41,7 @@ core::Camera DefaultDepthCamera();
 struct DepthCameraOptions {
   std::string model = "default";  // the DepthSensorModel these options came from (for reports)
   core::Camera camera = DefaultDepthCamera();  // intrinsics and mount (exposure/σ_n unused)
-  double rate_hz = 15.0;
+  double rate_hz = core::kFrameRateHz;  // SPEC §10
   double min_range_m = 0.3;
   double max_range_m = 20.0;
   double noise_coeff_per_m = 0.005;  // σ(Z) = k Z²: 8 cm at 4 m, about a D455
