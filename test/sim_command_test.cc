@@ -9,6 +9,7 @@
 #include <sstream>
 #include <vector>
 
+#include "paplan/core/planner_options.h"
 #include "paplan/core/types.h"
 #include "testing/run_command.h"
 
@@ -32,6 +33,20 @@ TEST_F(SimCommand, TheWorldHelpListsTheCatalogue) {
   EXPECT_NE(r.out.find("indoor|road|forest|forest_dense|forest_dense_thick (or a test world: plane|box|blank_wall)"),
             std::string::npos)
       << r.out;
+}
+
+// Every planner option has a flag of its name (core/planner_options.h); --seed, --k-perc,
+// --candidates, --budget-ms and --threads keep the simulator's own meanings (the runs' seed,
+// the aware runs' weight, the mode).
+TEST_F(SimCommand, TheHelpListsAFlagForEveryPlannerOption) {
+  const auto r = Sim("--help");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const core::PlannerOption& o : core::PlannerOptions()) {
+    const std::string flag = core::SimFlagName(o.name) + " ";
+    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+  }
+  EXPECT_NE(r.out.find("--profile"), std::string::npos);
+  EXPECT_NE(r.out.find("--print-config"), std::string::npos);
 }
 
 // The agnostic planner flies the plane at up to 3.8 m/s under 8 ms of exposure and loses the
