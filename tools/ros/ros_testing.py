@@ -56,6 +56,20 @@ def stop(process, timeout=10):
         process.wait()
 
 
+def start_node(test, node, master, ns, params, nodes):
+    """The node binary in namespace ns (topics /ns/depth, ...), with private parameters params,
+    logging to MASTER_HOME/ns.log (closed when the test ends); appended to nodes, which the test
+    stops. Returns (process, log)."""
+    import rospy
+    for k, v in params.items():
+        rospy.set_param("/%s/paplan_ros/%s" % (ns, k), v)
+    log = open(os.path.join(master.home, ns + ".log"), "w+")
+    test.addCleanup(log.close)
+    process = subprocess.Popen([node, "__ns:=/" + ns], stdout=log, stderr=subprocess.STDOUT)
+    nodes.append(process)
+    return process, log
+
+
 def read_log(f):
     f.flush()
     with open(f.name) as g:

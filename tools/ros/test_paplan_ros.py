@@ -22,7 +22,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import ros_testing  # noqa: E402
 
 NODE = sys.argv.pop(1) if len(sys.argv) > 1 else "paplan_ros"
-PLANNER = {"candidates": 300, "seed": 7, "invalid_depth": "max_range"}
+# The goal rule: the test checks the published yaw against the goal's bearing.
+PLANNER = {"candidates": 300, "seed": 7, "invalid_depth": "max_range", "yaw_mode": "goal"}
 
 
 class RosNodeTest(unittest.TestCase):
@@ -49,15 +50,8 @@ class RosNodeTest(unittest.TestCase):
         return ros_testing.read_log(self.log)
 
     def start_node(self, ns, params):
-        """Another node, in namespace ns (topics /ns/depth, ...), with private parameters params."""
-        import rospy
-        for k, v in params.items():
-            rospy.set_param("/%s/paplan_ros/%s" % (ns, k), v)
-        log = open(os.path.join(self.master.home, ns + ".log"), "w+")
-        self.addCleanup(log.close)
-        node = subprocess.Popen([NODE, "__ns:=/" + ns], stdout=log, stderr=subprocess.STDOUT)
-        self.extra_nodes.append(node)
-        return node, log
+        """Another node in namespace ns (topics /ns/depth, ...), with private parameters params."""
+        return ros_testing.start_node(self, NODE, self.master, ns, params, self.extra_nodes)
 
     def test_plans_every_frame_and_skips_bad_messages(self):
         import numpy as np

@@ -39,51 +39,22 @@ sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import ros_testing  # noqa: E402
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "test", "conformance"))
+import kitchen_stream  # noqa: E402
+
 NODE = sys.argv.pop(1) if len(sys.argv) > 1 else "paplan_ros"
 DATA_DIR = sys.argv.pop(1) if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "../../test/data")
-FIRST, END = 150, 200  # frames [FIRST, END)
-RATE_HZ = 30.0
 BUDGET_MS = 60.0  # the launch file's default
 README = os.environ.get("PAPLAN_README", os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../README.md"))
-# The forward mount (core/camera.cc ForwardCameraRotation): columns are the camera axes in B.
-R_BC = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-FX = FY = 585.0
-CX, CY, W, H = 320.0, 240.0, 640, 480
+RATE_HZ = kitchen_stream.RATE_HZ
+FX, FY, CX, CY = (kitchen_stream.CAMERA[k] for k in ("fx", "fy", "cx", "cy"))
+W, H = kitchen_stream.CAMERA["width"], kitchen_stream.CAMERA["height"]
 
 
 def kitchen_frames():
-    """The 50 frames: depth (uint16 mm), R_WB, p, v (world), landmarks, and the goal. The dataset's
-    world has the axes of a level camera (x right, y down, z forward); it is turned into a z-up
-    world by R_BC, as run_command_test's KitchenStream does."""
-    import cv2
-    rgbd = os.path.join(DATA_DIR, "rgbd-frames")
-    R, p, depth = [], [], []
-    for k in range(FIRST, END):
-        m = np.loadtxt(os.path.join(rgbd, "frame-%06d.pose.txt" % k))
-        R_WC = R_BC @ m[:3, :3]
-        R.append(R_WC @ R_BC.T)
-        p.append(R_BC @ m[:3, 3])  # t_BC = 0
-        d = cv2.imread(os.path.join(rgbd, "frame-%06d.depth.png" % k), cv2.IMREAD_UNCHANGED)
-        if d is None or d.dtype != np.uint16 or d.shape != (H, W):
-            raise RuntimeError("frame %d: not a %dx%d 16-bit depth image" % (k, W, H))
-        depth.append(d)
-    n = len(p)
-    frames = []
-    for i in range(n):
-        lo, hi = max(0, i - 1), min(n - 1, i + 1)
-        v = (p[hi] - p[lo]) * (RATE_HZ / (hi - lo))
-        # 150 landmarks at random pixels with depth in (0.3, 10) m, seeded by the frame number.
-        rng = np.random.default_rng(FIRST + i)
-        metres = depth[i].astype(np.float64) * 1e-3
-        us, vs = rng.integers(0, W, 20000), rng.integers(0, H, 20000)
-        z = metres[vs, us]
-        keep = (z > 0.3) & (z < 10.0)
-        us, vs, z = us[keep][:150], vs[keep][:150], z[keep][:150]
-        x_C = np.stack([(us - CX) / FX * z, (vs - CY) / FY * z, z], axis=1)
-        landmarks = x_C @ (R[i] @ R_BC).T + p[i]
-        frames.append({"t": 100.0 + i / RATE_HZ, "depth": depth[i], "R_WB": R[i], "p": p[i], "v": v,
-                       "landmarks": landmarks})
-    goal = p[0] + 5.0 * (R[0] @ R_BC)[:, 2]
+    """The 50 frames (test/conformance/kitchen_stream.py, which conformance_test streams too):
+    depth (uint16 mm), R_WB, p, v (world), landmarks, and the goal."""
+    frames, goal, _ = kitchen_stream.frames(DATA_DIR)
     return frames, goal
 
 

@@ -173,14 +173,7 @@ class RosVioMarkersTest(unittest.TestCase):
 
     def start_node(self, ns, params):
         """A node in namespace ns (topics /ns/depth, ...), with private parameters params."""
-        import rospy
-        for k, v in params.items():
-            rospy.set_param("/%s/paplan_ros/%s" % (ns, k), v)
-        log = open(os.path.join(self.master.home, ns + ".log"), "w+")
-        self.addCleanup(log.close)
-        node = subprocess.Popen([NODE, "__ns:=/" + ns], stdout=log, stderr=subprocess.STDOUT)
-        self.extra_nodes.append(node)
-        return node, log
+        return ros_testing.start_node(self, NODE, self.master, ns, params, self.extra_nodes)
 
     def test_reads_ids_and_covariances_of_the_vio_clouds_and_rejects_malformed_ones(self):
         # The acceleration is taken as zero: the twist's frame changes on the last frame.
