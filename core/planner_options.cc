@@ -433,14 +433,21 @@ Expected<json> OptionValueFromText(const PlannerOption& opt, const std::string& 
     case OptionKind::kNumber:
       if (!number(text, &v)) return Status::InvalidArgument("expected a number, got \"" + text + "\"");
       return json(v);
-    case OptionKind::kInteger:
-    case OptionKind::kSeed: {
+    case OptionKind::kInteger: {
       char* end = nullptr;
       errno = 0;
       const long long n = std::strtoll(text.c_str(), &end, 10);
       if (text.empty() || *end != '\0' || errno != 0)
         return Status::InvalidArgument("expected an integer, got \"" + text + "\"");
       return json(n);
+    }
+    case OptionKind::kSeed: {
+      char* end = nullptr;
+      errno = 0;
+      const unsigned long long n = std::strtoull(text.c_str(), &end, 10);
+      if (text.empty() || text[0] == '-' || *end != '\0' || errno != 0)
+        return Status::InvalidArgument("expected an integer in [0, 2^64), got \"" + text + "\"");
+      return json(static_cast<std::uint64_t>(n));
     }
     case OptionKind::kBool:
       if (text == "true" || text == "1") return json(true);

@@ -188,6 +188,9 @@ TEST(PlannerOptions, FlagsReadTheirTextAsTheOptionsJson) {
   EXPECT_EQ(*OptionValueFromText(*FindPlannerOption("depth_range"), "1.5,4"), json::array({1.5, 4.0}));
   EXPECT_FALSE(OptionValueFromText(*FindPlannerOption("depth_range"), "1.5").ok());
   EXPECT_EQ(*OptionValueFromText(*FindPlannerOption("z_floor"), "none"), json(nullptr));
+  EXPECT_EQ(*OptionValueFromText(*FindPlannerOption("seed"), "18446744073709551615"),
+            json(std::uint64_t{18446744073709551615ull}));
+  EXPECT_FALSE(OptionValueFromText(*FindPlannerOption("seed"), "-1").ok());
   EXPECT_FALSE(OptionValueFromText(*FindPlannerOption("v_max"), "none").ok());
   // A flag's value is then checked by the same reader as a file's.
   json j = {{"tilt_max_deg", *OptionValueFromText(*FindPlannerOption("tilt_max_deg"), "95")}};
