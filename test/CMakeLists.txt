@@ -90,9 +90,9 @@ add_test(NAME InstallConsumer
 set_tests_properties(InstallConsumer PROPERTIES TIMEOUT 180)
 
 # The closed-loop outcome counts (tools/closed_loop_sweep.sh) on the open test world: the script
-# flies, writes summary.md and counts a goal.
+# flies, writes summary.md and counts a goal; SIM_ARGS reach every flight and its params.json.
 add_test(NAME ClosedLoopSweep
-  COMMAND bash -c "rm -rf sweep && bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep && grep -q '| plane | aware | 300 | 2 | 2 | 0 | 0 |' sweep/summary.md"
+  COMMAND bash -c "rm -rf sweep && SIM_ARGS='--depth-sensor default' bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep && grep -q '| plane | aware | 300 | 2 | 2 | 0 | 0 |' sweep/summary.md && grep -q '\"sim_args\": \"--depth-sensor default\"' sweep/plane_ws1_aware_c300.params.json && ! SIM_ARGS='--depth-sensor bogus' bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep_bad 2>/dev/null && grep -q 'depth-sensor' sweep_bad/plane_ws1_aware_c300.log"
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(ClosedLoopSweep PROPERTIES TIMEOUT 180
   ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=2")

@@ -10,6 +10,8 @@
 #   CANDIDATES="3000 20000" RUNS=10 SEED=1 tools/closed_loop_sweep.sh OUT_DIR
 #   YAW_MODES="goal velocity" tools/closed_loop_sweep.sh OUT_DIR   # paplan sim --yaw-mode
 #   VMAXES="2 3 5" PLANNERS=aware tools/closed_loop_sweep.sh OUT_DIR  # paplan sim --v-max
+#   SIM_ARGS="--depth-sensor d435 --invalid-depth occupied" tools/closed_loop_sweep.sh OUT_DIR
+#                     # more paplan sim options for every flight (named in <folder>.params.json)
 #
 # WORLDS defaults to the paper's three worlds and forest_dense (docs/simulator.md, "Worlds"; its
 # runs mostly stall early, and it adds about a third to the time). YAW_MODES and VMAXES are unset
@@ -41,6 +43,7 @@ yaw_modes=${YAW_MODES:-}
 vmaxes=${VMAXES:-}
 runs=${RUNS:-10}
 seed=${SEED:-1}
+read -r -a sim_args <<<"${SIM_ARGS:-}"
 [ -x "$paplan" ] || { echo "$0: PAPLAN: $paplan is not an executable (run tools/setup.sh first)" >&2; exit 2; }
 for y in $yaw_modes; do
   case $y in goal | velocity | aware) ;; *) echo "$0: YAW_MODES: expected goal, velocity or aware, got \"$y\"" >&2; exit 2 ;; esac
@@ -63,10 +66,10 @@ for w in $worlds; do
             if [ "$y" != - ]; then dir+="_y$y"; extra+=(--yaw-mode "$y"); fi
             if [ "$v" != - ]; then dir+="_v$v"; extra+=(--v-max "$v"); fi
             echo "sweep: $w world seed $ws, $p, $c candidates, yaw ${y/#-/default}, v_max ${v/#-/default}, $runs runs" >&2
-            printf '{"world": "%s", "world_seed": %s, "planner": "%s", "candidates": %s, "yaw_mode": "%s", "v_max": "%s"}\n' \
-              "$w" "$ws" "$p" "$c" "${y/#-/default}" "${v/#-/default}" >"$dir.params.json"
+            printf '{"world": "%s", "world_seed": %s, "planner": "%s", "candidates": %s, "yaw_mode": "%s", "v_max": "%s", "sim_args": "%s"}\n' \
+              "$w" "$ws" "$p" "$c" "${y/#-/default}" "${v/#-/default}" "${SIM_ARGS:-}" >"$dir.params.json"
             "$paplan" sim --world "$w" --world-seed "$ws" --planner "$p" --candidates "$c" --runs "$runs" \
-              --seed "$seed" "${extra[@]}" --out "$dir" >"$dir.summary.json" 2>"$dir.log" ||
+              --seed "$seed" "${extra[@]}" "${sim_args[@]}" --out "$dir" >"$dir.summary.json" 2>"$dir.log" ||
               { echo "$0: paplan sim failed, see $dir.log" >&2; exit 1; }
           done
         done
