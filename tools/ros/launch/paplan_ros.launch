@@ -1,10 +1,12 @@
 <!-- paplan_ros: the planner as a ROS 1 node (tools/ros/paplan_ros.cc). Remap the five inputs to
-     your drivers' topics; planner settings are the FRAME.json `planner` names (SPEC §10).
-     The arguments override the settings most often changed per vehicle, e.g.
+     your drivers' topics; planner settings are the FRAME.json `planner` names
+     (docs/configuration.md): the flight profile unless `profile` says paper, and any ~planner/
+     parameter over it. The arguments override the settings most often changed per vehicle, e.g.
        roslaunch paplan paplan_ros.launch radius_plan:=0.26 budget_ms:=50
      (ROS_PACKAGE_PATH must hold the package: build/tools/ros, where the build puts package.xml,
      this file and the node; ros_launch_test runs it so). -->
 <launch>
+  <arg name="profile" default="flight"/>
   <arg name="budget_ms" default="60"/>
   <arg name="k_perc" default="100"/>
   <arg name="radius_plan" default="0.46"/>
@@ -36,6 +38,7 @@
     <param name="acceleration_tau_s" value="0.1"/>
     <param name="markers" value="true"/>
     <param name="markers_max_candidates" value="200"/>
+    <param name="planner/profile" value="$(arg profile)"/>
     <param name="planner/budget_ms" value="$(arg budget_ms)"/>
     <param name="planner/k_perc" value="$(arg k_perc)"/>
     <param name="planner/radius_plan" value="$(arg radius_plan)"/>
