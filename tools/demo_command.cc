@@ -144,7 +144,7 @@ void WriteFrame(const std::string& dir, const cv::Mat& depth_mm, const scheduler
   nlohmann::json planner = {{"profile", core::ToString(in.config.profile)},
                             {"candidates", in.config.candidates},
                             {"seed", in.config.seed},
-                            {"k_perc", 100.0},
+                            {"k_perc", core::PlannerConfig(in.config.profile).k_perc},  // the aware choice's
                             {"invalid_depth", "max_range"}};
   const nlohmann::json frame = {
       {"depth", {{"path", "depth.png"}, {"scale_m", 1e-3}}},
@@ -205,7 +205,8 @@ int RunDemo(const DemoOptions& opt) {
   for (const auto& [light, exposure] : {std::pair<const char*, double>{"sunny 0.05 ms", 0.05e-3},
                                         {"indoor 8 ms", 8e-3},
                                         {"dark 20 ms", 20e-3}}) {
-    for (const double k_perc : {100.0, 0.0}) {
+    // The aware planner is the profile's k_perc; the agnostic one k_perc 0.
+    for (const double k_perc : {core::PlannerConfig(profile).k_perc, 0.0}) {
       in.config.k_perc = k_perc;
       in.vio_camera->exposure_s = exposure;
       scheduler::PlannerSession session(in.config, backend);
