@@ -53,7 +53,6 @@ PlannerOption Choice(PlannerOption o, std::vector<std::string> choices) {
 
 constexpr OptionKind kNum = OptionKind::kNumber, kInt = OptionKind::kInteger, kBool = OptionKind::kBool,
                      kStr = OptionKind::kChoice, kRng = OptionKind::kRange;
-const double kInf = limits::kMaxPosition;
 
 std::vector<PlannerOption> MakeOptions() {
   namespace L = limits;
