@@ -355,6 +355,13 @@ const std::vector<FlightSetting>& FlightSettings() {
        "the dense forest to more goals than facing the goal, and flew the road and the room faster, at the same "
        "safety; confirmed on world seeds 1–3 and 14–16 (docs/results/flight_profile.md). With k_perc 0 the "
        "end yaw faces the goal, so the agnostic baseline is the goal rule's."},
+      {"k_perc", 30.0,
+       "The perception weight that flies best under the flight profile: chosen on world seeds 4–13 of the dense "
+       "forest (37 of 40 goals at 2.37 m/s against k_perc 100's 35 of 40 at 1.72 m/s) and confirmed on seeds "
+       "1–3 and 14–18, where every world flies faster and the dense forest arrives more often "
+       "(docs/results/flight_profile.md). On the trade-off curve k_perc 30 keeps most of k_perc 100's lower position "
+       "std (road −16 % against −18 %, forest −25 % against −29 %) for a speed penalty of 1–6 % against 8–16 % "
+       "(docs/simulator.md, \"The trade-off curve\")."},
       {"invalid_depth", "max_range",
        "A hole in a depth image is mostly sky, range or a surface too oblique to return: as a wall at 0.5 m "
        "(occupied) it blocks every outdoor flight at once. As a surface at max_range_m the pyramids stay "

@@ -2,10 +2,13 @@
 // exit-2 contract for bad frames.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "paplan/core/config.h"
 #include "testing/run_command.h"
 
 namespace paplan {
@@ -58,7 +61,10 @@ TEST_F(PlanCommand, PrintsTheChoiceAndCountersThatAddUp) {
   const json& b = out["best"];
   for (const char* k : {"p0", "v0", "a0", "pf"}) EXPECT_EQ(b[k].size(), 3u) << k;
   EXPECT_GT(b["T"].get<double>(), 0.0);
-  EXPECT_NEAR(b["c_tot"].get<double>(), 100.0 * b["c_perc"].get<double>() + b["c_speed"].get<double>(), 1e-9);
+  // c_tot = k_perc c_perc + c_speed (SPEC §7), plus rest_cost for a tight rest: the defaults'.
+  const core::PlannerConfig defaults;
+  const double extra = b["c_tot"].get<double>() - defaults.k_perc * b["c_perc"].get<double>() - b["c_speed"].get<double>();
+  EXPECT_TRUE(std::fabs(extra) < 1e-9 || std::fabs(extra - defaults.rest_cost) < 1e-9) << b.dump();
   const json& c = out["counters"];
   EXPECT_EQ(c["generated"], 300);
   EXPECT_EQ(c["generated"].get<long long>(), c["pruned"].get<long long>() + c["infeasible"].get<long long>() +

@@ -31,7 +31,7 @@ int RunStream(const StreamOptions& opt);
 
 struct SimCommandOptions {
   std::string world = "indoor";
-  // aware (k_perc: the planner's, 100 by default) | agnostic (k_perc 0) | FILE.json, a
+  // aware (k_perc: the planner's, the flight profile's 30) | agnostic (k_perc 0) | FILE.json, a
   // `planner` object as FRAME.json has it (SPEC §9), flown as aware unless its k_perc is 0.
   std::string planner = "aware";
   bool compare = false;           // run both and write the comparison table

@@ -69,10 +69,10 @@ int main(int argc, char** argv) {
   auto* sim_cmd = app.add_subcommand("sim", "Fly the closed loop in a simulated world; writes metrics, report and plots");
   sim_cmd->add_option("--world", simo.world, SimWorldHelp());
   sim_cmd->add_option("--planner", simo.planner,
-                      "aware (the planner's k_perc, 100 by default), agnostic (k_perc = 0), or a FILE.json holding a "
+                      "aware (the planner's k_perc: the flight profile's 30, the paper's 100), agnostic (k_perc = 0), or a FILE.json holding a "
                       "`planner` object as FRAME.json has it");
   sim_cmd->add_flag("--compare", simo.compare, "Run both planners and write the comparison table");
-  sim_cmd->add_option("--k-perc", simo.k_perc, "The perception weight of --planner's runs (default: aware 100, agnostic 0)")
+  sim_cmd->add_option("--k-perc", simo.k_perc, "The perception weight of --planner's runs (default: aware the planner's, agnostic 0)")
       ->check(CLI::Range(0.0, 1e6));
   auto* exposure_opt =
       sim_cmd->add_option("--exposure-ms", simo.exposure_ms, "Exposure time (default: the world's light level)")

@@ -40,12 +40,16 @@ def counts_add_up(c):
 
 class PlannerTest(unittest.TestCase):
     def test_plan_returns_the_plan_output_with_counters_that_add_up(self):
-        out = paplan.Planner(CONFIG).plan(depth_mm(), CAMERA, state(), GOAL, landmarks())
+        planner = paplan.Planner(CONFIG)
+        out = planner.plan(depth_mm(), CAMERA, state(), GOAL, landmarks())
         self.assertEqual(out["status"], "ok")
         best = out["best"]
         for k in ("p0", "v0", "a0", "pf"):
             self.assertEqual(len(best[k]), 3, k)
-        self.assertAlmostEqual(best["c_tot"], 100.0 * best["c_perc"] + best["c_speed"], places=9)
+        # c_tot = k_perc c_perc + c_speed (SPEC §7), plus rest_cost for a tight rest.
+        config = planner.config
+        extra = best["c_tot"] - config["k_perc"] * best["c_perc"] - best["c_speed"]
+        self.assertTrue(abs(extra) < 1e-9 or abs(extra - config["rest_cost"]) < 1e-9, best)
         c = out["counters"]
         self.assertEqual(c["generated"], 300)
         self.assertTrue(counts_add_up(c), c)
