@@ -133,6 +133,17 @@ class RosLaunchKitchenTest(unittest.TestCase):
         }
         self.assertTrue(ros_testing.wait_for_subscribers(pubs.values(), timeout_s=60), self.launch_log())
         self.assertTrue(rospy.get_param("/paplan_ros/estimate_acceleration"))  # the launch file's default
+        # The launch arguments left empty give the profile's values; those given override them.
+        params = rospy.get_param("/paplan_ros/planner")
+        self.assertEqual(params["profile"], "flight")
+        self.assertNotIn("k_perc", params)
+        self.assertEqual(float(params["radius_plan"]), 0.26)
+        resolved = []
+        sub = rospy.Subscriber("/config", String, lambda m: resolved.append(json.loads(m.data)))
+        self.assertTrue(ros_testing.wait_until(lambda: resolved, 20), self.launch_log())
+        sub.unregister()
+        self.assertEqual(resolved[0]["k_perc"], paplan.Planner().config["k_perc"])  # the flight profile's
+        self.assertEqual(resolved[0]["radius_plan"], 0.26)
         pubs["camera_info"].publish(CameraInfo(width=W, height=H, K=[FX, 0, CX, 0, FY, CY, 0, 0, 1]))
         goal = PoseStamped()
         goal.pose.position.x, goal.pose.position.y, goal.pose.position.z = (float(c) for c in goal_p)

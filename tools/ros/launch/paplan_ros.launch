@@ -8,9 +8,10 @@
 <launch>
   <arg name="profile" default="flight"/>
   <arg name="budget_ms" default="60"/>
-  <arg name="k_perc" default="100"/>
-  <arg name="radius_plan" default="0.46"/>
-  <arg name="invalid_depth" default="max_range"/>
+  <!-- Empty: the profile's value (docs/configuration.md). -->
+  <arg name="k_perc" default=""/>
+  <arg name="radius_plan" default=""/>
+  <arg name="invalid_depth" default=""/>
   <arg name="threads" default="0"/>
   <arg name="seed" default="0"/>
   <arg name="estimate_acceleration" default="true"/>
@@ -40,9 +41,9 @@
     <param name="markers_max_candidates" value="200"/>
     <param name="planner/profile" value="$(arg profile)"/>
     <param name="planner/budget_ms" value="$(arg budget_ms)"/>
-    <param name="planner/k_perc" value="$(arg k_perc)"/>
-    <param name="planner/radius_plan" value="$(arg radius_plan)"/>
-    <param name="planner/invalid_depth" value="$(arg invalid_depth)"/>
+    <param name="planner/k_perc" value="$(arg k_perc)" unless="$(eval arg('k_perc') == '')"/>
+    <param name="planner/radius_plan" value="$(arg radius_plan)" unless="$(eval arg('radius_plan') == '')"/>
+    <param name="planner/invalid_depth" value="$(arg invalid_depth)" unless="$(eval arg('invalid_depth') == '')"/>
     <param name="planner/threads" value="$(arg threads)"/>
     <param name="planner/seed" value="$(arg seed)"/>
     <rosparam param="camera">
