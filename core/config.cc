@@ -21,18 +21,6 @@ std::string Num(double v) {
 // SPEC §6's N = max(1, ceil(T / Δt − 1e-9)), in double and saturated, so that no ratio overflows.
 double SampleCount(double T, double sample_dt) { return std::max(1.0, std::ceil(T / sample_dt - 1e-9)); }
 
-// Runs a parser body that throws FieldError and turns the throw into a Status.
-template <typename T, typename F>
-Expected<T> Guard(F&& body) {
-  try {
-    return body();
-  } catch (const FieldError& e) {
-    return Status::InvalidArgument(e.what());
-  } catch (const nlohmann::json::exception& e) {
-    return Status::InvalidArgument(e.what());
-  }
-}
-
 Camera ReadCamera(const JsonObject& o) {
   o.RejectUnknown({"fx", "fy", "cx", "cy", "width", "height", "exposure_s", "sigma_px", "R_BC", "t_BC",
                    "z_min", "z_max"});
@@ -92,15 +80,15 @@ std::vector<Vec3> ReadFeatures(const nlohmann::json& j, const std::string& path)
 }  // namespace
 
 Expected<Camera> ParseCamera(const nlohmann::json& j, const std::string& path) {
-  return Guard<Camera>([&] { return ReadCamera(JsonObject(j, path)); });
+  return CatchFieldErrors<Camera>([&] { return ReadCamera(JsonObject(j, path)); });
 }
 
 Expected<PerceptionConfig> ParsePerception(const nlohmann::json& j, const std::string& path) {
-  return Guard<PerceptionConfig>([&] { return ReadPerception(JsonObject(j, path)); });
+  return CatchFieldErrors<PerceptionConfig>([&] { return ReadPerception(JsonObject(j, path)); });
 }
 
 Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::string& path) {
-  return Guard<std::vector<Vec3>>([&] { return ReadFeatures(j, path); });
+  return CatchFieldErrors<std::vector<Vec3>>([&] { return ReadFeatures(j, path); });
 }
 
 const char* ToString(BlindZone b) { return b == BlindZone::kMemory ? "memory" : "unchecked"; }
@@ -165,7 +153,7 @@ CostScenario ReadScenario(const JsonObject& o) {
 }  // namespace
 
 Expected<CostScenario> ParseCostScenario(const nlohmann::json& j) {
-  return Guard<CostScenario>([&] {
+  return CatchFieldErrors<CostScenario>([&] {
     const JsonObject o(j, "");
     CostScenario s = ReadScenario(o);
     const auto& cands = o.Array("candidates");
@@ -185,7 +173,7 @@ Expected<CostScenario> LoadCostScenario(const std::string& path) {
   };
   auto doc = ReadJsonFile(path, "candidates", &sink);
   if (!doc.ok()) return doc.status();
-  return Guard<CostScenario>([&] {
+  return CatchFieldErrors<CostScenario>([&] {
     CostScenario s = ReadScenario(JsonObject(doc.value(), ""));
     s.candidates = std::move(specs);
     CheckSampleCounts(s);

@@ -385,7 +385,15 @@ PlannerConfig::PlannerConfig() : PlannerConfig(Profile::kFlight) {}
 PlannerConfig::PlannerConfig(Profile p) {
   profile = p;
   if (p != Profile::kFlight) return;
-  for (const FlightSetting& s : FlightSettings()) FindPlannerOption(s.option)->set(*this, s.value);
+  // The paper's values with the flight table applied, worked out once: every FrameInput and
+  // every default PlannerConfig starts from it.
+  static const PlannerConfig flight = [] {
+    PlannerConfig c(Profile::kPaper);
+    for (const FlightSetting& s : FlightSettings()) FindPlannerOption(s.option)->set(c, s.value);
+    c.profile = Profile::kFlight;
+    return c;
+  }();
+  *this = flight;
 }
 
 PlannerConfig ProfileConfig(Profile profile) { return PlannerConfig(profile); }
@@ -398,7 +406,7 @@ json PlannerConfigJson(const PlannerConfig& config) {
 }
 
 Expected<PlannerConfig> ParsePlannerConfig(const json& j, const std::string& path) {
-  try {
+  return CatchFieldErrors<PlannerConfig>([&] {
     const JsonObject o(j, path);
     for (auto it = j.begin(); it != j.end(); ++it)
       if (it.key() != "profile" && FindPlannerOption(it.key()) == nullptr)
@@ -413,11 +421,7 @@ Expected<PlannerConfig> ParsePlannerConfig(const json& j, const std::string& pat
       if (o.Has(opt.name.c_str())) opt.set(c, ReadOption(o, opt));
     CheckTogether(o, c);
     return c;
-  } catch (const FieldError& e) {
-    return Status::InvalidArgument(e.what());
-  } catch (const json::exception& e) {
-    return Status::InvalidArgument(e.what());
-  }
+  });
 }
 
 std::string SimFlagName(const std::string& option) {

@@ -608,8 +608,10 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   TopK top;
   RescueList rescue(cfg.rescue_candidates);
 
-  const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
-                                                 std::chrono::duration<double, std::milli>(BudgetMs(cfg, margin_ms)));
+  const auto after_ms = [&start](double ms) {
+    return start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms));
+  };
+  const Clock::time_point deadline = after_ms(BudgetMs(cfg, margin_ms));
   if (DeterministicMode(cfg)) {
     RunDeterministic(in, collision, backend, arena, &result.counters, &top, &rescue,
                      in.record_candidates ? &result.candidates : nullptr);
@@ -626,8 +628,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (cfg.safety_net) result.counters.stage_ms.verifier_build_ms += collision.PrepareVerifier();  // 0 if built
   const auto t0 = Clock::now();
   std::optional<Clock::time_point> rescue_end;
-  if (!DeterministicMode(cfg))
-    rescue_end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(FrameBudgetMs(cfg)));
+  if (!DeterministicMode(cfg)) rescue_end = after_ms(FrameBudgetMs(cfg));
   Rescue(in, collision, backend, rescue, rescue_end, &top, &result);
   // Every listed candidate passed IsFree (its blind zone included) or the second opinion.
   for (const Choice& c : top.items) {

@@ -1,4 +1,5 @@
 // `paplan sim`: the closed loop (docs/simulator.md) with the project's own planner (tools/sim_planner.h).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -67,16 +68,18 @@ nlohmann::json PlannerObject(const SimCommandOptions& opt) {
 
 // The simulator's planner for the call; an error names the flag that set the field, or the file.
 SimPlannerOptions ResolvePlanner(const SimCommandOptions& opt, const nlohmann::json& planner) {
-  auto popt = ResolveSimPlanner(planner, "planner");
+  const std::string path = "planner";
+  auto popt = ResolveSimPlanner(planner, path);
   if (popt.ok()) return std::move(popt).value();
-  const std::string m = popt.status().message();
-  const std::string::size_type colon = m.find(':');
-  const std::string field = m.compare(0, 8, "planner.") == 0 && colon != std::string::npos ? m.substr(8, colon - 8) : "";
-  const std::string key = field.substr(0, field.find_first_of(".["));
-  if (opt.planner_flags.count(key) || (key == "profile" && !opt.profile.empty()))
-    throw UsageError((key == "profile" ? std::string("--profile") : core::SimFlagName(key)) + m.substr(8 + key.size()));
-  if (key == "candidates" || key == "budget_ms" || key == "threads")
-    throw UsageError(core::SimFlagName(key) + m.substr(8 + key.size()));
+  const std::string m = popt.status().message();  // "planner.<option>[...]: ..."
+  const std::string prefix = path + ".";
+  const std::string option =
+      m.compare(0, prefix.size(), prefix) == 0 ? m.substr(prefix.size(), m.find_first_of(".[:", prefix.size()) - prefix.size())
+                                               : "";
+  const std::string rest = m.substr(std::min(m.size(), prefix.size() + option.size()));
+  if (option == "profile" && !opt.profile.empty()) throw UsageError("--profile" + rest);
+  if (opt.planner_flags.count(option) || option == "candidates" || option == "budget_ms" || option == "threads")
+    throw UsageError(core::SimFlagName(option) + rest);
   if (!IsPlannerName(opt.planner)) throw UsageError("--planner: " + opt.planner + ": " + m);
   throw UsageError(m);
 }
@@ -104,8 +107,7 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.latency_frames = opt.latency_frames;
     so.vehicle.rigid_body = opt.vehicle == "rigid";
     so.vio_known_map = opt.vio_map == "true";
-    so.yaw_mode = config.yaw_mode;  // the rule planned is the rule flown
-    so.depth_policy = config.depth;  // the planner's invalid-depth policy, as on a real sensor
+    FollowPlanner(config, &so);
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
   }
@@ -194,7 +196,6 @@ int RunSim(const SimCommandOptions& opt) {
   if (opt.print_config) {
     // What the options resolved to (the same reader as FRAME.json's), and what the flights use.
     nlohmann::json flown = core::PlannerConfigJson(popt.config);
-    flown["budget_ms"] = popt.budget_ms > 0.0 ? nlohmann::json(popt.budget_ms) : nlohmann::json();
     flown.erase("seed");
     PrintJson({{"planner", core::PlannerConfigJson(ValueOrThrow(core::ParsePlannerConfig(planner, "planner")))},
                {"flown", flown},

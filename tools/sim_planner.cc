@@ -21,25 +21,19 @@ core::Expected<SimPlannerOptions> ResolveSimPlanner(const nlohmann::json& planne
     popt.config.has_floor = true;
     popt.config.z_floor = kSimMinHeightM;
   }
-  if (popt.config.budget_ms > 0.0) {
-    popt.budget_ms = popt.config.budget_ms;
-  } else if (popt.config.candidates <= 0) {
-    popt.config.candidates = kSimCandidates;
-  }
+  if (popt.config.budget_ms <= 0.0 && popt.config.candidates <= 0) popt.config.candidates = kSimCandidates;
   return popt;
 }
 
+void FollowPlanner(const core::PlannerConfig& config, sim::SimOptions* options) {
+  options->yaw_mode = config.yaw_mode;
+  options->depth_policy = config.depth;
+}
+
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
-  core::PlannerConfig config = options.config;
-  if (options.budget_ms > 0.0) {
-    config.candidates = 0;
-    config.budget_ms = options.budget_ms;
-  } else if (config.candidates <= 0) {
-    config.candidates = 1000;  // deterministic flights
-  }
   // One session per flight: the incumbent, the margin and the safety net's mesh storage live in
   // it from frame to frame. Shared by the copies of the PlannerFn.
-  auto session = std::make_shared<scheduler::PlannerSession>(config, options.backend);
+  auto session = std::make_shared<scheduler::PlannerSession>(options.config, options.backend);
   return [options, session](const sim::PlanRequest& req) -> sim::PlanResult {
     if (req.frame == 0) session->Reset();
     core::PlannerConfig& cfg = session->config();

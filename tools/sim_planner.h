@@ -1,6 +1,6 @@
 // The product's planner behind the simulator's PlannerFn: each PlanRequest becomes one
 // receding-horizon step of a scheduler::PlannerSession, in deterministic mode (a seed fixes a
-// whole flight) unless a frame budget is given.
+// whole flight) unless planner.budget_ms is given.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -13,10 +13,10 @@
 namespace paplan::tools {
 
 struct SimPlannerOptions {
-  core::PlannerConfig config;  // k_perc and seed are taken from each request
-  // > 0: budget mode, each frame planned until this budget (wall time; the flight is then not
-  // reproducible); otherwise config.candidates per frame (default 1000), deterministically.
-  double budget_ms = 0.0;
+  // k_perc and seed are taken from each request. Its mode is the flight's: config.candidates
+  // per frame, deterministically, or config.budget_ms (wall time: the flight is then not
+  // reproducible); ResolveSimPlanner sets one of them.
+  core::PlannerConfig config;
   kernels::Backend backend = kernels::Backend::kSimd;
   bool verbose = false;  // one stderr line per frame with the planner's counters
 };
@@ -34,6 +34,11 @@ inline constexpr long long kSimCandidates = 3000;
 // frame unless candidates or budget_ms is given. `seed` is an error: the runs' seed derives the
 // planner's (sim/closed_loop.h). Errors name the field under `path`.
 core::Expected<SimPlannerOptions> ResolveSimPlanner(const nlohmann::json& planner, const std::string& path = "planner");
+
+// What a flight takes from its planner's configuration: the vehicle flies the yaw rule the
+// planner plans with, and the depth sensor's invalid pixels follow the planner's invalid_depth
+// policy, as a real sensor's image does. Shared by `paplan sim` and Python's paplan.sim.
+void FollowPlanner(const core::PlannerConfig& config, sim::SimOptions* options);
 
 // A PlannerFn that owns its PlannerSession (the incumbent, the margin, and the safety net's
 // mesh storage, rebuilt in place from frame to frame); it starts afresh at request.frame == 0.

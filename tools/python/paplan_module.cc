@@ -293,8 +293,7 @@ py::object Sim(const std::string& world_name, const std::string& planner, int ru
   sim::SimOptions so = sim::DefaultSimOptions(*world);
   so.planner = planner;
   so.k_perc = planner == "aware" ? popt.config.k_perc : 0.0;
-  so.yaw_mode = popt.config.yaw_mode;  // the rule planned is the rule flown
-  so.depth_policy = popt.config.depth;  // the planner's invalid-depth policy, as on a real sensor
+  tools::FollowPlanner(popt.config, &so);
   so.runs = runs;
   so.seed = seed;
   so.world_seed = world_seed;

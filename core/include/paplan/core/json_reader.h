@@ -2,8 +2,8 @@
 //
 // JsonObject wraps one JSON object and its dotted path ("planner", "candidates[3]"). Each
 // getter validates the type and finiteness and throws FieldError with a one-line message,
-// e.g. "camera.fx: expected a number, got string". The API functions in config.h catch
-// FieldError and return it as a Status; nothing outside core sees the exception.
+// e.g. "camera.fx: expected a number, got string". The API functions in config.h and
+// planner_options.h catch it (CatchFieldErrors) and return it as a Status.
 #pragma once
 
 #include <cstdint>
@@ -36,6 +36,19 @@ Expected<nlohmann::json> ReadJsonFile(const std::string& path);
 // costs no more memory than one element. The sink may throw FieldError.
 using ElementSink = std::function<void(std::size_t index, const nlohmann::json& element)>;
 Expected<nlohmann::json> ReadJsonFile(const std::string& path, const char* streamed_key, const ElementSink* sink);
+
+// Runs a parser body that throws FieldError (or one of nlohmann's exceptions) and turns the
+// throw into a Status: what the API functions of config.h and planner_options.h return.
+template <typename T, typename F>
+Expected<T> CatchFieldErrors(F&& body) {
+  try {
+    return body();
+  } catch (const FieldError& e) {
+    return Status::InvalidArgument(e.what());
+  } catch (const nlohmann::json::exception& e) {
+    return Status::InvalidArgument(e.what());
+  }
+}
 
 class JsonObject {
  public:
