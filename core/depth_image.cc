@@ -35,6 +35,15 @@ bool ParseInvalidDepthPolicy(const std::string& s, InvalidDepthPolicy* out) {
   return false;
 }
 
+namespace {
+// The depth an invalid pixel takes under the policy (SPEC §5).
+float InvalidFill(const DepthPolicy& policy) {
+  if (policy.invalid == InvalidDepthPolicy::kOccupied) return static_cast<float>(policy.invalid_depth_m);
+  if (policy.invalid == InvalidDepthPolicy::kMaxRange) return static_cast<float>(policy.max_range_m);
+  return std::numeric_limits<float>::infinity();
+}
+}  // namespace
+
 DepthImage DepthImage::FromMetres(int width, int height, const std::vector<float>& raw,
                                   const DepthPolicy& policy) {
   DepthImage img;
@@ -43,15 +52,26 @@ DepthImage DepthImage::FromMetres(int width, int height, const std::vector<float
   img.policy_ = policy;
   img.depth_.resize(raw.size());
   img.valid_.resize(raw.size());
-  float fill = std::numeric_limits<float>::infinity();
-  if (policy.invalid == InvalidDepthPolicy::kOccupied) fill = static_cast<float>(policy.invalid_depth_m);
-  if (policy.invalid == InvalidDepthPolicy::kMaxRange) fill = static_cast<float>(policy.max_range_m);
+  const float fill = InvalidFill(policy);
   for (std::size_t i = 0; i < raw.size(); ++i) {
     const bool ok = std::isfinite(raw[i]) && raw[i] > 0.0f && raw[i] <= static_cast<float>(limits::kMaxDepth);
     img.valid_[i] = ok ? 1 : 0;
     img.depth_[i] = ok ? raw[i] : fill;
     img.invalid_count_ += ok ? 0 : 1;
   }
+  return img;
+}
+
+double DepthImage::valid_fraction() const {
+  return depth_.empty() ? 1.0 : 1.0 - static_cast<double>(invalid_count_) / static_cast<double>(depth_.size());
+}
+
+DepthImage DepthImage::WithPolicy(const DepthPolicy& policy) const {
+  DepthImage img = *this;
+  img.policy_ = policy;
+  const float fill = InvalidFill(policy);
+  for (std::size_t i = 0; i < img.depth_.size(); ++i)
+    if (!img.valid_[i]) img.depth_[i] = fill;
   return img;
 }
 

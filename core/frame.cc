@@ -94,7 +94,7 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
   double scale_m = 1e-3;
   try {
     const JsonObject o(j, "");
-    o.RejectUnknown({"depth", "camera", "vio_camera", "state", "goal", "features", "planner"});
+    o.RejectUnknown({"depth", "camera", "vio_camera", "state", "vio", "goal", "features", "planner"});
     if (o.Has("planner")) {
       auto planner = ParsePlannerConfig(o.Raw("planner"), "planner");
       if (!planner.ok()) return planner.status();
@@ -109,6 +109,12 @@ Expected<Frame> ParseFrame(const nlohmann::json& j, const std::string& base_dir)
       f.vio_camera = std::move(vio).value();
     }
     f.state = ReadState(o.Object("state"), &f.yaw);
+    if (o.Has("vio")) {
+      const JsonObject v = o.Object("vio");
+      v.RejectUnknown({"lost", "position_std"});
+      f.vio_lost = v.Bool("lost", false);
+      if (v.Has("position_std")) f.position_std_m = v.Number("position_std", 0.0, 0.0, limits::kMaxPosition);
+    }
     f.goal = o.Vector3("goal", limits::kMaxPosition);
     auto features = ParseFeatures(o.Raw("features"), "features");
     if (!features.ok()) return features.status();

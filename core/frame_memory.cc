@@ -23,8 +23,15 @@ void TangentInterval(double a, double z, double rho, double f, double c, double*
 }  // namespace
 
 DepthView::DepthView(const DepthImage& depth, const Camera& camera, const Mat3& R_WC, const Vec3& t_WC,
-                     double odometer)
-    : fx_(camera.fx), fy_(camera.fy), cx_(camera.cx), cy_(camera.cy), R_WC_(R_WC), t_WC_(t_WC), odometer_(odometer) {
+                     double odometer, double jumped)
+    : fx_(camera.fx),
+      fy_(camera.fy),
+      cx_(camera.cx),
+      cy_(camera.cy),
+      R_WC_(R_WC),
+      t_WC_(t_WC),
+      odometer_(odometer),
+      jumped_(jumped) {
   Level base{depth.width(), depth.height(), std::vector<float>(depth.data(), depth.data() + depth.width() * depth.height())};
   levels_.push_back(std::move(base));
   while (levels_.back().width > 1 || levels_.back().height > 1) {
@@ -94,6 +101,7 @@ void FrameMemory::Reset() {
   keyframes_.clear();
   has_launch_ = false;
   odometer_ = 0.0;
+  jumped_ = 0.0;
   cleared_.clear();
   cleared_grid_.clear();
 }
@@ -129,12 +137,12 @@ void FrameMemory::Add(const DepthImage& depth, const Camera& camera, const Mat3&
     has_launch_ = true;
     launch_center_ = t_WC;
   }
-  current_.emplace_back(depth, camera, R_WC, t_WC, odometer_);
+  current_.emplace_back(depth, camera, R_WC, t_WC, odometer_, jumped_);
 }
 
 bool FrameMemory::BallFree(const Vec3& p_W, double r) const {
   if (has_launch_) {
-    const double rho = r + config_.drift_per_m * odometer_;
+    const double rho = r + config_.drift_per_m * odometer_ + jumped_;
     if ((p_W - launch_center_).norm() + rho <= config_.launch_clearance &&
         (!config_.has_floor || p_W.z() - rho >= config_.z_floor))
       return true;
@@ -174,9 +182,9 @@ void FrameMemory::AddCleared(const std::vector<Vec3>& centres_W, double r) {
   const double radius = std::min(r, config_.radius_true + kClearedCell);
   if (!(radius > config_.radius_true)) return;
   for (const Vec3& c : centres_W)
-    if (c.allFinite()) cleared_.push_back({c, radius, odometer_});
+    if (c.allFinite()) cleared_.push_back({c, radius, odometer_, jumped_});
   const auto spent = [&](const Cleared& b) {
-    return config_.drift_per_m * (odometer_ - b.odometer) >= b.radius - config_.radius_true;
+    return config_.drift_per_m * (odometer_ - b.odometer) + (jumped_ - b.jumped) >= b.radius - config_.radius_true;
   };
   while (!cleared_.empty() && (static_cast<int>(cleared_.size()) > kMaxCleared || spent(cleared_.front())))
     cleared_.pop_front();
@@ -192,7 +200,7 @@ bool FrameMemory::ClearedHolds(const Vec3& p_W) const {
         if (it == cleared_grid_.end()) continue;
         for (const int i : it->second) {
           const Cleared& b = cleared_[static_cast<std::size_t>(i)];
-          const double drift = config_.drift_per_m * (odometer_ - b.odometer);
+          const double drift = config_.drift_per_m * (odometer_ - b.odometer) + (jumped_ - b.jumped);
           if ((p_W - b.centre).norm() + config_.radius_true + drift <= b.radius) return true;
         }
       }

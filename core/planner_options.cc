@@ -255,6 +255,32 @@ std::vector<PlannerOption> MakeOptions() {
                      "The free ball assumed round the first frame's position.",
                      [](const PlannerConfig& c) -> json { return c.memory.launch_clearance; },
                      [](PlannerConfig& c, const json& v) { c.memory.launch_clearance = v.get<double>(); }));
+  // Faults in flight (docs/scheduler.md).
+  t.push_back(Positive(Option("off_track_m", kNum, 0.0, L::kMaxPosition, "m", "extension",
+                              "A state further than this from the incumbent at its time is off track: the rest is "
+                              "re-planned from the state, and the jump ages the frame memory.",
+                              [](const PlannerConfig& c) -> json { return c.off_track_m; },
+                              [](PlannerConfig& c, const json& v) { c.off_track_m = v.get<double>(); })));
+  t.push_back(Positive(Option("off_track_mps", kNum, 0.0, L::kMaxVelocity, "m/s", "extension",
+                              "A velocity further than this from the incumbent's is off track (the rest re-planned).",
+                              [](const PlannerConfig& c) -> json { return c.off_track_mps; },
+                              [](PlannerConfig& c, const json& v) { c.off_track_mps = v.get<double>(); })));
+  t.push_back(Positive(Option("frame_gap_s", kNum, 0.0, 3600.0, "s", "extension",
+                              "A frame later than this after the last planned one reports a gap.",
+                              [](const PlannerConfig& c) -> json { return c.frame_gap_s; },
+                              [](PlannerConfig& c, const json& v) { c.frame_gap_s = v.get<double>(); })));
+  t.push_back(Positive(Option("vio_max_std_m", kNum, 0.0, L::kMaxPosition, "m", "extension",
+                              "An estimator position std above this is lost: stop and hold.",
+                              [](const PlannerConfig& c) -> json { return c.vio_max_std_m; },
+                              [](PlannerConfig& c, const json& v) { c.vio_max_std_m = v.get<double>(); })));
+  t.push_back(Option("min_valid_depth", kNum, 0.0, 1.0, "", "extension",
+                     "Fewer valid depth pixels than this fraction: the frame is blind, its holes taken as occupied.",
+                     [](const PlannerConfig& c) -> json { return c.min_valid_depth; },
+                     [](PlannerConfig& c, const json& v) { c.min_valid_depth = v.get<double>(); }));
+  t.push_back(Option("starved_fallback", kBool, 0, 0, "", "extension",
+                     "When every collision-free candidate is perception-degenerate, rank them without perception.",
+                     [](const PlannerConfig& c) -> json { return c.starved_fallback; },
+                     [](PlannerConfig& c, const json& v) { c.starved_fallback = v.get<bool>(); }));
   return t;
 }
 

@@ -61,12 +61,20 @@ struct BestList {
   }
 };
 
-// The kKeepBest best candidates seen (the safety net's fallbacks).
+// The kKeepBest best candidates seen (the safety net's fallbacks), and apart from them the
+// kKeepBest best perception-degenerate ones by their cost without perception (the starved
+// fallback, PlannerConfig::starved_fallback), which are chosen only when no candidate is
+// evaluated.
 struct TopK : BestList<Better> {
   TopK() : BestList(kKeepBest) {}
   double bound() const { return items.empty() ? std::numeric_limits<double>::infinity() : items.front().c_tot; }
   // What a candidate must beat to enter the list.
   double entry() const { return full() ? items.back().c_tot : std::numeric_limits<double>::infinity(); }
+  void Merge(const TopK& o) {
+    BestList::Merge(o);
+    starved.Merge(o.starved);
+  }
+  BestList<Better> starved{kKeepBest};
 };
 
 // Colliding candidates kept for the second opinion (PlannerConfig::rescue_candidates).
@@ -258,6 +266,13 @@ class LaneRunner {
       if (!in_.dead_ends.empty() && c_tot < top->entry() && NearDeadEnd(batch, lane)) c_tot += cfg_.rest_cost;
       st = Stage::kEvaluated;
       top->Offer(MakeChoice(batch, lane));
+    } else if (st == Stage::kPerceptionDegenerate && cfg_.starved_fallback && top->items.empty()) {
+      // Collision-free, but too few features along it: ranked without perception, in case no
+      // candidate of the frame keeps enough in view (feature starvation).
+      Choice c = MakeChoice(batch, lane);
+      c.c_tot = c.c_speed;
+      if (!in_.dead_ends.empty() && NearDeadEnd(batch, lane)) c.c_tot += cfg_.rest_cost;
+      top->starved.Offer(c);
     } else if (st == Stage::kCollision && rescue) {
       rescue->Offer(MakeChoice(batch, lane));
     }
@@ -520,6 +535,8 @@ FrameData FrameDataOf(const core::Frame& frame) {
   d.yaw = frame.yaw;
   d.goal = frame.goal;
   d.features = frame.features;
+  d.vio_lost = frame.vio_lost;
+  d.position_std_m = frame.position_std_m;
   return d;
 }
 
@@ -631,18 +648,27 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (!DeterministicMode(cfg)) rescue_end = after_ms(FrameBudgetMs(cfg));
   Rescue(in, collision, backend, rescue, rescue_end, &top, &result);
   // Every listed candidate passed IsFree (its blind zone included) or the second opinion.
-  for (const Choice& c : top.items) {
-    const core::Trajectory traj = c.trajectory();
-    if (!cfg.safety_net || collision.Verify(traj)) {
-      result.best = c;
-      break;
+  const auto choose = [&](const std::vector<Choice>& list) {
+    for (const Choice& c : list) {
+      const core::Trajectory traj = c.trajectory();
+      if (!cfg.safety_net || collision.Verify(traj)) {
+        result.best = c;
+        return;
+      }
+      ++result.counters.safety_net_rejections;
+      if (collision.RememberedFree(traj)) {  // what the mesh does not see, the memory saw free
+        ++result.counters.memory_accepts;
+        result.best = c;
+        return;
+      }
     }
-    ++result.counters.safety_net_rejections;
-    if (collision.RememberedFree(traj)) {  // what the mesh does not see, the memory saw free
-      ++result.counters.memory_accepts;
-      result.best = c;
-      break;
-    }
+  };
+  choose(top.items);
+  // Feature starvation: no candidate was evaluated, and collision-free ones were left only for
+  // their perception. The least costly of them without perception, rather than none.
+  if (top.items.empty() && !top.starved.items.empty()) {
+    choose(top.starved.items);
+    result.starved = result.best.has_value();
   }
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.

@@ -23,6 +23,8 @@ const char* ToString(StepStatus s) {
     case StepStatus::kNoSolution: return "no_solution";
     case StepStatus::kGoalReached: return "goal_reached";
     case StepStatus::kBraking: return "braking";
+    case StepStatus::kRejected: return "rejected";
+    case StepStatus::kHolding: return "holding";
   }
   return "?";
 }
@@ -287,6 +289,9 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   r.frame = std::move(*frame);
   if (!DeterministicMode(in.config)) ObserveFrame(r.frame.counters);
   const bool have_candidate = r.frame.best.has_value();
+  // A rest re-planned from an off-track state that this frame verifies is cleared from now on.
+  if (incumbent_ && !incumbent_->cleared && r.incumbent_verified)
+    incumbent_ = Incumbent{*r.incumbent_rest, t_now, in.odometer, true};
   if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
     incumbent_ = Incumbent{*r.frame.best, t_now, in.odometer};
     r.switched = true;
@@ -301,7 +306,8 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
     if (r.incumbent_rest && !r.incumbent_clear) {
       r.obstacle_seen = collision.SeesObstacle(r.incumbent_rest->trajectory());
       const double drift = in.config.memory.drift_per_m * (in.odometer - incumbent_->odometer);
-      r.certificate_held = !r.obstacle_seen && drift < in.config.radius_plan - in.config.radius_true;
+      r.certificate_held =
+          incumbent_->cleared && !r.obstacle_seen && drift < in.config.radius_plan - in.config.radius_true;
     }
     if (r.stop && r.incumbent_rest && !r.incumbent_clear && !r.certificate_held) {
       incumbent_ = Incumbent{*r.stop, t_now, in.odometer};
@@ -328,6 +334,55 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
         r.status = StepStatus::kOk;
       }
     }
+  }
+  return r;
+}
+
+std::pair<double, double> RecedingHorizonPlanner::TrackError(const core::VehicleState& state, double t_now) const {
+  if (!incumbent_) return {0.0, 0.0};
+  const core::Trajectory traj = incumbent_->trajectory();
+  const double t = std::clamp(t_now - incumbent_->t_start, 0.0, incumbent_->choice.T);
+  return {(state.p - traj.Position(t)).norm(), (state.v - traj.Velocity(t)).norm()};
+}
+
+void RecedingHorizonPlanner::Rebase(const FrameInput& in, double t_now) {
+  if (!incumbent_) return;
+  const Choice& c = incumbent_->choice;
+  const double elapsed = t_now - incumbent_->t_start;
+  const double rest_T = c.T - elapsed;
+  if (rest_T <= kMinRestS) {
+    incumbent_.reset();
+    return;
+  }
+  Choice spec;
+  spec.p0 = in.state.p;
+  spec.v0 = in.state.v;
+  spec.a0 = in.state.a;
+  spec.pf = c.pf;
+  spec.T = rest_T;
+  spec.yaw0 = in.yaw;
+  spec.yaw_end = c.yaw_end;
+  spec.id = c.id;
+  if (in.config.yaw_mode == core::YawMode::kAware) {
+    const core::Trajectory traj = incumbent_->trajectory();
+    const core::YawProfile yaw(traj, in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0, c.yaw_acc0);
+    double unused;
+    yaw.Evaluate(traj, elapsed, &unused, &spec.yaw_rate0);
+    spec.yaw_acc0 = yaw.YawAcceleration(elapsed);
+  }
+  incumbent_ = Incumbent{spec, t_now, in.odometer, false};
+}
+
+core::Expected<StepResult> RecedingHorizonPlanner::Hold(const FrameInput& in, double t_now, CollisionStage& collision,
+                                                        kernels::Backend backend) {
+  StepResult r;
+  r.status = StepStatus::kHolding;
+  auto stop = VerifiedStop(in, collision, backend);
+  if (!stop.ok()) return stop.status();
+  r.stop = *stop;
+  if (r.stop) {
+    incumbent_ = Incumbent{*r.stop, t_now, in.odometer, true};
+    r.switched = true;
   }
   return r;
 }

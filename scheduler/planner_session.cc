@@ -1,5 +1,8 @@
 #include "paplan/scheduler/planner_session.h"
 
+#include <cmath>
+#include <sstream>
+
 namespace paplan::scheduler {
 
 PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backend backend)
@@ -7,6 +10,8 @@ PlannerSession::PlannerSession(const core::PlannerConfig& config, kernels::Backe
 
 void PlannerSession::Reset() {
   steps_ = 0;
+  last_t_.reset();
+  lost_ = false;
   planner_.Reset();
   planner_.ForgetDeadEnds();
   memory_.Reset();
@@ -16,7 +21,7 @@ void PlannerSession::Reset() {
 PlannerSession::~PlannerSession() { collision_.reset(); }
 
 core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, const core::DepthImage& depth,
-                                                      std::uint64_t seed, double* setup_ms) {
+                                                      std::uint64_t seed, double* setup_ms, bool remember) {
   collision_.reset();  // the last frame's mesh goes back to the cache before this frame's build
   FrameInput in;
   static_cast<FrameData&>(in) = frame;
@@ -28,21 +33,82 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
   auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_, &memory_);
   if (!stage.ok()) return stage.status();
   collision_ = std::move(stage).value();
-  memory_.Add(depth, frame.camera, collision_->R_WC(), collision_->t_WC());
+  if (remember) memory_.Add(depth, frame.camera, collision_->R_WC(), collision_->t_WC());
   in.odometer = memory_.odometer();
   ++frames_;
   *setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return in;
 }
 
+namespace {
+std::string Seconds(double t) {
+  std::ostringstream s;
+  s.precision(17);
+  s << t;
+  return s.str();
+}
+}  // namespace
+
 core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const core::DepthImage& depth, double t_now,
                                                 Clock::time_point arrival) {
+  if (!std::isfinite(t_now)) return core::Status::InvalidArgument("t: must be finite");
+  FrameFaults faults;
+  // Time must go forwards: a duplicate or an older stamp is not planned, and changes nothing.
+  if (last_t_ && !(t_now > *last_t_)) {
+    StepResult rejected;
+    rejected.status = StepStatus::kRejected;
+    rejected.faults.reject_reason = "t: " + Seconds(t_now) + " s is " + (t_now == *last_t_ ? "the same as" : "before") +
+                                    " the last planned frame's " + Seconds(*last_t_) + " s";
+    return rejected;
+  }
+  if (last_t_) {
+    faults.gap_s = t_now - *last_t_;
+    faults.gap = faults.gap_s > config_.frame_gap_s;
+  }
+  faults.vio_lost = frame.vio_lost || (std::isfinite(frame.position_std_m) && frame.position_std_m > config_.vio_max_std_m);
+  // A blind frame (too few valid pixels) clears nothing itself: its holes are obstacles.
+  faults.depth_valid = depth.valid_fraction();
+  faults.depth_blind = faults.depth_valid < config_.min_valid_depth;
+  std::optional<core::DepthImage> occupied;
+  if (faults.depth_blind && depth.policy().invalid != core::InvalidDepthPolicy::kOccupied) {
+    core::DepthPolicy policy = depth.policy();
+    policy.invalid = core::InvalidDepthPolicy::kOccupied;
+    policy.invalid_depth_m = config_.depth.invalid_depth_m;
+    occupied = depth.WithPolicy(policy);
+  }
+  const core::DepthImage& image = occupied ? *occupied : depth;
+
   double setup_ms = 0.0;
   // Frame k of the session draws its candidates from FrameSeed(seed, k), whoever steps it.
-  auto in = BeginFrame(frame, depth, FrameSeed(config_.seed, steps_), &setup_ms);
+  // A frame of a lost estimator is not remembered: its pose is not to be trusted.
+  auto in = BeginFrame(frame, image, FrameSeed(config_.seed, steps_), &setup_ms, !faults.vio_lost);
   if (!in.ok()) return in.status();
   ++steps_;
-  auto step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
+  last_t_ = t_now;
+  core::Expected<StepResult> step = core::Status::Internal("");
+  if (faults.vio_lost) {
+    lost_ = true;
+    step = planner_.Hold(*in, t_now, *collision_, backend_);
+  } else {
+    // Back from a loss: what was remembered before it is in the old estimate's terms.
+    if (lost_) memory_.AddJump(config_.radius_plan);
+    lost_ = false;
+    // Off the incumbent (a gust, a tracking error, a jump of the estimate): its rest is no
+    // longer the vehicle's future; re-plan it from the state. A jump in position ages the memory.
+    const auto [error_m, error_mps] = planner_.TrackError(frame.state, t_now);
+    faults.track_error_m = error_m;
+    faults.track_error_mps = error_mps;
+    faults.off_track = planner_.incumbent() && (error_m > config_.off_track_m || error_mps > config_.off_track_mps);
+    if (faults.off_track) {
+      if (error_m > config_.off_track_m) memory_.AddJump(error_m);
+      planner_.Rebase(*in, t_now);
+    }
+    step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
+    if (step.ok() && faults.off_track && !step->switched && planner_.incumbent()) {
+      step->switched = true;
+      step->rebased = true;
+    }
+  }
   if (frames_ == 1) planner_.ResetMargin();  // the cold frame says nothing about the next ones
   // The trajectory now flown was cleared on this frame: keep its balls (core/frame_memory.h,
   // "Cleared balls"). So is the incumbent's rest when it passed again: its balls are renewed at
@@ -52,14 +118,18 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
     const core::Trajectory traj = step->switched ? planner_.incumbent()->trajectory() : step->incumbent_rest->trajectory();
     memory_.AddCleared(memory_.SamplesFreeInViews(traj, config_.radius_plan), config_.radius_plan);
   }
-  if (step.ok()) step->frame.counters.stage_ms.setup_ms = setup_ms;
+  if (step.ok()) {
+    step->frame.counters.stage_ms.setup_ms = setup_ms;
+    faults.starved = step->frame.starved;
+    step->faults = faults;
+  }
   return step;
 }
 
 core::Expected<FrameResult> PlannerSession::Plan(const FrameData& frame, const core::DepthImage& depth,
                                                  Clock::time_point arrival) {
   double setup_ms = 0.0;
-  auto in = BeginFrame(frame, depth, config_.seed, &setup_ms);
+  auto in = BeginFrame(frame, depth, config_.seed, &setup_ms, true);
   if (!in.ok()) return in.status();
   auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms());
   if (!r.ok()) return r.status();

@@ -18,6 +18,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "paplan/core/camera.h"
+#include "paplan/core/trajectory.h"
 #include "testing/real_frames.h"
 #include "testing/run_command.h"
 
@@ -195,10 +196,74 @@ TEST_F(RunCommand, InvalidJsonAndADecreasingTimeNameTheLine) {
   EXPECT_EQ(lines[1]["status"], "error");
   EXPECT_TRUE(lines[1]["t"].is_null());
   EXPECT_EQ(lines[2]["status"], "ok");
-  EXPECT_EQ(lines[3]["status"], "error");
-  EXPECT_EQ(lines[3]["error"].get<std::string>().rfind("t: must not decrease", 0), 0u) << lines[3];
+  // A time going backwards is a fault of the stream: the frame is rejected, not an input error.
+  EXPECT_EQ(lines[3]["status"], "rejected");
+  EXPECT_EQ(lines[3]["step"], "rejected");
+  EXPECT_EQ(lines[3]["error"].get<std::string>().rfind("t: 0.01 s is before the last planned frame's", 0), 0u)
+      << lines[3];
   EXPECT_NE(r.err.find("frames.jsonl:3: invalid JSON"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("frames.jsonl:5: t: must not decrease"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("frames.jsonl:5: t: 0.01 s is before"), std::string::npos) << r.err;
+}
+
+// The faults of a stream (docs/scheduler.md, "Faults in flight"): each gets the contract's
+// answer and its line says so; the stream goes on, and none is an input error (exit 0).
+TEST_F(RunCommand, StreamFaultsGetTheContractsAnswerOnTheirLine) {
+  std::vector<json> frames = Frames(4);
+  // A repeated t, then a time going backwards: rejected, and the session is as before.
+  json repeated = Frame(4);
+  repeated["t"] = frames[3]["t"];
+  json backwards = Frame(5);
+  backwards["t"] = 0.05;
+  frames.push_back(repeated);
+  frames.push_back(backwards);
+  // A gap of 1 s.
+  json late = Frame(20);
+  frames.push_back(late);
+  // The state jumps 0.5 m sideways off the trajectory being flown.
+  json jumped = Frame(21);
+  jumped["state"]["p"][1] = 0.5;
+  frames.push_back(jumped);
+  // An all-zero depth image (every pixel invalid): a blind frame.
+  cv::imwrite((dir_.path() / "zero.png").string(), cv::Mat(120, 160, CV_16UC1, cv::Scalar(0)));
+  json blind = Frame(22);
+  blind["depth"]["path"] = "zero.png";
+  blind["state"]["p"][1] = 0.5;
+  frames.push_back(blind);
+  // The estimator says it is lost.
+  json lost = Frame(23);
+  lost["state"]["p"][1] = 0.5;
+  lost["vio"] = {{"lost", true}};
+  frames.push_back(lost);
+  const auto r = Run(frames);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<json> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), frames.size()) << r.out;
+  for (int k = 0; k < 4; ++k) EXPECT_FALSE(lines[k]["faults"]["gap"].get<bool>()) << k;
+  EXPECT_EQ(lines[4]["status"], "rejected");
+  EXPECT_NE(lines[4]["error"].get<std::string>().find("the same as the last planned frame's"), std::string::npos);
+  EXPECT_EQ(lines[5]["status"], "rejected");
+  EXPECT_NE(r.err.find("frames.jsonl:5: t:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("frames.jsonl:6: t:"), std::string::npos) << r.err;
+  // The gap is measured from the last planned frame (t 3/15), not from the rejected ones.
+  EXPECT_TRUE(lines[6]["faults"]["gap"].get<bool>()) << lines[6]["faults"];
+  EXPECT_NEAR(lines[6]["faults"]["gap_s"].get<double>(), 20.0 / 15 - 3.0 / 15, 1e-9);
+  EXPECT_NE(lines[6]["status"], "rejected");
+  // Off track: the rest is re-planned from the new state (or a new plan starts there).
+  EXPECT_TRUE(lines[7]["faults"]["off_track"].get<bool>()) << lines[7]["faults"];
+  EXPECT_NEAR(lines[7]["faults"]["track_error_m"].get<double>(), 0.5, 0.05);
+  ASSERT_TRUE(lines[7]["incumbent"].is_object());
+  EXPECT_NEAR(lines[7]["incumbent"]["p0"][1].get<double>(), 0.5, 1e-9) << lines[7]["incumbent"];
+  EXPECT_TRUE(lines[7]["switched"].get<bool>());
+  // Blind: fewer valid pixels than min_valid_depth; its holes are obstacles at 0.5 m, so
+  // nothing of the frame's own is free (under the max_range policy it would all be free).
+  EXPECT_TRUE(lines[8]["faults"]["depth_blind"].get<bool>());
+  EXPECT_EQ(lines[8]["faults"]["depth_valid"].get<double>(), 0.0);
+  EXPECT_EQ(lines[8]["counters"]["evaluated"].get<long long>(), 0) << lines[8]["counters"];
+  // Lost: no search, the gentlest verified stop (or the incumbent kept, which ends at rest).
+  EXPECT_TRUE(lines[9]["faults"]["vio_lost"].get<bool>());
+  EXPECT_EQ(lines[9]["status"], "holding");
+  EXPECT_EQ(lines[9]["counters"]["generated"].get<long long>(), 0);
+  ASSERT_TRUE(lines[9]["incumbent"].is_object());
 }
 
 TEST_F(RunCommand, ABadFirstFrameEndsTheRunWithExit2AndNoOutput) {
@@ -323,9 +388,23 @@ std::vector<json> RunKitchen(const std::vector<json>& frames) {
     if (l["status"] == "ok") {
       // A new plan, the kept incumbent, or a stop when neither verifies and the frame sees an
       // obstacle on the incumbent's rest (planner.h); each is a verified trajectory to fly.
-      EXPECT_TRUE(l["step"] == "new_plan" || l["step"] == "incumbent_kept" || l["step"] == "braking")
+      // The recorded vehicle does not fly the plans: a kept rest whose start has drifted off
+      // the recorded state is re-planned from it ("rebased").
+      EXPECT_TRUE(l["step"] == "new_plan" || l["step"] == "incumbent_kept" || l["step"] == "braking" ||
+                  l["step"] == "rebased")
           << k << ": " << l["step"];
       EXPECT_TRUE(l["incumbent"].is_object()) << k;
+      // Whatever was kept, the trajectory to fly starts at the frame's state, within the
+      // off-track tolerance (0.15 m, 0.5 m/s): the contract of every published plan.
+      if (l["incumbent"].is_object()) {
+        const json& inc = l["incumbent"];
+        const auto vec = [](const json& a) { return core::Vec3(a[0].get<double>(), a[1].get<double>(), a[2].get<double>()); };
+        const core::Trajectory traj =
+            core::Trajectory::MinJerk(vec(inc["p0"]), vec(inc["v0"]), vec(inc["a0"]), vec(inc["pf"]), inc["T"].get<double>());
+        const double tau = std::clamp(l["t"].get<double>() - inc["t_start"].get<double>(), 0.0, inc["T"].get<double>());
+        EXPECT_LE((traj.Position(tau) - vec(frames[k]["state"]["p"])).norm(), 0.15 + 1e-9) << k;
+        EXPECT_LE((traj.Velocity(tau) - vec(frames[k]["state"]["v"])).norm(), 0.5 + 1e-9) << k;
+      }
       if (l["step"] == "braking") {
         EXPECT_TRUE(l["switched"].get<bool>()) << k;
         EXPECT_EQ(l["incumbent"]["t_start"], l["t"]) << k;

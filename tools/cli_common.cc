@@ -72,23 +72,45 @@ nlohmann::json PlanJson(const scheduler::FrameResult& r, kernels::Backend backen
   return out;
 }
 
+nlohmann::json FaultsJson(const scheduler::FrameFaults& f) {
+  nlohmann::json j{{"gap_s", f.gap_s},
+                   {"gap", f.gap},
+                   {"track_error_m", f.track_error_m},
+                   {"track_error_mps", f.track_error_mps},
+                   {"off_track", f.off_track},
+                   {"vio_lost", f.vio_lost},
+                   {"depth_valid", f.depth_valid},
+                   {"depth_blind", f.depth_blind},
+                   {"starved", f.starved}};
+  if (!f.reject_reason.empty()) j["reject_reason"] = f.reject_reason;
+  return j;
+}
+
 nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<scheduler::Incumbent>& incumbent, double t,
                         kernels::Backend backend) {
   nlohmann::json out = PlanJson(r.frame, backend);
   const char* step = "no_solution";
   switch (r.status) {
-    case scheduler::StepStatus::kOk: step = r.switched ? "new_plan" : "incumbent_kept"; break;
-    case scheduler::StepStatus::kNoSolution: step = "no_solution"; break;
+    case scheduler::StepStatus::kOk:
+      step = r.rebased ? "rebased" : r.switched ? "new_plan" : "incumbent_kept";
+      break;
+    case scheduler::StepStatus::kNoSolution: step = r.rebased ? "rebased" : "no_solution"; break;
     case scheduler::StepStatus::kGoalReached: step = "goal_reached"; break;
     case scheduler::StepStatus::kBraking: step = "braking"; break;
+    case scheduler::StepStatus::kRejected: step = "rejected"; break;
+    case scheduler::StepStatus::kHolding: step = r.switched ? "holding_stop" : "holding"; break;
   }
   out["t"] = t;
   // ok whenever there is a verified trajectory to fly: a new plan, the kept incumbent or a stop.
-  out["status"] = (r.status == scheduler::StepStatus::kOk || r.status == scheduler::StepStatus::kBraking)
-                      ? "ok"
-                      : scheduler::ToString(r.status);
+  const bool flying = r.status == scheduler::StepStatus::kOk || r.status == scheduler::StepStatus::kBraking;
+  out["status"] = flying ? "ok" : scheduler::ToString(r.status);
   out["step"] = step;
   out["switched"] = r.switched;
+  out["faults"] = FaultsJson(r.faults);
+  if (r.status == scheduler::StepStatus::kRejected) {
+    out["error"] = r.faults.reject_reason;
+    out["best"] = nullptr;
+  }
   if (incumbent) {
     nlohmann::json inc = ChoiceJson(incumbent->choice);
     inc["t_start"] = incumbent->t_start;

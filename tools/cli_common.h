@@ -50,10 +50,15 @@ nlohmann::json CountersJson(const scheduler::Counters& c);
 // The whole `paplan plan` output of one frame: {"status": "ok"|"no_solution", "best", "counters",
 // "backend"}.
 nlohmann::json PlanJson(const scheduler::FrameResult& r, kernels::Backend backend);
+// The step's FrameFaults: {"gap_s", "gap", "track_error_m", "track_error_mps", "off_track",
+// "vio_lost", "depth_valid", "depth_blind", "starved"} and "reject_reason" when rejected.
+nlohmann::json FaultsJson(const scheduler::FrameFaults& f);
 // One receding-horizon step at time t (`paplan run`, Planner.step): PlanJson of the frame's
-// search plus "t", "switched", "step" (new_plan | incumbent_kept | no_solution | goal_reached),
-// "status" (ok whenever there is a verified trajectory to fly, else no_solution or goal_reached)
-// and "incumbent" (the trajectory being followed after the step, with its "t_start"; or null).
+// search plus "t", "switched", "step" (new_plan | incumbent_kept | rebased | no_solution |
+// goal_reached | braking | rejected | holding | holding_stop), "status" (ok whenever there is a
+// verified trajectory to fly, else no_solution, goal_reached, rejected or holding), "faults"
+// (FaultsJson; docs/scheduler.md, "Faults in flight"), "error" (the reason, when rejected) and
+// "incumbent" (the trajectory being followed after the step, with its "t_start"; or null).
 nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<scheduler::Incumbent>& incumbent, double t,
                         kernels::Backend backend);
 

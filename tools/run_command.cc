@@ -3,7 +3,7 @@
 // measured margin); each input frame is one receding-horizon step and one output line.
 //
 // Input (docs/input_formats.md, "paplan run"): JSON lines, one FRAME.json object per line plus
-// `t` (s, the capture time, non-decreasing), from stdin ("-" or no argument) or FILE; or DIR,
+// `t` (s, the capture time, increasing), from stdin ("-" or no argument) or FILE; or DIR,
 // whose *.json frames are taken in name order (there `t` defaults to k / 15 s for the k-th
 // frame). A relative depth.path resolves against the stream file's directory (DIR for a
 // directory, the working directory for stdin). The first frame's `planner` configures the
@@ -14,7 +14,11 @@
 // frame ends the run with one stderr line and exit 2, as for `plan`. A bad later frame gets its
 // own line {"t", "status": "error", "error": "<field>: <message>"} and a stderr line that names
 // the line or file ("frames.jsonl:3: state.v: missing required field"); the stream goes on, and
-// the run exits 2 at its end (docs/decisions.md).
+// the run exits 2 at its end (docs/decisions.md). A fault of the stream is not bad input: a
+// frame whose t is not after the last planned frame's gets the line {"status": "rejected",
+// "error": "t: ..."} (and a stderr line), and a gap, a jump of the state or an all-invalid
+// image are planned as the fault contract says (docs/scheduler.md, "Faults in flight"), each
+// line's "faults" saying what was noticed.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -138,12 +142,10 @@ std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b) {
 }
 
 // Takes `t` out of the frame and fills in what the first frame configured. Throws FieldError.
-double PrepareFrame(nlohmann::json* j, bool first, std::optional<double> last_t, double default_t, Inherited* inh) {
+double PrepareFrame(nlohmann::json* j, bool first, double default_t, Inherited* inh) {
   const core::JsonObject o(*j, "");
   double t = default_t;
   if (o.Has("t") || default_t < 0.0) t = o.Number("t");
-  if (last_t && t < *last_t)
-    o.Fail("t", "must not decrease: " + nlohmann::json(t).dump() + " after " + nlohmann::json(*last_t).dump());
   j->erase("t");
   if (first) {
     if (o.Has("planner")) inh->planner = o.Raw("planner");
@@ -182,7 +184,6 @@ int RunStream(const StreamOptions& opt) {
   FrameSource source(opt.input);
   std::optional<scheduler::PlannerSession> session;
   Inherited inherited;
-  std::optional<double> last_t;
   bool any_error = false;
   InputFrame in;
   for (long long k = 0; source.Next(&in); ++k) {
@@ -195,7 +196,7 @@ int RunStream(const StreamOptions& opt) {
     } else {
       try {
         nlohmann::json& j = *in.json;
-        t = PrepareFrame(&j, first, last_t, source.directory() ? core::kFramePeriodS * static_cast<double>(k) : -1.0,
+        t = PrepareFrame(&j, first, source.directory() ? core::kFramePeriodS * static_cast<double>(k) : -1.0,
                          &inherited);
         auto parsed = core::ParseFrame(j, source.base_dir());
         if (parsed.ok()) frame = std::move(parsed).value();
@@ -218,16 +219,22 @@ int RunStream(const StreamOptions& opt) {
       // The budget counts from here: the frame has arrived and its depth image is decoded.
       const auto arrival = std::chrono::steady_clock::now();
       const auto step = session->Step(scheduler::FrameDataOf(frame), frame.depth, *t, arrival);
-      if (step.ok()) line = StepJson(*step, session->incumbent(), *t, backend);
-      else error = step.status().message();
+      if (step.ok()) {
+        line = StepJson(*step, session->incumbent(), *t, backend);
+        // A fault of the stream (a stamp out of order, a gap, a jump of the state, a blind
+        // image) is the stream's, not a bad input: its line says what the planner did.
+        if (step->status == scheduler::StepStatus::kRejected)
+          std::fprintf(stderr, "paplan: %s: %s; the frame is not planned\n", in.label.c_str(),
+                       step->faults.reject_reason.c_str());
+      } else {
+        error = step.status().message();
+      }
     }
     if (!error.empty()) {
       if (first) throw UsageError(in.label + ": " + error);  // no configuration: nothing to plan with
       std::fprintf(stderr, "paplan: %s: %s\n", in.label.c_str(), error.c_str());
       any_error = true;
       line = nlohmann::json{{"t", t ? nlohmann::json(*t) : nlohmann::json(nullptr)}, {"status", "error"}, {"error", error}};
-    } else {
-      last_t = t;
     }
     WriteLine(*line);
   }

@@ -107,6 +107,21 @@ struct PlannerConfig {
   // room can still back off, step aside or see past it. 0 turns it off (the paper profile).
   double rest_clearance = 0.0;  // m
   double rest_cost = 10.0;      // m/s, the units of c_speed
+  // Faults (docs/scheduler.md, "Faults in flight"); the same in both profiles.
+  // A state further than off_track_m or off_track_mps from the incumbent at the frame's time
+  // (a gust, a tracking error, a VIO jump) is off track: the rest is re-planned from the state,
+  // and the jump ages the frame memory (FrameMemory::AddJump).
+  double off_track_m = 0.15;    // m
+  double off_track_mps = 0.5;   // m/s
+  double frame_gap_s = 0.2;     // s: a frame later than this after the last one reports a gap
+  // The estimate is lost (hold) when FrameData::position_std_m is above this. m.
+  double vio_max_std_m = 0.5;
+  // Fewer valid depth pixels than this fraction of the image: the frame is blind and clears
+  // nothing itself (its invalid pixels are taken as occupied whatever the depth policy).
+  double min_valid_depth = 0.02;
+  // Every collision-free candidate perception-degenerate (feature starvation): rank them
+  // without perception (k_perc 0) rather than choose none.
+  bool starved_fallback = true;
 
   // The frame memory's configuration, its launch ball cut at z_floor when there is one.
   FrameMemoryConfig memory_config() const {

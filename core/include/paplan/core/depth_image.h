@@ -58,6 +58,10 @@ class DepthImage {
   const float* data() const { return depth_.data(); }
   int invalid_count() const { return invalid_count_; }
   const DepthPolicy& policy() const { return policy_; }
+  // The fraction of valid pixels (1 for an empty image).
+  double valid_fraction() const;
+  // The same image with its invalid pixels under another policy (the valid ones unchanged).
+  DepthImage WithPolicy(const DepthPolicy& policy) const;
 
  private:
   int width_ = 0, height_ = 0;

@@ -26,6 +26,7 @@
 // kNotFound; the CLI turns both into exit code 2). Unknown fields are errors.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,6 +51,10 @@ struct Frame {
   Vec3 goal = Vec3::Zero();
   std::vector<Vec3> features;  // world frame
   PlannerConfig planner;
+  // The estimator's health, the optional `vio` object: {"lost": bool, "position_std": m}
+  // (scheduler::FrameData's vio_lost and position_std_m; NaN when not given).
+  bool vio_lost = false;
+  double position_std_m = std::numeric_limits<double>::quiet_NaN();
 
   // The camera pose at capture (the current pose): x_W = R_WC x_C + t_WC.
   Mat3 R_WC() const { return state.R_WB * camera.R_BC; }

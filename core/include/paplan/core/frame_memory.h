@@ -23,7 +23,8 @@
 // drifts. A trajectory is given in the current estimate's frame, so the true offset between a
 // sample and a remembered view differs from the estimated one by the drift accumulated since
 // that view. The memory bounds it by drift_per_m times the estimated path length flown since
-// the view (odometer), and checks the ball with ρ = r + that bound. The current view has none.
+// the view (odometer), plus the jumps of the estimate since then (AddJump), and checks the ball
+// with ρ = r + that bound. The current view has none.
 //
 // Keyframes: the newest frame is always the current view. When the next frame arrives it is
 // kept as a keyframe if it lies keyframe_distance or keyframe_angle away from the newest
@@ -78,7 +79,9 @@ struct FrameMemoryConfig {
 // One depth frame as free space, at its capture pose (world frame: x_W = R_WC x_C + t_WC).
 class DepthView {
  public:
-  DepthView(const DepthImage& depth, const Camera& camera, const Mat3& R_WC, const Vec3& t_WC, double odometer);
+  // odometer and jumped: the memory's at the frame (FrameMemory::odometer, jumped).
+  DepthView(const DepthImage& depth, const Camera& camera, const Mat3& R_WC, const Vec3& t_WC, double odometer,
+            double jumped = 0.0);
 
   // Whether the ball B(p_W, rho) lies in the free space this frame saw (the test above).
   bool BallFree(const Vec3& p_W, double rho) const;
@@ -89,6 +92,7 @@ class DepthView {
   const Mat3& R_WC() const { return R_WC_; }
   const Vec3& t_WC() const { return t_WC_; }
   double odometer() const { return odometer_; }
+  double jumped() const { return jumped_; }
 
  private:
   struct Level {
@@ -100,6 +104,7 @@ class DepthView {
   Mat3 R_WC_;
   Vec3 t_WC_;
   double odometer_;
+  double jumped_;
 };
 
 class FrameMemory {
@@ -128,8 +133,19 @@ class FrameMemory {
   std::vector<Vec3> ClearedCentres() const;
   int cleared() const { return static_cast<int>(cleared_.size()); }
   static constexpr int kMaxCleared = 4096;
-  // The drift bound of a view, m: drift_per_m × the path flown since it.
-  double DriftBound(const DepthView& view) const { return config_.drift_per_m * (odometer_ - view.odometer()); }
+  // The drift bound of a view, m: drift_per_m × the path flown since it, plus the jumps of the
+  // estimate since it (AddJump).
+  double DriftBound(const DepthView& view) const {
+    return config_.drift_per_m * (odometer_ - view.odometer()) + (jumped_ - view.jumped());
+  }
+  // The estimate jumped by m metres (a re-localisation, a state off the trajectory being
+  // flown: PlannerSession's off-track rule): everything remembered from before, the views, the
+  // cleared balls and the launch ball, is m further from where the estimate puts it. Their
+  // drift bounds grow by m, so a jump beyond a ball's margin leaves it clearing nothing.
+  void AddJump(double m) {
+    if (m > 0.0) jumped_ += m;
+  }
+  double jumped() const { return jumped_; }
 
   // Whether every sample of traj_W (spacing ≤ r/4, the safety net's) that `needs(p_W)` picks
   // has a free ball of radius r, or is held by a cleared ball.
@@ -148,11 +164,13 @@ class FrameMemory {
   bool has_launch_ = false;
   Vec3 launch_center_ = Vec3::Zero();
   double odometer_ = 0.0;             // estimated camera path length since Reset, m
+  double jumped_ = 0.0;               // the estimate's jumps since Reset, m (AddJump)
 
   struct Cleared {
     Vec3 centre;
     double radius;
     double odometer;
+    double jumped;
   };
   // The cell of the cleared-ball grid that holds p (cells of kClearedCell, which exceeds every
   // margin r − radius_true the planner uses, so a query reads its cell and the 26 round it).

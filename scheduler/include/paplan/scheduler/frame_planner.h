@@ -68,6 +68,12 @@ struct FrameData {
   std::vector<std::int64_t> feature_ids;
   std::vector<core::Mat3> feature_covariances;
   bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
+  // The estimator's health (docs/scheduler.md, "Faults in flight"): vio_lost when it says it
+  // has failed or is re-initialising; position_std_m, the mean of its position standard
+  // deviations (m), when it gives one (NaN: unknown). Either one over its bound
+  // (config.vio_max_std_m) makes PlannerSession::Step stop and hold.
+  bool vio_lost = false;
+  double position_std_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 // A candidate ending within this distance (m) of a dead end costs rest_cost more.
@@ -158,7 +164,11 @@ struct Counters {
 };
 
 struct FrameResult {
-  std::optional<Choice> best;  // empty: no feasible, collision-free, non-degenerate candidate
+  // empty: no feasible, collision-free, non-degenerate candidate (but see starved)
+  std::optional<Choice> best;
+  // Every collision-free candidate was perception-degenerate, and best (if any) is the one
+  // ranked without perception (config.starved_fallback).
+  bool starved = false;
   Counters counters;
   std::vector<CandidateRecord> candidates;  // by id, when FrameInput::record_candidates
 };

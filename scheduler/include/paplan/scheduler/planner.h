@@ -27,34 +27,62 @@
 
 #include <chrono>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "paplan/scheduler/frame_planner.h"
 
 namespace paplan::scheduler {
 
-enum class StepStatus { kOk, kNoSolution, kGoalReached, kBraking };
+// kRejected: the frame was not planned (FrameFaults::reject_reason says why; a stamp not after
+// the last planned frame's); the session is as before it. kHolding: the estimator is lost
+// (FrameFaults::vio_lost): no search, the gentlest verified stop when one clears.
+enum class StepStatus { kOk, kNoSolution, kGoalReached, kBraking, kRejected, kHolding };
 const char* ToString(StepStatus s);
 
 struct Incumbent {
   Choice choice;         // the trajectory as planned, from its own start
   double t_start = 0.0;  // caller time at which it started
   double odometer = 0.0; // FrameInput::odometer on the frame that cleared it
+  // Whether a frame cleared it: false for a rest re-planned from an off-track state (Rebase)
+  // until a frame verifies it; an uncleared rest holds no certificate (Step's rule 5).
+  bool cleared = true;
   core::Trajectory trajectory() const { return choice.trajectory(); }
+};
+
+// What PlannerSession::Step noticed about a frame's input, and did (docs/scheduler.md,
+// "Faults in flight").
+struct FrameFaults {
+  std::string reject_reason;     // kRejected: why ("t: ..."), else empty
+  double gap_s = 0.0;            // since the last planned frame; 0 for the first
+  bool gap = false;              // gap_s > config.frame_gap_s: frames were missed
+  double track_error_m = 0.0;    // ‖p − incumbent(t)‖, 0 without an incumbent
+  double track_error_mps = 0.0;  // ‖v − incumbent'(t)‖
+  bool off_track = false;        // beyond off_track_m / off_track_mps: the rest was re-planned from the state
+  bool vio_lost = false;         // FrameData::vio_lost, or position_std_m > vio_max_std_m: hold
+  double depth_valid = 1.0;      // the fraction of valid depth pixels
+  bool depth_blind = false;      // depth_valid < min_valid_depth: invalid pixels taken as occupied
+  bool starved = false;          // FrameResult::starved
+  bool any() const { return !reject_reason.empty() || gap || off_track || vio_lost || depth_blind || starved; }
 };
 
 struct StepResult {
   StepStatus status = StepStatus::kOk;
-  bool switched = false;                    // a new candidate replaced the incumbent
+  // The incumbent changed: a new candidate, a stop, a way out or the rest re-planned from an
+  // off-track state. Fly the new incumbent.
+  bool switched = false;
   bool incumbent_verified = false;          // the incumbent's rest passed every stage on this frame
   bool incumbent_clear = false;             // the rest is feasible and cleared (its perception may be degenerate)
   bool incumbent_remembered = false;        // ... cleared on the frame memory alone (it left the checked view)
   bool obstacle_seen = false;               // the frame measures an obstacle on the rest (evidence against it)
   bool certificate_held = false;            // not cleared, but the drift since it was cleared is within the margin
   bool way_out = false;                     // at rest with nothing free: it took a way out (backing off or aside)
+  bool rebased = false;                     // switched only to the rest re-planned from an off-track state
   std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
   std::optional<Choice> stop;               // the gentlest verified stop from the frame's state (none: no stop clears)
   FrameResult frame;                        // the frame's search
+  FrameFaults faults;                       // what the session noticed about the frame's input
 };
 
 // The stopping trajectory of duration T from (p0, v0, a0): the min-jerk trajectory to rest whose
@@ -77,6 +105,21 @@ class RecedingHorizonPlanner {
   core::Expected<StepResult> Step(const FrameInput& in, double t_now, CollisionStage& collision,
                                   kernels::Backend backend = kernels::Backend::kScalar,
                                   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
+
+  // Stop and hold (the estimator is lost, FrameFaults::vio_lost): no search and no way out;
+  // the gentlest stop from in.state that clears on the frame and the memory (VerifiedStop)
+  // becomes the incumbent, status kHolding. With none, the incumbent is kept (it ends at rest).
+  core::Expected<StepResult> Hold(const FrameInput& in, double t_now, CollisionStage& collision,
+                                  kernels::Backend backend = kernels::Backend::kScalar);
+
+  // The state against the incumbent at t_now (after its end: its end point, at rest):
+  // {‖p − p_inc‖, ‖v − v_inc‖}; {0, 0} without an incumbent.
+  std::pair<double, double> TrackError(const core::VehicleState& state, double t_now) const;
+  // The state is off the incumbent (PlannerSession's off-track rule): its rest is re-planned
+  // from in.state at t_now, to the same end point and end yaw in the time it had left, with the
+  // yaw rate and acceleration being flown (the incumbent becomes uncleared until a frame
+  // verifies it). An incumbent that has ended is dropped: the vehicle follows nothing.
+  void Rebase(const FrameInput& in, double t_now);
 
   const std::optional<Incumbent>& incumbent() const { return incumbent_; }
   void Reset() { incumbent_.reset(); }

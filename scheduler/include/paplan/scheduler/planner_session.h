@@ -70,6 +70,11 @@ class PlannerSession {
   kernels::Backend backend() const { return backend_; }
 
   const std::optional<Incumbent>& incumbent() const { return planner_.incumbent(); }
+  // The state against the incumbent at t (RecedingHorizonPlanner::TrackError): what Step's
+  // off-track rule compares with config().off_track_m and off_track_mps.
+  std::pair<double, double> TrackError(const core::VehicleState& state, double t) const {
+    return planner_.TrackError(state, t);
+  }
   // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
   void SetIncumbent(const Incumbent& incumbent) { planner_.SetIncumbent(incumbent); }
   // A new flight: forgets the incumbent and the frame memory (the next frame places the launch
@@ -85,8 +90,9 @@ class PlannerSession {
 
  private:
   // The frame's planner input and collision stage; fills setup_ms.
+  // remember: the frame enters the frame memory.
   core::Expected<FrameInput> BeginFrame(const FrameData& frame, const core::DepthImage& depth, std::uint64_t seed,
-                                        double* setup_ms);
+                                        double* setup_ms, bool remember);
 
   core::PlannerConfig config_;
   kernels::Backend backend_;
@@ -96,6 +102,8 @@ class PlannerSession {
   std::unique_ptr<FrameCollisionStage> collision_;
   long long frames_ = 0;     // frames begun
   std::uint64_t steps_ = 0;  // Step's frame index since construction or Reset()
+  std::optional<double> last_t_;  // the last planned frame's t (Step)
+  bool lost_ = false;             // the last planned frame's estimator was lost
 };
 
 }  // namespace paplan::scheduler
