@@ -1,7 +1,8 @@
 #include "paplan/scheduler/planner_session.h"
 
+#include <charconv>
 #include <cmath>
-#include <sstream>
+#include <string>
 
 namespace paplan::scheduler {
 
@@ -41,11 +42,11 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
 }
 
 namespace {
+// The shortest text that reads back as t.
 std::string Seconds(double t) {
-  std::ostringstream s;
-  s.precision(17);
-  s << t;
-  return s.str();
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, t).ptr;
+  return std::string(buf, end);
 }
 }  // namespace
 

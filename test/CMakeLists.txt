@@ -63,7 +63,9 @@ paplan_test(sim_vio_test paplan_sim opencv_core opencv_calib3d)
 paplan_test(sim_vehicle_test paplan_sim)
 paplan_test(frame_memory_test paplan_sim)
 paplan_test(sim_closed_loop_test paplan_sim)
+paplan_test(sim_faults_test paplan_sim)
 paplan_test(sim_records_test paplan_sim)
+paplan_test(sim_atomic_file_test paplan_sim)
 paplan_test(sim_report_test paplan_sim opencv_core opencv_imgproc opencv_imgcodecs)
 paplan_test(sim_sweep_test paplan_sim opencv_core opencv_imgcodecs)
 add_dependencies(sim_sweep_test paplan)
@@ -123,6 +125,11 @@ set_tests_properties(SimTradeoff PROPERTIES TIMEOUT 120)
 # Its equal-speed reading (interpolation, the end point within 5 % in speed, standard errors), without
 # flights.
 add_test(NAME SimTradeoffEqualSpeed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tradeoff_test.py ${PROJECT_SOURCE_DIR})
+
+# `paplan sim` killed with SIGKILL at 36 random moments: every output file is the previous run's
+# or the new run's, never a torn one (tools/sim/include/sim/atomic_file.h).
+add_test(NAME SimKill COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim_kill_test.py $<TARGET_FILE:paplan> 36)
+set_tests_properties(SimKill PROPERTIES TIMEOUT 300)
 
 # The paper-style comparison over a sweep (tools/sim/paper_table.py) on a made-up sweep folder.
 add_test(NAME SimPaperTable COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/paper_table_test.sh ${PROJECT_SOURCE_DIR})
@@ -186,9 +193,16 @@ if(_ros_skip STREQUAL "")
   add_test(NAME ros_node_test
            COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros.py $<TARGET_FILE:paplan_ros>)
   set_tests_properties(ros_node_test PROPERTIES TIMEOUT 180)
+  # The node under faulty inputs: depth or odometry that stops, odometry that jumps, stamps out
+  # of order, depth faster than it plans, depth paired with the odometry at its stamp.
+  add_test(NAME ros_faults_test
+           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_faults.py $<TARGET_FILE:paplan_ros>)
+  set_tests_properties(ros_faults_test PROPERTIES TIMEOUT 240)
 else()
   add_test(NAME ros_node_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
   set_tests_properties(ros_node_test PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME ros_faults_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
+  set_tests_properties(ros_faults_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 if(_ros_vio_skip STREQUAL "")
   add_test(NAME ros_vio_markers_test

@@ -131,6 +131,29 @@ TEST_F(SimCommand, TheDepthSensorAndTheLatencyAreOptionsThatTheOutputsName) {
   EXPECT_NE(defaults["runs"][0]["path_length_m"], metrics["runs"][0]["path_length_m"]);
 }
 
+// --faults (docs/simulator.md, "Faults"): the outputs name the spec and count what acted, and
+// frames.csv marks each frame's faults.
+TEST_F(SimCommand, InjectedFaultsAreNamedAndCountedInTheOutputs) {
+  const auto out = dir_.path() / "faults";
+  const auto r = Sim("--world plane --runs 1 --seed 3 --candidates 200 --max-duration-s 3 "
+                     "--faults 'depth_drop:p=0.3;gust:rate=2,mps=1' --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json metrics = json::parse(testing::ReadFile(out / "metrics.json"));
+  EXPECT_EQ(metrics["faults"], "depth_drop:p=0.3,burst=3;gust:rate=2,mps=1");
+  const json& injected = metrics["runs"][0]["injected"];
+  EXPECT_GT(injected["depth_drop"].get<int>(), 0);
+  EXPECT_EQ(injected["vio_jump"], 0);
+  EXPECT_EQ(metrics["summary"]["injected"], injected);
+  EXPECT_EQ(metrics["runs"][0]["unplanned_frames"], injected["depth_drop"]);
+  const std::string csv = testing::ReadFile(out / "frames.csv");
+  std::size_t marked = 0;
+  for (std::size_t at = csv.find(",dropped,depth_drop"); at != std::string::npos; at = csv.find(",dropped,depth_drop", at + 1))
+    ++marked;
+  EXPECT_EQ(marked, injected["depth_drop"].get<std::size_t>());
+  EXPECT_NE(testing::ReadFile(out / "report.md").find("injected faults `depth_drop:p=0.3,burst=3;gust:rate=2,mps=1`"),
+            std::string::npos);
+}
+
 // Without matplotlib the flights and their data are written, with one warning line and no figures.
 TEST_F(SimCommand, WithoutPythonItWarnsOnceAndWritesEverythingButTheFigures) {
   const auto out = dir_.path() / "nopython";
@@ -346,6 +369,9 @@ TEST_F(SimCommand, RejectsBadOptionsWithExitTwo) {
            {"--latency-frames -1" + out, "--latency-frames"},
            {"--vehicle drone" + out, "--vehicle"},
            {"--vio-map perfect" + out, "--vio-map"},
+           {"--faults 'vio_jump:m=-1'" + out, "--faults: vio_jump.m: must be >= 0, got -1"},
+           {"--faults 'gust;bogus'" + out, "--faults: \"bogus\": unknown fault class"},
+           {"--faults 'depth_drop:p=0.1,burst=0'" + out, "--faults: depth_drop.burst:"},
            {"--backend gpu" + out, "--backend"},
            {"--budget-ms 0" + out, "--budget-ms"},
            {"--budget-ms nan" + out, "--budget-ms"},

@@ -145,6 +145,9 @@ if vmaxes:
         cells += ["%.2f" % (r["speed"] / n)]
         lines.append("| " + " | ".join(cells) + " |")
 text = "\n".join(lines) + "\n"
-open(os.path.join(out, "summary.md"), "w").write(text)
+summary = os.path.join(out, "summary.md")
+with open(summary + ".tmp", "w") as f:  # atomic: a killed sweep never leaves a torn summary
+    f.write(text)
+os.replace(summary + ".tmp", summary)
 print(text, end="")
 EOF

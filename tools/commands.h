@@ -61,6 +61,7 @@ struct SimCommandOptions {
   int latency_frames = 0;                // plans start this many frame periods after their frame
   std::string vehicle = "perfect";       // perfect (tracks the plan exactly) | rigid (sim/vehicle.h)
   std::string vio_map = "estimated";     // estimated (triangulated) | true (the oracle map, sim/vio.h)
+  std::string faults;                    // --faults SPEC (sim/faults.h); "" none
 };
 int RunSim(const SimCommandOptions& opt);
 // The --world help: the catalogue's worlds, the test worlds apart.

@@ -111,6 +111,10 @@ int main(int argc, char** argv) {
                       "estimated (triangulated from the estimated poses, default) or true (the world's landmarks: an "
                       "oracle without drift through the map)");
   sim_cmd->add_option("--vehicle", simo.vehicle, "perfect (tracks the plan exactly, default) or rigid (rigid body + geometric controller)");
+  sim_cmd->add_option("--faults", simo.faults,
+                      "Inject faults: CLASS[:KEY=VALUE,...];... with CLASS depth_drop|depth_blind|latency|vio_jump|"
+                      "vio_reset|starve|gust|wind|all, e.g. 'depth_drop:p=0.05,burst=3;gust:rate=0.05,mps=2' "
+                      "(docs/simulator.md, \"Faults\"; default: none)");
   sim_cmd->add_option("--profile", simo.profile, "The planner's profile: flight (the default) or paper (SPEC 10)");
   sim_cmd->add_flag("--print-config", simo.print_config,
                     "Print the planner configuration the options resolve to, and fly nothing");

@@ -14,6 +14,7 @@
 #include "paplan/core/planner_options.h"
 #include "paplan/core/yaw_policy.h"
 #include "sim/closed_loop.h"
+#include "sim/faults.h"
 #include "sim/figures.h"
 #include "sim/report.h"
 #include "sim/sweep.h"
@@ -107,6 +108,9 @@ std::vector<sim::SimOptions> RunOptions(const sim::World& world, const SimComman
     so.latency_frames = opt.latency_frames;
     so.vehicle.rigid_body = opt.vehicle == "rigid";
     so.vio_known_map = opt.vio_map == "true";
+    auto faults = sim::ParseFaults(opt.faults);
+    if (!faults.ok()) throw UsageError("--faults: " + faults.status().message());
+    so.faults = std::move(faults).value();
     FollowPlanner(config, &so);
     ThrowIfError(so.Validate());
     out.push_back(std::move(so));
@@ -190,6 +194,8 @@ int RunSim(const SimCommandOptions& opt) {
     throw UsageError("--vehicle: expected perfect or rigid, got \"" + opt.vehicle + "\"");
   if (opt.vio_map != "estimated" && opt.vio_map != "true")
     throw UsageError("--vio-map: expected estimated or true, got \"" + opt.vio_map + "\"");
+  if (auto faults = sim::ParseFaults(opt.faults); !faults.ok())
+    throw UsageError("--faults: " + faults.status().message());
   // The planner: one `planner` object, read as every entry point reads it (sim_planner.h).
   const nlohmann::json planner = PlannerObject(opt);
   SimPlannerOptions popt = ResolvePlanner(opt, planner);

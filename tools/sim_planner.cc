@@ -30,6 +30,24 @@ void FollowPlanner(const core::PlannerConfig& config, sim::SimOptions* options) 
   options->depth_policy = config.depth;
 }
 
+std::string FaultResponse(const scheduler::StepResult& step) {
+  const scheduler::FrameFaults& f = step.faults;
+  std::string out;
+  const auto add = [&out](bool on, const char* name) {
+    if (!on) return;
+    if (!out.empty()) out += '+';
+    out += name;
+  };
+  add(!f.reject_reason.empty(), "rejected");
+  add(f.gap, "gap");
+  add(f.off_track, "off_track");
+  add(step.rebased, "rebased");
+  add(f.vio_lost, "vio_lost");
+  add(f.depth_blind, "depth_blind");
+  add(f.starved, "starved");
+  return out;
+}
+
 sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
   // One session per flight: the incumbent, the margin and the safety net's mesh storage live in
   // it from frame to frame. Shared by the copies of the PlannerFn.
@@ -48,9 +66,18 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     in.yaw = req.estimated_yaw;
     in.goal = req.goal;
     in.features = req.vio_landmarks;
+    in.vio_lost = req.vio_lost;
+    in.position_std_m = req.position_std_m;
 
-    // The vehicle flies the rest of its trajectory from the estimate: that is the incumbent.
-    if (req.has_incumbent) {
+    // The vehicle flies the rest of its trajectory from the estimate: that is the incumbent,
+    // while the estimate is within the session's off-track tolerance of the session's own (the
+    // estimate's drift since the plan began). Beyond it (a gust, a jump of the estimate) the
+    // session's own is left, so that its off-track rule re-plans the rest from the estimate.
+    const auto [error_m, error_mps] = session->TrackError(req.estimated_state, req.time_s);
+    const bool off_track = session->incumbent() && (error_m > cfg.off_track_m || error_mps > cfg.off_track_mps);
+    if (off_track) {
+      // the session's incumbent stays
+    } else if (req.has_incumbent) {
       scheduler::Incumbent inc;
       const core::Trajectory& tr = req.incumbent;
       inc.choice.p0 = tr.Position(0.0);
@@ -98,6 +125,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     }
     sim::PlanResult out;
     out.status = scheduler::ToString(step->status);
+    out.response = FaultResponse(*step);
     if (step->switched) {
       out.ok = true;
       out.trajectory = session->incumbent()->trajectory();

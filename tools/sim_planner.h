@@ -3,11 +3,14 @@
 // whole flight) unless planner.budget_ms is given.
 #pragma once
 
+#include <string>
+
 #include <nlohmann/json.hpp>
 
 #include "paplan/core/config.h"
 #include "paplan/core/status.h"
 #include "paplan/kernels/perception_engine.h"
+#include "paplan/scheduler/planner.h"
 #include "sim/closed_loop.h"
 
 namespace paplan::tools {
@@ -39,6 +42,10 @@ core::Expected<SimPlannerOptions> ResolveSimPlanner(const nlohmann::json& planne
 // planner plans with, and the depth sensor's invalid pixels follow the planner's invalid_depth
 // policy, as a real sensor's image does. Shared by `paplan sim` and Python's paplan.sim.
 void FollowPlanner(const core::PlannerConfig& config, sim::SimOptions* options);
+
+// The step's fault responses as one label, its parts joined by '+' in this order: rejected,
+// gap, off_track, rebased, vio_lost, depth_blind, starved; "" for none (sim::PlanResult::response).
+std::string FaultResponse(const scheduler::StepResult& step);
 
 // A PlannerFn that owns its PlannerSession (the incumbent, the margin, and the safety net's
 // mesh storage, rebuilt in place from frame to frame); it starts afresh at request.frame == 0.

@@ -36,6 +36,7 @@
 #include "paplan/scheduler/cost_evaluation.h"
 #include "paplan/scheduler/planner_session.h"
 #include "sim/closed_loop.h"
+#include "sim/faults.h"
 #include "sim/report.h"
 #include "sim/worlds.h"
 #include "sim_planner.h"
@@ -162,18 +163,23 @@ class Planner {
   }
 
   py::object Step(const py::array& depth, const py::object& camera, const py::object& state, const py::object& goal,
-                  const py::object& landmarks, double t, double depth_scale_m, const py::object& vio_camera) {
+                  const py::object& landmarks, double t, double depth_scale_m, const py::object& vio_camera,
+                  bool vio_lost, const py::object& position_std) {
     const auto arrival = scheduler::PlannerSession::Clock::now();
     if (!std::isfinite(t)) Fail("t: expected a finite number");
-    if (last_t_ && t < *last_t_) Fail("t: must not decrease: " + json(t).dump() + " after " + json(*last_t_).dump());
-    const Input in = Read(depth, camera, state, goal, landmarks, depth_scale_m, vio_camera);
+    Input in = Read(depth, camera, state, goal, landmarks, depth_scale_m, vio_camera);
+    in.data.vio_lost = vio_lost;
+    if (!position_std.is_none()) {
+      const double sd = position_std.cast<double>();
+      if (!(sd >= 0.0 && std::isfinite(sd))) Fail("position_std: must be a finite number >= 0");
+      in.data.position_std_m = sd;
+    }
     core::Expected<scheduler::StepResult> r = core::Status::InvalidArgument("");
     {
       py::gil_scoped_release release;
       r = session_->Step(in.data, in.depth, t, arrival);
     }
     const scheduler::StepResult step = Value(std::move(r));
-    last_t_ = t;
     return FromJson(tools::StepJson(step, session_->incumbent(), t, backend_));
   }
 
@@ -216,10 +222,7 @@ class Planner {
                          {"max_violation_m", check.max_violation_m}});
   }
 
-  void Reset() {
-    session_->Reset();
-    last_t_.reset();
-  }
+  void Reset() { session_->Reset(); }
   double margin_ms() const { return session_->margin_ms(); }
   py::object Config() const { return FromJson(core::PlannerConfigJson(session_->config())); }
   std::string backend() const { return kernels::ToString(backend_); }
@@ -250,7 +253,6 @@ class Planner {
 
   kernels::Backend backend_ = kernels::Backend::kScalar;
   std::unique_ptr<scheduler::PlannerSession> session_;
-  std::optional<double> last_t_;
 };
 
 py::object Cost(const py::object& scenario, const std::string& backend_name) {
@@ -274,7 +276,7 @@ py::object Cost(const py::object& scenario, const std::string& backend_name) {
 py::object Sim(const std::string& world_name, const std::string& planner, int runs, unsigned long long seed,
                unsigned long long world_seed, const py::object& candidates, const py::object& threads,
                const py::object& exposure_ms, const py::object& max_duration_s, const std::string& backend_name,
-               const py::object& config) {
+               const py::object& config, const std::string& faults) {
   if (planner != "aware" && planner != "agnostic")
     Fail("planner: expected aware or agnostic, got \"" + planner + "\"");
   if (runs < 1) Fail("runs: must be >= 1, got " + std::to_string(runs));
@@ -299,6 +301,9 @@ py::object Sim(const std::string& world_name, const std::string& planner, int ru
   so.world_seed = world_seed;
   if (!exposure_ms.is_none()) so.features.camera.exposure_s = exposure_ms.cast<double>() * 1e-3;
   if (!max_duration_s.is_none()) so.max_duration_s = max_duration_s.cast<double>();
+  auto parsed_faults = sim::ParseFaults(faults);
+  if (!parsed_faults.ok()) Fail("faults: " + parsed_faults.status().message());
+  so.faults = std::move(parsed_faults).value();
   Check(so.Validate());
 
   popt.backend = backend;
@@ -329,9 +334,11 @@ PYBIND11_MODULE(paplan, m) {
            "One frame, no receding-horizon state: the `paplan plan` output as a dict.")
       .def("step", &Planner::Step, py::arg("depth"), py::arg("camera"), py::arg("state"), py::arg("goal"),
            py::arg("landmarks"), py::arg("t"), py::kw_only(), py::arg("depth_scale_m") = 1e-3,
-           py::arg("vio_camera") = py::none(),
-           "One receding-horizon step at capture time t (s, non-decreasing): one `paplan run` output line as a "
-           "dict (status, step, switched, t, best, counters, incumbent, backend).")
+           py::arg("vio_camera") = py::none(), py::arg("vio_lost") = false, py::arg("position_std") = py::none(),
+           "One receding-horizon step at capture time t (s): one `paplan run` output line as a dict (status, step, "
+           "switched, t, faults, best, counters, incumbent, backend). A t not after the last step's is rejected "
+           "(status 'rejected'); vio_lost, or a position_std (m) over the planner's vio_max_std_m, stops and holds "
+           "(docs/scheduler.md, 'Faults in flight').")
       .def("verify", &Planner::Verify, py::arg("depth"), py::arg("camera"), py::arg("state"), py::arg("trajectory"),
            py::kw_only(), py::arg("depth_scale_m") = 1e-3,
            "Embree's verdict on a trajectory dict (p0, v0, a0, pf, T: a `best` or `incumbent`) against the depth "
@@ -348,8 +355,9 @@ PYBIND11_MODULE(paplan, m) {
   m.def("sim", &Sim, py::kw_only(), py::arg("world") = "indoor", py::arg("planner") = "aware", py::arg("runs") = 1,
         py::arg("seed") = 1ULL, py::arg("world_seed") = 1ULL, py::arg("candidates") = py::none(),
         py::arg("threads") = py::none(), py::arg("exposure_ms") = py::none(), py::arg("max_duration_s") = py::none(),
-        py::arg("backend") = "", py::arg("config") = py::none(),
+        py::arg("backend") = "", py::arg("config") = py::none(), py::arg("faults") = "",
         "Flies the closed loop (`paplan sim` for one planner); returns the metrics.json document as a dict. config: "
         "the `planner` object as a dict (profile, yaw_mode, any option of docs/configuration.md); candidates: per "
-        "frame (default: config's, else 3000).");
+        "frame (default: config's, else 3000); faults: `paplan sim --faults`'s SPEC (docs/simulator.md, "
+        "\"Faults\"; default none).");
 }

@@ -84,8 +84,20 @@ class PlannerTest(unittest.TestCase):
             self.assertEqual(out["t"], t)
             self.assertEqual(out["switched"], out["step"] == "new_plan")
             self.assertLessEqual(out["incumbent"]["t_start"], t)
-        with self.assertRaisesRegex(ValueError, r"^t: must not decrease"):
-            planner.step(depth_mm(), CAMERA, state(), GOAL, landmarks(), 0.0)
+        # A time going backwards is a fault of the stream: rejected, as by `paplan run`.
+        back = planner.step(depth_mm(), CAMERA, state(), GOAL, landmarks(), 0.0)
+        self.assertEqual(back["status"], "rejected")
+        self.assertRegex(back["error"], r"^t: 0 s is before the last planned frame's")
+        self.assertFalse(back["faults"]["gap"])
+        # The estimator lost: stop and hold, no search.
+        lost = planner.step(depth_mm(), CAMERA, state(0.3), GOAL, landmarks(), 0.3, vio_lost=True)
+        self.assertEqual(lost["status"], "holding")
+        self.assertTrue(lost["faults"]["vio_lost"])
+        self.assertEqual(lost["counters"]["generated"], 0)
+        uncertain = planner.step(depth_mm(), CAMERA, state(0.4), GOAL, landmarks(), 0.4, position_std=2.0)
+        self.assertTrue(uncertain["faults"]["vio_lost"])
+        with self.assertRaisesRegex(ValueError, r"^position_std: "):
+            planner.step(depth_mm(), CAMERA, state(0.5), GOAL, landmarks(), 0.5, position_std=-1.0)
         planner.reset()  # a new flight: the clock may start again
         self.assertEqual(planner.step(depth_mm(), CAMERA, state(), GOAL, landmarks(), 0.0)["step"], "new_plan")
 

@@ -142,7 +142,7 @@ class RosNodeTest(unittest.TestCase):
             self.assertAlmostEqual(math.remainder(psi - want, 2.0 * math.pi), 0.0, places=6)
 
         # Bad messages: logged, skipped, and the node plans the next good frame. Each is sent once
-        # the node has logged the one before (its depth queue holds one message).
+        # the node has logged the one before.
         def logged(needle):
             return ros_testing.wait_until(lambda: needle in self.node_log(), 30)
 
@@ -154,7 +154,7 @@ class RosNodeTest(unittest.TestCase):
         self.assertTrue(logged("does not match its 1000 bytes"), self.node_log())
         pubs["odometry"].publish(odometry(t, float("nan")))
         self.assertTrue(logged("odometry: non-finite"), self.node_log())
-        # A frame older than the odometry by more than one period: dropped.
+        # A frame older than the newest odometry by more than ~max_depth_delay_s (0.25 s): dropped.
         pubs["odometry"].publish(odometry(t + 0.5, 0.1))
         time.sleep(0.5)  # the odometry is in before the frame (separate connections)
         pubs["depth"].publish(image(t))
@@ -169,6 +169,9 @@ class RosNodeTest(unittest.TestCase):
         self.assertEqual(last["status"], "ok", last)
         self.assertEqual(last["rejected"], 3, last)
         self.assertEqual(last["dropped"], 1, last)
+        self.assertEqual(last["dropped_reasons"]["behind_odometry"], 1, last)
+        self.assertEqual(last["rejected_reasons"]["depth"], 2, last)
+        self.assertEqual(last["rejected_reasons"]["odometry"], 1, last)
         log = self.node_log()
         for needle in ('encoding "rgb8"', "does not match its 1000 bytes", "odometry: non-finite", "dropped"):
             self.assertIn(needle, log)

@@ -9,7 +9,8 @@ benchmark's real-frame settings, as in run_command_test's kitchen stream. Then i
 launch file's topics, the 50 frames of test/data/rgbd-frames with their recorded poses
 (odometry: pose and body-frame twist from central differences at 30 Hz), 150 landmarks lifted
 from each depth image, and the goal 5 m ahead of the first camera, one frame after the plan of
-the one before (the node's depth queue holds one frame). It checks:
+the one before (so that the node plans every frame: it drops a frame that a newer one overtakes
+while it plans). It checks:
   - one `counters` line per frame, at the frame's time, in the launch file's budget mode;
   - planned (status ok) from an early frame on, on most frames;
   - within budget: budget mode on every warm frame, frame times within a small multiple of
@@ -187,11 +188,12 @@ class RosLaunchKitchenTest(unittest.TestCase):
                 totals.append(cn["stage_ms"]["total"])
                 deadline_hit.append(cn["deadline_hit"])
                 evaluated.append(cn["evaluated"])
-            if c["switched"]:
-                # A new plan (or a stop, "braking"), from this frame's state: Embree finds it free
-                # in this frame's depth.
+            if c["switched"] and not (c["step"] == "rebased" and c["status"] != "ok"):
+                # A new plan (or a stop, "braking", or the rest re-planned from an off-track state
+                # that this frame verified, "rebased" with status ok), from this frame's state:
+                # Embree finds it free in this frame's depth.
                 switches += 1
-                self.assertIn(c["step"], ("new_plan", "braking"), c)
+                self.assertIn(c["step"], ("new_plan", "braking", "rebased"), c)
                 inc = c["incumbent"]
                 self.assertEqual(inc["t_start"], c["t"])
                 # The pose it was planned from: this frame's odometry, or the one before when the
@@ -225,7 +227,7 @@ class RosLaunchKitchenTest(unittest.TestCase):
         self.assertEqual(trajectories[-1].header.frame_id, "world")
 
         # Bad messages: logged, skipped, and the next good frame is planned. Each is sent once
-        # the node has logged the one before (its depth queue holds one message).
+        # the node has logged the one before.
         last = dict(frames[-1], t=frames[-1]["t"] + 1 / RATE_HZ)
         bad = [
             ("depth", ros_testing.depth_image(last["t"], last["depth"], encoding="rgb8"), 'encoding "rgb8"'),

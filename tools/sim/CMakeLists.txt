@@ -12,8 +12,10 @@ configure_file(plot_script.cc.in ${CMAKE_CURRENT_BINARY_DIR}/plot_script.cc @ONL
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS plot_run.py plot_script.cc.in)
 
 add_library(paplan_sim
+  atomic_file.cc
   closed_loop.cc
   depth_camera.cc
+  faults.cc
   feature_sensor.cc
   figures.cc
   ${CMAKE_CURRENT_BINARY_DIR}/plot_script.cc

@@ -6,6 +6,7 @@
 #include <deque>
 #include <exception>
 #include <limits>
+#include <optional>
 #include <utility>
 
 #include "paplan/kernels/perception_reference.h"
@@ -19,7 +20,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Random streams of one run.
-enum Stream : std::uint64_t { kSensorStream = 1, kImuStream = 2, kDepthStream = 3, kPlannerStream = 4 };
+enum Stream : std::uint64_t { kSensorStream = 1, kImuStream = 2, kDepthStream = 3, kPlannerStream = 4, kFaultStream = 5 };
 
 }  // namespace
 
@@ -39,6 +40,7 @@ Status SimOptions::Validate() const {
     return Status::InvalidArgument("exposure: must be >= 0 s, got " + std::to_string(features.camera.exposure_s));
   for (const Status& s : {depth.Validate(), features.Validate(), vio.Validate(), vehicle.Validate()})
     if (!s.ok()) return s;
+  if (Status s = faults.Validate(); !s.ok()) return Status::InvalidArgument("faults: " + s.message());
   return Status::Ok();
 }
 
@@ -87,8 +89,18 @@ class Flight {
       for (const Landmark& l : world.landmarks()) points.push_back(l.position);
       vio_.SetKnownMap(std::move(points));
     }
+    if (o.faults.any()) {
+      injector_.emplace(o.faults, DeriveSeed(m.seed, kFaultStream), o.depth.rate_hz);
+      if (o.faults.wind.on) vehicle_.SetWind(injector_->wind_mps(), injector_->wind_drag());
+    }
     previous_ = vehicle_.state();
     m.min_clearance_m = world.Distance(vehicle_.state().position);
+  }
+
+  // Frame k's faults (none without SimOptions::faults), for the steps that follow.
+  void Inject(int k, double t) {
+    marks_ = FaultMarks{};
+    if (injector_) inject_ = injector_->Next(k, t);
   }
 
   double FrameTime(int k) const { return k * dt_; }
@@ -104,9 +116,25 @@ class Flight {
     const core::FlatState& state = vehicle_.state();
     Sensing s;
     s.features = ObserveFeatures(world_, o_.features, PoseSampleOf(state, t), sensor_rng_);
+    if (inject_.starve) {
+      Mark(FaultClass::kStarve);
+      if (static_cast<int>(s.features.observations.size()) > inject_.starve_keep)
+        s.features.observations.resize(static_cast<std::size_t>(inject_.starve_keep));
+    }
     const ImuMeasurement imu = k == 0 ? ImuMeasurement() : SimulateImu(previous_, state, o_.vio.imu, imu_rng_);
     previous_ = state;
+    if (inject_.vio_lost) {
+      Mark(FaultClass::kVioReset);
+      s.estimate = vio_.DeadReckon(s.features, imu);
+      return s;
+    }
+    if (inject_.vio_restart) vio_.Restart();
     s.estimate = vio_.Process(s.features, imu);
+    if (inject_.vio_jump) {
+      Mark(FaultClass::kVioJump);
+      vio_.Shift(inject_.jump_m, inject_.jump_yaw_rad);
+      s.estimate = vio_.last();
+    }
     return s;
   }
 
@@ -191,8 +219,14 @@ class Flight {
     req.time_s = t;
     const Mat3 R_WC = state.R_WB * o_.depth.camera.R_BC;
     const Vec3 t_WC = state.position + state.R_WB * o_.depth.camera.t_BC;
-    req.depth = RenderDepth(world_, o_.depth, R_WC, t_WC, DeriveSeed(DeriveSeed(seed, kDepthStream), k))
-                    .ToDepthImage(o_.depth_policy);
+    DepthFrame depth = RenderDepth(world_, o_.depth, R_WC, t_WC, DeriveSeed(DeriveSeed(seed, kDepthStream), k));
+    if (inject_.depth_blind) {
+      // Holes before the depth policy, as the sensor's own invalid pixels.
+      const bool all = inject_.blind_fraction >= 1.0;
+      for (std::size_t i = 0; i < depth.metres.size(); ++i)
+        if (all || HashUniform(inject_.blind_key, i) < inject_.blind_fraction) depth.metres[i] = 0.0f;
+    }
+    req.depth = depth.ToDepthImage(o_.depth_policy);
     req.depth_camera = o_.depth.camera;
     req.vio_camera = o_.features.camera;
     req.estimated_state.p = est.p_WB;
@@ -200,6 +234,8 @@ class Flight {
     req.estimated_state.a = est.a_W;
     req.estimated_state.R_WB = est.R_WB;
     req.estimated_yaw = est.yaw;
+    req.vio_lost = est.status != VioStatus::kTracking;
+    req.position_std_m = est.has_pos_std ? est.PosStdMean() : kNaN;
     req.goal = world_.goal;
     req.vio_landmarks = vio_.Landmarks();
     req.k_perc = o_.k_perc;
@@ -215,10 +251,29 @@ class Flight {
     return req;
   }
 
+  // Whether the planner is called at frame k: not when an injected depth_drop lost the frame
+  // ("dropped") or the planner is still on a late plan ("busy"); those frames are marked.
+  bool Plans(int k, FrameRecord* rec) {
+    const bool busy = k < busy_until_;
+    if (inject_.depth_drop) Mark(FaultClass::kDepthDrop);
+    if (busy) Mark(FaultClass::kLatency);
+    if (!inject_.depth_drop && !busy) return true;
+    rec->plan_status = inject_.depth_drop ? "dropped" : "busy";
+    ++result_.metrics.unplanned_frames;
+    return false;
+  }
+
   // Step 4, the plan: the planner's answer to the request; a new trajectory goes to the
   // vehicle, otherwise it keeps flying the incumbent. The status goes into the record, the
-  // outcome into the counts.
+  // outcome into the counts. An injected latency adds its frames to latency_frames and keeps
+  // the planner busy until the plan arrives.
   Status Plan(int k, const PlanRequest& req, const VioEstimate& est, FrameRecord* rec) {
+    if (inject_.depth_blind) Mark(FaultClass::kDepthBlind);
+    const int late = inject_.late_frames;
+    if (late > 0) {
+      Mark(FaultClass::kLatency);
+      busy_until_ = k + late;
+    }
     PlanResult plan;
     try {
       plan = planner_(req);
@@ -228,19 +283,28 @@ class Flight {
       return Status::Internal("planner: threw at frame " + std::to_string(k));
     }
     rec->plan_status = plan.status.empty() ? (plan.ok ? "ok" : "no_solution") : plan.status;
+    rec->response = plan.response;
     if (plan.ok) {
       if (!(plan.trajectory.duration() > 0.0) || (plan.trajectory.Position(0.0) - est.p_WB).norm() > 1e-6)
         return Status::Internal("planner: the trajectory of frame " + std::to_string(k) +
                                 " must start at estimated_state.p and last > 0 s");
-      if (o_.latency_frames == 0) {
+      const int delay = o_.latency_frames + late;
+      if (delay == 0) {
         vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB, {plan.yaw_end, plan.yaw_rate0, plan.yaw_acc0});
       } else {
-        pending_.push_back({k, k + o_.latency_frames, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB,
+        pending_.push_back({k, k + delay, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB,
                             {plan.yaw_end, plan.yaw_rate0, plan.yaw_acc0}});
       }
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
     return Status::Ok();
+  }
+
+  // After step 4: an injected gust pushes the vehicle.
+  void Gust() {
+    if (!inject_.gust) return;
+    Mark(FaultClass::kGust);
+    vehicle_.Push(inject_.gust_mps);
   }
 
   // Step 5, flying to the next frame in o.substeps steps, each checked against the true
@@ -274,7 +338,14 @@ class Flight {
     }
   }
 
-  void Keep(FrameRecord rec) { result_.frames.push_back(std::move(rec)); }
+  // The frame's record, with the faults that acted at it.
+  void Keep(FrameRecord rec) {
+    if (injector_) {
+      rec.injected = FaultNames(marks_);
+      result_.metrics.injected.Add(marks_);
+    }
+    result_.frames.push_back(std::move(rec));
+  }
 
   // The yaw rule the vehicle flies: the one it asked the planner to plan with.
   core::YawPolicy YawRule() const {
@@ -323,6 +394,13 @@ class Flight {
   bool resting_ = true;
   Rest rest_;
   std::deque<Pending> pending_;
+  // Faults: the injector (only with SimOptions::faults), this frame's draw and what acted, and
+  // the frame before which the planner is busy with a late plan.
+  void Mark(FaultClass c) { marks_[static_cast<int>(c)] = true; }
+  std::optional<FaultInjector> injector_;
+  FrameInjection inject_;
+  FaultMarks marks_{};
+  int busy_until_ = -1;
 };
 
 }  // namespace
@@ -375,14 +453,18 @@ Expected<RunResult> RunOnce(const World& world, const SimOptions& o, const Plann
   for (int k = 0;; ++k) {
     const double t = flight.FrameTime(k);
     flight.ApplyPending(k);
+    flight.Inject(k, t);
     const Flight::Sensing sensing = flight.Sense(k, t);
     FrameRecord rec = flight.Record(t, sensing);
     if (flight.Ends(t, sensing.estimate)) {
       flight.Keep(std::move(rec));
       break;
     }
-    const Status planned = flight.Plan(k, flight.Request(k, t, sensing.estimate), sensing.estimate, &rec);
-    if (!planned.ok()) return planned;
+    if (flight.Plans(k, &rec)) {
+      const Status planned = flight.Plan(k, flight.Request(k, t, sensing.estimate), sensing.estimate, &rec);
+      if (!planned.ok()) return planned;
+    }
+    flight.Gust();
     flight.Keep(std::move(rec));
     if (flight.FlyToNextFrame(t)) break;
   }
@@ -401,6 +483,8 @@ SimSummary Summarize(const std::vector<RunResult>& runs) {
     s.goal_reached += m.goal_reached ? 1 : 0;
     s.stalled += m.end_reason == EndReason::kStalled ? 1 : 0;
     s.plans += m.plans;
+    s.unplanned_frames += m.unplanned_frames;
+    s.injected += m.injected;
     if (m.vio_failure) continue;
     ++s.runs_in_means;
     e += m.final_pos_error_m;

@@ -30,6 +30,13 @@ DPI = 100
 OTHERS = ["tab:blue", "tab:green", "tab:purple", "tab:orange"]
 
 
+def save_figure(fig, out, **kwargs):
+    # Atomic: a run killed while drawing leaves the previous figure or none, never a torn one.
+    tmp = "%s.tmp.%d" % (out, os.getpid())
+    fig.savefig(tmp, format=os.path.splitext(out)[1][1:], **kwargs)
+    os.replace(tmp, out)
+
+
 def planner_colors(planners):
     """planners: [(name, k_perc)] in order -> {name: colour}."""
     colors, others = {}, 0
@@ -76,7 +83,7 @@ def time_series(out, title, ylabel, column, planners, runs):
     ax.grid(True, alpha=0.3)
     ax.legend(handles=[Line2D([], [], color=colors[n], label=label(n, k)) for n, k in planners], loc="upper right")
     fig.tight_layout()
-    fig.savefig(out)
+    save_figure(fig, out)
     plt.close(fig)
 
 
@@ -116,7 +123,7 @@ def top_down(out, world, planners, runs):
                 Line2D([], [], color="darkgreen", marker="*", markersize=10, linestyle="none", label="goal")]
     ax.legend(handles=handles, loc="upper right", fontsize="small")
     fig.tight_layout()
-    fig.savefig(out)
+    save_figure(fig, out)
     plt.close(fig)
 
 
@@ -170,7 +177,7 @@ def plot_sweep(folder):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(loc="best")
     fig.tight_layout()
-    fig.savefig(os.path.join(folder, "sweep.png"))
+    save_figure(fig, os.path.join(folder, "sweep.png"))
     plt.close(fig)
 
 

@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include "sim/atomic_file.h"
+
 namespace paplan::sim {
 
 namespace {
@@ -47,7 +49,7 @@ const std::vector<std::string>& FramesCsvColumns() {
       "qx_true",   "qy_true",   "qz_true",   "qw_est",         "qx_est",      "qy_est",
       "qz_est",    "yaw_true_rad", "yaw_est_rad", "features_in_fov", "tracked", "map_size",
       "pos_std_m", "wx_rad_s",  "wy_rad_s",  "wz_rad_s",       "angular_velocity_rad_s", "speed_m_s",
-      "path_length_m", "vio_status", "plan_status"};
+      "path_length_m", "vio_status", "plan_status", "injected", "response"};
   return kColumns;
 }
 
@@ -71,7 +73,8 @@ std::string FramesCsv(const std::vector<SimResult>& results) {
             << f.map_size << ',' << (f.has_pos_std ? Num(f.pos_std_m) : "");
         for (int a = 0; a < 3; ++a) csv << ',' << Num(f.omega[a]);
         csv << ',' << Num(f.angular_velocity) << ',' << Num(f.speed) << ',' << Num(f.path_length_m) << ','
-            << ToString(f.vio) << ',' << Field(f.plan_status) << "\n";
+            << ToString(f.vio) << ',' << Field(f.plan_status) << ',' << Field(f.injected) << ','
+            << Field(f.response) << "\n";
       }
   return csv.str();
 }
@@ -114,17 +117,8 @@ nlohmann::json WorldMapJson(const World& world) {
 
 Status WriteRecords(const std::string& dir, const World& world, const std::vector<SimResult>& results) {
   namespace fs = std::filesystem;
-  {
-    const fs::path path = fs::path(dir) / "frames.csv";
-    std::ofstream f(path);
-    f << FramesCsv(results);
-    if (!f) return Status::Internal("out: cannot write " + path.string());
-  }
-  const fs::path path = fs::path(dir) / "world.json";
-  std::ofstream f(path);
-  f << WorldMapJson(world).dump() << "\n";
-  if (!f) return Status::Internal("out: cannot write " + path.string());
-  return Status::Ok();
+  if (Status s = WriteFileAtomic((fs::path(dir) / "frames.csv").string(), FramesCsv(results)); !s.ok()) return s;
+  return WriteFileAtomic((fs::path(dir) / "world.json").string(), WorldMapJson(world).dump() + "\n");
 }
 
 }  // namespace paplan::sim

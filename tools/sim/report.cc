@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "sim/atomic_file.h"
 #include "sim/records.h"
 
 namespace paplan::sim {
@@ -58,6 +59,13 @@ nlohmann::json ToJson(const PlanCounts& c) {
           {ToString(PlanOutcome::kOther), c.other}};
 }
 
+nlohmann::json ToJson(const FaultCounts& c) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int i = 0; i < kFaultClasses; ++i)
+    if (static_cast<FaultClass>(i) != FaultClass::kWind) j[ToString(static_cast<FaultClass>(i))] = c.frames[i];
+  return j;
+}
+
 nlohmann::json ToJson(const RunMetrics& m) {
   return {{"run", m.run},
           {"seed", m.seed},
@@ -78,7 +86,9 @@ nlohmann::json ToJson(const RunMetrics& m) {
           {"max_pos_error_m", Num(m.max_pos_error_m)},
           {"frames", m.frames},
           {"lost_frames", m.lost_frames},
-          {"plan_frames", ToJson(m.plans)}};
+          {"plan_frames", ToJson(m.plans)},
+          {"unplanned_frames", m.unplanned_frames},
+          {"injected", ToJson(m.injected)}};
 }
 
 nlohmann::json ToJson(const SimSummary& s) {
@@ -94,6 +104,8 @@ nlohmann::json ToJson(const SimSummary& s) {
           {"stalled", s.stalled},
           {"mean_final_goal_distance_m", Num(s.mean_final_goal_distance_m)},
           {"plan_frames", ToJson(s.plans)},
+          {"unplanned_frames", s.unplanned_frames},
+          {"injected", ToJson(s.injected)},
           {"runs", s.runs},
           {"runs_in_means", s.runs_in_means}};
 }
@@ -110,6 +122,7 @@ nlohmann::json ToJson(const SimResult& r) {
           {"latency_frames", r.options.latency_frames},
           {"vehicle", r.options.vehicle.rigid_body ? "rigid" : "perfect"},
           {"vio_map", r.options.vio_known_map ? "true" : "estimated"},
+          {"faults", ToString(r.options.faults)},
           {"runs", runs},
           {"summary", ToJson(r.summary)}};
 }
@@ -163,6 +176,7 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
  << " at " << FormatFixed(o.depth.rate_hz, 0) << " Hz, sensor model `" << o.depth.model << "`; planning latency "
      << o.latency_frames << " frame(s); vehicle " << (o.vehicle.rigid_body ? "rigid body" : "perfect tracking")
      << "; VIO map " << (o.vio_known_map ? "the true landmarks (oracle)" : "triangulated")
+     << (o.faults.any() ? "; injected faults `" + ToString(o.faults) + "`" : std::string("; no injected faults"))
      << "; true radius " << FormatFixed(o.radius_true_m, 2)
      << " m. The metrics are defined in docs/simulator.md; the means leave out the runs whose VIO failed, as the "
         "paper's do.\n\n";
@@ -215,6 +229,23 @@ std::string ReportMarkdown(const std::vector<SimResult>& results, const std::vec
        << (has_paper ? " | | |" : "") << "\n";
   }
 
+  if (o.faults.any()) {
+    // The frames at which each class acted, per planner over its runs (frames.csv's `injected`).
+    md << "\n## Injected faults\n\n`" << ToString(o.faults) << "` (docs/simulator.md, \"Faults\"): the frames at which "
+       << "each fault acted, over the runs; unplanned: the frames whose planner call a fault skipped.\n\n| planner |";
+    for (int i = 0; i < kFaultClasses; ++i)
+      if (static_cast<FaultClass>(i) != FaultClass::kWind) md << " " << ToString(static_cast<FaultClass>(i)) << " |";
+    md << " unplanned |\n| --- |";
+    for (int i = 0; i < kFaultClasses; ++i) md << (static_cast<FaultClass>(i) != FaultClass::kWind ? " --- |" : "");
+    md << " --- |\n";
+    for (const SimResult& r : results) {
+      md << "| " << r.options.planner << " |";
+      for (int i = 0; i < kFaultClasses; ++i)
+        if (static_cast<FaultClass>(i) != FaultClass::kWind) md << " " << r.summary.injected.frames[i] << " |";
+      md << " " << r.summary.unplanned_frames << " |\n";
+    }
+  }
+
   if (!figures.empty()) {
     md << "\n## Figures\n\n";
     for (const std::string& f : figures) md << "![" << f << "](" << f << ")\n\n";
@@ -246,17 +277,12 @@ Status WriteSimOutputs(const std::string& dir, const World& world, const std::ve
   fs::create_directories(dir, ec);
   if (ec) return Status::InvalidArgument("out: cannot create directory " + dir + ": " + ec.message());
   if (Status s = WriteRecords(dir, world, results); !s.ok()) return s;
-  {
-    std::ofstream f(fs::path(dir) / "metrics.json");
-    f << MetricsDocument(results).dump(2) << "\n";
-    if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "metrics.json").string());
-  }
+  if (Status s = WriteFileAtomic((fs::path(dir) / "metrics.json").string(), MetricsDocument(results).dump(2) + "\n");
+      !s.ok())
+    return s;
   std::vector<std::string> figures;
   if (plotter != nullptr) plotter->Draw("run", dir, &figures);
-  std::ofstream f(fs::path(dir) / "report.md");
-  f << ReportMarkdown(results, figures);
-  if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "report.md").string());
-  return Status::Ok();
+  return WriteFileAtomic((fs::path(dir) / "report.md").string(), ReportMarkdown(results, figures));
 }
 
 }  // namespace paplan::sim

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "sim/atomic_file.h"
 #include "sim/report.h"
 
 namespace paplan::sim {
@@ -107,17 +108,12 @@ Status WriteSweepOutputs(const std::string& dir, const Sweep& sweep, Plotter* pl
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Status::InvalidArgument("out: cannot create directory " + dir + ": " + ec.message());
-  {
-    std::ofstream f(fs::path(dir) / "sweep.json");
-    f << SweepDocument(sweep).dump(2) << "\n";
-    if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "sweep.json").string());
-  }
+  if (Status s = WriteFileAtomic((fs::path(dir) / "sweep.json").string(), SweepDocument(sweep).dump(2) + "\n");
+      !s.ok())
+    return s;
   std::vector<std::string> figures;
   const bool plotted = plotter != nullptr && plotter->Draw("sweep", dir, &figures) && !figures.empty();
-  std::ofstream f(fs::path(dir) / "sweep.md");
-  f << SweepMarkdown(sweep, plotted);
-  if (!f) return Status::Internal("out: cannot write " + (fs::path(dir) / "sweep.md").string());
-  return Status::Ok();
+  return WriteFileAtomic((fs::path(dir) / "sweep.md").string(), SweepMarkdown(sweep, plotted));
 }
 
 }  // namespace paplan::sim

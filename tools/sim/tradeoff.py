@@ -39,6 +39,16 @@ import subprocess
 import sys
 
 
+
+def write_atomic(path, text):
+    """Writes text to path through a temporary file and a rename: never a torn file."""
+    tmp = "%s.tmp.%d" % (path, os.getpid())
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
 def fail(message):
     """One line on stderr, exit 2 (a bad argument), or exit 1 for a failed flight (its message says so)."""
     sys.stderr.write(message + "\n")
@@ -207,8 +217,7 @@ def main():
         compare(aware, agnostic)
         result["worlds"][w] = {"aware": aware, "agnostic": agnostic}
 
-    with open(os.path.join(args.out, "tradeoff.json"), "w") as f:
-        json.dump(result, f, indent=2)
+    write_atomic(os.path.join(args.out, "tradeoff.json"), json.dumps(result, indent=2))
     lines = ["# Trade-off: position error against mean speed", "",
              "%d run(s) per point and world seed, seed %d, world seed(s) %s, yaw rule %s. Means over the runs "
              "whose VIO did not fail, ± their standard error; errors in mm. The differences are the aware "
@@ -230,8 +239,7 @@ def main():
                 w, p["v_max"], fmt(p["speed_m_s"], 2), mm(p, "error_m"), mm(p, "rms_error_m"), fmt(p["pos_std_m"], 1, 1e3),
                 p["vio_failures"], p["runs"], p["goal_reached"]))
     text = "\n".join(lines) + "\n\n![position error against mean speed](tradeoff.png)\n"
-    with open(os.path.join(args.out, "tradeoff.md"), "w") as f:
-        f.write(text)
+    write_atomic(os.path.join(args.out, "tradeoff.md"), text)
     print(text)
 
     try:
@@ -265,7 +273,10 @@ def main():
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(args.out, "tradeoff.png"), dpi=100)
+    png = os.path.join(args.out, "tradeoff.png")
+    tmp = "%s.tmp.%d" % (png, os.getpid())
+    fig.savefig(tmp, format="png", dpi=100)
+    os.replace(tmp, png)
     return 0
 
 

@@ -89,7 +89,8 @@ void Vehicle::RigidStep(double t, double h) {
   b.moment += alpha * (M_cmd - b.moment);
   const Mat3 mJ = o.mass_kg * J;
   const Vec3 omega_dot = mJ.inverse() * (b.moment - b.omega.cross(mJ * b.omega));
-  const Vec3 accel = b.thrust * (b.R * e3) - core::kGravity * e3;
+  Vec3 accel = b.thrust * (b.R * e3) - core::kGravity * e3;
+  if (disturbed_) accel += drag_ * (wind_ - b.v);  // the wind's drag (SetWind)
   b.omega += h * omega_dot;
   b.R = b.R * ExpSO3(h * b.omega);
   b.v += h * accel;
@@ -102,6 +103,7 @@ void Vehicle::RigidState(double h) {
   s.position = b.p;
   s.velocity = b.v;
   s.acceleration = b.thrust * (b.R * Vec3::UnitZ()) - core::kGravity * Vec3::UnitZ();
+  if (disturbed_) s.acceleration = BodyAcceleration();
   s.jerk = h > 0.0 ? Vec3((s.acceleration - previous_acceleration_) / h) : Vec3::Zero();
   s.R_WB = b.R;
   s.omega = b.omega;
@@ -154,6 +156,16 @@ void Vehicle::UpdateState() {
     s.acceleration = (r.v - s.velocity) / tau;
     s.jerk = (r.a - s.acceleration) / tau;
   }
+  if (disturbed_) {
+    // The disturbance on top of the tracking (Push, SetWind), with its derivatives.
+    const RigidBodyOptions& o = options_.rigid;
+    const Vec3 ea = DisturbanceAcceleration(dist_e_, dist_v_, r.v);
+    const Vec3 ej = -o.k_x * dist_v_ - o.k_v * ea - drag_ * (r.a + ea);
+    s.position += dist_e_;
+    s.velocity += dist_v_;
+    s.acceleration += ea;
+    s.jerk += ej;
+  }
   s.yaw = r.yaw;
   s.yaw_rate = r.yaw_rate;
   core::AttitudeAndRates(s.acceleration, s.jerk, s.yaw, s.yaw_rate, &s.R_WB, &s.omega, &s.thrust);
@@ -196,6 +208,7 @@ void Vehicle::AdvanceTo(double t) {
     const double h = (t - t_) / steps;
     for (int i = 0; i < steps; ++i) {
       previous_acceleration_ = body_.thrust * (body_.R * Vec3::UnitZ()) - core::kGravity * Vec3::UnitZ();
+      if (disturbed_) previous_acceleration_ = BodyAcceleration();
       previous_yaw_ = core::YawOfAttitude(body_.R);
       RigidStep(t_ + i * h, h);
     }
@@ -218,7 +231,70 @@ void Vehicle::AdvanceTo(double t) {
       time += h;
     }
   }
+  if (disturbed_) AdvanceDisturbance(t_, t);
   t_ = t;
+  UpdateState();
+}
+
+Vec3 Vehicle::BodyAcceleration() const {
+  const Body& b = body_;
+  return b.thrust * (b.R * Vec3::UnitZ()) - core::kGravity * Vec3::UnitZ() + drag_ * (wind_ - b.v);
+}
+
+Vec3 Vehicle::DisturbanceAcceleration(const Vec3& e, const Vec3& ev, const Vec3& ref_v) const {
+  const RigidBodyOptions& o = options_.rigid;
+  return -o.k_x * e - o.k_v * ev + drag_ * (wind_ - ref_v - ev);
+}
+
+void Vehicle::AdvanceDisturbance(double t0, double t1) {
+  if (drag_ == 0.0 && dist_e_.squaredNorm() < 1e-24 && dist_v_.squaredNorm() < 1e-24) {
+    dist_e_.setZero();  // a gust's displacement that the tracking has removed
+    dist_v_.setZero();
+    return;
+  }
+  // The reference's velocity (ReferenceAt's, without the yaw).
+  auto ref_v = [&](double time) -> Vec3 {
+    if (!has_plan_ || drag_ == 0.0) return Vec3::Zero();
+    const double T = traj_.duration();
+    if (time - t0_ >= T) return Vec3::Zero();
+    return R_delta_ * traj_.Velocity(std::clamp(time - t0_, 0.0, T));
+  };
+  const int steps = std::max(1, static_cast<int>(std::ceil((t1 - t0) / options_.rigid.step_s - 1e-9)));
+  const double h = (t1 - t0) / steps;
+  double time = t0;
+  for (int i = 0; i < steps; ++i) {
+    const Vec3 e = dist_e_, v = dist_v_;
+    const Vec3 r0 = ref_v(time), r1 = ref_v(time + 0.5 * h), r2 = ref_v(time + h);
+    const Vec3 k1e = v, k1v = DisturbanceAcceleration(e, v, r0);
+    const Vec3 k2e = v + 0.5 * h * k1v, k2v = DisturbanceAcceleration(e + 0.5 * h * k1e, k2e, r1);
+    const Vec3 k3e = v + 0.5 * h * k2v, k3v = DisturbanceAcceleration(e + 0.5 * h * k2e, k3e, r1);
+    const Vec3 k4e = v + h * k3v, k4v = DisturbanceAcceleration(e + h * k3e, k4e, r2);
+    dist_e_ = e + h / 6.0 * (k1e + 2.0 * k2e + 2.0 * k3e + k4e);
+    dist_v_ = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    time += h;
+  }
+}
+
+void Vehicle::Push(const Vec3& dv) {
+  disturbed_ = true;
+  if (options_.rigid_body) {
+    body_.v += dv;
+    state_.velocity = body_.v;
+    state_.acceleration = BodyAcceleration();
+    return;
+  }
+  dist_v_ += dv;
+  UpdateState();
+}
+
+void Vehicle::SetWind(const Vec3& w, double drag) {
+  disturbed_ = true;
+  wind_ = w;
+  drag_ = drag;
+  if (options_.rigid_body) {
+    state_.acceleration = BodyAcceleration();
+    return;
+  }
   UpdateState();
 }
 

@@ -396,6 +396,11 @@ VioEstimate Vio::Process(const FeatureFrame& frame, const ImuMeasurement& imu) {
     est.status = VioStatus::kFailed;
   } else if (first_frame_) {
     est.status = VioStatus::kTracking;
+  } else if (restart_) {
+    // Re-initialisation (Restart): the predicted pose is taken as known, a new map starts here.
+    est.status = VioStatus::kTracking;
+    P_pred = Mat6::Zero();
+    lost_frames_ = 0;
   } else {
     PnpOptions pnp = options_.pnp;
     pnp.min_points = options_.min_tracked;
@@ -420,6 +425,7 @@ VioEstimate Vio::Process(const FeatureFrame& frame, const ImuMeasurement& imu) {
     }
   }
   first_frame_ = false;
+  restart_ = false;
   R_WB_ = R_WB;
   p_WB_ = p_WB;
   P_ = P_pred;
@@ -447,6 +453,67 @@ VioEstimate Vio::Process(const FeatureFrame& frame, const ImuMeasurement& imu) {
   est.a_W = R_WB * imu.acceleration_B;
   last_ = est;
   return est;
+}
+
+void Vio::Shift(const Vec3& dp_W, double yaw_rad) {
+  const Mat3 Rz = Eigen::AngleAxisd(yaw_rad, Vec3::UnitZ()).toRotationMatrix();
+  const Vec3 c = p_WB_;  // the pivot: the current estimated position
+  auto point = [&](const Vec3& X) { return Vec3(Rz * (X - c) + c + dp_W); };
+  for (auto& [id, t] : tracks_) {
+    t.X = point(t.X);
+    t.covariance = Rz * t.covariance * Rz.transpose();
+    // A view's camera, world → camera: X_C = R_CW X + t_CW with X = Rzᵀ (X' − c − dp) + c.
+    for (TriangulationView& v : t.views) {
+      const Mat3 R_CW = v.R_CW * Rz.transpose();
+      v.t_CW = v.t_CW + v.R_CW * c - R_CW * (c + dp_W);
+      v.R_CW = R_CW;
+    }
+  }
+  for (Vec3& X : known_map_) X = point(X);
+  Mat6 rot = Mat6::Zero();
+  rot.topLeftCorner<3, 3>() = Rz;
+  rot.bottomRightCorner<3, 3>() = Rz;
+  P_ = rot * P_ * rot.transpose();
+  p_WB_ = c + dp_W;
+  R_WB_ = Rz * R_WB_;
+  last_.p_WB = p_WB_;
+  last_.R_WB = R_WB_;
+  last_.yaw = core::YawOfAttitude(R_WB_);
+  last_.v_W = Rz * last_.v_W;
+  last_.a_W = Rz * last_.a_W;
+  last_.covariance = P_;
+}
+
+VioEstimate Vio::DeadReckon(const FeatureFrame& frame, const ImuMeasurement& imu) {
+  ++frame_;
+  tracks_.clear();
+  VioEstimate est;
+  est.t = frame.t;
+  est.status = failed_ ? VioStatus::kFailed : VioStatus::kLost;
+  est.observed = static_cast<int>(frame.observations.size());
+  est.omega_B = imu.omega_B;
+  if (!first_frame_) {
+    p_WB_ = p_WB_ + R_WB_ * imu.delta_p;  // with the previous attitude, as Process predicts
+    R_WB_ = R_WB_ * imu.delta_R;
+    const ImuNoise& q = options_.imu;
+    P_.diagonal().head<3>().array() += q.translation_m * q.translation_m;
+    P_.diagonal().tail<3>().array() += q.rotation_rad * q.rotation_rad;
+  }
+  first_frame_ = false;
+  est.R_WB = R_WB_;
+  est.p_WB = p_WB_;
+  est.covariance = P_;
+  est.yaw = core::YawOfAttitude(R_WB_);
+  est.v_W = R_WB_ * imu.velocity_B;
+  est.a_W = R_WB_ * imu.acceleration_B;
+  last_ = est;
+  return est;
+}
+
+void Vio::Restart() {
+  tracks_.clear();
+  lost_frames_ = 0;
+  restart_ = true;
 }
 
 }  // namespace paplan::sim

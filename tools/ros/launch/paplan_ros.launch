@@ -15,6 +15,14 @@
   <arg name="threads" default="0"/>
   <arg name="seed" default="0"/>
   <arg name="estimate_acceleration" default="true"/>
+  <!-- Faults (tools/ros/paplan_ros.cc, "Frames and faults"): a frame whose odometry is older
+       than max_odometry_age_s is planned as the estimator lost (hold: the gentlest verified
+       stop); one further than max_depth_delay_s behind the newest odometry is dropped; a
+       warning when no depth frame has come for depth_timeout_s. The planner's own bounds are
+       ~planner/ parameters (off_track_m, off_track_mps, frame_gap_s, vio_max_std_m). -->
+  <arg name="max_odometry_age_s" default="0.2"/>
+  <arg name="max_depth_delay_s" default="0.25"/>
+  <arg name="depth_timeout_s" default="0.5"/>
   <node name="paplan_ros" pkg="paplan" type="paplan_ros" output="screen" required="true">
     <remap from="depth" to="/camera/depth/image_rect_raw"/>
     <remap from="camera_info" to="/camera/depth/camera_info"/>
@@ -39,6 +47,11 @@
     <param name="acceleration_tau_s" value="0.1"/>
     <param name="markers" value="true"/>
     <param name="markers_max_candidates" value="200"/>
+    <param name="depth_queue_size" value="30"/>
+    <param name="odometry_queue_size" value="200"/>
+    <param name="max_odometry_age_s" value="$(arg max_odometry_age_s)"/>
+    <param name="max_depth_delay_s" value="$(arg max_depth_delay_s)"/>
+    <param name="depth_timeout_s" value="$(arg depth_timeout_s)"/>
     <param name="planner/profile" value="$(arg profile)"/>
     <param name="planner/budget_ms" value="$(arg budget_ms)"/>
     <param name="planner/k_perc" value="$(arg k_perc)" unless="$(eval arg('k_perc') == '')"/>

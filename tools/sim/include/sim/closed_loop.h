@@ -24,10 +24,19 @@
 //     and ends the run.
 // In closed_loop.cc each step is one method of the run's Flight: Sense (1), Record (the
 // frame's record and its metrics), Ends (2), Request (3), Plan (4) and FlyToNextFrame (5).
+// Faults (SimOptions::faults, sim/faults.h; docs/simulator.md "Faults"): the run's
+// FaultInjector draws frame k's faults before step 1. In 1, `starve` cuts the observed features
+// to its `keep`, `vio_reset` has the VIO dead-reckon (lost, not failing) and then re-initialise,
+// `vio_jump` shifts the VIO's estimate and map; in 3, `depth_blind` invalidates pixels before
+// the depth policy; in 4, `depth_drop` skips the planner (plan_status "dropped"), `latency`
+// delays the frame's plan by its frames (joined by time stamp, as latency_frames, which it adds
+// to) and keeps the planner busy until then (plan_status "busy"); after 4, `gust` pushes the
+// vehicle; `wind` blows from the start. FrameRecord::injected names what acted at the frame.
 // Seeds: run i draws everything from DeriveSeed(seed, i): sensor noise, IMU noise, depth noise
-// per frame and the planner's seed (from which the planner's session derives each frame's,
-// scheduler::FrameSeed). The same options and planner give bit-identical
-// metrics.
+// per frame, the planner's seed (from which the planner's session derives each frame's,
+// scheduler::FrameSeed) and, only with faults, the faults. The same options and planner give
+// bit-identical metrics; without faults nothing is drawn for them, so the flights are those of
+// a simulator without fault injection.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +50,7 @@
 #include "paplan/core/trajectory.h"
 #include "paplan/core/yaw_policy.h"
 #include "sim/depth_camera.h"
+#include "sim/faults.h"
 #include "sim/feature_sensor.h"
 #include "sim/vehicle.h"
 #include "sim/vio.h"
@@ -73,6 +83,12 @@ struct PlanRequest {
   // the yaw rate and acceleration being flown now (rad/s, rad/s²).
   double incumbent_yaw_end = std::numeric_limits<double>::quiet_NaN();
   double incumbent_yaw_rate = 0.0, incumbent_yaw_acceleration = 0.0;
+  // The estimator's health: vio_lost when the VIO says it is lost (VioStatus::kLost: too few
+  // PnP inliers, or re-initialising after an injected vio_reset; its pose is then the IMU's
+  // prediction alone); position_std_m, the mean of its pos_std (m, SPEC §6, the frame's
+  // FrameRecord::pos_std_m) when it has one, else NaN.
+  bool vio_lost = false;
+  double position_std_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct PlanResult {
@@ -83,6 +99,9 @@ struct PlanResult {
   double yaw_end = std::numeric_limits<double>::quiet_NaN();
   double yaw_rate0 = 0.0, yaw_acc0 = 0.0;  // aware: the yaw's rate and acceleration at its start
   std::string status;           // "ok", "kept", "braking", "no_solution", ...; see PlanOutcome
+  // What the planner noticed about the frame and did about it (its fault responses, e.g.
+  // "gap+off_track"); "" for none. Recorded, never read by the simulator.
+  std::string response;
 };
 
 using PlannerFn = std::function<PlanResult(const PlanRequest&)>;
@@ -142,6 +161,8 @@ struct SimOptions {
   // localisation from the drift through the map.
   bool vio_known_map = false;
   VehicleOptions vehicle;
+  // Injected faults (sim/faults.h); none by default.
+  FaultSpec faults;
 
   Status Validate() const;
 };
@@ -169,7 +190,12 @@ struct FrameRecord {
   double speed = 0.0;          // ‖v‖ true, m/s
   double path_length_m = 0.0;  // true path flown before this frame (substep sum, as RunMetrics)
   VioStatus vio = VioStatus::kTracking;
-  std::string plan_status;     // "" when the planner was not called this frame
+  // What the planner answered; "" on the last frame (not called); "dropped" when an injected
+  // depth_drop lost the frame's depth image and "busy" when the planner was still on a late
+  // (injected latency) plan: the planner was not called either.
+  std::string plan_status;
+  std::string injected;        // the faults that acted at this frame, "depth_drop+gust" (FaultNames); "" none
+  std::string response;        // PlanResult::response; "" when the planner was not called
 };
 
 // Frames by PlanOutcome.
@@ -205,9 +231,12 @@ struct RunMetrics {
   double max_pos_error_m = 0.0;
   int frames = 0;
   int lost_frames = 0;
-  // The frames at which the planner was called, by PlanOutcome (they add up to frames − 1, or
-  // to frames when the run ended in a collision on the way to the next frame).
+  // The frames at which the planner was called, by PlanOutcome (with unplanned_frames they add
+  // up to frames − 1, or to frames when the run ended in a collision on the way to the next
+  // frame).
   PlanCounts plans;
+  int unplanned_frames = 0;  // frames "dropped" or "busy" (injected faults): the planner was not called
+  FaultCounts injected;      // the frames at which each fault class acted
 };
 
 struct RunResult {
@@ -232,6 +261,8 @@ struct SimSummary {
   int stalled = 0;
   double mean_final_goal_distance_m = 0.0;  // over the runs in the means
   PlanCounts plans;                         // over all runs
+  int unplanned_frames = 0;                 // over all runs
+  FaultCounts injected;                     // over all runs
 };
 
 struct SimResult {

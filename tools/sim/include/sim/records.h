@@ -7,7 +7,9 @@
 // frame W (SPEC §1), angles in rad; attitudes R_WB as unit quaternions (w, x, y, z) with w >= 0;
 // ω the true body rates (body frame). An empty field is a value that does not exist (pos_std
 // on a frame without a successful PnP; plan_status on the last frame, where the planner was not
-// called). Numbers are written with 9 significant digits.
+// called). Numbers are written with 9 significant digits. The last two columns: `injected`, the
+// faults that acted at the frame (FrameRecord::injected, "depth_drop+gust"; empty when none),
+// and `response`, what the planner said it noticed and did (PlanResult::response).
 //
 // world.json: {"name", "start": [x, y, z], "goal": [x, y, z], "plot_min": [x, y],
 // "plot_max": [x, y], "obstacles": [{"kind": "box", "min": [x, y], "max": [x, y]} |

@@ -1,10 +1,12 @@
 // The simulator's outputs (docs/simulator.md, "Metrics"): metrics.json, report.md with the
 // paper-style comparison table, the per-frame records (records.h) and the figures (figures.h).
 //
-// metrics.json for one planner: {"world", "planner", "k_perc", "exposure_ms", "seed",
+// metrics.json for one planner: {"world", "planner", "k_perc", "exposure_ms", "seed", ...,
+// "faults" (the canonical spec, sim/faults.h; "" without faults),
 // "runs": [per-run metrics], "summary": {mean_final_pos_error_m, mean_rms_pos_error_m, mean_pos_std_m,
 // mean_angular_velocity_rad_s, mean_features_in_fov, mean_speed_m_s, vio_failures, collisions,
-// goal_reached, runs, runs_in_means}}. For several planners (`--compare`): "runs" holds every
+// goal_reached, ..., unplanned_frames, injected, runs, runs_in_means}}; each run and the summary
+// hold "unplanned_frames" and "injected" ({class: frames at which it acted}). For several planners (`--compare`): "runs" holds every
 // run with its "planner", "summary" maps each planner's name to its summary, and "planners"
 // lists the single-planner documents. A NaN (no run to average) is written as null.
 // report.md: the settings, the summary of each planner, and when a planner with k_perc = 0
@@ -24,6 +26,7 @@
 namespace paplan::sim {
 
 nlohmann::json ToJson(const PlanCounts& c);  // {"new_plan", "incumbent_kept", "braking", "no_solution", "other"}
+nlohmann::json ToJson(const FaultCounts& c);  // {"depth_drop": frames, ..., "gust": frames} (wind is not counted)
 nlohmann::json ToJson(const RunMetrics& m);
 nlohmann::json ToJson(const SimSummary& s);
 // One planner's document (see above).

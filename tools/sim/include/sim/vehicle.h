@@ -104,6 +104,19 @@ class Vehicle {
   // Moves time forward to t (>= time()).
   void AdvanceTo(double t);
 
+  // Disturbances (fault injection, sim/faults.h; never used without faults). Push: a gust, the
+  // velocity impulse dv (world frame, m/s) now. SetWind: from now on a steady wind w (m/s)
+  // with linear drag, a = drag (w − v) per unit mass. The rigid body feels both physically (its
+  // velocity jumps; the drag enters its dynamics, and its controller, which has no integral
+  // term, is left with a steady error). The other vehicles carry a disturbance e(t) on top of
+  // the tracked position, e'' = −k_x e − k_v e' + drag (w − ṙ − e') (the rigid body's position
+  // loop gains, rigid.k_x and rigid.k_v), which a gust starts with e' = dv and the tracking then
+  // removes; p, v, a and j include e and its derivatives, the attitude follows by flatness.
+  void Push(const core::Vec3& dv);
+  void SetWind(const core::Vec3& w, double drag);
+  // The disturbance e(t) of the non-rigid vehicles (zero for the rigid body).
+  const core::Vec3& disturbance() const { return dist_e_; }
+
   double time() const { return t_; }
   // The true state at time(): position, derivatives, yaw, R_WB and body rates.
   const core::FlatState& state() const { return state_; }
@@ -157,6 +170,14 @@ class Vehicle {
   Body body_;
   core::Vec3 previous_acceleration_ = core::Vec3::Zero();
   double previous_yaw_ = 0.0;
+  // Disturbances (Push, SetWind): the wind and its drag, and the non-rigid vehicles' e, e'.
+  bool disturbed_ = false;  // false: nothing of this is used (the fault-free vehicle)
+  core::Vec3 wind_ = core::Vec3::Zero();
+  double drag_ = 0.0;
+  core::Vec3 dist_e_ = core::Vec3::Zero(), dist_v_ = core::Vec3::Zero();
+  core::Vec3 DisturbanceAcceleration(const core::Vec3& e, const core::Vec3& ev, const core::Vec3& ref_v) const;
+  core::Vec3 BodyAcceleration() const;
+  void AdvanceDisturbance(double t0, double t1);
 };
 
 }  // namespace paplan::sim

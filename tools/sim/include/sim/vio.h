@@ -198,6 +198,20 @@ class Vio {
   void SetKnownMap(std::vector<Vec3> points_W) { known_map_ = std::move(points_W); }
   VioEstimate Process(const FeatureFrame& frame, const ImuMeasurement& imu);
 
+  // Fault injection (sim/faults.h, docs/simulator.md "Faults"); never called without faults.
+  // A re-localisation jump: the whole state (pose, map, tracks, the oracle map, covariances)
+  // moves rigidly, rotated by yaw_rad about the current estimated position and then shifted by
+  // dp_W; the VIO keeps tracking from the jumped pose against its jumped map. last() moves too.
+  void Shift(const Vec3& dp_W, double yaw_rad);
+  // A VIO that has failed and is re-initialising: the pose is the IMU prediction alone (status
+  // kLost, no pos_std), the map is dropped, and the frame does not count towards
+  // max_lost_frames (it never fails the VIO).
+  VioEstimate DeadReckon(const FeatureFrame& frame, const ImuMeasurement& imu);
+  // The next Process re-initialises from its IMU-predicted pose (the last estimate carried on):
+  // it takes that pose as known (tracking, covariance 0, as the first frame after Initialize)
+  // and starts a new map from that frame's features.
+  void Restart();
+
   const VioEstimate& last() const { return last_; }
   // The map: every triangulated landmark (W, estimated), in landmark order.
   std::vector<Vec3> Landmarks() const;
@@ -229,6 +243,7 @@ class Vio {
   int lost_frames_ = 0;
   bool failed_ = false;
   bool first_frame_ = true;
+  bool restart_ = false;  // Restart(): the next Process re-initialises
   VioEstimate last_;
 };
 
