@@ -1,5 +1,6 @@
 #include "paplan/scheduler/planner_session.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -22,7 +23,8 @@ void PlannerSession::Reset() {
 PlannerSession::~PlannerSession() { collision_.reset(); }
 
 core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, const core::DepthImage& depth,
-                                                      std::uint64_t seed, double* setup_ms, bool remember) {
+                                                      std::uint64_t seed, double* setup_ms, bool remember,
+                                                      double jump_m) {
   collision_.reset();  // the last frame's mesh goes back to the cache before this frame's build
   FrameInput in;
   static_cast<FrameData&>(in) = frame;
@@ -34,7 +36,10 @@ core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, co
   auto stage = FrameCollisionStage::Create(depth, frame.camera, frame.state, config_, &mesh_cache_, &memory_);
   if (!stage.ok()) return stage.status();
   collision_ = std::move(stage).value();
-  if (remember) memory_.Add(depth, frame.camera, collision_->R_WC(), collision_->t_WC());
+  if (remember) {
+    memory_.AddJump(jump_m);  // what came before this frame, not the frame itself
+    memory_.Add(depth, frame.camera, collision_->R_WC(), collision_->t_WC());
+  }
   in.odometer = memory_.odometer();
   ++frames_;
   *setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -79,31 +84,33 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
   }
   const core::DepthImage& image = occupied ? *occupied : depth;
 
-  double setup_ms = 0.0;
-  // Frame k of the session draws its candidates from FrameSeed(seed, k), whoever steps it.
-  // A frame of a lost estimator is not remembered: its pose is not to be trusted.
-  auto in = BeginFrame(frame, image, FrameSeed(config_.seed, steps_), &setup_ms, !faults.vio_lost);
-  if (!in.ok()) return in.status();
-  ++steps_;
-  last_t_ = t_now;
-  core::Expected<StepResult> step = core::Status::Internal("");
-  if (faults.vio_lost) {
-    lost_ = true;
-    step = planner_.Hold(*in, t_now, *collision_, backend_);
-  } else {
-    // Back from a loss: what was remembered before it is in the old estimate's terms.
-    if (lost_) memory_.AddJump(config_.radius_plan);
-    lost_ = false;
-    // Off the incumbent (a gust, a tracking error, a jump of the estimate): its rest is no
-    // longer the vehicle's future; re-plan it from the state. A jump in position ages the memory.
+  // Off the incumbent (a gust, a tracking error, a jump of the estimate): its rest is no longer
+  // the vehicle's future, and is re-planned from the state below. A jump in position ages what
+  // the memory holds from before this frame; so does a loss of the estimator, past every
+  // margin, once it is back (what was remembered before it is in the old estimate's terms).
+  double jump_m = 0.0;
+  if (!faults.vio_lost) {
     const auto [error_m, error_mps] = planner_.TrackError(frame.state, t_now);
     faults.track_error_m = error_m;
     faults.track_error_mps = error_mps;
     faults.off_track = planner_.incumbent() && (error_m > config_.off_track_m || error_mps > config_.off_track_mps);
-    if (faults.off_track) {
-      if (error_m > config_.off_track_m) memory_.AddJump(error_m);
-      planner_.Rebase(*in, t_now);
-    }
+    if (faults.off_track && error_m > config_.off_track_m) jump_m = error_m;
+    if (lost_) jump_m = std::max(jump_m, config_.radius_plan);
+  }
+
+  double setup_ms = 0.0;
+  // Frame k of the session draws its candidates from FrameSeed(seed, k), whoever steps it.
+  // A frame of a lost estimator is not remembered: its pose is not to be trusted.
+  auto in = BeginFrame(frame, image, FrameSeed(config_.seed, steps_), &setup_ms, !faults.vio_lost, jump_m);
+  if (!in.ok()) return in.status();
+  ++steps_;
+  last_t_ = t_now;
+  lost_ = faults.vio_lost;
+  core::Expected<StepResult> step = core::Status::Internal("");
+  if (faults.vio_lost) {
+    step = planner_.Hold(*in, t_now, *collision_, backend_);
+  } else {
+    if (faults.off_track) planner_.Rebase(*in, t_now);
     step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
     if (step.ok() && faults.off_track && !step->switched && planner_.incumbent()) {
       step->switched = true;
@@ -130,7 +137,7 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
 core::Expected<FrameResult> PlannerSession::Plan(const FrameData& frame, const core::DepthImage& depth,
                                                  Clock::time_point arrival) {
   double setup_ms = 0.0;
-  auto in = BeginFrame(frame, depth, config_.seed, &setup_ms, true);
+  auto in = BeginFrame(frame, depth, config_.seed, &setup_ms, true, 0.0);
   if (!in.ok()) return in.status();
   auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms());
   if (!r.ok()) return r.status();

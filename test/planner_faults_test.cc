@@ -108,6 +108,11 @@ TEST(PlannerFaults, AStateOffTheIncumbentIsReplannedFromTheState) {
   EXPECT_LE((traj.Position(t - inc.t_start) - frame.state.p).norm(), 1e-9);
   EXPECT_LE((traj.Velocity(t - inc.t_start) - frame.state.v).norm(), 1e-9);
   EXPECT_DOUBLE_EQ(session.memory().jumped(), 0.4);
+  // The frame itself is in the new estimate's terms and is not aged: a ball 0.24 m in front of
+  // the wall (8 m ahead) is free in it, and would not be with its radius grown by 0.4 m.
+  const core::Vec3 ahead = frame.state.p + core::Vec3(7.3, 0.0, 0.0);
+  EXPECT_TRUE(session.memory().BallFree(ahead, s.in.config.radius_plan));
+  EXPECT_FALSE(session.memory().BallFree(ahead, s.in.config.radius_plan + 0.4));
   // A velocity off by more than off_track_mps is off track too (a gust), without ageing.
   const double t2 = t + kDt;
   testing::FollowTo(session.incumbent()->trajectory(), session.incumbent()->t_start, t2, &frame);
@@ -153,6 +158,7 @@ TEST(PlannerFaults, ALostEstimatorStopsAndHoldsWithoutSearching) {
   EXPECT_FALSE(back.faults.vio_lost);
   EXPECT_NE(back.status, StepStatus::kHolding);
   EXPECT_DOUBLE_EQ(session.memory().jumped(), s.in.config.radius_plan);
+  EXPECT_TRUE(session.memory().BallFree(frame.state.p + core::Vec3(7.3, 0.0, 0.0), s.in.config.radius_plan));
 }
 
 // All-invalid depth under max_range (every hole an obstacle 20 m away: free space up to it).

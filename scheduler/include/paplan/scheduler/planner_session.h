@@ -90,9 +90,11 @@ class PlannerSession {
 
  private:
   // The frame's planner input and collision stage; fills setup_ms.
-  // remember: the frame enters the frame memory.
+  // remember: the frame enters the frame memory, after what the memory holds from before it
+  // has been aged by jump_m (FrameMemory::AddJump; the frame itself is in the new estimate's
+  // terms).
   core::Expected<FrameInput> BeginFrame(const FrameData& frame, const core::DepthImage& depth, std::uint64_t seed,
-                                        double* setup_ms, bool remember);
+                                        double* setup_ms, bool remember, double jump_m);
 
   core::PlannerConfig config_;
   kernels::Backend backend_;
