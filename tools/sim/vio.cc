@@ -445,14 +445,7 @@ VioEstimate Vio::Process(const FeatureFrame& frame, const ImuMeasurement& imu) {
   for (const auto& [id, t] : tracks_) mapped += t.mapped ? 1 : 0;
   est.map_size = mapped;
 
-  est.R_WB = R_WB;
-  est.p_WB = p_WB;
-  est.covariance = P_;
-  est.yaw = core::YawOfAttitude(R_WB);
-  est.v_W = R_WB * imu.velocity_B;
-  est.a_W = R_WB * imu.acceleration_B;
-  last_ = est;
-  return est;
+  return Publish(std::move(est), imu);  // (R_WB_, p_WB_ are this frame's R_WB, p_WB)
 }
 
 void Vio::Shift(const Vec3& dp_W, double yaw_rad) {
@@ -500,6 +493,10 @@ VioEstimate Vio::DeadReckon(const FeatureFrame& frame, const ImuMeasurement& imu
     P_.diagonal().tail<3>().array() += q.rotation_rad * q.rotation_rad;
   }
   first_frame_ = false;
+  return Publish(std::move(est), imu);
+}
+
+VioEstimate Vio::Publish(VioEstimate est, const ImuMeasurement& imu) {
   est.R_WB = R_WB_;
   est.p_WB = p_WB_;
   est.covariance = P_;

@@ -219,6 +219,9 @@ class Vio {
   std::map<int, Vec3> MapById() const;
 
  private:
+  // The frame's estimate from the filter's state (pose, covariance, velocity and acceleration
+  // from the IMU), kept as last().
+  VioEstimate Publish(VioEstimate est, const ImuMeasurement& imu);
   struct Track {
     std::vector<TriangulationView> views;
     double parallax = 0.0;  // largest angle a camera centre and the first one subtend at X
