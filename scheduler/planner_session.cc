@@ -110,11 +110,19 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
   if (faults.vio_lost) {
     step = planner_.Hold(*in, t_now, *collision_, backend_);
   } else {
+    const std::optional<Incumbent> before = planner_.incumbent();
     if (faults.off_track) planner_.Rebase(*in, t_now);
     step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
-    if (step.ok() && faults.off_track && !step->switched && planner_.incumbent()) {
-      step->switched = true;
-      step->rebased = true;
+    if (step.ok() && faults.off_track && !step->switched) {
+      if (!step->incumbent_clear) {
+        // Nothing verified from the state: no candidate, no stop, and the re-planned rest does
+        // not clear. Never fly what no frame cleared: the vehicle keeps the incumbent it was
+        // flying, which was cleared when chosen, and its controller takes it back to it.
+        if (before) planner_.SetIncumbent(*before);
+      } else if (planner_.incumbent()) {
+        step->switched = true;  // the re-planned rest, cleared on this frame, is what to fly now
+        step->rebased = true;
+      }
     }
   }
   if (frames_ == 1) planner_.ResetMargin();  // the cold frame says nothing about the next ones

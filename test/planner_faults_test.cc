@@ -125,6 +125,35 @@ TEST(PlannerFaults, AStateOffTheIncumbentIsReplannedFromTheState) {
   EXPECT_LE((inc2.trajectory().Velocity(t2 - inc2.t_start) - frame.state.v).norm(), 1e-9);
 }
 
+// Off track with nothing that clears from the state (a blind frame, and the memory, the launch
+// ball included, aged past its margin by the jump): the re-planned rest was never cleared, so it is not flown; the
+// vehicle keeps the incumbent it was flying (cleared when chosen), and its controller takes it
+// back there. Flying the re-planned rest instead is what took gusted vehicles into trunks.
+TEST(PlannerFaults, OffTrackWithNothingClearedKeepsTheClearedIncumbent) {
+  Scene s = MakeScene(28);
+  s.in.config.depth.invalid = core::InvalidDepthPolicy::kMaxRange;
+  PlannerSession session(s.in.config);
+  FrameData frame = s.in;
+  const double t = Fly(session, s, &frame, 0.0, 3);
+  const Incumbent before = *session.incumbent();
+  frame.state.p.y() += 1.0;  // past the launch ball's reach too
+  const core::DepthImage blind = testing::SceneFromFunction(
+      s.in.camera, [](int, int) { return 0.0f; }, core::InvalidDepthPolicy::kMaxRange);
+  const StepResult r = session.Step(frame, blind, t).value();
+  EXPECT_TRUE(r.faults.off_track);
+  EXPECT_TRUE(r.faults.depth_blind);
+  EXPECT_FALSE(r.frame.best.has_value());
+  EXPECT_FALSE(r.stop.has_value());
+  EXPECT_FALSE(r.incumbent_clear);
+  EXPECT_FALSE(r.switched);
+  EXPECT_FALSE(r.rebased);
+  ASSERT_TRUE(session.incumbent().has_value());
+  EXPECT_EQ(session.incumbent()->choice.id, before.choice.id);
+  EXPECT_EQ(session.incumbent()->t_start, before.t_start);
+  EXPECT_EQ(session.incumbent()->choice.p0, before.choice.p0);
+  EXPECT_TRUE(session.incumbent()->cleared);
+}
+
 TEST(PlannerFaults, ALostEstimatorStopsAndHoldsWithoutSearching) {
   const Scene s = MakeScene(24);
   PlannerSession session(s.in.config);

@@ -209,29 +209,26 @@ TEST_F(RunCommand, InvalidJsonAndADecreasingTimeNameTheLine) {
 // answer and its line says so; the stream goes on, and none is an input error (exit 0).
 TEST_F(RunCommand, StreamFaultsGetTheContractsAnswerOnTheirLine) {
   std::vector<json> frames = Frames(4);
+  // The state jumps 0.25 m sideways off the trajectory being flown.
+  json jumped = Frame(4);
+  jumped["state"]["p"][1] = 0.25;
+  frames.push_back(jumped);
   // A repeated t, then a time going backwards: rejected, and the session is as before.
-  json repeated = Frame(4);
-  repeated["t"] = frames[3]["t"];
-  json backwards = Frame(5);
+  json repeated = Frame(5);
+  repeated["t"] = jumped["t"];
+  json backwards = Frame(6);
   backwards["t"] = 0.05;
   frames.push_back(repeated);
   frames.push_back(backwards);
   // A gap of 1 s.
-  json late = Frame(20);
-  frames.push_back(late);
-  // The state jumps 0.5 m sideways off the trajectory being flown.
-  json jumped = Frame(21);
-  jumped["state"]["p"][1] = 0.5;
-  frames.push_back(jumped);
+  frames.push_back(Frame(20));
   // An all-zero depth image (every pixel invalid): a blind frame.
   cv::imwrite((dir_.path() / "zero.png").string(), cv::Mat(120, 160, CV_16UC1, cv::Scalar(0)));
-  json blind = Frame(22);
+  json blind = Frame(21);
   blind["depth"]["path"] = "zero.png";
-  blind["state"]["p"][1] = 0.5;
   frames.push_back(blind);
   // The estimator says it is lost.
-  json lost = Frame(23);
-  lost["state"]["p"][1] = 0.5;
+  json lost = Frame(22);
   lost["vio"] = {{"lost", true}};
   frames.push_back(lost);
   const auto r = Run(frames);
@@ -239,21 +236,22 @@ TEST_F(RunCommand, StreamFaultsGetTheContractsAnswerOnTheirLine) {
   const std::vector<json> lines = Lines(r.out);
   ASSERT_EQ(lines.size(), frames.size()) << r.out;
   for (int k = 0; k < 4; ++k) EXPECT_FALSE(lines[k]["faults"]["gap"].get<bool>()) << k;
-  EXPECT_EQ(lines[4]["status"], "rejected");
-  EXPECT_NE(lines[4]["error"].get<std::string>().find("the same as the last planned frame's"), std::string::npos);
-  EXPECT_EQ(lines[5]["status"], "rejected");
-  EXPECT_NE(r.err.find("frames.jsonl:5: t:"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("frames.jsonl:6: t:"), std::string::npos) << r.err;
-  // The gap is measured from the last planned frame (t 3/15), not from the rejected ones.
-  EXPECT_TRUE(lines[6]["faults"]["gap"].get<bool>()) << lines[6]["faults"];
-  EXPECT_NEAR(lines[6]["faults"]["gap_s"].get<double>(), 20.0 / 15 - 3.0 / 15, 1e-9);
-  EXPECT_NE(lines[6]["status"], "rejected");
   // Off track: the rest is re-planned from the new state (or a new plan starts there).
-  EXPECT_TRUE(lines[7]["faults"]["off_track"].get<bool>()) << lines[7]["faults"];
-  EXPECT_NEAR(lines[7]["faults"]["track_error_m"].get<double>(), 0.5, 0.05);
-  ASSERT_TRUE(lines[7]["incumbent"].is_object());
-  EXPECT_NEAR(lines[7]["incumbent"]["p0"][1].get<double>(), 0.5, 1e-9) << lines[7]["incumbent"];
-  EXPECT_TRUE(lines[7]["switched"].get<bool>());
+  EXPECT_TRUE(lines[4]["faults"]["off_track"].get<bool>()) << lines[4]["faults"];
+  EXPECT_GT(lines[4]["faults"]["track_error_m"].get<double>(), 0.2);
+  ASSERT_TRUE(lines[4]["incumbent"].is_object());
+  EXPECT_TRUE(lines[4]["switched"].get<bool>());
+  EXPECT_NEAR(lines[4]["incumbent"]["p0"][1].get<double>(), 0.25, 1e-9) << lines[4]["incumbent"];
+  EXPECT_EQ(lines[4]["incumbent"]["t_start"], lines[4]["t"]);
+  EXPECT_EQ(lines[5]["status"], "rejected");
+  EXPECT_NE(lines[5]["error"].get<std::string>().find("the same as the last planned frame's"), std::string::npos);
+  EXPECT_EQ(lines[6]["status"], "rejected");
+  EXPECT_NE(r.err.find("frames.jsonl:6: t:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("frames.jsonl:7: t:"), std::string::npos) << r.err;
+  // The gap is measured from the last planned frame (t 4/15), not from the rejected ones.
+  EXPECT_TRUE(lines[7]["faults"]["gap"].get<bool>()) << lines[7]["faults"];
+  EXPECT_NEAR(lines[7]["faults"]["gap_s"].get<double>(), 20.0 / 15 - 4.0 / 15, 1e-9);
+  EXPECT_NE(lines[7]["status"], "rejected");
   // Blind: fewer valid pixels than min_valid_depth; its holes are obstacles at 0.5 m, so
   // nothing of the frame's own is free (under the max_range policy it would all be free).
   EXPECT_TRUE(lines[8]["faults"]["depth_blind"].get<bool>());

@@ -35,8 +35,10 @@
 //                Every one starts within ~planner/off_track_m and ~planner/off_track_mps of the
 //                state the frame was planned from: a state further from the incumbent than that
 //                is off track, and the session re-plans the rest from it
-//                (StepResult::faults.off_track); counters' "published" says by how much it
-//                starts from the state. Every incumbent ends at rest (SPEC §2), so whatever
+//                (StepResult::faults.off_track), unless nothing clears from that state: then
+//                the cleared trajectory being flown stays, and the controller takes the vehicle
+//                back to it (docs/scheduler.md, "Faults in flight"; a warning); counters'
+//                "published" says by how much it starts from the state. Every incumbent ends at rest (SPEC §2), so whatever
 //                happens to the inputs, the last trajectory published ends at rest. Not
 //                published for a rejected frame (the session is as before it)
 //   path         nav_msgs/Path: the same positions
@@ -883,10 +885,11 @@ class Node {
     }
     const scheduler::FrameFaults& faults = step->faults;
     if (faults.off_track) {
-      char buf[240];
+      char buf[320];
       std::snprintf(buf, sizeof buf, "frame at %.3f s: the state is %.3f m, %.3f m/s off the trajectory flown "
-                    "(~planner/off_track_m %.3f, off_track_mps %.3f): the rest re-planned from it", t,
-                    faults.track_error_m, faults.track_error_mps, config_.off_track_m, config_.off_track_mps);
+                    "(~planner/off_track_m %.3f, off_track_mps %.3f): %s", t, faults.track_error_m,
+                    faults.track_error_mps, config_.off_track_m, config_.off_track_mps,
+                    step->switched ? "re-planned from it" : "nothing clears from it; the cleared trajectory stays");
       Warn("off_track", buf, ++off_track_);
     }
     if (faults.gap) Warn("gap", "frame at " + Seconds(t) + ": " + Seconds(faults.gap_s) + " after the last planned one");
@@ -919,7 +922,8 @@ class Node {
                           {"start_error_m", e_p},
                           {"start_error_mps", e_v},
                           {"end_speed_mps", v_end.norm()}};
-      // The session re-plans a state off track, so this is the contract, not a tolerance.
+      // The session re-plans a state off track, so this is the contract, not a tolerance
+      // (but for a state that nothing clears from, which keeps the cleared trajectory).
       if (!frame.vio_lost && (e_p > config_.off_track_m + 1e-6 || e_v > config_.off_track_mps + 1e-6)) {
         char buf[240];
         std::snprintf(buf, sizeof buf, "frame at %.3f s: the trajectory published starts %.3f m, %.3f m/s from the "
