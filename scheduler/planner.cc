@@ -345,7 +345,7 @@ std::pair<double, double> RecedingHorizonPlanner::TrackError(const core::Vehicle
   return {(state.p - traj.Position(t)).norm(), (state.v - traj.Velocity(t)).norm()};
 }
 
-void RecedingHorizonPlanner::Rebase(const FrameInput& in, double t_now) {
+void RecedingHorizonPlanner::Rebase(const FrameInput& in, double t_now, bool same_path) {
   if (!incumbent_) return;
   const Choice& c = incumbent_->choice;
   const double elapsed = t_now - incumbent_->t_start;
@@ -354,23 +354,31 @@ void RecedingHorizonPlanner::Rebase(const FrameInput& in, double t_now) {
     incumbent_.reset();
     return;
   }
+  // Translated by the position error: for a jump of the estimate (the vehicle did not move,
+  // its estimate did) this is the incumbent's rest itself in the new estimate's terms, since
+  // the min-jerk trajectory is translation-equivariant; for a push it is the rest moved with
+  // the vehicle. The velocity and acceleration are the state's.
+  const core::Trajectory flown = incumbent_->trajectory();
+  const core::Vec3 offset = in.state.p - flown.Position(elapsed);
   Choice spec;
   spec.p0 = in.state.p;
   spec.v0 = in.state.v;
   spec.a0 = in.state.a;
-  spec.pf = c.pf;
+  spec.pf = c.pf + offset;
   spec.T = rest_T;
   spec.yaw0 = in.yaw;
   spec.yaw_end = c.yaw_end;
   spec.id = c.id;
   if (in.config.yaw_mode == core::YawMode::kAware) {
-    const core::Trajectory traj = incumbent_->trajectory();
-    const core::YawProfile yaw(traj, in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0, c.yaw_acc0);
+    const core::YawProfile yaw(flown, in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0, c.yaw_acc0);
     double unused;
-    yaw.Evaluate(traj, elapsed, &unused, &spec.yaw_rate0);
+    yaw.Evaluate(flown, elapsed, &unused, &spec.yaw_rate0);
     spec.yaw_acc0 = yaw.YawAcceleration(elapsed);
   }
-  incumbent_ = Incumbent{spec, t_now, in.odometer, false};
+  // The same path in the new estimate's terms keeps its certificate (when it was cleared and
+  // the odometer then); a new path has none until a frame verifies it.
+  const Incumbent rebased{spec, t_now, same_path ? incumbent_->odometer : in.odometer, same_path && incumbent_->cleared};
+  incumbent_ = rebased;
 }
 
 core::Expected<StepResult> RecedingHorizonPlanner::Hold(const FrameInput& in, double t_now, CollisionStage& collision,

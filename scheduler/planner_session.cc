@@ -94,7 +94,14 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
     faults.track_error_m = error_m;
     faults.track_error_mps = error_mps;
     faults.off_track = planner_.incumbent() && (error_m > config_.off_track_m || error_mps > config_.off_track_mps);
-    if (faults.off_track && error_m > config_.off_track_m) jump_m = error_m;
+    // Aged once per incumbent: a vehicle that stays off the same incumbent for several frames
+    // ages the memory by the growth of its error, not by the error again each frame.
+    const Incumbent* inc = planner_.incumbent() ? &*planner_.incumbent() : nullptr;
+    if (inc && (inc->t_start != aged_.t_start || inc->choice.id != aged_.id)) aged_ = {inc->t_start, inc->choice.id, 0.0};
+    if (faults.off_track && error_m > config_.off_track_m && error_m > aged_.m) {
+      jump_m = error_m - aged_.m;
+      aged_.m = error_m;
+    }
     if (lost_) jump_m = std::max(jump_m, config_.radius_plan);
   }
 
@@ -111,15 +118,22 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
     step = planner_.Hold(*in, t_now, *collision_, backend_);
   } else {
     const std::optional<Incumbent> before = planner_.incumbent();
-    if (faults.off_track) planner_.Rebase(*in, t_now);
+    // Off in position alone, the vehicle cannot have been pushed (a push goes through the
+    // velocity): the estimate jumped, and the translated rest is the incumbent's own path.
+    const bool jumped_only = faults.track_error_mps <= config_.off_track_mps;
+    if (faults.off_track) planner_.Rebase(*in, t_now, jumped_only);
     step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
     if (step.ok() && faults.off_track && !step->switched) {
-      if (!step->incumbent_clear) {
-        // Nothing verified from the state: no candidate, no stop, and the re-planned rest does
-        // not clear. Never fly what no frame cleared: the vehicle keeps the incumbent it was
-        // flying, which was cleared when chosen, and its controller takes it back to it.
+      if (!step->incumbent_clear && faults.track_error_mps > config_.off_track_mps) {
+        // Pushed (its velocity is off) and nothing verified from the state: no candidate, no
+        // stop, and the re-planned rest does not clear. Never fly what no frame cleared: the
+        // vehicle keeps the incumbent it was flying, which was cleared when chosen, and its
+        // controller takes it back to it.
         if (before) planner_.SetIncumbent(*before);
       } else if (planner_.incumbent()) {
+        // The re-planned rest: cleared on this frame, or, off in position alone (a jump of the
+        // estimate), the incumbent's rest translated into the new estimate's terms (Rebase),
+        // whose certificate is the incumbent's with the jump added to its drift.
         step->switched = true;  // the re-planned rest, cleared on this frame, is what to fly now
         step->rebased = true;
       }

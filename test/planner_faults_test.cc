@@ -126,32 +126,56 @@ TEST(PlannerFaults, AStateOffTheIncumbentIsReplannedFromTheState) {
 }
 
 // Off track with nothing that clears from the state (a blind frame, and the memory, the launch
-// ball included, aged past its margin by the jump): the re-planned rest was never cleared, so it is not flown; the
-// vehicle keeps the incumbent it was flying (cleared when chosen), and its controller takes it
-// back there. Flying the re-planned rest instead is what took gusted vehicles into trunks.
-TEST(PlannerFaults, OffTrackWithNothingClearedKeepsTheClearedIncumbent) {
+// ball included, aged past its margin by the jump). Pushed (the velocity is off too): the
+// re-planned rest was never cleared, so it is not flown; the vehicle keeps the incumbent it was
+// flying (cleared when chosen), and its controller takes it back there. Flying the re-planned
+// rest instead is what took gusted vehicles into trunks. Off in position alone (a jump of the
+// estimate): the rest translated by the jump is the incumbent's own path in the new estimate's
+// terms, and it is flown with the incumbent's certificate.
+TEST(PlannerFaults, OffTrackWithNothingClearedKeepsTheClearedPath) {
   Scene s = MakeScene(28);
   s.in.config.depth.invalid = core::InvalidDepthPolicy::kMaxRange;
-  PlannerSession session(s.in.config);
-  FrameData frame = s.in;
-  const double t = Fly(session, s, &frame, 0.0, 3);
-  const Incumbent before = *session.incumbent();
-  frame.state.p.y() += 1.0;  // past the launch ball's reach too
   const core::DepthImage blind = testing::SceneFromFunction(
       s.in.camera, [](int, int) { return 0.0f; }, core::InvalidDepthPolicy::kMaxRange);
-  const StepResult r = session.Step(frame, blind, t).value();
-  EXPECT_TRUE(r.faults.off_track);
-  EXPECT_TRUE(r.faults.depth_blind);
-  EXPECT_FALSE(r.frame.best.has_value());
-  EXPECT_FALSE(r.stop.has_value());
-  EXPECT_FALSE(r.incumbent_clear);
-  EXPECT_FALSE(r.switched);
-  EXPECT_FALSE(r.rebased);
-  ASSERT_TRUE(session.incumbent().has_value());
-  EXPECT_EQ(session.incumbent()->choice.id, before.choice.id);
-  EXPECT_EQ(session.incumbent()->t_start, before.t_start);
-  EXPECT_EQ(session.incumbent()->choice.p0, before.choice.p0);
-  EXPECT_TRUE(session.incumbent()->cleared);
+  for (const bool pushed : {true, false}) {
+    SCOPED_TRACE(pushed ? "pushed" : "the estimate jumped");
+    PlannerSession session(s.in.config);
+    FrameData frame = s.in;
+    const double t = Fly(session, s, &frame, 0.0, 3);
+    const Incumbent before = *session.incumbent();
+    const core::Vec3 on_path = before.trajectory().Position(t - before.t_start);
+    frame.state.p.y() += 1.0;  // past the launch ball's reach too
+    if (pushed) frame.state.v.y() += 1.0;
+    const StepResult r = session.Step(frame, blind, t).value();
+    EXPECT_TRUE(r.faults.off_track);
+    EXPECT_TRUE(r.faults.depth_blind);
+    EXPECT_FALSE(r.frame.best.has_value());
+    EXPECT_FALSE(r.stop.has_value());
+    EXPECT_FALSE(r.incumbent_clear);
+    ASSERT_TRUE(session.incumbent().has_value());
+    const Incumbent& now = *session.incumbent();
+    EXPECT_TRUE(now.cleared);
+    if (pushed) {
+      EXPECT_FALSE(r.switched);
+      EXPECT_FALSE(r.rebased);
+      EXPECT_EQ(now.choice.id, before.choice.id);
+      EXPECT_EQ(now.t_start, before.t_start);
+      EXPECT_EQ(now.choice.p0, before.choice.p0);
+    } else {
+      EXPECT_TRUE(r.switched);
+      EXPECT_TRUE(r.rebased);
+      EXPECT_EQ(now.t_start, t);
+      EXPECT_EQ(now.odometer, before.odometer);  // the certificate of the cleared path
+      EXPECT_LE((now.choice.p0 - frame.state.p).norm(), 1e-12);
+      EXPECT_LE((now.choice.pf - (before.choice.pf + (frame.state.p - on_path))).norm(), 1e-12);
+      // The same path, translated: every point moved by the jump.
+      for (const double tau : {0.0, 0.3, 0.9})
+        EXPECT_LE((now.trajectory().Position(tau) - before.trajectory().Position(t - before.t_start + tau) -
+                   (frame.state.p - on_path))
+                      .norm(),
+                  1e-9);
+    }
+  }
 }
 
 TEST(PlannerFaults, ALostEstimatorStopsAndHoldsWithoutSearching) {

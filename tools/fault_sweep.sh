@@ -16,8 +16,9 @@
 #   latency      latency
 #   vio          vio_jump;vio_reset
 #   starve       starve
-#   gust         gust;wind, --vehicle rigid
-#   all          all
+#   gust         gust:mps=1.5;wind, --vehicle rigid (a 1.5 m/s push displaces the vehicle by at
+#                most 0.17 m, inside the planning margin of 0.2 m: docs/results/faults.md)
+#   all          all;gust:mps=1.5
 # JOBS classes run at once (default 2). OUT_DIR/<class>/ holds closed_loop_sweep.sh's folders;
 # OUT_DIR/faults.md (also printed) has one row per class and planner, summed over the worlds
 # and world seeds: runs, goals, safe stops (stalled: at rest, nothing left that clears),
@@ -39,9 +40,10 @@ export WORLDS=${WORLDS:-indoor road forest}
 spec_of() {
   case $1 in
     none) echo "" ;;
-    depth_drop | depth_blind | latency | starve | all) echo "--faults $1" ;;
+    depth_drop | depth_blind | latency | starve) echo "--faults $1" ;;
+    all) echo "--faults all;gust:mps=1.5" ;;
     vio) echo "--faults vio_jump;vio_reset" ;;
-    gust) echo "--faults gust;wind --vehicle rigid" ;;
+    gust) echo "--faults gust:mps=1.5;wind --vehicle rigid" ;;
     *) return 1 ;;
   esac
 }

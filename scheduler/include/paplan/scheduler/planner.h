@@ -116,10 +116,13 @@ class RecedingHorizonPlanner {
   // {‖p − p_inc‖, ‖v − v_inc‖}; {0, 0} without an incumbent.
   std::pair<double, double> TrackError(const core::VehicleState& state, double t_now) const;
   // The state is off the incumbent (PlannerSession's off-track rule): its rest is re-planned
-  // from in.state at t_now, to the same end point and end yaw in the time it had left, with the
-  // yaw rate and acceleration being flown (the incumbent becomes uncleared until a frame
-  // verifies it). An incumbent that has ended is dropped: the vehicle follows nothing.
-  void Rebase(const FrameInput& in, double t_now);
+  // from in.state at t_now, to its end point moved by the position error (translated with the
+  // vehicle) and the same end yaw, in the time it had left, with the yaw rate and acceleration
+  // being flown. With same_path (the state is off in position alone: a jump of the estimate,
+  // which is the incumbent's own path in the new estimate's terms) it keeps the incumbent's
+  // certificate (cleared, odometer); otherwise it is uncleared until a frame verifies it. An
+  // incumbent that has ended is dropped: the vehicle follows nothing.
+  void Rebase(const FrameInput& in, double t_now, bool same_path);
 
   const std::optional<Incumbent>& incumbent() const { return incumbent_; }
   void Reset() { incumbent_.reset(); }

@@ -106,6 +106,12 @@ class PlannerSession {
   std::uint64_t steps_ = 0;  // Step's frame index since construction or Reset()
   std::optional<double> last_t_;  // the last planned frame's t (Step)
   bool lost_ = false;             // the last planned frame's estimator was lost
+  // How far the memory has been aged (FrameMemory::AddJump) for the incumbent (t_start, id).
+  struct Aged {
+    double t_start = 0.0;
+    std::uint64_t id = 0;
+    double m = 0.0;
+  } aged_;
 };
 
 }  // namespace paplan::scheduler
