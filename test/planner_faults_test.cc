@@ -68,7 +68,9 @@ TEST(PlannerFaults, ADuplicateOrOlderStampIsRejectedAndChangesNothing) {
   const StepResult got = with.Step(a, s.depth, t).value();
   const StepResult want = without.Step(b, s.depth, t).value();
   ASSERT_EQ(got.frame.best.has_value(), want.frame.best.has_value());
-  if (got.frame.best) EXPECT_EQ(got.frame.best->id, want.frame.best->id);
+  if (got.frame.best) {
+    EXPECT_EQ(got.frame.best->id, want.frame.best->id);
+  }
   EXPECT_FALSE(got.faults.any());
 }
 
