@@ -1,4 +1,5 @@
-// One planning frame: the FRAME.json of SPEC §9, shared by `paplan verify` and `paplan plan`.
+// One planning frame: the FRAME.json of SPEC §9, read by `paplan plan` and `paplan verify`, by
+// each line of a `paplan run` stream, and by the Python module.
 //
 // {
 //   "depth":   {"path": "frame.depth.png", "scale_m": 0.001},
@@ -18,7 +19,8 @@
 //   camera.width × camera.height.
 // - state.R_WB is the body attitude. Without it, the attitude follows from state.a and
 //   state.yaw by differential flatness (SPEC §3, AttitudeFromAcceleration). `yaw` is the
-//   vehicle's current yaw: state.yaw when given, else the heading of R_WB's x axis. state.q_WB
+//   vehicle's current yaw: state.yaw when given, else SPEC §3's ψ of R_WB (YawOfAttitude,
+//   flatness.h: the heading of x_C, not of the tilted body x axis). state.q_WB
 //   ([w, x, y, z], normalised) may be given instead of R_WB; an R_WB orthonormal only to 1e-3
 //   is projected onto the nearest rotation (one note on stderr per process).
 // Errors name the field: "depth.path: no such file: ...", "camera.width: 640 does not match the

@@ -2,8 +2,11 @@
 //
 // JsonObject wraps one JSON object and its dotted path ("planner", "candidates[3]"). Each
 // getter validates the type and finiteness and throws FieldError with a one-line message,
-// e.g. "camera.fx: expected a number, got string". The API functions in config.h and
-// planner_options.h catch it (CatchFieldErrors) and return it as a Status.
+// e.g. "camera.fx: expected a number, got string". The API functions of config.h,
+// planner_options.h and frame.h catch it (CatchFieldErrors, or a catch of their own) and return
+// it as a Status. The tools that read fields with JsonObject themselves catch it at their
+// boundary: `paplan run`'s stream reader (tools/run_command.cc: the frame's error line) and the
+// Python module (tools/python/paplan_module.cc: ValueError).
 #pragma once
 
 #include <cstdint>

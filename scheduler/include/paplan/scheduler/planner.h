@@ -77,7 +77,7 @@ struct StepResult {
   bool incumbent_remembered = false;        // ... cleared on the frame memory alone (it left the checked view)
   bool obstacle_seen = false;               // the frame measures an obstacle on the rest (evidence against it)
   bool certificate_held = false;            // not cleared, but the drift since it was cleared is within the margin
-  bool way_out = false;                     // at rest with nothing free: it took a way out (backing off or aside)
+  bool way_out = false;                     // at rest with nothing free: it took a way out (a turn in place, backing off, a step aside, back along the flown path, a climb)
   bool rebased = false;                     // switched only to the rest re-planned from an off-track state
   std::optional<Choice> incumbent_rest;     // the incumbent's rest with its costs on this frame
   std::optional<Choice> stop;               // the gentlest verified stop from the frame's state (none: no stop clears)
