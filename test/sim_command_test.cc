@@ -180,7 +180,7 @@ TEST_F(SimCommand, WithoutPythonItWarnsOnceAndWritesEverythingButTheFigures) {
 // The indoor room (docs/simulator.md, "Worlds") with the real planner: the box blocks the
 // straight line, and both planners fly round it to the goal (within the mission's 0.3 m)
 // without touching anything. The myopic planner may still stop in front of the box now and
-// then (docs/simulator.md, Results): 2 of 3 runs per planner must arrive.
+// then (docs/results/paper_comparison.md, "indoor (8 ms)"): 2 of 3 runs per planner must arrive.
 TEST_F(SimCommand, BothPlannersFlyTheIndoorRoomRoundTheBoxToTheGoal) {
   const auto out = dir_.path() / "indoor";
   const auto r = Sim("--world indoor --compare --runs 3 --seed 1 --candidates 3000 --max-duration-s 10 --out '" +
