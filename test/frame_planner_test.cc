@@ -216,7 +216,8 @@ double MeanBodyRate(const Choice& c, const core::Vec3& goal, double hold_radius)
 // 0.05 ms and at 20 ms exposure: the 20 ms choice must have both a lower mean body rate and a
 // lower mean speed on at least 8 of them. Measured: 9 of 10, mean speed 2.58 -> 2.09 m/s, mean
 // body rate 1.74 -> 0.92 rad/s. The effect shrinks as texture grows (the blur penalty is a share
-// of a smaller c_perc): 9/10 with 40-80 features, 6/10 with 100, 5/10 with 150 (docs/scheduler.md).
+// of a smaller c_perc): 9/10 with 40-80 features, 6/10 with 100, 5/10 with 150
+// (docs/results/paper_comparison.md, "Exposure adaptation of one planning frame").
 // The scalar (float64) backend keeps the count independent of the machine's SIMD width.
 TEST(FramePlanner, LongerExposureChoosesGentlerTrajectories) {
   int gentler = 0;
