@@ -434,8 +434,8 @@ KitchenFigures Figures(const std::vector<json>& lines) {
 }
 
 // Budget mode (60 ms, 2 threads), as BM_Frame_RealFrames_NoPrune: what a frame gets depends on
-// the machine's speed and load, so beyond the contract above this prints the figures that the
-// README compares with the benchmark.
+// the machine's speed and load, so beyond the contract above this prints the figures that
+// docs/results/throughput.md compares with the benchmark.
 TEST(RunCommandKitchen, StreamsTheRealSequenceInBudgetMode) {
   if (!testing::HaveRealFrames()) GTEST_SKIP() << "no real frames at " << testing::RealFramesDir();
   const std::vector<json> frames = KitchenStream(KitchenPlanner({{"budget_ms", 60}}));

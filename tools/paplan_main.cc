@@ -1,4 +1,4 @@
-// paplan: perception-aware trajectory planner. See README.md for the command reference.
+// paplan: perception-aware trajectory planner. See docs/cli.md for the command reference.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
