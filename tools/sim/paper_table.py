@@ -2,14 +2,17 @@
 """The paper-style comparison over a closed-loop sweep: aware against agnostic, per world.
 
 For each of the paper's worlds (indoor, road, forest) it reads every run of the sweep's folders
-<world>_ws<seed>_<planner>_c<candidates><suffix>/metrics.json (tools/closed_loop_sweep.sh) and
+<world>_ws<seed>_<planner>_c<candidates><suffix>/metrics.json (the old tools/closed_loop_sweep.sh),
+or of the cells of the sweep tool's OUT/cells/ (tools/closed_loop_sweep.sh now: each cell named so
+from its axis values), and
 prints a markdown table of the aware planner's difference from the agnostic one, in per cent of
 the agnostic mean, with the paper's difference in brackets where the paper gives one. Means are
 over the runs whose VIO did not fail, as the paper's; the last line says how many runs that is.
 
     tools/sim/paper_table.py OUT [SUFFIX]   # SUFFIX: e.g. _yaware for a YAW_MODES=aware sweep
 
-Exit status 2 with a one-line error when OUT holds no run of a world and planner.
+Exit status 2 with a one-line error when OUT holds no run of a world and planner. The same
+table is the sweep tool's table kind `paper` (tools/sweep/studies/paper.yaml, docs/sweep.md).
 """
 import glob
 import json
@@ -28,12 +31,26 @@ PAPER = {"indoor": {"final position error": -19, "angular velocity": -24, "featu
          "forest": {"position std": -26, "angular velocity": -14, "features in view": 21, "speed": -6}}
 
 
+def folders(out):
+    """(name, folder) of every flight folder: the old sweep's OUT/<name>/, and the sweep tool's
+    OUT/cells/<cell>/ (tools/closed_loop_sweep.sh now), named here as the old sweep named them
+    from the cell's axis values in cell.json."""
+    for d in sorted(glob.glob(os.path.join(out, "*"))):
+        yield os.path.basename(d), d
+    for path in sorted(glob.glob(os.path.join(out, "cells", "*", "cell.json"))):
+        with open(path) as f:
+            p = json.load(f)["params"]
+        name = "%s_ws%s_%s_c%s" % (p.get("world"), p.get("world-seed"), p.get("planner"), p.get("candidates"))
+        name += ("_y" + p["yaw-mode"] if "yaw-mode" in p else "") + ("_v" + p["v-max"] if "v-max" in p else "")
+        yield name, os.path.dirname(path)
+
+
 def runs_of(out, world, planner, suffix):
     name = re.compile(r"^%s_ws\d+_%s_c\d+%s$" % (world, planner, re.escape(suffix)))
     runs = []
-    for d in sorted(glob.glob(os.path.join(out, "*"))):
+    for base, d in folders(out):
         path = os.path.join(d, "metrics.json")
-        if not name.match(os.path.basename(d)) or not os.path.isfile(path):
+        if not name.match(base) or not os.path.isfile(path):
             continue
         with open(path) as f:
             runs += [r for r in json.load(f)["runs"] if not r["vio_failure"]]
