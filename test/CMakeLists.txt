@@ -92,20 +92,45 @@ add_test(NAME InstallConsumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CXX_COMPILER})
 set_tests_properties(InstallConsumer PROPERTIES TIMEOUT 180)
 
-# The closed-loop outcome counts (tools/closed_loop_sweep.sh) on the open test world: the script
-# flies, writes summary.md and counts a goal; SIM_ARGS reach every flight and its params.json.
+# --- The sweep tool (tools/sweep, docs/sweep.md): closed-loop studies on Dask. -------------------
+# Each flies short cells on the test worlds through tools/sweep/sweep.py (test/sweep_test.py, its
+# studies in test/sweep/); Release only (.ci/run's release_only), under 2 minutes each on 2 cores.
+# A real dask-scheduler and two dask-workers, one SIGKILLed with a cell in flight: every file
+# byte-identical to a serial run.
+add_test(NAME SweepClusterWorkerKilled
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py cluster ${PROJECT_SOURCE_DIR} $<TARGET_FILE:paplan>)
+# The tool SIGKILLed mid-study, then --resume; a changed option, seed or binary named per cell.
+add_test(NAME SweepResumeAfterKill
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py resume ${PROJECT_SOURCE_DIR} $<TARGET_FILE:paplan>)
+# Bad studies and commands: exit 2, one line naming the field.
+add_test(NAME SweepBadStudy
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py bad ${PROJECT_SOURCE_DIR} $<TARGET_FILE:paplan>)
+# `sweep report` writes the bytes `sweep run` wrote; a changed cell is refused.
+add_test(NAME SweepReport
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py report ${PROJECT_SOURCE_DIR} $<TARGET_FILE:paplan>)
+# The trade-off curve (test/sweep/tradeoff.yaml, docs/simulator.md): k_perc 0 on the aware side is
+# the agnostic planner at its default 5 m/s, so those two points must agree exactly (in every
+# error, pooled over two world seeds); the report again gives the same bytes.
+add_test(NAME SimTradeoff
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py tradeoff ${PROJECT_SOURCE_DIR} $<TARGET_FILE:paplan>)
+set_tests_properties(SweepClusterWorkerKilled SweepResumeAfterKill SweepBadStudy SweepReport SimTradeoff
+  PROPERTIES TIMEOUT 180)
+# tools/closed_loop_sweep.sh, the wrapper of tools/sweep/studies/closed_loop.yaml, on the plane:
+# the counts in summary.md, SIM_ARGS in every cell's record, a SIM_ARGS paplan sim refuses named
+# (exit 2) before anything flies.
 add_test(NAME ClosedLoopSweep
-  COMMAND bash -c "rm -rf sweep && SIM_ARGS='--depth-sensor default' bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep && grep -q '| plane | aware | 300 | 2 | 2 | 0 | 0 |' sweep/summary.md && grep -q '\"sim_args\": \"--depth-sensor default\"' sweep/plane_ws1_aware_c300.params.json && ! SIM_ARGS='--depth-sensor bogus' bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep_bad 2>/dev/null && grep -q 'depth-sensor' sweep_bad/plane_ws1_aware_c300.log"
+  COMMAND bash -c "rm -rf sweep sweep_bad && SIM_ARGS='--depth-sensor default' bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep --serial && grep -q '| plane | aware | 300 | 2 | 2 | 0 | 0 |' sweep/summary.md && grep -A1 -e '\"--depth-sensor\",' 'sweep/cells/world=plane,world-seed=1,planner=aware,candidates=300/cell.json' | grep -q '\"default\"' && SIM_ARGS='--depth-sensor bogus' bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep_bad 2>bad.log; test $? -eq 2 && grep -q 'options.depth-sensor' bad.log && test ! -e sweep_bad/cells"
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(ClosedLoopSweep PROPERTIES TIMEOUT 180
   ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=2")
-
-# The same with the yaw rule and a speed sweep: the "Success against speed" table, one row per v_max.
+# The same with the yaw rule and a speed sweep (on the default LocalCluster): the yaw and v_max
+# columns, and the "Success against speed" table, one row per v_max.
 add_test(NAME ClosedLoopSweepSpeed
-  COMMAND bash -c "rm -rf sweep_speed && bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep_speed && grep -q '### Success against speed' sweep_speed/summary.md && grep -q '| plane | aware | 300 | velocity | 1.5 | 1 |' sweep_speed/summary.md && grep -q '| plane | aware | 300 | velocity | 3 | 1 |' sweep_speed/summary.md && test -f sweep_speed/plane_ws1_aware_c300_yvelocity_v3.params.json"
+  COMMAND bash -c "rm -rf sweep_speed && bash ${PROJECT_SOURCE_DIR}/tools/closed_loop_sweep.sh sweep_speed && grep -q '| plane | aware | 300 | velocity | 1.5 | 1 |' sweep_speed/summary.md && grep -q '### Success against speed' sweep_speed/speed.md && grep -q '| plane | aware | 300 | velocity | 3 | 1 |' sweep_speed/speed.md && test -f 'sweep_speed/cells/world=plane,world-seed=1,planner=aware,candidates=300,yaw-mode=velocity,v-max=3/cell.json'"
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(ClosedLoopSweepSpeed PROPERTIES TIMEOUT 180
   ENVIRONMENT "PAPLAN=$<TARGET_FILE:paplan>;WORLDS=plane;WORLD_SEEDS=1;PLANNERS=aware;CANDIDATES=300;RUNS=1;YAW_MODES=velocity;VMAXES=1.5 3")
+# --- end of the sweep tool's tests -------------------------------------------------------------
 
 # The estimate's drift between frames against the frame memory's bound (docs/scheduler.md), from
 # a flight's frames.csv; a folder without one is an error.
@@ -114,14 +139,6 @@ add_test(NAME SimRelativeDrift
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(SimRelativeDrift PROPERTIES TIMEOUT 120)
 
-# The trade-off curve (docs/simulator.md): k_perc 0 on the aware side is the agnostic planner at
-# its default 5 m/s, so those two points must agree exactly (in every error, pooled over two world
-# seeds); --resume re-tabulates the same folders without flying, to the same tradeoff.json; a bad
-# list exits 2.
-add_test(NAME SimTradeoff
-  COMMAND bash -c "rm -rf tradeoff && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --world-seeds 1,2 --k-percs 0,100 --v-maxes 2,5 --paplan $<TARGET_FILE:paplan> >/dev/null 2>&1 && test -f tradeoff/tradeoff.png && /usr/bin/python3 -c \"import json; r = json.load(open('tradeoff/tradeoff.json'))['worlds']['plane']; a, g = r['aware'][0], r['agnostic'][1]; assert (a['k_perc'], g['v_max']) == (0, 5); keys = ('error_m', 'speed_m_s', 'vio_failures', 'goal_reached'); assert [a[k] for k in keys] == [g[k] for k in keys], (a, g); assert 0 < r['agnostic'][0]['speed_m_s'] <= 2.0; assert a['runs'] == 2 and 0 < a['rms_error_m'] and a['rms_error_difference'] == 0, a\" && cp tradeoff/tradeoff.json first.json && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py tradeoff --worlds plane --runs 1 --world-seeds 1,2 --k-percs 0,100 --v-maxes 2,5 --resume --paplan /bin/true 2>resume.log >/dev/null && cmp first.json tradeoff/tradeoff.json && test $(grep -c 'kept (--resume)' resume.log) -eq 8 && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/sim/tradeoff.py bad --k-percs 1,x 2>/dev/null; test $? -eq 2"
-  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(SimTradeoff PROPERTIES TIMEOUT 120)
 # Its equal-speed reading (interpolation, the end point within 5 % in speed, standard errors), without
 # flights.
 add_test(NAME SimTradeoffEqualSpeed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tradeoff_test.py ${PROJECT_SOURCE_DIR})
