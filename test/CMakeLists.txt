@@ -239,6 +239,28 @@ else()
   add_test(NAME ros_launch_test COMMAND sh -c "echo 'skipped: ${_ros_launch_skip}'; exit 77")
   set_tests_properties(ros_launch_test PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+# A recorded flight replayed with `rosbag play` at real time into the launch file's node: every
+# depth frame counted, every frame paired with the odometry at its stamp, every trajectory
+# published starting at the odometry (tools/ros/test_paplan_ros_bag.py).
+set(_ros_bag_skip "${_ros_launch_skip}")
+if(_ros_bag_skip STREQUAL "")
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import rosbag, roslaunch, scipy, cv2"
+                  RESULT_VARIABLE _ros_bag_py OUTPUT_QUIET ERROR_QUIET)
+  find_program(PAPLAN_ROSBAG rosbag)
+  if(NOT _ros_bag_py EQUAL 0 OR NOT PAPLAN_ROSBAG)
+    set(_ros_bag_skip "${PYTHON_EXECUTABLE} cannot import rosbag, or there is no rosbag command (python3-rosbag)")
+  endif()
+endif()
+if(_ros_bag_skip STREQUAL "")
+  add_test(NAME ros_bag_test
+           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_bag.py
+                   $<TARGET_FILE:paplan_ros> ${PAPLAN_DATA_DIR})
+  set_tests_properties(ros_bag_test PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "PAPLAN_README=${PROJECT_SOURCE_DIR}/README.md")
+else()
+  add_test(NAME ros_bag_test COMMAND sh -c "echo 'skipped: ${_ros_bag_skip}'; exit 77")
+  set_tests_properties(ros_bag_test PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 
 # Reliability: hostile CLI input (limits.h), and seeded scenes that are the same on every compiler.
 paplan_test(hostile_input_test opencv_core opencv_imgcodecs)
@@ -273,3 +295,9 @@ if(TARGET paplan_python)
   set_tests_properties(conformance_test PROPERTIES TIMEOUT 600
                        ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>")
 endif()
+
+# The longest tests start first. A clean build's first `ctest -j2` has no timings kept yet
+# (build/Testing/Temporary/CTestCostData.txt) and would run them in the order above, ending on
+# conformance_test alone for minutes; COST orders them, longest first.
+set_tests_properties(conformance_test PROPERTIES COST 300)
+set_tests_properties(SimKill PROPERTIES COST 60)

@@ -42,6 +42,10 @@ packages=(
   clang libclang-rt-14-dev llvm
   # The simulator's figures (tools/sim/plot_run.py, run by `paplan sim` with /usr/bin/python3).
   python3 python3-matplotlib
+  # ros_bag_replay_test: a recorded flight written as a rosbag and replayed with `rosbag play`.
+  python3-rosbag
+  # The sweep tool (tools/sweep): studies on Dask distributed, its progress bar from tqdm.
+  python3-distributed python3-tqdm
 )
 
 missing=()

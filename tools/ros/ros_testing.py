@@ -137,3 +137,54 @@ def odometry(t, p, q_wxyz, v_body):
 
 def wait_for_subscribers(publishers, timeout_s=20):
     return wait_until(lambda: all(p.get_num_connections() > 0 for p in publishers), timeout_s)
+
+
+def readme_launch_line(readme):
+    """The roslaunch line of the README's "ROS 1 node" section (its sh block)."""
+    import re
+    with open(readme, encoding="utf-8") as f:
+        text = f.read()
+    section = text.index("### ROS 1 node")
+    block = re.search(r"```sh\n(.*?)```", text[section:], re.S)
+    if block is None:
+        raise RuntimeError(readme + ": no sh block in the ROS 1 node section")
+    lines = [l for l in block.group(1).splitlines() if "roslaunch paplan paplan_ros.launch" in l]
+    if len(lines) != 1:
+        raise RuntimeError(readme + ": the ROS 1 node block has no single roslaunch line")
+    return lines[0]
+
+
+class Launch:
+    """A shell line (the README's roslaunch line) run as the README says, from a directory whose
+    build/ is the node's build tree (the build puts package.xml and launch/ beside the node, so
+    ROS_PACKAGE_PATH=$PWD/build/tools/ros finds the package), in its own process group so that
+    stop() reaches the shell, roslaunch and the node with SIGINT, as Ctrl-C does. Its output goes
+    to MASTER_HOME/roslaunch.log (text())."""
+
+    def __init__(self, master, node, line):
+        import shlex
+        node_dir = os.path.dirname(os.path.abspath(node))
+        if not node_dir.endswith(os.path.join("tools", "ros")):
+            raise RuntimeError(node + ": expected BUILD/tools/ros/paplan_ros")
+        self.line = line
+        self.args = dict(a.split(":=", 1) for a in shlex.split(line) if ":=" in a)
+        root = os.path.join(master.home, "repo")  # the README's working directory
+        os.mkdir(root)
+        os.symlink(os.path.dirname(os.path.dirname(node_dir)), os.path.join(root, "build"))
+        self.log = open(os.path.join(master.home, "roslaunch.log"), "w+")
+        self.process = subprocess.Popen(["sh", "-c", line], cwd=root, stdout=self.log, stderr=subprocess.STDOUT,
+                                        start_new_session=True)
+
+    def text(self):
+        return read_log(self.log)
+
+    def stop(self):
+        import signal
+        if self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGINT)
+            try:
+                self.process.wait(30)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.wait()
+        self.log.close()

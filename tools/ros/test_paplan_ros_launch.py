@@ -26,10 +26,6 @@ Usage: test_paplan_ros_launch.py PAPLAN_ROS_BINARY DATA_DIR
 """
 import json
 import os
-import re
-import shlex
-import signal
-import subprocess
 import sys
 import time
 import unittest
@@ -59,36 +55,12 @@ def kitchen_frames():
     return frames, goal
 
 
-def readme_launch_line():
-    """The roslaunch line of the README's "ROS 1 node" section (its sh block)."""
-    with open(README, encoding="utf-8") as f:
-        text = f.read()
-    section = text.index("### ROS 1 node")
-    block = re.search(r"```sh\n(.*?)```", text[section:], re.S)
-    if block is None:
-        raise RuntimeError("README.md: no sh block in the ROS 1 node section")
-    lines = [l for l in block.group(1).splitlines() if "roslaunch paplan paplan_ros.launch" in l]
-    if len(lines) != 1:
-        raise RuntimeError("README.md: the ROS 1 node block has no single roslaunch line")
-    return lines[0]
-
-
 class RosLaunchKitchenTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.line = readme_launch_line()
-        cls.args = dict(a.split(":=", 1) for a in shlex.split(cls.line) if ":=" in a)
-        node_dir = os.path.dirname(os.path.abspath(NODE))
-        if not node_dir.endswith(os.path.join("tools", "ros")):
-            raise RuntimeError(NODE + ": expected BUILD/tools/ros/paplan_ros")
         cls.master = ros_testing.Master()
-        root = os.path.join(cls.master.home, "repo")  # the README's working directory
-        os.mkdir(root)
-        os.symlink(os.path.dirname(os.path.dirname(node_dir)), os.path.join(root, "build"))
-        cls.log = open(os.path.join(cls.master.home, "roslaunch.log"), "w+")
-        # Its own process group: SIGINT (Ctrl-C) reaches the shell, roslaunch and the node.
-        cls.launch = subprocess.Popen(["sh", "-c", cls.line], cwd=root, stdout=cls.log, stderr=subprocess.STDOUT,
-                                      start_new_session=True)
+        cls.launch = ros_testing.Launch(cls.master, NODE, ros_testing.readme_launch_line(README))
+        cls.line, cls.args = cls.launch.line, cls.launch.args
         import rospy
         rospy.init_node("paplan_ros_launch_test", anonymous=True, disable_signals=True)
 
@@ -96,18 +68,11 @@ class RosLaunchKitchenTest(unittest.TestCase):
     def tearDownClass(cls):
         import rospy
         rospy.signal_shutdown("done")
-        if cls.launch.poll() is None:
-            os.killpg(cls.launch.pid, signal.SIGINT)
-            try:
-                cls.launch.wait(30)
-            except subprocess.TimeoutExpired:
-                os.killpg(cls.launch.pid, signal.SIGKILL)
-                cls.launch.wait()
+        cls.launch.stop()
         cls.master.stop()
-        cls.log.close()
 
     def launch_log(self):
-        return ros_testing.read_log(self.log)
+        return self.launch.text()
 
     def test_plans_the_kitchen_sequence_through_the_launch_file(self):
         import rospy
@@ -242,7 +207,7 @@ class RosLaunchKitchenTest(unittest.TestCase):
         self.assertEqual(len(counters), len(frames))
         publish(last)
         self.assertTrue(ros_testing.wait_until(lambda: len(counters) > len(frames), 60), self.launch_log())
-        self.assertIsNone(self.launch.poll(), "roslaunch ended:\n" + self.launch_log())
+        self.assertIsNone(self.launch.process.poll(), "roslaunch ended:\n" + self.launch_log())
         self.assertEqual(counters[-1]["rejected"], 3, counters[-1])
         self.assertEqual(counters[-1]["dropped"], 0, counters[-1])
         self.assertAlmostEqual(counters[-1]["t"], last["t"], places=6)
