@@ -93,7 +93,7 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
     const auto [error_m, error_mps] = planner_.TrackError(frame.state, t_now);
     faults.track_error_m = error_m;
     faults.track_error_mps = error_mps;
-    faults.off_track = planner_.incumbent() && (error_m > config_.off_track_m || error_mps > config_.off_track_mps);
+    faults.off_track = OffTrack(error_m, error_mps);
     // Aged once per incumbent: a vehicle that stays off the same incumbent for several frames
     // ages the memory by the growth of its error, not by the error again each frame.
     const Incumbent* inc = planner_.incumbent() ? &*planner_.incumbent() : nullptr;

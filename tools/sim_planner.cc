@@ -73,9 +73,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     // while the estimate is within the session's off-track tolerance of the session's own (the
     // estimate's drift since the plan began). Beyond it (a gust, a jump of the estimate) the
     // session's own is left, so that its off-track rule re-plans the rest from the estimate.
-    const auto [error_m, error_mps] = session->TrackError(req.estimated_state, req.time_s);
-    const bool off_track = session->incumbent() && (error_m > cfg.off_track_m || error_mps > cfg.off_track_mps);
-    if (off_track) {
+    if (session->OffTrack(req.estimated_state, req.time_s)) {
       // the session's incumbent stays
     } else if (req.has_incumbent) {
       scheduler::Incumbent inc;
