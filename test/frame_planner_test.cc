@@ -123,11 +123,11 @@ TEST(FramePlanner, RepeatedRunsAreBitIdentical) {
 }
 
 TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
-  const int frames = CasesUnlessSanitized(8, 2);
+  const int frames = CasesUnlessSanitized(8, 2), candidates = CasesUnlessSanitized(300, 150);
   long long pruned_total = 0;
   for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(frames); ++seed) {
     FrameInput in = RoomScene(seed);
-    in.config.candidates = 300;
+    in.config.candidates = candidates;
     WallStage w1(6.0, 0.46), w2(6.0, 0.46);
     in.config.prune = true;
     const FrameResult on = PlanFrame(in, w1).value();
@@ -142,7 +142,7 @@ TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
     pruned_total += on.counters.pruned();
   }
   EXPECT_GT(pruned_total, 0);
-  std::printf("pruning: %lld of %d candidates pruned over %d frames\n", pruned_total, frames * 300, frames);
+  std::printf("pruning: %lld of %d candidates pruned over %d frames\n", pruned_total, frames * candidates, frames);
 }
 
 // The cut inside the perception cost (kernels::CostCut) on the SIMD backend, the one that

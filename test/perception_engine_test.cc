@@ -118,13 +118,14 @@ std::string ParamName(const ::testing::TestParamInfo<Param>& info) {
          "_features" + std::to_string(std::get<2>(info.param));
 }
 
-// The largest feature count is 2000, and 400 under the sanitizers (testing/sanitized.h), where
-// the scalar case took 10 minutes at 2000 features and batch 8W+2 (the float64 reference twice).
+// The largest feature count is 2000, and 250 under the sanitizers (testing/sanitized.h), where
+// the scalar case took 10 minutes at 2000 features and batch 8W+2 (the float64 reference twice)
+// and 2 at 400.
 INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineEquivalence,
                          ::testing::Combine(::testing::Values(Backend::kScalar, Backend::kSimd, Backend::kCuda),
                                             ::testing::Values(0, 1, W - 1, W, W + 1, 8 * W + 2),
                                             ::testing::Values(0, 1, 5, 150,
-                                                              testing::CasesUnlessSanitized(2000, 400))),
+                                                              testing::CasesUnlessSanitized(2000, 250))),
                          ParamName);
 
 // Every yaw mode (core/yaw_policy.h) through every backend: the scene's candidates again, with

@@ -8,6 +8,7 @@
 #include "paplan/core/feasibility.h"
 #include "paplan/core/yaw_policy.h"
 #include "testing/planner_scenes.h"
+#include "testing/sanitized.h"
 
 namespace paplan::scheduler {
 namespace {
@@ -239,7 +240,7 @@ TEST(RecedingHorizon, TakesTheNextWayOutAtADeadEndItMetBefore) {
 // within it carries rest_cost (the cost only adds, so the pruning stays exact).
 TEST(FramePlanner, ADeadEndCostsTheCandidatesEndingNearIt) {
   FrameInput in = RoomScene(6, 1.0);
-  in.config.candidates = 512;
+  in.config.candidates = testing::CasesUnlessSanitized(512, 256);
   in.record_candidates = true;
   WallStage wall(8.0, 0.46);
   const FrameResult before = PlanFrame(in, wall).value();
@@ -283,7 +284,8 @@ TEST(AwareYaw, ReplansKeepTheYawRateContinuousAndTheRestFeasible) {
   ASSERT_TRUE(planner.Step(in, 0.0, wall).value().switched);
   int switches = 0, kept = 0;
   double t = 0.0;
-  for (int frame = 1; frame <= 12; ++frame) {
+  const int frames = testing::CasesUnlessSanitized(12, 5);  // testing/sanitized.h
+  for (int frame = 1; frame <= frames; ++frame) {
     const Incumbent before = *planner.incumbent();
     const core::Trajectory tr = before.trajectory();
     const core::YawProfile flown(tr, in.config.yaw_policy(in.goal), before.choice.yaw0, before.choice.yaw_end,
@@ -308,7 +310,7 @@ TEST(AwareYaw, ReplansKeepTheYawRateContinuousAndTheRestFeasible) {
     }
   }
   EXPECT_GT(switches, 0);
-  std::printf("aware yaw over 12 frames: %d switches, %d kept\n", switches, kept);
+  std::printf("aware yaw over %d frames: %d switches, %d kept\n", frames, switches, kept);
 }
 
 // The yaw as a decision variable chooses where to look: with every feature on the left wall
