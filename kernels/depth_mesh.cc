@@ -494,6 +494,8 @@ TrajectoryCheck DepthMesh::CheckTrajectory(const core::Trajectory& traj, double 
     out.free = out.free && violation <= 0.0;
     out.max_violation_m = std::max(out.max_violation_m, violation);
     out.max_excess_m = std::max(out.max_excess_m, violation - VerificationTolerance(p.z(), camera_));
+    // max_excess_m only grows: past 0, free_within_tolerance() is decided.
+    if (mode == CheckMode::kTolerance && !out.free_within_tolerance()) return out;
   }
   if (mode == CheckMode::kVerdict) out.max_violation_m = out.max_excess_m = 0.0;
   return out;

@@ -95,7 +95,8 @@ bool FrameCollisionStage::Verify(const core::Trajectory& traj) {
     ++full_mesh_uses_;
     mesh = full_mesh_.get();
   }
-  return mesh->CheckTrajectory(traj_C, radius_plan_, radius_plan_ / 4.0).free_within_tolerance();
+  return mesh->CheckTrajectory(traj_C, radius_plan_, radius_plan_ / 4.0, kernels::CheckMode::kTolerance)
+      .free_within_tolerance();
 }
 
 bool FrameCollisionStage::BlindZoneFree(const core::Trajectory& traj) {

@@ -75,9 +75,12 @@ struct DepthMeshParams {
 double VerificationTolerance(double depth, const core::Camera& camera);
 
 // kFull measures every sample's violation (for trajectories the pyramids accepted: the
-// soundness check needs the largest one); kVerdict only decides free or not, and stops at the
-// first sample that is not free, with point queries that stop at the first triangle in range.
-enum class CheckMode { kFull, kVerdict };
+// soundness check needs the largest one); kTolerance measures them as kFull does but stops at
+// the first sample beyond its VerificationTolerance, so free_within_tolerance() is kFull's and
+// the other fields are those of the samples up to it (the safety net's verdict); kVerdict only
+// decides free or not (no tolerance), and stops at the first sample that is not free, with point
+// queries that stop at the first triangle in range.
+enum class CheckMode { kFull, kTolerance, kVerdict };
 
 // Embree's verdict on one trajectory, sampled at spacing ≤ `spacing` along the path. In
 // kVerdict mode the two violation fields are 0 for a free trajectory and NaN otherwise.
