@@ -12,9 +12,11 @@
 #include <functional>
 #include <random>
 
+#include "paplan/core/candidate_sampler.h"
 #include "paplan/core/geometry.h"
 #include "testing/depth_scenes.h"
 #include "testing/rappids_scenes.h"
+#include "testing/real_frames.h"
 
 namespace paplan::kernels {
 namespace {
@@ -377,6 +379,36 @@ TEST(DepthMesh, ToleranceIsOnePixelFootprintAndAtLeastOneCentimetre) {
   EXPECT_NEAR(VerificationTolerance(3.0, cam), 3.0 / cam.fx, 1e-15);
   cam.fy = 50.0;
   EXPECT_NEAR(VerificationTolerance(3.0, cam), 3.0 / 50.0, 1e-15);
+}
+
+// kTolerance (the safety net's mode) stops at the first sample beyond its tolerance: on the real
+// kitchen frames (end points up to 6 m deep, so that some pass through the clutter), its verdict
+// is kFull's on every trajectory, it samples no more than kFull, and fewer on some that fail.
+TEST(DepthMesh, ToleranceModeGivesTheFullChecksVerdictAndStopsEarly) {
+  const Camera cam = testing::RealFrameCamera();
+  const double r = 0.4;
+  int free = 0, failed = 0, stopped_early = 0;
+  for (int f = testing::kFirstRealFrame; f < testing::kEndRealFrame; f += 7) {
+    auto depth = testing::LoadRealDepth(f, core::DepthPolicy{});
+    ASSERT_TRUE(depth.ok()) << depth.status().message();
+    const std::unique_ptr<DepthMesh> mesh = Mesh(depth.value(), cam);
+    core::VehicleState state;
+    state.v = Vec3(0.2, -0.1, 1.0);
+    core::CandidateSampler sampler(cam, state, core::SamplingRange{1.0, 6.0, 1.0, 4.0, 4.0}, 500 + f);
+    for (int i = 0; i < 40; ++i) {
+      const core::Trajectory traj = sampler.Build(sampler.Next());
+      const TrajectoryCheck full = mesh->CheckTrajectory(traj, r, r / 4, CheckMode::kFull);
+      const TrajectoryCheck tol = mesh->CheckTrajectory(traj, r, r / 4, CheckMode::kTolerance);
+      ASSERT_EQ(tol.free_within_tolerance(), full.free_within_tolerance()) << "frame " << f << ", trajectory " << i;
+      EXPECT_LE(tol.samples, full.samples);
+      (full.free_within_tolerance() ? free : failed) += 1;
+      stopped_early += tol.samples < full.samples ? 1 : 0;
+    }
+  }
+  EXPECT_GT(free, 0);
+  EXPECT_GT(failed, 0);
+  EXPECT_GT(stopped_early, 0);
+  std::printf("tolerance mode: %d free, %d failed (%d of them stopped early)\n", free, failed, stopped_early);
 }
 
 }  // namespace
