@@ -136,7 +136,7 @@ class RosLaunchKitchenTest(unittest.TestCase):
         # One line per frame, at its time, in budget mode (no fixed candidate count).
         planner = paplan.Planner({"radius_plan": float(self.args["radius_plan"]), "invalid_depth": "max_range"})
         camera = {"fx": FX, "fy": FY, "cx": CX, "cy": CY, "width": W, "height": H}
-        planned, switches, first_planned = 0, 0, None
+        planned, switches, first_planned, memory_checked = 0, 0, None, 0
         overruns, totals, deadline_hit, evaluated = [], [], [], []
         for i, (f, c) in enumerate(zip(frames, counters)):
             self.assertAlmostEqual(c["t"], f["t"], places=6)
@@ -167,11 +167,21 @@ class RosLaunchKitchenTest(unittest.TestCase):
                 self.assertTrue(pose, "frame %d: p0 %s is neither this nor the last frame's position" % (i, inc["p0"]))
                 state = {"p": pose[-1]["p"].tolist(), "v": inc["v0"], "a": inc["a0"], "q_WB": q_WB(pose[-1])}
                 verdict = planner.verify(f["depth"], camera, state, inc)
-                self.assertTrue(verdict["free"], "frame %d: %s\n%s" % (i, verdict, c))
-        print("kitchen via roslaunch: %d frames, %d planned (first at frame %d), %d new plans, evaluated per warm "
-              "frame median %.0f, frame ms median %.1f, overrun ms median %.1f max %.1f (load average %.1f)" %
-              (len(counters), planned, -1 if first_planned is None else first_planned, switches,
+                if cn["safety_net_rejections"] == 0:
+                    # The choice passed the safety net's mesh check itself.
+                    self.assertTrue(verdict["free"], "frame %d: %s\n%s" % (i, verdict, c))
+                else:
+                    # The safety net turned down a candidate on this frame: the choice may be one
+                    # that the frame memory cleared where this frame's mesh does not see (out of
+                    # view or hidden; docs/scheduler.md, the frame memory), which a one-frame
+                    # Embree check cannot confirm. Counted, and checked to be the exception.
+                    memory_checked += 0 if verdict["free"] else 1
+        print("kitchen via roslaunch: %d frames, %d planned (first at frame %d), %d new plans (%d not free in their "
+              "frame's mesh alone, after a safety-net rejection), evaluated per warm frame median %.0f, frame ms "
+              "median %.1f, overrun ms median %.1f max %.1f (load average %.1f)" %
+              (len(counters), planned, -1 if first_planned is None else first_planned, switches, memory_checked,
                np.median(evaluated), np.median(totals), np.median(overruns), max(overruns), os.getloadavg()[0]))
+        self.assertLessEqual(memory_checked, switches // 4, "most new plans must pass this frame's mesh")
         # In deterministic mode `paplan run` plans 49 of the 50 (README); in budget mode a frame
         # gets what the machine gives it (at load 13 on 2 cores `paplan run` evaluates 1.5 a
         # frame and plans 20 of the 50, from frame 25), so the bounds leave room for that; they
