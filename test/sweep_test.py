@@ -77,29 +77,27 @@ def same_results(a, b):
     return n, reports
 
 
-def children(pid):
-    """The pids whose parent is pid."""
+def processes_where(field, value):
+    """The pids whose /proc/PID/stat field `field` (counted after the command name: 1 the parent,
+    3 the session) is value."""
     out = []
     for stat in glob.glob("/proc/[0-9]*/stat"):
         try:
             fields = read(stat).decode().rsplit(")", 1)[1].split()
         except (OSError, IndexError):
             continue
-        if int(fields[1]) == pid:
+        if int(fields[field]) == value:
             out.append(int(stat.split("/")[2]))
     return out
+
+
+def children(pid):
+    """The pids whose parent is pid."""
+    return processes_where(1, pid)
 
 
 def session_members(sid):
-    out = []
-    for stat in glob.glob("/proc/[0-9]*/stat"):
-        try:
-            fields = read(stat).decode().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        if int(fields[3]) == sid:
-            out.append(int(stat.split("/")[2]))
-    return out
+    return processes_where(3, sid)
 
 
 def free_port():
