@@ -206,38 +206,30 @@ else()
     set(_ros_launch_skip "${PYTHON_EXECUTABLE} cannot import roslaunch, scipy and cv2 (python3-roslaunch, python3-scipy, python3-opencv)")
   endif()
 endif()
-if(_ros_skip STREQUAL "")
-  add_test(NAME ros_node_test
-           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros.py $<TARGET_FILE:paplan_ros>)
-  set_tests_properties(ros_node_test PROPERTIES TIMEOUT 180)
-  # The node under faulty inputs: depth or odometry that stops, odometry that jumps, stamps out
-  # of order, depth faster than it plans, depth paired with the odometry at its stamp.
-  add_test(NAME ros_faults_test
-           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_faults.py $<TARGET_FILE:paplan_ros>)
-  set_tests_properties(ros_faults_test PROPERTIES TIMEOUT 240)
-else()
-  add_test(NAME ros_node_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
-  set_tests_properties(ros_node_test PROPERTIES SKIP_RETURN_CODE 77)
-  add_test(NAME ros_faults_test COMMAND sh -c "echo 'skipped: ${_ros_skip}'; exit 77")
-  set_tests_properties(ros_faults_test PROPERTIES SKIP_RETURN_CODE 77)
-endif()
-if(_ros_vio_skip STREQUAL "")
-  add_test(NAME ros_vio_markers_test
-           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_vio.py $<TARGET_FILE:paplan_ros>)
-  set_tests_properties(ros_vio_markers_test PROPERTIES TIMEOUT 180)
-else()
-  add_test(NAME ros_vio_markers_test COMMAND sh -c "echo 'skipped: ${_ros_vio_skip}'; exit 77")
-  set_tests_properties(ros_vio_markers_test PROPERTIES SKIP_RETURN_CODE 77)
-endif()
-if(_ros_launch_skip STREQUAL "")
-  add_test(NAME ros_launch_test
-           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_launch.py
+# A test that runs the command given after its timeout, or, when `skip` (the reason) is not
+# empty, one that prints why and exits 77 (ctest's "Skipped").
+function(paplan_test_unless skip name timeout)
+  if(skip STREQUAL "")
+    add_test(NAME ${name} COMMAND ${ARGN})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout})
+  else()
+    add_test(NAME ${name} COMMAND sh -c "echo 'skipped: ${skip}'; exit 77")
+    set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
+endfunction()
+paplan_test_unless("${_ros_skip}" ros_node_test 180
+                   ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros.py $<TARGET_FILE:paplan_ros>)
+# The node under faulty inputs: depth or odometry that stops, odometry that jumps, stamps out of
+# order, depth faster than it plans, depth paired with the odometry at its stamp.
+paplan_test_unless("${_ros_skip}" ros_faults_test 240
+                   ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_faults.py $<TARGET_FILE:paplan_ros>)
+paplan_test_unless("${_ros_vio_skip}" ros_vio_markers_test 180
+                   ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_vio.py $<TARGET_FILE:paplan_ros>)
+paplan_test_unless("${_ros_launch_skip}" ros_launch_test 300
+                   ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_launch.py
                    $<TARGET_FILE:paplan_ros> ${PAPLAN_DATA_DIR})
-  set_tests_properties(ros_launch_test PROPERTIES TIMEOUT 300
-                       ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>")
-else()
-  add_test(NAME ros_launch_test COMMAND sh -c "echo 'skipped: ${_ros_launch_skip}'; exit 77")
-  set_tests_properties(ros_launch_test PROPERTIES SKIP_RETURN_CODE 77)
+if(_ros_launch_skip STREQUAL "")
+  set_tests_properties(ros_launch_test PROPERTIES ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>")
 endif()
 # A recorded flight replayed with `rosbag play` at real time into the launch file's node: every
 # depth frame counted, every frame paired with the odometry at its stamp, every trajectory
@@ -251,16 +243,10 @@ if(_ros_bag_skip STREQUAL "")
     set(_ros_bag_skip "${PYTHON_EXECUTABLE} cannot import rosbag, or there is no rosbag command (python3-rosbag)")
   endif()
 endif()
-if(_ros_bag_skip STREQUAL "")
-  add_test(NAME ros_bag_test
-           COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_bag.py
+paplan_test_unless("${_ros_bag_skip}" ros_bag_test 300
+                   ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/ros/test_paplan_ros_bag.py
                    $<TARGET_FILE:paplan_ros> ${PAPLAN_DATA_DIR})
-  set_tests_properties(ros_bag_test PROPERTIES TIMEOUT 300
-                       ENVIRONMENT "PAPLAN_README=${PROJECT_SOURCE_DIR}/README.md")
-else()
-  add_test(NAME ros_bag_test COMMAND sh -c "echo 'skipped: ${_ros_bag_skip}'; exit 77")
-  set_tests_properties(ros_bag_test PROPERTIES SKIP_RETURN_CODE 77)
-endif()
+set_tests_properties(ros_bag_test PROPERTIES ENVIRONMENT "PAPLAN_README=${PROJECT_SOURCE_DIR}/README.md")
 
 # Reliability: hostile CLI input (limits.h), and seeded scenes that are the same on every compiler.
 paplan_test(hostile_input_test opencv_core opencv_imgcodecs)
