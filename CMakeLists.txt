@@ -30,6 +30,14 @@ if(PAPLAN_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
+# On 64-bit Arm gcc fuses a*b + c wherever it can (-ffp-contract=fast is its default for C++),
+# while x86-64's baseline has no FMA: the same double code would round differently on the two,
+# and seeded worlds and plans would drift apart in the last bits. Off, the scalar code rounds as
+# it does on x86-64; the SIMD kernels fuse where they say so (MulAdd). docs/arm64.md.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
+  add_compile_options(-ffp-contract=off)
+endif()
+
 # Warnings and sanitizers for our own targets only (PRIVATE).
 add_library(paplan_warnings INTERFACE)
 target_compile_options(paplan_warnings INTERFACE -Wall -Wextra $<$<BOOL:${PAPLAN_WERROR}>:-Werror>)

@@ -14,6 +14,13 @@ set_target_properties(paplan_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON EXP
 # Perception engine: Highway SIMD kernels, and the CUDA backend when nvcc is found. PUBLIC:
 # the public perception_simd.h includes Highway's aligned allocator.
 target_link_libraries(paplan_kernels PUBLIC hwy::hwy)
+# On 64-bit Arm the kernels are built for NEON only. They keep vectors in arrays and structs
+# (a pose's rotation, the 21 information sums), which SVE's sizeless types forbid, so Highway's
+# SVE targets do not compile. PUBLIC: the tests and the bench list the same targets
+# (HWY_TARGETS) as the kernels were built for. docs/kernels.md, "On 64-bit Arm".
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
+  target_compile_definitions(paplan_kernels PUBLIC "HWY_DISABLED_TARGETS=(HWY_SVE|HWY_SVE2|HWY_SVE_256|HWY_SVE2_128)")
+endif()
 # hwy/foreach_target.h re-includes perception_simd.cc by name (HWY_TARGET_INCLUDE).
 target_include_directories(paplan_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Batched SPEC §4 checks, also Highway.

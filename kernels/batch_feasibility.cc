@@ -137,6 +137,9 @@ HWY_INLINE void Range(D d, const V* p, int n, const V* dp, int dn, V t1, V t2, V
 }
 
 struct Axes {
+  // User-provided, so that it is compiled for this target: gcc's implicit constructor lacks
+  // HWY_BEFORE_NAMESPACE's target options and cannot inline the vectors' (aarch64 NEON).
+  HWY_INLINE Axes() {}
   V acc[3][4], jerk[3][3], snap[3][2];
 };
 

@@ -1,10 +1,23 @@
 include(GoogleTest)
 
+# The command the CLI tests run as `paplan`. In a cross build (tools/cmake/aarch64-linux-gnu.cmake)
+# it is a two-line script that runs the target's paplan under the emulator, so that the tests'
+# shell commands, and a README example that puts its folder on PATH, run it as they would natively.
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR "' '" _emulator)
+  set(PAPLAN_TEST_BINARY "${CMAKE_CURRENT_BINARY_DIR}/emulated/paplan")
+  file(GENERATE OUTPUT "${PAPLAN_TEST_BINARY}"
+       CONTENT "#!/bin/sh\nexec '${_emulator}' '$<TARGET_FILE:paplan>' \"$@\"\n"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+else()
+  set(PAPLAN_TEST_BINARY "$<TARGET_FILE:paplan>")
+endif()
+
 add_library(paplan_testing INTERFACE)
 target_include_directories(paplan_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(paplan_testing INTERFACE
   PAPLAN_DATA_DIR="${PAPLAN_DATA_DIR}"
-  PAPLAN_BINARY="$<TARGET_FILE:paplan>")
+  PAPLAN_BINARY="${PAPLAN_TEST_BINARY}")
 
 # A unit test's time limit: 300 s, and four times that in a sanitized build (PAPLAN_SANITIZE),
 # where UBSan on Eigen's fixed-size products alone costs 15x (docs/decisions.md, "What CI runs").
@@ -13,6 +26,10 @@ target_compile_definitions(paplan_testing INTERFACE
 if(PAPLAN_SANITIZE)
   set(PAPLAN_UNIT_TEST_TIMEOUT 1200)
   target_compile_definitions(paplan_testing INTERFACE PAPLAN_TEST_SANITIZED=1)
+elseif(CMAKE_CROSSCOMPILING)
+  # Under the emulator (docs/arm64.md) the same tests, with the sanitized builds' case counts.
+  set(PAPLAN_UNIT_TEST_TIMEOUT 1200)
+  target_compile_definitions(paplan_testing INTERFACE PAPLAN_TEST_EMULATED=1)
 else()
   set(PAPLAN_UNIT_TEST_TIMEOUT 300)
 endif()
@@ -280,6 +297,34 @@ endif()
 if(TARGET paplan_python)
   set_tests_properties(conformance_test PROPERTIES TIMEOUT 600
                        ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:paplan_python>")
+endif()
+
+# A cross build runs the unit tests, the CLI's included, under the emulator (docs/arm64.md). The
+# tests of the scripts (the sweep tool, the simulator's kill and drift scripts, the RAPPIDS
+# comparison) and the install-consumer build run x86-64 programs on the build's paplan: they stay
+# with the native build, listed here as disabled. The Python module and the ROS node are not
+# cross-built (no pybind11 or roscpp in the sysroot), so their tests say skipped.
+if(CMAKE_CROSSCOMPILING)
+  set(_native_only InstallConsumer SweepClusterWorkerKilled SweepResumeAfterKill SweepBadStudy SweepReport
+      SimTradeoff ClosedLoopSweep ClosedLoopSweepSpeed SimRelativeDrift SimKill)
+  if(TARGET paplan_bench)
+    list(APPEND _native_only CompareRappidsFrame)
+  endif()
+  set_tests_properties(${_native_only} PROPERTIES DISABLED TRUE)
+  # The package check sees a sysroot package that setup.sh's arm64 list stops naming.
+  add_test(NAME PackageListNamesAMissingArm64Package
+    COMMAND bash -c "sed 's/^  libembree3-3 /  /' '${PROJECT_SOURCE_DIR}/tools/setup.sh' >setup_missing.sh && ! grep -q '^  libembree3-3 ' setup_missing.sh && bash '${PROJECT_SOURCE_DIR}/tools/check_packages.sh' '${PROJECT_BINARY_DIR}' setup_missing.sh 2>missing.log; test $? -eq 1 && grep -q 'arm64_packages do not name' missing.log && grep -q '^  libembree3-3 ' missing.log"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(PackageListNamesAMissingArm64Package PROPERTIES TIMEOUT 120)
+  # The same seeded work on both architectures: a native build of the same sources plans the
+  # kitchen stream and the demo frames beside this build (test/cross_arch_test.py, docs/arm64.md).
+  set(PAPLAN_NATIVE_BUILD "" CACHE PATH "A native build of the same sources, for CrossArch (tools/setup.sh --arch arm64: ./build)")
+  if(EXISTS "${PAPLAN_NATIVE_BUILD}/tools/paplan" AND EXISTS "${PAPLAN_NATIVE_BUILD}/test/run_command_test")
+    paplan_test_unless("" CrossArch 900
+                       /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cross_arch_test.py ${PAPLAN_NATIVE_BUILD} ${PAPLAN_TEST_BINARY})
+  else()
+    paplan_test_unless("no native build at PAPLAN_NATIVE_BUILD '${PAPLAN_NATIVE_BUILD}' (tools/setup.sh first)" CrossArch 900)
+  endif()
 endif()
 
 # The longest tests start first. A clean build's first `ctest -j2` has no timings kept yet

@@ -12,7 +12,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <tuple>
+#include <vector>
 
 #include "testing/perception_scenes.h"
 #include "testing/sanitized.h"
@@ -166,7 +168,7 @@ INSTANTIATE_TEST_SUITE_P(Backends, PerceptionEngineYawModes,
                                   core::ToString(std::get<1>(info.param));
                          });
 
-// The binary must run on CPUs without AVX2 or AVX-512: force Highway's lower targets.
+// The binary must run on CPUs without the best target: force each of Highway's lower ones.
 class SimdTargetEquivalence : public ::testing::TestWithParam<std::int64_t> {
  protected:
   void TearDown() override { hwy::SetSupportedTargetsForTest(0); }
@@ -189,10 +191,16 @@ TEST_P(SimdTargetEquivalence, LowerTargetsMatchTheReferenceToo) {
   std::printf("[ %s ] worst relative error c_perc %.3g\n", hwy::TargetName(target), err.c_perc);
 }
 
-INSTANTIATE_TEST_SUITE_P(Targets, SimdTargetEquivalence,
-                         // The portable fallback is HWY_SCALAR in gcc builds and HWY_EMU128 in clang's.
-                         ::testing::Values(HWY_AVX3, HWY_AVX2, HWY_SSE4,
-                                           (HWY_TARGETS & HWY_EMU128) != 0 ? HWY_EMU128 : HWY_SCALAR),
+// Every target the kernels were compiled for (HWY_TARGETS), the best first: on x86-64 AVX3
+// down to SSSE3 and the portable fallback (HWY_SCALAR in gcc builds, HWY_EMU128 in clang's); on
+// 64-bit Arm NEON alone (kernels/CMakeLists.txt leaves SVE out; Highway builds no fallback there).
+std::vector<std::int64_t> CompiledTargets() {
+  std::vector<std::int64_t> targets;
+  for (std::int64_t bits = HWY_TARGETS; bits != 0; bits &= bits - 1) targets.push_back(bits & -bits);
+  return targets;
+}
+
+INSTANTIATE_TEST_SUITE_P(Targets, SimdTargetEquivalence, ::testing::ValuesIn(CompiledTargets()),
                          [](const ::testing::TestParamInfo<std::int64_t>& info) {
                            return std::string(hwy::TargetName(info.param));
                          });

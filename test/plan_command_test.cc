@@ -10,6 +10,7 @@
 
 #include "paplan/core/config.h"
 #include "testing/run_command.h"
+#include "testing/sanitized.h"
 
 namespace paplan {
 namespace {
@@ -99,7 +100,8 @@ TEST_F(PlanCommand, OneAndTwoThreadsPrintTheSameChoiceAndCounts) {
 TEST_F(PlanCommand, BudgetModeReturnsTheBestSoFar) {
   json f = Frame();
   f["planner"].erase("candidates");
-  f["planner"]["budget_ms"] = 400;  // the deadline counts from frame arrival, mesh build included
+  // The deadline counts from frame arrival, mesh build included.
+  f["planner"]["budget_ms"] = 400 * testing::kWallClockScale;
   const auto r = Plan(f, "--threads 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json out = json::parse(r.out);

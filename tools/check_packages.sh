@@ -9,6 +9,11 @@
 # (an Essential package or what they depend on). A file under /usr (not /usr/local) that no
 # package owns fails too: setup.sh could not reproduce it. Exit 1 names every missing package.
 #
+# A cross build (tools/setup.sh --arch arm64; PAPLAN_SYSROOT in the cache) is checked the same way
+# on both sides: what it finds and loads in the sysroot against setup.sh's arm64_packages=(...),
+# mapped through the sysroot's file list (var/lib/paplan-sysroot/files), and the tools it runs on
+# this machine (the cross compiler, the emulator) against cross_packages=(...).
+#
 #   tools/check_packages.sh BUILD_DIR [SETUP_SH]
 set -euo pipefail
 
@@ -19,22 +24,38 @@ cache="$build_dir/CMakeCache.txt"
 [ -f "$cache" ] || { echo "check_packages: no $cache (configure first: tools/setup.sh)" >&2; exit 2; }
 [ -f "$setup_sh" ] || { echo "check_packages: no $setup_sh" >&2; exit 2; }
 
-# The packages=( ... ) list of setup.sh, comments dropped.
-declare -A listed=()
-in_list=0
-while IFS= read -r line; do
-  line="${line%%#*}"
-  if ((in_list == 0)); then
-    [[ "$line" =~ ^packages=\( ]] || continue
-    in_list=1
-    line="${line#packages=(}"
-  fi
-  done_list=0
-  if [[ "$line" == *")"* ]]; then line="${line%%)*}"; done_list=1; fi
-  for p in $line; do listed[$p]=1; done
-  ((done_list)) && break
-done <"$setup_sh"
-((${#listed[@]})) || { echo "check_packages: no packages=(...) list in $setup_sh" >&2; exit 2; }
+sysroot="$(sed -n 's|^PAPLAN_SYSROOT:[A-Z]*=||p' "$cache" | head -n1)"
+if [ -n "$sysroot" ]; then
+  sysroot_files="$sysroot/var/lib/paplan-sysroot/files"
+  [ -f "$sysroot_files" ] || { echo "check_packages: no $sysroot_files (make the sysroot: tools/setup.sh --arch arm64)" >&2; exit 2; }
+fi
+
+# A NAME=( ... ) list of setup.sh, comments dropped, into the associative array OUT.
+read_list() {  # read_list NAME OUT
+  local -n out="$2"
+  local line p in_list=0 done_list
+  while IFS= read -r line; do
+    line="${line%%#*}"
+    if ((in_list == 0)); then
+      [[ "$line" =~ ^$1=\( ]] || continue
+      in_list=1
+      line="${line#"$1"=(}"
+    fi
+    done_list=0
+    if [[ "$line" == *")"* ]]; then line="${line%%)*}"; done_list=1; fi
+    for p in $line; do out[$p]=1; done
+    ((done_list)) && break
+  done <"$setup_sh"
+  ((${#out[@]})) || { echo "check_packages: no $1=(...) list in $setup_sh" >&2; exit 2; }
+}
+# listed: this machine's packages; listed_target: the sysroot's (a cross build only).
+declare -A listed=() listed_target=()
+if [ -n "$sysroot" ]; then
+  read_list cross_packages listed
+  read_list arm64_packages listed_target
+else
+  read_list packages listed
+fi
 
 # The base system: the installed Essential packages and everything they (pre-)depend on (the
 # first alternative of each dependency, as apt picks it).
@@ -61,10 +82,18 @@ while ((${#queue[@]})); do
   done
 done
 
-# The files to map: files[i] with why[i]; mapped at the end with one dpkg-query call.
-files=() whys=()
+# The files to map: files[i] with why[i]; mapped at the end with one dpkg-query call. A file in
+# the sysroot goes to target_files (its path inside the sysroot) instead.
+files=() whys=() target_files=() target_whys=()
 declare -A seen=()
 need_file() {  # need_file FILE WHY
+  if [ -n "$sysroot" ] && [[ "$1" == "$sysroot"/* ]]; then
+    [ -z "${seen[$1]:-}" ] || return 0
+    seen[$1]=1
+    target_files+=("$1")
+    target_whys+=("$2")
+    return 0
+  fi
   case "$1" in
     /usr/local/*) return 0 ;;  # not from Debian (the CUDA toolkit, for one): not setup.sh's
     /usr/* | /bin/* | /lib/* | /lib64/* | /sbin/* | /etc/*) ;;
@@ -96,6 +125,18 @@ declare -A so_path=()
 while IFS= read -r -d '' exe; do
   readelf -h "$exe" >/dev/null 2>&1 || continue  # not an ELF file
   mapfile -t sonames < <(readelf -d "$exe" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p')
+  if [ -n "$sysroot" ]; then
+    # A cross build's executables cannot run here (ldd): the loader's directories of the sysroot.
+    for so in "${sonames[@]}"; do
+      [ -z "${so_path[$so]:-}" ] || continue
+      for d in lib/aarch64-linux-gnu usr/lib/aarch64-linux-gnu lib usr/lib; do
+        if [ -e "$sysroot/$d/$so" ]; then so_path[$so]="$sysroot/$d/$so"; break; fi
+      done
+      [ -n "${so_path[$so]:-}" ] || { echo "check_packages: $exe needs $so, which is not in $sysroot" >&2; exit 1; }
+      need_file "${so_path[$so]}" "$so, loaded by ${exe#"$build_dir"/}"
+    done
+    continue
+  fi
   ldd_out=""
   for so in "${sonames[@]}"; do
     if [ -z "${so_path[$so]:-}" ]; then
@@ -115,7 +156,8 @@ done < <(find "$build_dir" -path "$build_dir/CMakeFiles" -prune -o -type f -perm
 
 # 3. The tools: what the tests and this script run.
 cache_value() { sed -n "s|^$1:[A-Z]*=||p" "$cache" | head -n1; }
-tools=(bash sh cmake ctest dpkg-query readelf ldd grep sed find realpath mktemp)
+tools=(bash sh cmake ctest dpkg-query readelf grep sed find realpath mktemp)
+[ -n "$sysroot" ] || tools+=(ldd)
 for t in "${tools[@]}"; do
   path="$(command -v "$t")" || { echo "check_packages: $t is not installed" >&2; exit 1; }
   need_file "$path" "the tests run $t"
@@ -124,6 +166,13 @@ for var in CMAKE_CXX_COMPILER CMAKE_MAKE_PROGRAM; do
   path="$(cache_value "$var")"
   [ -n "$path" ] && need_file "$path" "$var ($path), for the install-consumer build"
 done
+if [ -n "$sysroot" ]; then
+  # A toolchain file sets the compiler outside the cache: CMake records it per language.
+  compiler="$(sed -n 's|^set(CMAKE_CXX_COMPILER "\(.*\)")$|\1|p' "$build_dir"/CMakeFiles/*/CMakeCXXCompiler.cmake | head -n1)"
+  [ -n "$compiler" ] && need_file "$compiler" "the cross compiler ($compiler)"
+  qemu="$(cache_value PAPLAN_QEMU_AARCH64)"
+  [ -n "$qemu" ] && need_file "$qemu" "the emulator that runs the tests ($qemu)"
+fi
 
 # The paths that may name a file's package: the file, its merged-/usr twin (/bin/x is /usr/bin/x
 # on Debian 12), then the same for each symlink it leads through (/usr/bin/c++ ->
@@ -178,6 +227,30 @@ if ((${#missing[@]})); then
   for pkg in $(printf '%s\n' "${missing[@]}" | sort); do echo "  $pkg  (${needed[$pkg]})" >&2; done
   status=1
 fi
+
+# The sysroot's files, each by its path inside the sysroot, then by where its symlinks lead.
+declare -A needed_target=()
+if [ -n "$sysroot" ]; then
+  declare -A target_owner=()
+  while IFS=$'\t' read -r path pkg; do target_owner[$path]="$pkg"; done <"$sysroot_files"
+  missing_target=()
+  for i in "${!target_files[@]}"; do
+    f="${target_files[$i]}"
+    pkg="${target_owner[${f#"$sysroot"}]:-}"
+    [ -n "$pkg" ] || pkg="${target_owner[$(realpath -m "$f" | sed "s|^$sysroot||")]:-}"
+    if [ -z "$pkg" ]; then
+      unowned+=("$f (${target_whys[$i]})")
+    elif [ -z "${needed_target[$pkg]:-}" ]; then
+      needed_target[$pkg]="${target_whys[$i]}"
+      [ -n "${listed_target[$pkg]:-}" ] || missing_target+=("$pkg")
+    fi
+  done
+  if ((${#missing_target[@]})); then
+    echo "check_packages: $setup_sh's arm64_packages do not name these arm64 packages:" >&2
+    for pkg in $(printf '%s\n' "${missing_target[@]}" | sort); do echo "  $pkg  (${needed_target[$pkg]})" >&2; done
+    status=1
+  fi
+fi
 if ((${#unowned[@]})); then
   echo "check_packages: files under /usr that no Debian package owns:" >&2
   printf '  %s\n' "${unowned[@]}" >&2
@@ -189,5 +262,9 @@ if ((status == 0)); then
     if [ -n "${listed[$pkg]:-}" ]; then where="listed"; else where="base system"; fi
     echo "  $pkg  [$where]  ${needed[$pkg]}"
   done
+  if [ -n "$sysroot" ]; then
+    echo "check_packages: ${#needed_target[@]} arm64 packages used in $sysroot, each in arm64_packages:"
+    for pkg in $(printf '%s\n' "${!needed_target[@]}" | sort); do echo "  $pkg:arm64  ${needed_target[$pkg]}"; done
+  fi
 fi
 exit "$status"

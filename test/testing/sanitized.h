@@ -20,7 +20,19 @@ inline constexpr bool kSanitized = false;
 inline constexpr bool kSanitized = false;
 #endif
 
-// `plain` in a plain build, `sanitized` in a sanitized one.
-constexpr int CasesUnlessSanitized(int plain, int sanitized) { return kSanitized ? sanitized : plain; }
+// Whether it runs under user-mode emulation (a cross build, PAPLAN_TEST_EMULATED from
+// test/CMakeLists.txt): qemu runs the float kernels 20 to 50 times slower than the CPU would.
+#ifdef PAPLAN_TEST_EMULATED
+inline constexpr bool kEmulated = true;
+#else
+inline constexpr bool kEmulated = false;
+#endif
+
+// The factor on the budgets of the few tests that need a search to get somewhere within real
+// time (budget mode through the CLI): the emulator is that much slower than the CPU.
+inline constexpr int kWallClockScale = kEmulated ? 20 : 1;
+
+// `plain` in a plain build, `sanitized` in a sanitized or an emulated one.
+constexpr int CasesUnlessSanitized(int plain, int sanitized) { return kSanitized || kEmulated ? sanitized : plain; }
 
 }  // namespace paplan::testing
