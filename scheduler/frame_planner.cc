@@ -23,16 +23,17 @@ namespace paplan::scheduler {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using TimePoint = FrameClock::time_point;
+using Duration = FrameClock::duration;
 using core::Stage;
 
 constexpr int kKeepBest = 8;  // fallbacks kept for the safety net
 // Budget mode's perception calls: lanes per call (about 0.3 ms of work at 150 features).
 constexpr int kPerceiveGroup = 16;
 
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+double MsBetween(TimePoint t0, TimePoint t1) { return std::chrono::duration<double, std::milli>(t1 - t0).count(); }
+
+double MsSince(const FrameClock& clock, TimePoint t0) { return MsBetween(t0, clock.now()); }
 
 // (c_tot, id) ordering: lower cost first, ties by candidate index (SPEC §8).
 bool Better(const Choice& a, const Choice& b) {
@@ -80,17 +81,18 @@ struct TopK : BestList<Better> {
 // Colliding candidates kept for the second opinion (PlannerConfig::rescue_candidates).
 using RescueList = BestList<FasterToGoal>;
 
-// Adds the wall time of its scope to *ms (a stage's CPU time on this thread).
+// Adds the time of its scope on the frame's clock to *ms (a stage's CPU time on this thread).
 class ScopedTimer {
  public:
-  explicit ScopedTimer(double* ms) : ms_(ms), t0_(Clock::now()) {}
-  ~ScopedTimer() { *ms_ += MsSince(t0_); }
+  ScopedTimer(const FrameClock& clock, double* ms) : clock_(clock), ms_(ms), t0_(clock.now()) {}
+  ~ScopedTimer() { *ms_ += MsSince(clock_, t0_); }
   ScopedTimer(const ScopedTimer&) = delete;
   ScopedTimer& operator=(const ScopedTimer&) = delete;
 
  private:
+  const FrameClock& clock_;
   double* ms_;
-  Clock::time_point t0_;
+  TimePoint t0_;
 };
 
 Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
@@ -125,10 +127,12 @@ EnginePtr MakeEngine(const FrameInput& in, kernels::Backend backend) {
 // and budget mode) differ only in how they order and parallelise these calls.
 class LaneRunner {
  public:
-  LaneRunner(const FrameInput& in, CollisionStage& collision)
-      : in_(in), cfg_(in.config), collision_(collision), use_perception_(in.config.k_perc != 0.0) {}
+  LaneRunner(const FrameInput& in, CollisionStage& collision, const FrameClock& clock)
+      : in_(in), cfg_(in.config), collision_(collision), clock_(clock), use_perception_(in.config.k_perc != 0.0) {}
 
   bool use_perception() const { return use_perception_; }
+  // The frame's clock: the stage times are read from it.
+  const FrameClock& clock() const { return clock_; }
 
   // The cut inside the perception cost (kernels::CostCut) for a list whose entry is `entry`:
   // a lane that cannot enter the list cannot be chosen nor be a fallback. With pruning only
@@ -148,7 +152,7 @@ class LaneRunner {
             std::vector<CandidateRecord>* records) const {
     StageTimes* t = &cnt->stage_ms;
     {
-      ScopedTimer timer(&t->generate_ms);
+      ScopedTimer timer(clock_, &t->generate_ms);
       batch->Reset(cfg_.yaw_policy(in_.goal));
       core::CandidateSampler sampler(in_.camera, in_.state, cfg_.sampling, StreamSeed(cfg_.seed, b), in_.goal.z());
       const bool goal_in_reach = (in_.goal - in_.state.p).norm() <= cfg_.sampling.depth_max;
@@ -194,7 +198,7 @@ class LaneRunner {
         batch->Add(traj, s.pf_W, in_.yaw, id, yaw_end, in_.yaw_rate, in_.yaw_acceleration);
       }
     }
-    ScopedTimer timer(&t->feasibility_ms);
+    ScopedTimer timer(clock_, &t->feasibility_ms);
     Feasibility(batch);
   }
 
@@ -249,7 +253,7 @@ class LaneRunner {
   // offered to *rescue (when given) for a second opinion.
   void Finish(core::CandidateBatch& batch, int n, Counters* cnt, TopK* top, RescueList* rescue,
               std::vector<CandidateRecord>* records) const {
-    ScopedTimer timer(&cnt->stage_ms.select_ms);
+    ScopedTimer timer(clock_, &cnt->stage_ms.select_ms);
     for (int lane = 0; lane < n; ++lane) FinishLane(batch, lane, cnt, top, rescue, records);
   }
 
@@ -286,20 +290,25 @@ class LaneRunner {
   const FrameInput& in_;
   const core::PlannerConfig& cfg_;
   CollisionStage& collision_;
+  const FrameClock& clock_;
   bool use_perception_;
 };
 
 // Deterministic mode: batches in order, parallel lanes inside each.
 void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                      tbb::task_arena& arena, Counters* total, TopK* top, RescueList* rescue,
-                      std::vector<CandidateRecord>* records) {
-  const LaneRunner run(in, collision);
+                      const FrameControl& control, tbb::task_arena& arena, Counters* total, TopK* top,
+                      RescueList* rescue, std::vector<CandidateRecord>* records) {
+  const LaneRunner run(in, collision, control.frame_clock());
   tbb::enumerable_thread_specific<EnginePtr> engines([&] { return MakeEngine(in, backend); });
   tbb::enumerable_thread_specific<double> perc_ms(0.0);
   core::CandidateBatch batch;
   std::vector<int> pending;
   const long long n_total = in.config.candidates;
   for (std::uint64_t b = 0; static_cast<long long>(b) * kBatchSize < n_total; ++b) {
+    if (control.cancelled()) {
+      total->cancelled = true;
+      break;
+    }
     const int n = static_cast<int>(std::min<long long>(kBatchSize, n_total - static_cast<long long>(b) * kBatchSize));
     Counters cnt;
     ++cnt.batches;
@@ -309,7 +318,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
     // Collision: in parallel when the stage keeps new pyramids private until EndBatch, else in
     // candidate order on this thread. Either way the pyramid set grows deterministically.
     {
-      ScopedTimer timer(&cnt.stage_ms.collision_ms);
+      ScopedTimer timer(run.clock(), &cnt.stage_ms.collision_ms);
       if (collision.DeterministicInParallel()) {
         arena.execute([&] {
           tbb::parallel_for(tbb::blocked_range<int>(0, m, 4), [&](const tbb::blocked_range<int>& r) {
@@ -331,7 +340,7 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(pending.size()), 1),
                           [&](const tbb::blocked_range<int>& r) {
-                            ScopedTimer timer(&perc_ms.local());
+                            ScopedTimer timer(run.clock(), &perc_ms.local());
                             LaneRunner::Perceive(engines.local().get(), batch, pending.data() + r.begin(),
                                                  r.end() - r.begin(), cut ? &*cut : nullptr);
                           });
@@ -345,18 +354,25 @@ void RunDeterministic(const FrameInput& in, CollisionStage& collision, kernels::
 
 // Budget mode: workers take batches until the deadline, lane by lane through every stage.
 void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-               tbb::task_arena& arena, int workers, Clock::time_point deadline, Counters* total, TopK* top,
-               RescueList* rescue, std::vector<CandidateRecord>* records) {
-  const LaneRunner run(in, collision);
+               const FrameControl& control, tbb::task_arena& arena, int workers, TimePoint deadline,
+               Counters* total, TopK* top, RescueList* rescue, std::vector<CandidateRecord>* records) {
+  const FrameClock& clock = control.frame_clock();
+  const LaneRunner run(in, collision, clock);
   std::atomic<std::uint64_t> next_batch{0};
   std::atomic<bool> stop{false};
   std::mutex merge_mutex;
   std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
   std::atomic<int> started{0};
-  // A clock check: true once the deadline has passed (and tells every worker to stop).
+  std::atomic<bool> cancelled{false};
+  // A clock check: true once the deadline has passed or the caller cancelled (and tells every
+  // worker to stop).
   auto past_deadline = [&](Counters* cnt) {
     ++cnt->deadline_checks;
-    if (Clock::now() < deadline) return false;
+    if (control.cancelled()) {
+      cancelled = true;
+    } else if (clock.now() < deadline) {
+      return false;
+    }
     stop = true;
     return true;
   };
@@ -381,7 +397,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       // Only the lanes that finished count; a lane cut by the deadline was never decided. The
       // clock is read before each lane's collision check and each group, not for the lanes that
       // the head already decided; the selection's time is the rest of the loop.
-      const Clock::time_point loop_start = Clock::now();
+      const TimePoint loop_start = clock.now();
       const double staged_before = cnt.stage_ms.collision_ms + cnt.stage_ms.perception_ms;
       int survivors[kBatchSize];
       int n_survivors = 0;
@@ -393,7 +409,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
           return;
         }
         {
-          ScopedTimer timer(&cnt.stage_ms.perception_ms);
+          ScopedTimer timer(clock, &cnt.stage_ms.perception_ms);
           const std::optional<kernels::CostCut> cut = run.Cut(local.entry());
           LaneRunner::Perceive(engine.get(), batch, survivors, n_survivors, cut ? &*cut : nullptr);
         }
@@ -408,7 +424,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
           st = Stage::kPruned;
         if (st == Stage::kPending) {
           if (past_deadline(&cnt)) break;
-          ScopedTimer timer(&cnt.stage_ms.collision_ms);
+          ScopedTimer timer(clock, &cnt.stage_ms.collision_ms);
           run.Collide(batch, lane);
         }
         if (st == Stage::kPending && run.use_perception()) {
@@ -420,7 +436,7 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
       }
       if (!out_of_time) perceive();
       cnt.stage_ms.select_ms +=
-          std::max(0.0, MsSince(loop_start) - (cnt.stage_ms.collision_ms + cnt.stage_ms.perception_ms - staged_before));
+          std::max(0.0, MsSince(clock, loop_start) - (cnt.stage_ms.collision_ms + cnt.stage_ms.perception_ms - staged_before));
       double cur = shared_bound.load();
       while (local.bound() < cur && !shared_bound.compare_exchange_weak(cur, local.bound())) {
       }
@@ -443,14 +459,15 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     if (in.config.safety_net) {
       // Embree builds in a task_arena of its own, which could draw TBB's worker threads away
       // before they take the searches: wait (briefly) until they have started.
-      const Clock::time_point give_up = std::min(deadline, Clock::now() + std::chrono::milliseconds(2));
-      while (started.load() < workers - 1 && Clock::now() < give_up) std::this_thread::yield();
+      const TimePoint give_up = std::min(deadline, clock.now() + std::chrono::milliseconds(2));
+      while (started.load() < workers - 1 && clock.now() < give_up) std::this_thread::yield();
       tbb::this_task_arena::isolate([&] { verifier_ms = collision.PrepareVerifier(); });
     }
     search();
     group.wait();
   });
   total->deadline_hit = true;
+  total->cancelled = cancelled.load();
   total->stage_ms.verifier_build_ms += verifier_ms;
 }
 
@@ -463,23 +480,24 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
 // deterministic mode stays deterministic. In budget mode (`end` given) it stops before a
 // candidate that would end past the frame's budget, at the longest one so far: the second opinion
 // is part of the margin, not a reason to miss the deadline.
-void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend backend, const RescueList& rescue,
-            std::optional<Clock::time_point> end, TopK* top, FrameResult* result) {
+void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend backend, const FrameClock& clock,
+            const RescueList& rescue, std::optional<TimePoint> end, TopK* top, FrameResult* result) {
   if (rescue.items.empty()) return;
-  const LaneRunner run(in, collision);
+  const LaneRunner run(in, collision, clock);
   const EnginePtr engine = run.use_perception() ? MakeEngine(in, backend) : nullptr;
   Counters& cnt = result->counters;
   core::CandidateBatch batch(in.config.yaw_policy(in.goal));
-  Clock::duration longest = Clock::duration::zero();
+  Duration longest = Duration::zero();
   for (const Choice& c : rescue.items) {
     if (c.c_speed >= top->entry()) break;
-    const Clock::time_point item_start = Clock::now();
+    const TimePoint item_start = clock.now();
     if (end && item_start + longest >= *end) break;
     struct Longest {
-      Clock::time_point from;
-      Clock::duration* longest;
-      ~Longest() { *longest = std::max(*longest, Clock::now() - from); }
-    } timing{item_start, &longest};
+      const FrameClock& clock;
+      TimePoint from;
+      Duration* longest;
+      ~Longest() { *longest = std::max(*longest, clock.now() - from); }
+    } timing{clock, item_start, &longest};
     const core::Trajectory traj = c.trajectory();
     const bool mesh_free = in.config.safety_net && collision.Verify(traj) && collision.BlindZoneFree(traj);
     if (!mesh_free && !collision.RememberedFree(traj)) continue;
@@ -509,7 +527,7 @@ core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& co
                                         const Choice& spec, Choice* out) {
   const core::PlannerConfig& cfg = in.config;
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
-  const LaneRunner run(in, collision);
+  const LaneRunner run(in, collision, SteadyFrameClock::Instance());  // its times are not reported
   core::CandidateBatch batch(cfg.yaw_policy(in.goal));
   batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id, spec.yaw_end, spec.yaw_rate0, spec.yaw_acc0);
   run.Feasibility(&batch);
@@ -613,7 +631,10 @@ void MeasuredMargin::Observe(double finalize_ms) {
 }
 
 core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                                      Clock::time_point start, double margin_ms) {
+                                      std::optional<TimePoint> start_at, double margin_ms,
+                                      const FrameControl& control) {
+  const FrameClock& clock = control.frame_clock();
+  const TimePoint start = start_at ? *start_at : clock.now();
   const core::PlannerConfig& cfg = in.config;
   if (cfg.k_perc != 0.0) {
     if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
@@ -626,14 +647,14 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   RescueList rescue(cfg.rescue_candidates);
 
   const auto after_ms = [&start](double ms) {
-    return start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms));
+    return start + std::chrono::duration_cast<Duration>(std::chrono::duration<double, std::milli>(ms));
   };
-  const Clock::time_point deadline = after_ms(BudgetMs(cfg, margin_ms));
+  const TimePoint deadline = after_ms(BudgetMs(cfg, margin_ms));
   if (DeterministicMode(cfg)) {
-    RunDeterministic(in, collision, backend, arena, &result.counters, &top, &rescue,
+    RunDeterministic(in, collision, backend, control, arena, &result.counters, &top, &rescue,
                      in.record_candidates ? &result.candidates : nullptr);
   } else {
-    RunBudget(in, collision, backend, arena, threads, deadline, &result.counters, &top, &rescue,
+    RunBudget(in, collision, backend, control, arena, threads, deadline, &result.counters, &top, &rescue,
               in.record_candidates ? &result.candidates : nullptr);
   }
   // By id (the head records its pruned candidates before the batch's others are decided).
@@ -641,12 +662,12 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
             [](const CandidateRecord& a, const CandidateRecord& b) { return a.id < b.id; });
 
   // Safety net: the chosen trajectory must pass the independent verification.
-  const auto search_end = Clock::now();
+  const TimePoint search_end = clock.now();
   if (cfg.safety_net) result.counters.stage_ms.verifier_build_ms += collision.PrepareVerifier();  // 0 if built
-  const auto t0 = Clock::now();
-  std::optional<Clock::time_point> rescue_end;
+  const TimePoint t0 = clock.now();
+  std::optional<TimePoint> rescue_end;
   if (!DeterministicMode(cfg)) rescue_end = after_ms(FrameBudgetMs(cfg));
-  Rescue(in, collision, backend, rescue, rescue_end, &top, &result);
+  Rescue(in, collision, backend, clock, rescue, rescue_end, &top, &result);
   // Every listed candidate passed IsFree (its blind zone included) or the second opinion.
   const auto choose = [&](const std::vector<Choice>& list) {
     for (const Choice& c : list) {
@@ -679,12 +700,12 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;
   }
-  result.counters.stage_ms.verify_ms = MsSince(t0);
+  result.counters.stage_ms.verify_ms = MsSince(clock, t0);
   result.counters.pyramids = collision.pyramids();
   result.counters.blind_zone_rejections = collision.blind_zone_rejections();
-  const auto end = Clock::now();
-  result.counters.stage_ms.total_ms = std::chrono::duration<double, std::milli>(end - start).count();
-  result.counters.finalize_ms = std::chrono::duration<double, std::milli>(end - search_end).count();
+  const TimePoint end = clock.now();
+  result.counters.stage_ms.total_ms = MsBetween(start, end);
+  result.counters.finalize_ms = MsBetween(search_end, end);
   if (!DeterministicMode(cfg)) {
     result.counters.overrun_ms = std::max(0.0, result.counters.stage_ms.total_ms - FrameBudgetMs(cfg));
   }

@@ -219,7 +219,9 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
 
 core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_in, double t_now,
                                                         CollisionStage& collision, kernels::Backend backend,
-                                                        std::chrono::steady_clock::time_point start) {
+                                                        std::optional<FrameClock::time_point> start_at,
+                                                        const FrameControl& control) {
+  const FrameClock::time_point start = start_at ? *start_at : control.frame_clock().now();
   StepResult r;
   if ((frame_in.goal - frame_in.state.p).norm() <= frame_in.config.goal_tolerance) {
     r.status = StepStatus::kGoalReached;
@@ -284,7 +286,7 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   if (!stop.ok()) return stop.status();
   r.stop = *stop;
 
-  auto frame = PlanFrame(in, collision, backend, start, margin_.ms());
+  auto frame = PlanFrame(in, collision, backend, start, margin_.ms(), control);
   if (!frame.ok()) return frame.status();
   r.frame = std::move(*frame);
   if (!DeterministicMode(in.config)) ObserveFrame(r.frame.counters);

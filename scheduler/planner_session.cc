@@ -122,7 +122,7 @@ core::Expected<StepResult> PlannerSession::Step(const FrameData& frame, const co
     // velocity): the estimate jumped, and the translated rest is the incumbent's own path.
     const bool jumped_only = faults.track_error_mps <= config_.off_track_mps;
     if (faults.off_track) planner_.Rebase(*in, t_now, jumped_only);
-    step = planner_.Step(*in, t_now, *collision_, backend_, arrival);
+    step = planner_.Step(*in, t_now, *collision_, backend_, arrival, control_);
     if (step.ok() && faults.off_track && !step->switched) {
       if (!step->incumbent_clear && faults.track_error_mps > config_.off_track_mps) {
         // Pushed (its velocity is off) and nothing verified from the state: no candidate, no
@@ -161,7 +161,7 @@ core::Expected<FrameResult> PlannerSession::Plan(const FrameData& frame, const c
   double setup_ms = 0.0;
   auto in = BeginFrame(frame, depth, config_.seed, &setup_ms, true, 0.0);
   if (!in.ok()) return in.status();
-  auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms());
+  auto r = PlanFrame(*in, *collision_, backend_, arrival, planner_.margin_ms(), control_);
   if (!r.ok()) return r.status();
   r->counters.stage_ms.setup_ms = setup_ms;
   if (!DeterministicMode(config_) && frames_ > 1) planner_.ObserveFrame(r->counters);

@@ -15,6 +15,7 @@
 #include "paplan/kernels/perception_reference.h"
 #include "paplan/scheduler/frame_collision.h"
 #include "testing/depth_scenes.h"
+#include "testing/fake_clock.h"
 #include "testing/planner_scenes.h"
 #include "testing/sanitized.h"
 
@@ -249,6 +250,205 @@ TEST(FramePlanner, LongerExposureChoosesGentlerTrajectories) {
   EXPECT_GE(gentler, 8);
   EXPECT_LT(sum_speed_d, sum_speed_b);
   EXPECT_LT(sum_rate_d, sum_rate_b);
+}
+
+// --- time (frame_clock.h) ---------------------------------------------------------------
+// On a FakeClock that moves only by what a ChargedStage charges (125 µs a collision check: a
+// power of two of a millisecond, so every sum of them is exact in a double), budget mode's stops
+// are counts of work, asserted exactly. One thread (RoomScene's) decides in a fixed order; the
+// speed cost alone (k_perc 0) has no perception groups; pruning off sends every feasible lane to
+// the collision check (with it on, a run of fully pruned batches would make no check, and the
+// fake time would not move).
+
+using std::chrono::microseconds;
+using std::chrono::milliseconds;
+using testing::ChargedStage;
+using testing::FakeClock;
+
+constexpr microseconds kCheckCost{125};
+
+FrameInput ChargedScene(double budget_ms) {
+  FrameInput in = RoomScene(5);
+  in.config.k_perc = 0.0;
+  in.config.prune = false;
+  in.config.budget_ms = budget_ms;
+  return in;
+}
+
+long long CollisionChecked(const Counters& c) { return c.colliding() + c.perception_degenerate() + c.evaluated(); }
+
+TEST(FramePlannerClock, BudgetModeStopsAtTheFirstCheckPastTheDeadline) {
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost);
+  // Budget 10 ms, margin 2.5 ms: the deadline is 7.5 ms after the start. The 60th check ends
+  // there, and the clock check before the 61st stops the search.
+  const FrameResult r = PlanFrame(ChargedScene(10.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
+  EXPECT_EQ(stage.checks(), 60);
+  EXPECT_EQ(CollisionChecked(r.counters), 60);  // each one decided and counted
+  ExpectCountersAddUp(r.counters);
+  // A clock check before each batch and before each collision check, the last one past the deadline.
+  EXPECT_EQ(r.counters.deadline_checks, r.counters.batches + 61);
+  EXPECT_FALSE(r.counters.cancelled);
+  // Nothing but the checks costs time on this clock: the collision stage's time is the frame's.
+  EXPECT_EQ(r.counters.stage_ms.collision_ms, 7.5);
+  EXPECT_EQ(r.counters.stage_ms.total_ms, 7.5);
+  EXPECT_EQ(r.counters.finalize_ms, 0.0);
+  EXPECT_EQ(r.counters.overrun_ms, 0.0);
+  ASSERT_TRUE(r.best.has_value());
+}
+
+TEST(FramePlannerClock, BudgetModeStopsTheSearchTheMarginBeforeTheBudget) {
+  for (const double margin_ms : {0.0, 2.5, 5.0, 9.0, 9.5}) {
+    SCOPED_TRACE(::testing::Message() << "margin " << margin_ms << " ms");
+    FakeClock clock;
+    ChargedStage stage(&clock, kCheckCost);
+    const FrameResult r = PlanFrame(ChargedScene(10.0), stage, kernels::Backend::kScalar, clock.now(), margin_ms, {&clock}).value();
+    // BudgetMs keeps at least 1 ms for the search: a 9.5 ms margin leaves 1 ms, not 0.5.
+    const double search_ms = std::max(1.0, 10.0 - margin_ms);
+    EXPECT_EQ(BudgetMs(ChargedScene(10.0).config, margin_ms), search_ms);
+    EXPECT_EQ(stage.checks(), static_cast<long long>(search_ms / 0.125));
+    EXPECT_EQ(r.counters.stage_ms.total_ms, search_ms);
+  }
+}
+
+// What follows the search (here the safety net's verification of the choice, 1.5 ms) is the
+// finalize time; past the frame budget it is the overrun; MeasuredMargin turns it into the next
+// frame's margin, which moves that frame's deadline.
+TEST(FramePlannerClock, TheMeasuredMarginMovesTheNextFramesDeadline) {
+  const FrameInput in = ChargedScene(10.0);
+  MeasuredMargin margin;
+  ASSERT_EQ(margin.ms(), kDefaultMarginMs);
+  for (int frame = 0; frame < 3; ++frame) {
+    SCOPED_TRACE(::testing::Message() << "frame " << frame);
+    FakeClock clock;
+    ChargedStage stage(&clock, kCheckCost, microseconds(1500));
+    const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), margin.ms(), {&clock}).value();
+    // The first frame searches 10 − 5 ms (the default margin), the next ones 10 − (1.5 × 1.5 +
+    // 0.5) = 7.25 ms: 40 checks, then 58.
+    const double search_ms = frame == 0 ? 5.0 : 7.25;
+    EXPECT_EQ(stage.checks(), frame == 0 ? 40 : 58);
+    EXPECT_EQ(stage.verifications(), 1);
+    EXPECT_EQ(r.counters.finalize_ms, 1.5);
+    EXPECT_EQ(r.counters.stage_ms.verify_ms, 1.5);
+    EXPECT_EQ(r.counters.stage_ms.total_ms, search_ms + 1.5);
+    EXPECT_EQ(r.counters.overrun_ms, 0.0);
+    margin.Observe(r.counters.finalize_ms);
+    EXPECT_EQ(margin.ms(), 1.5 * 1.5 + 0.5);
+  }
+  // A safety net slower than the margin: the frame returns that much past its budget.
+  FakeClock clock;
+  ChargedStage slow(&clock, kCheckCost, microseconds(4000));
+  const FrameResult r = PlanFrame(in, slow, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
+  EXPECT_EQ(r.counters.stage_ms.total_ms, 7.5 + 4.0);
+  EXPECT_EQ(r.counters.overrun_ms, 1.5);
+  EXPECT_EQ(r.counters.finalize_ms, 4.0);
+}
+
+// Two workers on the fake clock: a check that read the clock before the deadline may begin
+// after the other worker's check took the time past it, never more than one per other worker.
+TEST(FramePlannerClock, TwoWorkersStartAtMostOneCheckEachAfterTheDeadline) {
+  FrameInput in = ChargedScene(10.0);
+  in.config.threads = 2;
+  in.config.safety_net = false;  // no verifier build on the calling thread: both workers search
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost);
+  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
+  EXPECT_GE(stage.checks(), 60);
+  EXPECT_LE(stage.checks(), 60 + 1);
+  EXPECT_EQ(CollisionChecked(r.counters), stage.checks());
+  ExpectCountersAddUp(r.counters);
+  EXPECT_FALSE(r.counters.cancelled);
+}
+
+// A cancellation raised during the 10th collision check (a far deadline: 1 s) is noticed by
+// the clock check before the 11th: the search stops within one check's work (0.125 ms), and the
+// frame returns the best of what it decided.
+TEST(FramePlannerClock, BudgetModeStopsBeforeTheNextCheckAfterACancellation) {
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost);
+  std::atomic<bool> cancel{false};
+  stage.CancelAt(10, &cancel);
+  const FrameResult r =
+      PlanFrame(ChargedScene(1000.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
+  EXPECT_EQ(stage.checks(), 10);
+  EXPECT_EQ(CollisionChecked(r.counters), 10);
+  EXPECT_TRUE(r.counters.cancelled);
+  EXPECT_EQ(testing::Ms(stage.cancelled_at() - FakeClock::time_point{}), 1.25);
+  EXPECT_EQ(r.counters.stage_ms.total_ms, 1.25);  // no work after it on this clock
+  ASSERT_TRUE(r.best.has_value());
+}
+
+// With the perception cost, the survivors of the collision check wait for a group of 16: a
+// cancellation during the 16th check is noticed before that group's perception call, and the
+// lanes it would have decided are not counted (they were never decided).
+TEST(FramePlannerClock, ACancellationIsNoticedBeforeTheNextPerceptionGroup) {
+  FrameInput in = ChargedScene(1000.0);
+  in.config.k_perc = 100.0;
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost);
+  std::atomic<bool> cancel{false};
+  stage.CancelAt(16, &cancel);
+  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
+  EXPECT_EQ(stage.checks(), 16);
+  EXPECT_TRUE(r.counters.cancelled);
+  EXPECT_EQ(CollisionChecked(r.counters), 0);
+  EXPECT_EQ(r.counters.stage_ms.perception_ms, 0.0);
+  EXPECT_EQ(r.counters.generated(), r.counters.infeasible());  // only lanes the head decided
+  ExpectCountersAddUp(r.counters);
+  EXPECT_FALSE(r.best.has_value());
+}
+
+// Deterministic mode reads the flag before each batch: a cancellation during batch 1 lets that
+// batch finish, and the frame returns after two batches of its three.
+TEST(FramePlannerClock, DeterministicModeStopsAtTheNextBatchAfterACancellation) {
+  FrameInput in = ChargedScene(0.0);
+  in.config.candidates = 192;
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost);
+  std::atomic<bool> cancel{false};
+  stage.CancelAt(70, &cancel);  // batch 0 has fewer than 70 feasible lanes
+  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
+  EXPECT_TRUE(r.counters.cancelled);
+  EXPECT_FALSE(r.counters.deadline_hit);
+  EXPECT_EQ(r.counters.batches, 2);
+  EXPECT_EQ(r.counters.generated(), 128);
+  ExpectCountersAddUp(r.counters);
+}
+
+// The real-time smoke test of budget mode: the steady clock, two workers, the pyramid-free wall
+// stage. The search cannot stop before the deadline (it stops on a clock reading past it), so
+// the frame's time is at least BudgetMs; the upper bound only catches a search that ignores the
+// deadline (a loaded machine stretches what follows it: docs/scheduler.md, "Overrun").
+TEST(FramePlanner, RealTimeSmokeTestBudgetMode) {
+  FrameInput in = RoomScene(5);
+  in.config.budget_ms = 100.0;
+  in.config.threads = 2;
+  WallStage wall(5.0, 0.46);
+  const FrameResult r = PlanFrame(in, wall).value();
+  EXPECT_TRUE(r.counters.deadline_hit);
+  EXPECT_FALSE(r.counters.cancelled);
+  EXPECT_GT(r.counters.generated(), 0);
+  ExpectCountersAddUp(r.counters);
+  EXPECT_GE(r.counters.stage_ms.total_ms, BudgetMs(in.config));
+  EXPECT_LT(r.counters.stage_ms.total_ms, 5000.0);
+  EXPECT_GT(r.counters.deadline_checks, r.counters.batches);
+}
+
+// The real-time smoke test of deterministic mode: the steady clock; the fixed count, whatever
+// the time; no deadline.
+TEST(FramePlanner, RealTimeSmokeTestDeterministicMode) {
+  FrameInput in = RoomScene(5);
+  in.config.candidates = 300;
+  in.config.threads = 2;
+  WallStage wall(5.0, 0.46);
+  const FrameResult r = PlanFrame(in, wall).value();
+  EXPECT_EQ(r.counters.generated(), 300);
+  EXPECT_FALSE(r.counters.deadline_hit);
+  EXPECT_FALSE(r.counters.cancelled);
+  EXPECT_EQ(r.counters.deadline_checks, 0);
+  EXPECT_GT(r.counters.stage_ms.total_ms, 0.0);
+  EXPECT_EQ(r.counters.overrun_ms, 0.0);
+  ASSERT_TRUE(r.best.has_value());
 }
 
 TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {

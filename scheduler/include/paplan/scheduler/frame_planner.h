@@ -24,6 +24,8 @@
 //   (budget_ms, default the frame period) minus a measured margin for what follows the search;
 //   every worker checks the clock before each candidate, so a stop is noticed within one
 //   candidate's work (well under 1 ms), and between batches.
+// The clock is the caller's (FrameControl, frame_clock.h; the steady clock by default), and so
+// is a cancellation flag, read where the clock is.
 #pragma once
 
 #include <chrono>
@@ -38,6 +40,7 @@
 #include "paplan/core/frame.h"
 #include "paplan/core/trajectory.h"
 #include "paplan/kernels/perception_engine.h"
+#include "paplan/scheduler/frame_clock.h"
 #include "paplan/scheduler/stages.h"
 
 namespace paplan::scheduler {
@@ -143,6 +146,7 @@ struct Counters {
   long long memory_accepts = 0;  // choices the mesh did not verify and the frame memory cleared on its own
   long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
   bool deadline_hit = false;            // budget mode stopped at the deadline
+  bool cancelled = false;               // the caller's FrameControl::cancel stopped the search
   StageTimes stage_ms;
   double overrun_ms = 0.0;   // how far past the frame budget (FrameBudgetMs) it returned, ≥ 0
   double finalize_ms = 0.0;  // from the end of the search to the return (what the margin covers)
@@ -175,14 +179,17 @@ struct FrameResult {
 
 // Plans one frame with the given perception backend (one engine per worker thread; with
 // config.k_perc == 0 the perception-agnostic baseline computes c_perc for the choice only).
-// `start` is when the frame's clock started: the deadline counts from it. Fails only when the
-// backend is unavailable or the scene is invalid for it.
+// `start` is when the frame's clock started (a reading of control's clock; none: now, at the
+// call): the deadline counts from it. Fails only when the backend is unavailable or the scene
+// is invalid for it.
 // margin_ms is the part of the frame period kept for what follows the search (the safety net,
 // output); budget mode stops the search at start + BudgetMs(config, margin_ms).
+// control: the clock every time of the frame is read from, and a cancellation flag
+// (frame_clock.h); the default is the steady clock and no cancellation.
 core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& collision,
                                       kernels::Backend backend = kernels::Backend::kScalar,
-                                      std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(),
-                                      double margin_ms = kDefaultMarginMs);
+                                      std::optional<FrameClock::time_point> start = std::nullopt,
+                                      double margin_ms = kDefaultMarginMs, const FrameControl& control = {});
 
 // Runs one explicit trajectory (min-jerk from p0, v0, a0 to rest at pf after T) through the
 // same stages, without pruning: used to re-evaluate the incumbent on a new frame. Returns the
@@ -217,7 +224,7 @@ class MeasuredMargin {
 
 // Adds c's candidate counts, batches, clock checks and per-stage CPU times into `into`: how the
 // workers' counters merge into a frame's, and how a caller totals frames. The per-frame fields
-// (pyramids, safety-net rejections, deadline_hit, setup, total, overrun, finalize) are left alone.
+// (pyramids, safety-net rejections, deadline_hit, cancelled, setup, total, overrun, finalize) are left alone.
 void AddCounts(Counters* into, const Counters& c);
 
 // SplitMix64 of (seed, stream): the per-batch seeds.

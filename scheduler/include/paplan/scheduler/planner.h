@@ -101,10 +101,12 @@ inline constexpr double kStopDurations[] = {0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.25,
 class RecedingHorizonPlanner {
  public:
   // in.state must be the vehicle's state at time t_now.
-  // start is when the frame's depth image arrived (budget mode counts its deadline from it).
+  // start is when the frame's depth image arrived (budget mode counts its deadline from it), a
+  // reading of control's clock (none: now, at the call); control is PlanFrame's.
   core::Expected<StepResult> Step(const FrameInput& in, double t_now, CollisionStage& collision,
                                   kernels::Backend backend = kernels::Backend::kScalar,
-                                  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now());
+                                  std::optional<FrameClock::time_point> start = std::nullopt,
+                                  const FrameControl& control = {});
 
   // Stop and hold (the estimator is lost, FrameFaults::vio_lost): no search and no way out;
   // the gentlest stop from in.state that clears on the frame and the memory (VerifiedStop)

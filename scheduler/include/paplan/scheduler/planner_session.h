@@ -94,6 +94,10 @@ class PlannerSession {
   const core::FrameMemory& memory() const { return memory_; }
   // The budget-mode margin in use (MeasuredMargin).
   double margin_ms() const { return planner_.margin_ms(); }
+  // The clock and cancellation flag of every later frame's search (PlanFrame, frame_clock.h);
+  // by default the steady clock and none. A caller with a clock of its own passes Step's and
+  // Plan's arrival as a reading of it.
+  void set_frame_control(const FrameControl& control) { control_ = control; }
   // The collision stage of the last frame, until the next one begins (nullptr before).
   const FrameCollisionStage* last_collision() const { return collision_.get(); }
 
@@ -111,6 +115,7 @@ class PlannerSession {
   core::FrameMemory memory_;
   kernels::DepthMeshCache mesh_cache_;
   std::unique_ptr<FrameCollisionStage> collision_;
+  FrameControl control_;
   long long frames_ = 0;     // frames begun
   std::uint64_t steps_ = 0;  // Step's frame index since construction or Reset()
   std::optional<double> last_t_;  // the last planned frame's t (Step)
