@@ -363,16 +363,22 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
   std::mutex merge_mutex;
   std::atomic<double> shared_bound{std::numeric_limits<double>::infinity()};
   std::atomic<int> started{0};
-  std::atomic<bool> cancelled{false};
+  // Why the search stopped: the first check that stopped it says (the deadline or the caller's
+  // cancellation; the search has no other way out). A cancellation seen at the same check as
+  // the deadline is the one reported.
+  enum StopReason : int { kRunning, kDeadline, kCancelled };
+  std::atomic<int> stop_reason{kRunning};
   // A clock check: true once the deadline has passed or the caller cancelled (and tells every
   // worker to stop).
   auto past_deadline = [&](Counters* cnt) {
     ++cnt->deadline_checks;
-    if (control.cancelled()) {
-      cancelled = true;
-    } else if (clock.now() < deadline) {
-      return false;
+    int reason = kCancelled;
+    if (!control.cancelled()) {
+      if (clock.now() < deadline) return false;
+      reason = kDeadline;
     }
+    int running = kRunning;
+    stop_reason.compare_exchange_strong(running, reason);
     stop = true;
     return true;
   };
@@ -466,8 +472,8 @@ void RunBudget(const FrameInput& in, CollisionStage& collision, kernels::Backend
     search();
     group.wait();
   });
-  total->deadline_hit = true;
-  total->cancelled = cancelled.load();
+  total->deadline_hit = stop_reason.load() == kDeadline;
+  total->cancelled = stop_reason.load() == kCancelled;
   total->stage_ms.verifier_build_ms += verifier_ms;
 }
 

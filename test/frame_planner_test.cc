@@ -285,6 +285,7 @@ TEST(FramePlannerClock, BudgetModeStopsAtTheFirstCheckPastTheDeadline) {
   const FrameResult r = PlanFrame(ChargedScene(10.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
   EXPECT_EQ(stage.checks(), 60);
   EXPECT_EQ(CollisionChecked(r.counters), 60);  // each one decided and counted
+  EXPECT_TRUE(r.counters.deadline_hit);
   ExpectCountersAddUp(r.counters);
   // A clock check before each batch and before each collision check, the last one past the deadline.
   EXPECT_EQ(r.counters.deadline_checks, r.counters.batches + 61);
@@ -376,6 +377,27 @@ TEST(FramePlannerClock, BudgetModeStopsBeforeTheNextCheckAfterACancellation) {
   EXPECT_EQ(testing::Ms(stage.cancelled_at() - FakeClock::time_point{}), 1.25);
   EXPECT_EQ(r.counters.stage_ms.total_ms, 1.25);  // no work after it on this clock
   ASSERT_TRUE(r.best.has_value());
+}
+
+// deadline_hit says that the deadline stopped the search, not that the frame ran in budget
+// mode: a frame that a cancellation stopped long before its deadline did not hit it, and one
+// stopped by the deadline was not cancelled.
+TEST(FramePlannerClock, DeadlineHitIsFalseWhenACancellationStoppedTheSearch) {
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost);
+  std::atomic<bool> cancel{false};
+  stage.CancelAt(10, &cancel);
+  const FrameResult cancelled =
+      PlanFrame(ChargedScene(1000.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
+  EXPECT_TRUE(cancelled.counters.cancelled);
+  EXPECT_FALSE(cancelled.counters.deadline_hit);
+  FakeClock clock2;
+  ChargedStage stage2(&clock2, kCheckCost);
+  std::atomic<bool> never{false};
+  const FrameResult timed_out =
+      PlanFrame(ChargedScene(10.0), stage2, kernels::Backend::kScalar, clock2.now(), 2.5, {&clock2, &never}).value();
+  EXPECT_TRUE(timed_out.counters.deadline_hit);
+  EXPECT_FALSE(timed_out.counters.cancelled);
 }
 
 // With the perception cost, the survivors of the collision check wait for a group of 16: a

@@ -96,6 +96,9 @@ TEST_F(PlanCommand, OneAndTwoThreadsPrintTheSameChoiceAndCounts) {
   EXPECT_EQ(c1, c2);
 }
 
+// deadline_hit: budget mode's search stopped at its deadline (nothing cancels a `paplan plan`
+// search, so in budget mode that is its only way out); a fixed count (deterministic mode) has no
+// deadline to hit.
 TEST_F(PlanCommand, BudgetModeReturnsTheBestSoFar) {
   json f = Frame();
   f["planner"].erase("candidates");
@@ -105,6 +108,11 @@ TEST_F(PlanCommand, BudgetModeReturnsTheBestSoFar) {
   const json out = json::parse(r.out);
   EXPECT_TRUE(out["counters"]["deadline_hit"].get<bool>());
   EXPECT_GT(out["counters"]["generated"].get<int>(), 0);
+  const auto fixed = Plan(Frame(), "--threads 2");
+  ASSERT_EQ(fixed.exit_code, 0) << fixed.err;
+  const json counted = json::parse(fixed.out);
+  EXPECT_FALSE(counted["counters"]["deadline_hit"].get<bool>());
+  EXPECT_EQ(counted["counters"]["generated"], 300);
 }
 
 TEST_F(PlanCommand, RejectsBadFramesNamingTheField) {

@@ -7,6 +7,7 @@
 
 #include "paplan/core/feasibility.h"
 #include "paplan/core/yaw_policy.h"
+#include "testing/fake_clock.h"
 #include "testing/planner_scenes.h"
 #include "testing/sanitized.h"
 
@@ -347,19 +348,27 @@ TEST(AwareYaw, TurnsTheCameraTowardsTheFeatures) {
 namespace paplan::scheduler {
 namespace {
 
+// On a fake clock (testing/fake_clock.h) that moves 125 µs per collision check and 1.5 ms per
+// verification: what follows each frame's search is the safety net's one verification of the
+// choice, so its finalize time is 1.5 ms and the margin 1.5 × 1.5 + 0.5 ms, exactly; and each
+// search is stopped by its deadline (budget mode, nothing cancels it).
 TEST(RecedingHorizon, BudgetModeMeasuresItsMarginFromTheFinalizeTime) {
   FrameInput in = RoomScene(6);
-  in.config.threads = 2;
-  NoCollisionStage free_space;
+  in.config.budget_ms = 20.0;
+  in.config.prune = false;  // every feasible lane reaches the (charged) collision check
+  testing::FakeClock clock;
+  testing::ChargedStage charged(&clock, std::chrono::microseconds(125), std::chrono::microseconds(1500));
   RecedingHorizonPlanner planner;
   EXPECT_EQ(planner.margin_ms(), kDefaultMarginMs);
-  double worst = 0.0;
   for (int frame = 0; frame < 3; ++frame) {
-    const StepResult r = planner.Step(in, 0.0, free_space).value();
+    SCOPED_TRACE(::testing::Message() << "frame " << frame);
+    const long long verifications_before = charged.verifications();
+    const StepResult r = planner.Step(in, 0.1 * frame, charged, kernels::Backend::kScalar, clock.now(), {&clock}).value();
     EXPECT_TRUE(r.frame.counters.deadline_hit);
-    EXPECT_GE(r.frame.counters.overrun_ms, 0.0);
-    worst = std::max(worst, r.frame.counters.finalize_ms);
-    EXPECT_DOUBLE_EQ(planner.margin_ms(), 1.5 * worst + 0.5);
+    EXPECT_FALSE(r.frame.counters.cancelled);
+    EXPECT_GE(charged.verifications() - verifications_before, 1);
+    EXPECT_EQ(r.frame.counters.finalize_ms, 1.5);
+    EXPECT_EQ(planner.margin_ms(), 1.5 * 1.5 + 0.5);
   }
 }
 

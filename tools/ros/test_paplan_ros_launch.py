@@ -190,8 +190,10 @@ class RosLaunchKitchenTest(unittest.TestCase):
         self.assertLessEqual(first_planned, 30)
         self.assertGreaterEqual(planned, 15)
         self.assertGreater(switches, 1)
-        # Within budget: every warm frame ran in budget mode (deadline_hit: its search stopped
-        # at the deadline of the launch file's budget_ms). What follows the deadline (the Embree
+        # Within budget: every warm frame ran in budget mode and its search was stopped by the
+        # deadline of the launch file's budget_ms (deadline_hit; the node cancels no search, so
+        # false would be a frame whose search ended some other way, or ran in deterministic
+        # mode, or did not run). What follows the deadline (the Embree
         # mesh if its worker has not finished it, the safety net, the result) is the overrun,
         # which a loaded machine stretches (printed above); the frames stay within a small
         # multiple of the budget even at load 12 on 2 cores.

@@ -145,8 +145,12 @@ struct Counters {
   long long blind_zone_rejections = 0;  // passed the pyramids, but the memory did not clear their part nearer than min_check_depth (counted as colliding)
   long long memory_accepts = 0;  // choices the mesh did not verify and the frame memory cleared on its own
   long long deadline_checks = 0;        // clock checks made by the workers (budget mode)
-  bool deadline_hit = false;            // budget mode stopped at the deadline
-  bool cancelled = false;               // the caller's FrameControl::cancel stopped the search
+  // Budget mode's search was stopped by a clock check past its deadline. Budget mode's search
+  // has two ways out, the deadline and the caller's cancellation (FrameControl::cancel), and
+  // exactly one of deadline_hit and cancelled says which; deterministic mode has no deadline
+  // (false), and cancelled only when a cancellation cut its count short.
+  bool deadline_hit = false;
+  bool cancelled = false;  // the caller's FrameControl::cancel stopped the search
   StageTimes stage_ms;
   double overrun_ms = 0.0;   // how far past the frame budget (FrameBudgetMs) it returned, ≥ 0
   double finalize_ms = 0.0;  // from the end of the search to the return (what the margin covers)
