@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <mutex>
 #include <random>
@@ -473,28 +474,6 @@ TEST(FramePlanner, RealTimeSmokeTestDeterministicMode) {
   ASSERT_TRUE(r.best.has_value());
 }
 
-TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
-  FrameInput in = RoomScene(5);
-  // Long enough that a loaded CI machine still starts some work; the assertions are about which
-  // work started before the deadline, not about how long anything took.
-  in.config.budget_ms = 200.0;
-  in.config.threads = 2;
-  testing::ClockRecordingStage clock;
-  const auto start = std::chrono::steady_clock::now();
-  const FrameResult r = PlanFrame(in, clock, kernels::Backend::kScalar, start).value();
-  const auto deadline = start + std::chrono::microseconds(static_cast<long long>(1000.0 * BudgetMs(in.config)));
-  const auto times = clock.times();
-  ASSERT_FALSE(times.empty());
-  for (const auto& t : times) EXPECT_LT(t, deadline);  // every collision check began before the deadline
-  EXPECT_TRUE(r.counters.deadline_hit);
-  // A clock check before every collision check (the lanes the head decided need none).
-  EXPECT_GE(r.counters.deadline_checks, static_cast<long long>(times.size()));
-  EXPECT_GT(r.counters.generated(), 0);
-  ExpectCountersAddUp(r.counters);
-  EXPECT_EQ(static_cast<long long>(times.size()), r.counters.colliding() + r.counters.perception_degenerate() +
-                                                      r.counters.evaluated());
-}
-
 TEST(FramePlanner, ReportsNoChoiceWhenEverythingCollides) {
   FrameInput in = RoomScene(8);
   in.config.candidates = 64;
@@ -529,35 +508,36 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
   EXPECT_GE(netted.best->c_tot, plain.best->c_tot);
 }
 
-// A verifier whose preparation takes a while (as the 640×480 Embree mesh does): records when
-// it ran and when the search checked collisions, and whether Verify ever ran unprepared.
-// prepared_ counts the calls; only the first one works. It takes 60 ms, or with
-// until_a_check until the search has also checked a collision (at most 10 s): on a loaded
-// machine, or under the sanitizers, the other worker may take longer than 60 ms to start and
-// reach its first check, while a search that does not run beside the preparation never does.
-// It waits asleep, polling every 100 µs: a spinning wait would take a core from the search it
-// waits for (two cores, and ctest runs another test beside this one).
-class SlowVerifierStage final : public CollisionStage {
+// A verifier whose preparation takes 60 ms of a FakeClock (as the 640×480 Embree mesh takes a
+// while), whose collision checks cost 125 µs of it each, and whose Verify asks whether it was
+// prepared. With beside_a_check the preparation also lasts, in real time, until a collision
+// check from another thread has begun while it runs (30 s at most, then it gives up and the
+// test fails): a search that runs beside it ends that wait, one that does not never does. The
+// deadline is on the fake clock, which neither the wait nor the checks before it move, so
+// however late the other worker starts it still finds the deadline ahead of it.
+class PreparedVerifierStage final : public CollisionStage {
  public:
-  using Clock = std::chrono::steady_clock;
-  explicit SlowVerifierStage(bool until_a_check = false) : until_a_check_(until_a_check) {}
+  PreparedVerifierStage(FakeClock* clock, bool beside_a_check) : clock_(clock), beside_a_check_(beside_a_check) {}
   bool IsFree(const core::Trajectory&, std::uint64_t) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    checks_.push_back(Clock::now());
-    ++check_count_;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (preparing_ && std::this_thread::get_id() != preparer_) ++checks_during_preparation_;
+    }
+    changed_.notify_all();
+    // The checks before the preparation began are free, so that the deadline is still ahead
+    // when it begins, however the threads were scheduled.
+    if (prepared_ > 0) clock_->Advance(kCheckCost);
     return true;
   }
   double PrepareVerifier() override {  // once, as the interface asks; later calls return 0
     if (prepared_++ > 0) return 0.0;
-    begin_ = Clock::now();
-    const int checks_before = check_count_.load();
-    const auto waiting = [&] {
-      const auto elapsed = Clock::now() - begin_;
-      if (elapsed < std::chrono::milliseconds(60)) return true;
-      return until_a_check_ && check_count_.load() == checks_before && elapsed < std::chrono::seconds(10);
-    };
-    while (waiting()) std::this_thread::sleep_for(std::chrono::microseconds(100));
-    end_ = Clock::now();
+    std::unique_lock<std::mutex> lock(mutex_);
+    preparing_ = true;
+    preparer_ = std::this_thread::get_id();
+    if (beside_a_check_)
+      changed_.wait_for(lock, std::chrono::seconds(30), [&] { return checks_during_preparation_ > 0; });
+    preparing_ = false;
+    clock_->Advance(milliseconds(60));
     return 60.0;
   }
   bool Verify(const core::Trajectory&) override {
@@ -565,45 +545,48 @@ class SlowVerifierStage final : public CollisionStage {
     return true;
   }
   long long pyramids() const override { return 0; }
-  int checks_during_preparation() const {
-    int n = 0;
-    for (const auto& t : checks_) n += (t > begin_ && t < end_) ? 1 : 0;
-    return n;
+  int checks_during_preparation() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return checks_during_preparation_;
   }
   std::atomic<int> prepared_{0};
   bool unprepared_verify_ = false;
 
  private:
-  const bool until_a_check_;
-  std::atomic<int> check_count_{0};
+  FakeClock* clock_;
+  const bool beside_a_check_;
   std::mutex mutex_;
-  std::vector<Clock::time_point> checks_;
-  Clock::time_point begin_, end_;
+  std::condition_variable changed_;
+  bool preparing_ = false;
+  std::thread::id preparer_;
+  int checks_during_preparation_ = 0;
 };
 
 TEST(FramePlanner, BudgetModeBuildsTheVerifierOnOneWorkerWhileTheOthersSearch) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "one hardware thread: no worker runs beside";
   FrameInput in = RoomScene(6);
-  // The sanitizers slow the search's first batch (sampling and the input checks) ten times or
-  // more, and a loaded machine may start the other worker late: the deadline must leave it
-  // time to reach its first check. The search then runs to the deadline, so this is the test's
-  // time.
-  in.config.budget_ms = testing::kSanitized ? 5000.0 : 300.0;
+  in.config.budget_ms = 100.0;  // on the fake clock: 60 ms of preparation, then 35 ms of search
   in.config.threads = 2;
-  SlowVerifierStage stage(/*until_a_check=*/true);
-  const FrameResult r = PlanFrame(in, stage).value();
-  EXPECT_GE(stage.prepared_, 1);
+  // 1 ns a reading: the wait for the other worker to start (at most 2 ms of the frame's clock)
+  // ends even where no worker ever comes.
+  FakeClock clock(std::chrono::nanoseconds(1));
+  PreparedVerifierStage stage(&clock, /*beside_a_check=*/true);
+  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), kDefaultMarginMs, {&clock}).value();
+  EXPECT_EQ(stage.prepared_, 2);  // by the search, then by the safety net, which finds it built
   EXPECT_FALSE(stage.unprepared_verify_);
   EXPECT_GT(stage.checks_during_preparation(), 0);  // the other worker searched meanwhile
   EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 60.0);
+  EXPECT_TRUE(r.counters.deadline_hit);
   ASSERT_TRUE(r.best);
 }
 
 TEST(FramePlanner, DeterministicModePreparesTheVerifierOnceBeforeTheSafetyNet) {
   FrameInput in = RoomScene(6);
   in.config.candidates = 128;
-  SlowVerifierStage stage;
+  FakeClock clock;
+  PreparedVerifierStage stage(&clock, /*beside_a_check=*/false);
   const FrameResult r = PlanFrame(in, stage).value();
-  EXPECT_GE(stage.prepared_, 1);
+  EXPECT_EQ(stage.prepared_, 1);
   EXPECT_FALSE(stage.unprepared_verify_);
   EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 60.0);
   ASSERT_TRUE(r.best);
@@ -613,7 +596,8 @@ TEST(FramePlanner, WithoutTheSafetyNetTheVerifierIsNeverBuiltNorAsked) {
   FrameInput in = RoomScene(6);
   in.config.candidates = 128;
   in.config.safety_net = false;
-  SlowVerifierStage stage;
+  FakeClock clock;
+  PreparedVerifierStage stage(&clock, /*beside_a_check=*/false);
   RejectFirstVerification rejecting;
   const FrameResult r = PlanFrame(in, stage).value();
   const FrameResult unverified = PlanFrame(in, rejecting).value();

@@ -14,7 +14,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "paplan/core/frame.h"
 #include "paplan/core/limits.h"
+#include "paplan/kernels/perception_engine.h"
+#include "paplan/scheduler/planner_session.h"
+#include "testing/fake_clock.h"
 #include "testing/run_command.h"
 #include "testing/sanitized.h"
 
@@ -162,40 +166,53 @@ TEST_F(HostileInput, SampleStepBelowTheBoundIsBadInput) {
   ExpectBadInput(Plan(f), "planner.sample_dt");
 }
 
+// Budget mode at the most work per candidate the limits allow: T_max / sample_dt samples and the
+// largest feature count, every feature in view. `paplan plan` runs it within the CPU and memory
+// bounds and evaluates candidates. Whether it keeps its deadline is measured in process, on one
+// thread whose CPU clock is the frame's clock (testing::ThreadCpuClock, through
+// PlannerSession::set_frame_control): time the OS or the hypervisor gives to other work does not
+// pass on it, so what is measured is the planner's own work, whatever the machine's load. The
+// frame returns within 1 ms of its budget: the search stops at the first check past its
+// deadline (budget less the margin), and the margin covers the unit of work in flight then and
+// the safety net. A planner that did not check its deadline inside a candidate's work (one
+// candidate here is milliseconds of it) would overrun by that much. (At these limits the unit in
+// flight is a perception group of 16 lanes, several milliseconds: the search itself ends up to
+// that far past its deadline, printed below, and the margin absorbs it.)
 TEST_F(HostileInput, BudgetModeKeepsItsDeadlineAtTheSmallestSampleStep) {
-  // The most work per candidate the limits allow: T_max / sample_dt samples and the largest
-  // feature count, every feature in view.
   // The sanitizers slow the planner 10 to 50 times (Eigen's float64 code most): a 100 ms budget
   // ends before the first candidate's perception cost, so a sanitized build gets 2 s.
   const int budget_ms = kSanitized ? 2000 : 100;
   json f = Frame();
   f["planner"].erase("candidates");
   f["planner"]["budget_ms"] = budget_ms;
-  f["planner"]["threads"] = 2;
+  f["planner"]["threads"] = 1;
   f["planner"]["T_range"] = {1.0, 4.0};
   f["planner"]["sample_dt"] = 4.0 / limits::kMaxSamplesPerCandidate;
   f["features"] = Features(static_cast<int>(limits::kMaxFeatures));
-  // The smallest overrun of up to 3 frames: a planner that does not check its deadline inside a
-  // candidate (one candidate here is milliseconds of work) overruns in every frame, while a
-  // worker that the OS or the hypervisor deschedules past the deadline (0.7–3 ms on a quiet VM,
-  // docs/scheduler.md "Overrun") is a passing event that the next frame does not repeat.
-  double overrun_ms = 0.0;
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    const auto r = Plan(f);
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    const json out = json::parse(r.out);
-    const double total_ms = out["counters"]["stage_ms"]["total"].get<double>();
-    overrun_ms = out["counters"]["overrun_ms"].get<double>();
-    std::printf("budget %d ms, sample_dt %g s, %zu features: total %.2f ms, overrun %.2f ms, %d evaluated, "
-                "process wall %.3f s\n",
-                budget_ms, 4.0 / limits::kMaxSamplesPerCandidate, limits::kMaxFeatures, total_ms, overrun_ms,
-                out["counters"]["evaluated"].get<int>(), wall_seconds_);
-    EXPECT_GT(out["counters"]["evaluated"].get<int>(), 0);
-    ExpectBounded();
-    if (kSanitized || overrun_ms <= 1.0) break;
-  }
+  const auto r = Plan(f);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json out = json::parse(r.out);
+  EXPECT_GT(out["counters"]["evaluated"].get<int>(), 0);
+  ExpectBounded();
+
+  const core::Frame frame = core::LoadFrame((dir_.path() / "frame.json").string()).value();
+  scheduler::PlannerSession session(frame.planner, kernels::FastestBackend());
+  testing::ThreadCpuClock cpu;
+  session.set_frame_control({&cpu});
+  const double margin_ms = session.margin_ms();
+  const scheduler::FrameResult planned = session.Plan(scheduler::FrameDataOf(frame), frame.depth, cpu.now()).value();
+  const scheduler::Counters& c = planned.counters;
+  // The search ended finalize_ms before the frame did; its deadline was BudgetMs after the start.
+  const double past_deadline_ms = c.stage_ms.total_ms - c.finalize_ms - scheduler::BudgetMs(frame.planner, margin_ms);
+  std::printf("budget %d ms, sample_dt %g s, %zu features, on the thread's CPU clock: the search ended %.3f ms past "
+              "its deadline; total %.2f ms (finalize %.2f ms, overrun %.2f ms), %lld evaluated\n",
+              budget_ms, 4.0 / limits::kMaxSamplesPerCandidate, limits::kMaxFeatures, past_deadline_ms,
+              c.stage_ms.total_ms, c.finalize_ms, c.overrun_ms, c.evaluated());
+  EXPECT_TRUE(c.deadline_hit);
+  EXPECT_GT(c.evaluated(), 0);
+  EXPECT_GE(past_deadline_ms, 0.0);  // it stops on a reading past the deadline, never before
   if (!kSanitized) {
-    EXPECT_LE(overrun_ms, 1.0) << "in each of 3 frames";
+    EXPECT_LE(c.overrun_ms, 1.0);
   }
 }
 

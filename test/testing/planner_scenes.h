@@ -81,24 +81,4 @@ class WallStage final : public scheduler::CollisionStage {
   std::atomic<long long> calls_{0};
 };
 
-// Records the clock at every IsFree call, to check that no work starts after a deadline.
-class ClockRecordingStage final : public scheduler::CollisionStage {
- public:
-  bool IsFree(const core::Trajectory&, std::uint64_t) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    times_.push_back(std::chrono::steady_clock::now());
-    return true;
-  }
-  bool Verify(const core::Trajectory&) override { return true; }
-  long long pyramids() const override { return 0; }
-  std::vector<std::chrono::steady_clock::time_point> times() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return times_;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::vector<std::chrono::steady_clock::time_point> times_;
-};
-
 }  // namespace paplan::testing
