@@ -10,6 +10,7 @@ add_library(paplan_core
   depth_image.cc
   feasibility.cc
   flatness.cc
+  frame_candidates.cc
   frame_memory.cc
   frame.cc
   json_reader.cc

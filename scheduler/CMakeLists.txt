@@ -1,9 +1,13 @@
 add_library(paplan_scheduler
   cost_evaluation.cc
+  frame_budget.cc
   frame_collision.cc
   frame_planner.cc
+  frame_types.cc
+  lane_runner.cc
   planner.cc
   planner_session.cc
+  verifier.cc
 )
 add_library(paplan::scheduler ALIAS paplan_scheduler)
 target_include_directories(paplan_scheduler PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
