@@ -4,21 +4,17 @@
 
 #include <cmath>
 
+#include "testing/planner_scenes.h"
+
 namespace paplan::core {
 namespace {
 
-VehicleState SomeState() {
-  VehicleState s;
-  s.p = Vec3(1.0, 2.0, 1.5);
-  s.v = Vec3(0.5, 0.0, 0.0);
-  s.R_WB = Eigen::AngleAxisd(0.6, Vec3::UnitZ()).toRotationMatrix();
-  return s;
-}
+using testing::YawedState;
 
 TEST(CandidateSampler, TheSameSeedReproducesTheBatchExactly) {
   const Camera cam;
-  CandidateSampler a(cam, SomeState(), SamplingRange{}, 99), b(cam, SomeState(), SamplingRange{}, 99),
-      c(cam, SomeState(), SamplingRange{}, 100);
+  CandidateSampler a(cam, YawedState(), SamplingRange{}, 99), b(cam, YawedState(), SamplingRange{}, 99),
+      c(cam, YawedState(), SamplingRange{}, 100);
   bool any_differs = false;
   for (int i = 0; i < 1000; ++i) {
     const CandidateSample x = a.Next(), y = b.Next(), z = c.Next();
@@ -32,7 +28,7 @@ TEST(CandidateSampler, TheSameSeedReproducesTheBatchExactly) {
 TEST(CandidateSampler, EndPointsProjectInsideTheImageAtTheSampledDepth) {
   Camera cam;
   cam.t_BC = Vec3(0.1, 0.0, -0.05);
-  const VehicleState st = SomeState();
+  const VehicleState st = YawedState();
   SamplingRange range;
   CandidateSampler s(cam, st, range, 5);
   const Mat3 R_WC = st.R_WB * cam.R_BC;
@@ -83,7 +79,7 @@ TEST(CandidateSampler, LevelSamplingDoesNotTiltTheEndPointsWithThePitchedBody) {
 
 TEST(CandidateSampler, LevelSamplingKeepsTheHeadingAndIsSpecSamplingWhenLevel) {
   const Camera cam;
-  const VehicleState st = SomeState();  // yaw 0.6, level: both attitudes agree bit for bit
+  const VehicleState st = YawedState();  // yaw 0.6, level: both attitudes agree bit for bit
   SamplingRange level;
   level.attitude = SamplingAttitude::kLevel;
   CandidateSampler a(cam, st, SamplingRange{}, 7), b(cam, st, level, 7);
@@ -99,7 +95,7 @@ TEST(CandidateSampler, LevelSamplingKeepsTheHeadingAndIsSpecSamplingWhenLevel) {
 
 TEST(CandidateSampler, TheAltitudeBandRedrawsEndPointsOutsideIt) {
   const Camera cam;
-  const VehicleState st = SomeState();  // at 1.5 m
+  const VehicleState st = YawedState();  // at 1.5 m
   SamplingRange band;
   band.altitude_band = 0.5;
   // Round the goal's height, 1.4 m: about a third of the draws fall in the band, so 32 draws

@@ -5,17 +5,12 @@
 #include <cmath>
 
 #include "paplan/core/yaw_policy.h"
+#include "testing/planner_scenes.h"
 
 namespace paplan::core {
 namespace {
 
-VehicleState SomeState() {
-  VehicleState s;
-  s.p = Vec3(1.0, 2.0, 1.5);
-  s.v = Vec3(0.5, 0.0, 0.0);
-  s.R_WB = Eigen::AngleAxisd(0.6, Vec3::UnitZ()).toRotationMatrix();
-  return s;
-}
+using testing::YawedState;
 
 constexpr int kN = 64;
 
@@ -23,7 +18,7 @@ constexpr int kN = 64;
 // mode (the aware yaw has a stream of its own); only the aware mode has end yaws.
 TEST(FrameCandidates, EndPointsAreTheSamplersDrawsUnderEveryYawMode) {
   const Camera cam;
-  const VehicleState st = SomeState();
+  const VehicleState st = YawedState();
   const Vec3 far_goal = st.p + Vec3(30.0, 0.0, 0.0);  // out of reach: no goal candidates
   for (const YawMode mode : {YawMode::kFaceGoal, YawMode::kFaceVelocity, YawMode::kAware}) {
     PlannerConfig cfg;
@@ -44,7 +39,7 @@ TEST(FrameCandidates, EndPointsAreTheSamplersDrawsUnderEveryYawMode) {
 // [T_min, T_max]; every other draw is the sampler's, as without them.
 TEST(FrameCandidates, TheFirstBatchEndsItsGoalCandidatesAtAGoalWithinReach) {
   const Camera cam;
-  const VehicleState st = SomeState();
+  const VehicleState st = YawedState();
   const Vec3 goal = st.p + Vec3(2.0, 0.5, 0.0);
   PlannerConfig cfg;
   CandidateDraw first[kN], later[kN];
@@ -68,7 +63,7 @@ TEST(FrameCandidates, TheFirstBatchEndsItsGoalCandidatesAtAGoalWithinReach) {
 // face the goal (spread 0).
 TEST(FrameCandidates, AwareEndYawsStayWithinTheSpreadAndTheReach) {
   const Camera cam;
-  const VehicleState st = SomeState();
+  const VehicleState st = YawedState();
   const Vec3 goal = st.p + Vec3(8.0, -6.0, 0.0);
   const double yaw = 0.6;
   for (const double k_perc : {30.0, 0.0}) {

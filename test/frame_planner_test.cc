@@ -278,38 +278,55 @@ FrameInput ChargedScene(double budget_ms) {
 
 long long CollisionChecked(const Counters& c) { return c.colliding() + c.perception_degenerate() + c.evaluated(); }
 
-TEST(FramePlannerClock, BudgetModeStopsAtTheFirstCheckPastTheDeadline) {
+// One frame planned on a fresh FakeClock through a ChargedStage (kCheckCost a check, verify_cost
+// a verification) that cancels during its cancel_at-th check (0: never).
+struct ChargedRun {
+  FrameResult frame;
+  long long checks = 0, verifications = 0;
+  double cancelled_at_ms = 0.0;  // fake time from the start
+};
+ChargedRun PlanCharged(const FrameInput& in, double margin_ms, long long cancel_at = 0,
+                       microseconds verify_cost = microseconds(0)) {
   FakeClock clock;
-  ChargedStage stage(&clock, kCheckCost);
+  ChargedStage stage(&clock, kCheckCost, verify_cost);
+  std::atomic<bool> cancel{false};
+  if (cancel_at > 0) stage.CancelAt(cancel_at, &cancel);
+  ChargedRun run{PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), margin_ms, {&clock, &cancel}).value()};
+  run.checks = stage.checks();
+  run.verifications = stage.verifications();
+  run.cancelled_at_ms = testing::Ms(stage.cancelled_at() - FakeClock::time_point{});
+  return run;
+}
+
+TEST(FramePlannerClock, BudgetModeStopsAtTheFirstCheckPastTheDeadline) {
   // Budget 10 ms, margin 2.5 ms: the deadline is 7.5 ms after the start. The 60th check ends
   // there, and the clock check before the 61st stops the search.
-  const FrameResult r = PlanFrame(ChargedScene(10.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
-  EXPECT_EQ(stage.checks(), 60);
-  EXPECT_EQ(CollisionChecked(r.counters), 60);  // each one decided and counted
-  EXPECT_TRUE(r.counters.deadline_hit);
-  ExpectCountersAddUp(r.counters);
+  const ChargedRun run = PlanCharged(ChargedScene(10.0), 2.5);
+  const Counters& c = run.frame.counters;
+  EXPECT_EQ(run.checks, 60);
+  EXPECT_EQ(CollisionChecked(c), 60);  // each one decided and counted
+  EXPECT_TRUE(c.deadline_hit);
+  ExpectCountersAddUp(c);
   // A clock check before each batch and before each collision check, the last one past the deadline.
-  EXPECT_EQ(r.counters.deadline_checks, r.counters.batches + 61);
-  EXPECT_FALSE(r.counters.cancelled);
+  EXPECT_EQ(c.deadline_checks, c.batches + 61);
+  EXPECT_FALSE(c.cancelled);
   // Nothing but the checks costs time on this clock: the collision stage's time is the frame's.
-  EXPECT_EQ(r.counters.stage_ms.collision_ms, 7.5);
-  EXPECT_EQ(r.counters.stage_ms.total_ms, 7.5);
-  EXPECT_EQ(r.counters.finalize_ms, 0.0);
-  EXPECT_EQ(r.counters.overrun_ms, 0.0);
-  ASSERT_TRUE(r.best.has_value());
+  EXPECT_EQ(c.stage_ms.collision_ms, 7.5);
+  EXPECT_EQ(c.stage_ms.total_ms, 7.5);
+  EXPECT_EQ(c.finalize_ms, 0.0);
+  EXPECT_EQ(c.overrun_ms, 0.0);
+  ASSERT_TRUE(run.frame.best.has_value());
 }
 
 TEST(FramePlannerClock, BudgetModeStopsTheSearchTheMarginBeforeTheBudget) {
   for (const double margin_ms : {0.0, 2.5, 5.0, 9.0, 9.5}) {
     SCOPED_TRACE(::testing::Message() << "margin " << margin_ms << " ms");
-    FakeClock clock;
-    ChargedStage stage(&clock, kCheckCost);
-    const FrameResult r = PlanFrame(ChargedScene(10.0), stage, kernels::Backend::kScalar, clock.now(), margin_ms, {&clock}).value();
+    const ChargedRun run = PlanCharged(ChargedScene(10.0), margin_ms);
     // BudgetMs keeps at least 1 ms for the search: a 9.5 ms margin leaves 1 ms, not 0.5.
     const double search_ms = std::max(1.0, 10.0 - margin_ms);
     EXPECT_EQ(BudgetMs(ChargedScene(10.0).config, margin_ms), search_ms);
-    EXPECT_EQ(stage.checks(), static_cast<long long>(search_ms / 0.125));
-    EXPECT_EQ(r.counters.stage_ms.total_ms, search_ms);
+    EXPECT_EQ(run.checks, static_cast<long long>(search_ms / 0.125));
+    EXPECT_EQ(run.frame.counters.stage_ms.total_ms, search_ms);
   }
 }
 
@@ -322,28 +339,25 @@ TEST(FramePlannerClock, TheMeasuredMarginMovesTheNextFramesDeadline) {
   ASSERT_EQ(margin.ms(), kDefaultMarginMs);
   for (int frame = 0; frame < 3; ++frame) {
     SCOPED_TRACE(::testing::Message() << "frame " << frame);
-    FakeClock clock;
-    ChargedStage stage(&clock, kCheckCost, microseconds(1500));
-    const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), margin.ms(), {&clock}).value();
+    const ChargedRun run = PlanCharged(in, margin.ms(), 0, microseconds(1500));
+    const Counters& c = run.frame.counters;
     // The first frame searches 10 − 5 ms (the default margin), the next ones 10 − (1.5 × 1.5 +
     // 0.5) = 7.25 ms: 40 checks, then 58.
     const double search_ms = frame == 0 ? 5.0 : 7.25;
-    EXPECT_EQ(stage.checks(), frame == 0 ? 40 : 58);
-    EXPECT_EQ(stage.verifications(), 1);
-    EXPECT_EQ(r.counters.finalize_ms, 1.5);
-    EXPECT_EQ(r.counters.stage_ms.verify_ms, 1.5);
-    EXPECT_EQ(r.counters.stage_ms.total_ms, search_ms + 1.5);
-    EXPECT_EQ(r.counters.overrun_ms, 0.0);
-    margin.Observe(r.counters.finalize_ms);
+    EXPECT_EQ(run.checks, frame == 0 ? 40 : 58);
+    EXPECT_EQ(run.verifications, 1);
+    EXPECT_EQ(c.finalize_ms, 1.5);
+    EXPECT_EQ(c.stage_ms.verify_ms, 1.5);
+    EXPECT_EQ(c.stage_ms.total_ms, search_ms + 1.5);
+    EXPECT_EQ(c.overrun_ms, 0.0);
+    margin.Observe(c.finalize_ms);
     EXPECT_EQ(margin.ms(), 1.5 * 1.5 + 0.5);
   }
   // A safety net slower than the margin: the frame returns that much past its budget.
-  FakeClock clock;
-  ChargedStage slow(&clock, kCheckCost, microseconds(4000));
-  const FrameResult r = PlanFrame(in, slow, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
-  EXPECT_EQ(r.counters.stage_ms.total_ms, 7.5 + 4.0);
-  EXPECT_EQ(r.counters.overrun_ms, 1.5);
-  EXPECT_EQ(r.counters.finalize_ms, 4.0);
+  const Counters slow = PlanCharged(in, 2.5, 0, microseconds(4000)).frame.counters;
+  EXPECT_EQ(slow.stage_ms.total_ms, 7.5 + 4.0);
+  EXPECT_EQ(slow.overrun_ms, 1.5);
+  EXPECT_EQ(slow.finalize_ms, 4.0);
 }
 
 // Two workers on the fake clock: a check that read the clock before the deadline may begin
@@ -352,53 +366,38 @@ TEST(FramePlannerClock, TwoWorkersStartAtMostOneCheckEachAfterTheDeadline) {
   FrameInput in = ChargedScene(10.0);
   in.config.threads = 2;
   in.config.safety_net = false;  // no verifier build on the calling thread: both workers search
-  FakeClock clock;
-  ChargedStage stage(&clock, kCheckCost);
-  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock}).value();
-  EXPECT_GE(stage.checks(), 60);
-  EXPECT_LE(stage.checks(), 60 + 1);
-  EXPECT_EQ(CollisionChecked(r.counters), stage.checks());
-  ExpectCountersAddUp(r.counters);
-  EXPECT_FALSE(r.counters.cancelled);
+  const ChargedRun run = PlanCharged(in, 2.5);
+  EXPECT_GE(run.checks, 60);
+  EXPECT_LE(run.checks, 60 + 1);
+  EXPECT_EQ(CollisionChecked(run.frame.counters), run.checks);
+  ExpectCountersAddUp(run.frame.counters);
+  EXPECT_TRUE(run.frame.counters.deadline_hit);
+  EXPECT_FALSE(run.frame.counters.cancelled);
 }
 
 // A cancellation raised during the 10th collision check (a far deadline: 1 s) is noticed by
 // the clock check before the 11th: the search stops within one check's work (0.125 ms), and the
 // frame returns the best of what it decided.
 TEST(FramePlannerClock, BudgetModeStopsBeforeTheNextCheckAfterACancellation) {
-  FakeClock clock;
-  ChargedStage stage(&clock, kCheckCost);
-  std::atomic<bool> cancel{false};
-  stage.CancelAt(10, &cancel);
-  const FrameResult r =
-      PlanFrame(ChargedScene(1000.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
-  EXPECT_EQ(stage.checks(), 10);
-  EXPECT_EQ(CollisionChecked(r.counters), 10);
-  EXPECT_TRUE(r.counters.cancelled);
-  EXPECT_EQ(testing::Ms(stage.cancelled_at() - FakeClock::time_point{}), 1.25);
-  EXPECT_EQ(r.counters.stage_ms.total_ms, 1.25);  // no work after it on this clock
-  ASSERT_TRUE(r.best.has_value());
+  const ChargedRun run = PlanCharged(ChargedScene(1000.0), 2.5, /*cancel_at=*/10);
+  EXPECT_EQ(run.checks, 10);
+  EXPECT_EQ(CollisionChecked(run.frame.counters), 10);
+  EXPECT_TRUE(run.frame.counters.cancelled);
+  EXPECT_EQ(run.cancelled_at_ms, 1.25);
+  EXPECT_EQ(run.frame.counters.stage_ms.total_ms, 1.25);  // no work after it on this clock
+  ASSERT_TRUE(run.frame.best.has_value());
 }
 
 // deadline_hit says that the deadline stopped the search, not that the frame ran in budget
 // mode: a frame that a cancellation stopped long before its deadline did not hit it, and one
 // stopped by the deadline was not cancelled.
 TEST(FramePlannerClock, DeadlineHitIsFalseWhenACancellationStoppedTheSearch) {
-  FakeClock clock;
-  ChargedStage stage(&clock, kCheckCost);
-  std::atomic<bool> cancel{false};
-  stage.CancelAt(10, &cancel);
-  const FrameResult cancelled =
-      PlanFrame(ChargedScene(1000.0), stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
-  EXPECT_TRUE(cancelled.counters.cancelled);
-  EXPECT_FALSE(cancelled.counters.deadline_hit);
-  FakeClock clock2;
-  ChargedStage stage2(&clock2, kCheckCost);
-  std::atomic<bool> never{false};
-  const FrameResult timed_out =
-      PlanFrame(ChargedScene(10.0), stage2, kernels::Backend::kScalar, clock2.now(), 2.5, {&clock2, &never}).value();
-  EXPECT_TRUE(timed_out.counters.deadline_hit);
-  EXPECT_FALSE(timed_out.counters.cancelled);
+  const Counters cancelled = PlanCharged(ChargedScene(1000.0), 2.5, /*cancel_at=*/10).frame.counters;
+  EXPECT_TRUE(cancelled.cancelled);
+  EXPECT_FALSE(cancelled.deadline_hit);
+  const Counters timed_out = PlanCharged(ChargedScene(10.0), 2.5).frame.counters;
+  EXPECT_TRUE(timed_out.deadline_hit);
+  EXPECT_FALSE(timed_out.cancelled);
 }
 
 // With the perception cost, the survivors of the collision check wait for a group of 16: a
@@ -407,18 +406,15 @@ TEST(FramePlannerClock, DeadlineHitIsFalseWhenACancellationStoppedTheSearch) {
 TEST(FramePlannerClock, ACancellationIsNoticedBeforeTheNextPerceptionGroup) {
   FrameInput in = ChargedScene(1000.0);
   in.config.k_perc = 100.0;
-  FakeClock clock;
-  ChargedStage stage(&clock, kCheckCost);
-  std::atomic<bool> cancel{false};
-  stage.CancelAt(16, &cancel);
-  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
-  EXPECT_EQ(stage.checks(), 16);
-  EXPECT_TRUE(r.counters.cancelled);
-  EXPECT_EQ(CollisionChecked(r.counters), 0);
-  EXPECT_EQ(r.counters.stage_ms.perception_ms, 0.0);
-  EXPECT_EQ(r.counters.generated(), r.counters.infeasible());  // only lanes the head decided
-  ExpectCountersAddUp(r.counters);
-  EXPECT_FALSE(r.best.has_value());
+  const ChargedRun run = PlanCharged(in, 2.5, /*cancel_at=*/16);
+  const Counters& c = run.frame.counters;
+  EXPECT_EQ(run.checks, 16);
+  EXPECT_TRUE(c.cancelled);
+  EXPECT_EQ(CollisionChecked(c), 0);
+  EXPECT_EQ(c.stage_ms.perception_ms, 0.0);
+  EXPECT_EQ(c.generated(), c.infeasible());  // only lanes the head decided
+  ExpectCountersAddUp(c);
+  EXPECT_FALSE(run.frame.best.has_value());
 }
 
 // Deterministic mode reads the flag before each batch: a cancellation during batch 1 lets that
@@ -426,16 +422,12 @@ TEST(FramePlannerClock, ACancellationIsNoticedBeforeTheNextPerceptionGroup) {
 TEST(FramePlannerClock, DeterministicModeStopsAtTheNextBatchAfterACancellation) {
   FrameInput in = ChargedScene(0.0);
   in.config.candidates = 192;
-  FakeClock clock;
-  ChargedStage stage(&clock, kCheckCost);
-  std::atomic<bool> cancel{false};
-  stage.CancelAt(70, &cancel);  // batch 0 has fewer than 70 feasible lanes
-  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), 2.5, {&clock, &cancel}).value();
-  EXPECT_TRUE(r.counters.cancelled);
-  EXPECT_FALSE(r.counters.deadline_hit);
-  EXPECT_EQ(r.counters.batches, 2);
-  EXPECT_EQ(r.counters.generated(), 128);
-  ExpectCountersAddUp(r.counters);
+  const Counters c = PlanCharged(in, 2.5, /*cancel_at=*/70).frame.counters;  // batch 0 has fewer than 70 feasible lanes
+  EXPECT_TRUE(c.cancelled);
+  EXPECT_FALSE(c.deadline_hit);
+  EXPECT_EQ(c.batches, 2);
+  EXPECT_EQ(c.generated(), 128);
+  ExpectCountersAddUp(c);
 }
 
 // The real-time smoke test of budget mode: the steady clock, two workers, the pyramid-free wall

@@ -46,6 +46,16 @@ inline scheduler::FrameInput RoomScene(std::uint64_t seed, double forward_speed 
   return in;
 }
 
+// A vehicle at (1, 2, 1.5) m moving 0.5 m/s along x, level, yawed 0.6 rad: the candidate
+// sampling tests' state.
+inline core::VehicleState YawedState() {
+  core::VehicleState s;
+  s.p = core::Vec3(1.0, 2.0, 1.5);
+  s.v = core::Vec3(0.5, 0.0, 0.0);
+  s.R_WB = Eigen::AngleAxisd(0.6, core::Vec3::UnitZ()).toRotationMatrix();
+  return s;
+}
+
 // The state on traj, started at t_start, at time t (perfect tracking).
 inline void FollowTo(const core::Trajectory& traj, double t_start, double t, scheduler::FrameData* frame) {
   const double e = t - t_start;
