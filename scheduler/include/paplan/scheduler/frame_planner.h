@@ -22,8 +22,9 @@
 //   bit-identical for any thread count; the stage times are measurements and are not.
 // - Budget (otherwise): batches run in parallel until the deadline: the frame budget
 //   (budget_ms, default the frame period) minus a measured margin for what follows the search;
-//   every worker checks the clock before each candidate, so a stop is noticed within one
-//   candidate's work (well under 1 ms), and between batches.
+//   every worker checks the clock before each batch, each candidate's collision check and each
+//   perception call (a group of up to 16 candidates), so a stop is noticed within one such unit
+//   of work (docs/scheduler.md, "Budget mode").
 // The clock is the caller's (FrameControl, frame_clock.h; the steady clock by default), and so
 // is a cancellation flag, read where the clock is.
 //
