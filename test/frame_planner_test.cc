@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <mutex>
 #include <random>
@@ -15,6 +16,7 @@
 #include "paplan/kernels/perception_reference.h"
 #include "paplan/scheduler/frame_collision.h"
 #include "testing/depth_scenes.h"
+#include "testing/fake_clock.h"
 #include "testing/planner_scenes.h"
 #include "testing/sanitized.h"
 
@@ -251,26 +253,217 @@ TEST(FramePlanner, LongerExposureChoosesGentlerTrajectories) {
   EXPECT_LT(sum_rate_d, sum_rate_b);
 }
 
-TEST(FramePlanner, BudgetModeStartsNoWorkAfterTheDeadline) {
+// --- time (frame_clock.h) ---------------------------------------------------------------
+// On a FakeClock that moves only by what a ChargedStage charges (125 µs a collision check: a
+// power of two of a millisecond, so every sum of them is exact in a double), budget mode's stops
+// are counts of work, asserted exactly. One thread (RoomScene's) decides in a fixed order; the
+// speed cost alone (k_perc 0) has no perception groups; pruning off sends every feasible lane to
+// the collision check (with it on, a run of fully pruned batches would make no check, and the
+// fake time would not move).
+
+using std::chrono::microseconds;
+using std::chrono::milliseconds;
+using testing::ChargedStage;
+using testing::FakeClock;
+
+constexpr microseconds kCheckCost{125};
+
+FrameInput ChargedScene(double budget_ms) {
   FrameInput in = RoomScene(5);
-  // Long enough that a loaded CI machine still starts some work; the assertions are about which
-  // work started before the deadline, not about how long anything took.
-  in.config.budget_ms = 200.0;
+  in.config.k_perc = 0.0;
+  in.config.prune = false;
+  in.config.budget_ms = budget_ms;
+  return in;
+}
+
+long long CollisionChecked(const Counters& c) { return c.colliding() + c.perception_degenerate() + c.evaluated(); }
+
+// One frame planned on a fresh FakeClock through a ChargedStage (kCheckCost a check, verify_cost
+// a verification) that cancels during its cancel_at-th check (0: never).
+struct ChargedRun {
+  FrameResult frame;
+  long long checks = 0, verifications = 0;
+  double cancelled_at_ms = 0.0;  // fake time from the start
+};
+ChargedRun PlanCharged(const FrameInput& in, double margin_ms, long long cancel_at = 0,
+                       microseconds verify_cost = microseconds(0)) {
+  FakeClock clock;
+  ChargedStage stage(&clock, kCheckCost, verify_cost);
+  std::atomic<bool> cancel{false};
+  if (cancel_at > 0) stage.CancelAt(cancel_at, &cancel);
+  ChargedRun run{PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), margin_ms, {&clock, &cancel}).value()};
+  run.checks = stage.checks();
+  run.verifications = stage.verifications();
+  run.cancelled_at_ms = testing::Ms(stage.cancelled_at() - FakeClock::time_point{});
+  return run;
+}
+
+TEST(FramePlannerClock, BudgetModeStopsAtTheFirstCheckPastTheDeadline) {
+  // Budget 10 ms, margin 2.5 ms: the deadline is 7.5 ms after the start. The 60th check ends
+  // there, and the clock check before the 61st stops the search.
+  const ChargedRun run = PlanCharged(ChargedScene(10.0), 2.5);
+  const Counters& c = run.frame.counters;
+  EXPECT_EQ(run.checks, 60);
+  EXPECT_EQ(CollisionChecked(c), 60);  // each one decided and counted
+  EXPECT_TRUE(c.deadline_hit);
+  ExpectCountersAddUp(c);
+  // A clock check before each batch and before each collision check, the last one past the deadline.
+  EXPECT_EQ(c.deadline_checks, c.batches + 61);
+  EXPECT_FALSE(c.cancelled);
+  // Nothing but the checks costs time on this clock: the collision stage's time is the frame's.
+  EXPECT_EQ(c.stage_ms.collision_ms, 7.5);
+  EXPECT_EQ(c.stage_ms.total_ms, 7.5);
+  EXPECT_EQ(c.finalize_ms, 0.0);
+  EXPECT_EQ(c.overrun_ms, 0.0);
+  ASSERT_TRUE(run.frame.best.has_value());
+}
+
+TEST(FramePlannerClock, BudgetModeStopsTheSearchTheMarginBeforeTheBudget) {
+  for (const double margin_ms : {0.0, 2.5, 5.0, 9.0, 9.5}) {
+    SCOPED_TRACE(::testing::Message() << "margin " << margin_ms << " ms");
+    const ChargedRun run = PlanCharged(ChargedScene(10.0), margin_ms);
+    // BudgetMs keeps at least 1 ms for the search: a 9.5 ms margin leaves 1 ms, not 0.5.
+    const double search_ms = std::max(1.0, 10.0 - margin_ms);
+    EXPECT_EQ(BudgetMs(ChargedScene(10.0).config, margin_ms), search_ms);
+    EXPECT_EQ(run.checks, static_cast<long long>(search_ms / 0.125));
+    EXPECT_EQ(run.frame.counters.stage_ms.total_ms, search_ms);
+  }
+}
+
+// What follows the search (here the safety net's verification of the choice, 1.5 ms) is the
+// finalize time; past the frame budget it is the overrun; MeasuredMargin turns it into the next
+// frame's margin, which moves that frame's deadline.
+TEST(FramePlannerClock, TheMeasuredMarginMovesTheNextFramesDeadline) {
+  const FrameInput in = ChargedScene(10.0);
+  MeasuredMargin margin;
+  ASSERT_EQ(margin.ms(), kDefaultMarginMs);
+  for (int frame = 0; frame < 3; ++frame) {
+    SCOPED_TRACE(::testing::Message() << "frame " << frame);
+    const ChargedRun run = PlanCharged(in, margin.ms(), 0, microseconds(1500));
+    const Counters& c = run.frame.counters;
+    // The first frame searches 10 − 5 ms (the default margin), the next ones 10 − (1.5 × 1.5 +
+    // 0.5) = 7.25 ms: 40 checks, then 58.
+    const double search_ms = frame == 0 ? 5.0 : 7.25;
+    EXPECT_EQ(run.checks, frame == 0 ? 40 : 58);
+    EXPECT_EQ(run.verifications, 1);
+    EXPECT_EQ(c.finalize_ms, 1.5);
+    EXPECT_EQ(c.stage_ms.verify_ms, 1.5);
+    EXPECT_EQ(c.stage_ms.total_ms, search_ms + 1.5);
+    EXPECT_EQ(c.overrun_ms, 0.0);
+    margin.Observe(c.finalize_ms);
+    EXPECT_EQ(margin.ms(), 1.5 * 1.5 + 0.5);
+  }
+  // A safety net slower than the margin: the frame returns that much past its budget.
+  const Counters slow = PlanCharged(in, 2.5, 0, microseconds(4000)).frame.counters;
+  EXPECT_EQ(slow.stage_ms.total_ms, 7.5 + 4.0);
+  EXPECT_EQ(slow.overrun_ms, 1.5);
+  EXPECT_EQ(slow.finalize_ms, 4.0);
+}
+
+// Two workers on the fake clock: a check that read the clock before the deadline may begin
+// after the other worker's check took the time past it, never more than one per other worker.
+TEST(FramePlannerClock, TwoWorkersStartAtMostOneCheckEachAfterTheDeadline) {
+  FrameInput in = ChargedScene(10.0);
   in.config.threads = 2;
-  testing::ClockRecordingStage clock;
-  const auto start = std::chrono::steady_clock::now();
-  const FrameResult r = PlanFrame(in, clock, kernels::Backend::kScalar, start).value();
-  const auto deadline = start + std::chrono::microseconds(static_cast<long long>(1000.0 * BudgetMs(in.config)));
-  const auto times = clock.times();
-  ASSERT_FALSE(times.empty());
-  for (const auto& t : times) EXPECT_LT(t, deadline);  // every collision check began before the deadline
+  in.config.safety_net = false;  // no verifier build on the calling thread: both workers search
+  const ChargedRun run = PlanCharged(in, 2.5);
+  EXPECT_GE(run.checks, 60);
+  EXPECT_LE(run.checks, 60 + 1);
+  EXPECT_EQ(CollisionChecked(run.frame.counters), run.checks);
+  ExpectCountersAddUp(run.frame.counters);
+  EXPECT_TRUE(run.frame.counters.deadline_hit);
+  EXPECT_FALSE(run.frame.counters.cancelled);
+}
+
+// A cancellation raised during the 10th collision check (a far deadline: 1 s) is noticed by
+// the clock check before the 11th: the search stops within one check's work (0.125 ms), and the
+// frame returns the best of what it decided.
+TEST(FramePlannerClock, BudgetModeStopsBeforeTheNextCheckAfterACancellation) {
+  const ChargedRun run = PlanCharged(ChargedScene(1000.0), 2.5, /*cancel_at=*/10);
+  EXPECT_EQ(run.checks, 10);
+  EXPECT_EQ(CollisionChecked(run.frame.counters), 10);
+  EXPECT_TRUE(run.frame.counters.cancelled);
+  EXPECT_EQ(run.cancelled_at_ms, 1.25);
+  EXPECT_EQ(run.frame.counters.stage_ms.total_ms, 1.25);  // no work after it on this clock
+  ASSERT_TRUE(run.frame.best.has_value());
+}
+
+// deadline_hit says that the deadline stopped the search, not that the frame ran in budget
+// mode: a frame that a cancellation stopped long before its deadline did not hit it, and one
+// stopped by the deadline was not cancelled.
+TEST(FramePlannerClock, DeadlineHitIsFalseWhenACancellationStoppedTheSearch) {
+  const Counters cancelled = PlanCharged(ChargedScene(1000.0), 2.5, /*cancel_at=*/10).frame.counters;
+  EXPECT_TRUE(cancelled.cancelled);
+  EXPECT_FALSE(cancelled.deadline_hit);
+  const Counters timed_out = PlanCharged(ChargedScene(10.0), 2.5).frame.counters;
+  EXPECT_TRUE(timed_out.deadline_hit);
+  EXPECT_FALSE(timed_out.cancelled);
+}
+
+// With the perception cost, the survivors of the collision check wait for a group of 16: a
+// cancellation during the 16th check is noticed before that group's perception call, and the
+// lanes it would have decided are not counted (they were never decided).
+TEST(FramePlannerClock, ACancellationIsNoticedBeforeTheNextPerceptionGroup) {
+  FrameInput in = ChargedScene(1000.0);
+  in.config.k_perc = 100.0;
+  const ChargedRun run = PlanCharged(in, 2.5, /*cancel_at=*/16);
+  const Counters& c = run.frame.counters;
+  EXPECT_EQ(run.checks, 16);
+  EXPECT_TRUE(c.cancelled);
+  EXPECT_EQ(CollisionChecked(c), 0);
+  EXPECT_EQ(c.stage_ms.perception_ms, 0.0);
+  EXPECT_EQ(c.generated(), c.infeasible());  // only lanes the head decided
+  ExpectCountersAddUp(c);
+  EXPECT_FALSE(run.frame.best.has_value());
+}
+
+// Deterministic mode reads the flag before each batch: a cancellation during batch 1 lets that
+// batch finish, and the frame returns after two batches of its three.
+TEST(FramePlannerClock, DeterministicModeStopsAtTheNextBatchAfterACancellation) {
+  FrameInput in = ChargedScene(0.0);
+  in.config.candidates = 192;
+  const Counters c = PlanCharged(in, 2.5, /*cancel_at=*/70).frame.counters;  // batch 0 has fewer than 70 feasible lanes
+  EXPECT_TRUE(c.cancelled);
+  EXPECT_FALSE(c.deadline_hit);
+  EXPECT_EQ(c.batches, 2);
+  EXPECT_EQ(c.generated(), 128);
+  ExpectCountersAddUp(c);
+}
+
+// The real-time smoke test of budget mode: the steady clock, two workers, the pyramid-free wall
+// stage. The search cannot stop before the deadline (it stops on a clock reading past it), so
+// the frame's time is at least BudgetMs; the upper bound only catches a search that ignores the
+// deadline (a loaded machine stretches what follows it: docs/scheduler.md, "Overrun").
+TEST(FramePlanner, RealTimeSmokeTestBudgetMode) {
+  FrameInput in = RoomScene(5);
+  in.config.budget_ms = 100.0;
+  in.config.threads = 2;
+  WallStage wall(5.0, 0.46);
+  const FrameResult r = PlanFrame(in, wall).value();
   EXPECT_TRUE(r.counters.deadline_hit);
-  // A clock check before every collision check (the lanes the head decided need none).
-  EXPECT_GE(r.counters.deadline_checks, static_cast<long long>(times.size()));
+  EXPECT_FALSE(r.counters.cancelled);
   EXPECT_GT(r.counters.generated(), 0);
   ExpectCountersAddUp(r.counters);
-  EXPECT_EQ(static_cast<long long>(times.size()), r.counters.colliding() + r.counters.perception_degenerate() +
-                                                      r.counters.evaluated());
+  EXPECT_GE(r.counters.stage_ms.total_ms, BudgetMs(in.config));
+  EXPECT_LT(r.counters.stage_ms.total_ms, 5000.0);
+  EXPECT_GT(r.counters.deadline_checks, r.counters.batches);
+}
+
+// The real-time smoke test of deterministic mode: the steady clock; the fixed count, whatever
+// the time; no deadline.
+TEST(FramePlanner, RealTimeSmokeTestDeterministicMode) {
+  FrameInput in = RoomScene(5);
+  in.config.candidates = 300;
+  in.config.threads = 2;
+  WallStage wall(5.0, 0.46);
+  const FrameResult r = PlanFrame(in, wall).value();
+  EXPECT_EQ(r.counters.generated(), 300);
+  EXPECT_FALSE(r.counters.deadline_hit);
+  EXPECT_FALSE(r.counters.cancelled);
+  EXPECT_EQ(r.counters.deadline_checks, 0);
+  EXPECT_GT(r.counters.stage_ms.total_ms, 0.0);
+  EXPECT_EQ(r.counters.overrun_ms, 0.0);
+  ASSERT_TRUE(r.best.has_value());
 }
 
 TEST(FramePlanner, ReportsNoChoiceWhenEverythingCollides) {
@@ -307,35 +500,36 @@ TEST(FramePlanner, SafetyNetFallsBackToTheNextBestAndCountsIt) {
   EXPECT_GE(netted.best->c_tot, plain.best->c_tot);
 }
 
-// A verifier whose preparation takes a while (as the 640×480 Embree mesh does): records when
-// it ran and when the search checked collisions, and whether Verify ever ran unprepared.
-// prepared_ counts the calls; only the first one works. It takes 60 ms, or with
-// until_a_check until the search has also checked a collision (at most 10 s): on a loaded
-// machine, or under the sanitizers, the other worker may take longer than 60 ms to start and
-// reach its first check, while a search that does not run beside the preparation never does.
-// It waits asleep, polling every 100 µs: a spinning wait would take a core from the search it
-// waits for (two cores, and ctest runs another test beside this one).
-class SlowVerifierStage final : public CollisionStage {
+// A verifier whose preparation takes 60 ms of a FakeClock (as the 640×480 Embree mesh takes a
+// while), whose collision checks cost 125 µs of it each, and whose Verify asks whether it was
+// prepared. With beside_a_check the preparation also lasts, in real time, until a collision
+// check from another thread has begun while it runs (30 s at most, then it gives up and the
+// test fails): a search that runs beside it ends that wait, one that does not never does. The
+// deadline is on the fake clock, which neither the wait nor the checks before it move, so
+// however late the other worker starts it still finds the deadline ahead of it.
+class PreparedVerifierStage final : public CollisionStage {
  public:
-  using Clock = std::chrono::steady_clock;
-  explicit SlowVerifierStage(bool until_a_check = false) : until_a_check_(until_a_check) {}
+  PreparedVerifierStage(FakeClock* clock, bool beside_a_check) : clock_(clock), beside_a_check_(beside_a_check) {}
   bool IsFree(const core::Trajectory&, std::uint64_t) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    checks_.push_back(Clock::now());
-    ++check_count_;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (preparing_ && std::this_thread::get_id() != preparer_) ++checks_during_preparation_;
+    }
+    changed_.notify_all();
+    // The checks before the preparation began are free, so that the deadline is still ahead
+    // when it begins, however the threads were scheduled.
+    if (prepared_ > 0) clock_->Advance(kCheckCost);
     return true;
   }
   double PrepareVerifier() override {  // once, as the interface asks; later calls return 0
     if (prepared_++ > 0) return 0.0;
-    begin_ = Clock::now();
-    const int checks_before = check_count_.load();
-    const auto waiting = [&] {
-      const auto elapsed = Clock::now() - begin_;
-      if (elapsed < std::chrono::milliseconds(60)) return true;
-      return until_a_check_ && check_count_.load() == checks_before && elapsed < std::chrono::seconds(10);
-    };
-    while (waiting()) std::this_thread::sleep_for(std::chrono::microseconds(100));
-    end_ = Clock::now();
+    std::unique_lock<std::mutex> lock(mutex_);
+    preparing_ = true;
+    preparer_ = std::this_thread::get_id();
+    if (beside_a_check_)
+      changed_.wait_for(lock, std::chrono::seconds(30), [&] { return checks_during_preparation_ > 0; });
+    preparing_ = false;
+    clock_->Advance(milliseconds(60));
     return 60.0;
   }
   bool Verify(const core::Trajectory&) override {
@@ -343,45 +537,48 @@ class SlowVerifierStage final : public CollisionStage {
     return true;
   }
   long long pyramids() const override { return 0; }
-  int checks_during_preparation() const {
-    int n = 0;
-    for (const auto& t : checks_) n += (t > begin_ && t < end_) ? 1 : 0;
-    return n;
+  int checks_during_preparation() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return checks_during_preparation_;
   }
   std::atomic<int> prepared_{0};
   bool unprepared_verify_ = false;
 
  private:
-  const bool until_a_check_;
-  std::atomic<int> check_count_{0};
+  FakeClock* clock_;
+  const bool beside_a_check_;
   std::mutex mutex_;
-  std::vector<Clock::time_point> checks_;
-  Clock::time_point begin_, end_;
+  std::condition_variable changed_;
+  bool preparing_ = false;
+  std::thread::id preparer_;
+  int checks_during_preparation_ = 0;
 };
 
 TEST(FramePlanner, BudgetModeBuildsTheVerifierOnOneWorkerWhileTheOthersSearch) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "one hardware thread: no worker runs beside";
   FrameInput in = RoomScene(6);
-  // The sanitizers slow the search's first batch (sampling and the input checks) ten times or
-  // more, and a loaded machine may start the other worker late: the deadline must leave it
-  // time to reach its first check. The search then runs to the deadline, so this is the test's
-  // time.
-  in.config.budget_ms = testing::kSanitized ? 5000.0 : 300.0;
+  in.config.budget_ms = 100.0;  // on the fake clock: 60 ms of preparation, then 35 ms of search
   in.config.threads = 2;
-  SlowVerifierStage stage(/*until_a_check=*/true);
-  const FrameResult r = PlanFrame(in, stage).value();
-  EXPECT_GE(stage.prepared_, 1);
+  // 1 ns a reading: the wait for the other worker to start (at most 2 ms of the frame's clock)
+  // ends even where no worker ever comes.
+  FakeClock clock(std::chrono::nanoseconds(1));
+  PreparedVerifierStage stage(&clock, /*beside_a_check=*/true);
+  const FrameResult r = PlanFrame(in, stage, kernels::Backend::kScalar, clock.now(), kDefaultMarginMs, {&clock}).value();
+  EXPECT_EQ(stage.prepared_, 2);  // by the search, then by the safety net, which finds it built
   EXPECT_FALSE(stage.unprepared_verify_);
   EXPECT_GT(stage.checks_during_preparation(), 0);  // the other worker searched meanwhile
   EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 60.0);
+  EXPECT_TRUE(r.counters.deadline_hit);
   ASSERT_TRUE(r.best);
 }
 
 TEST(FramePlanner, DeterministicModePreparesTheVerifierOnceBeforeTheSafetyNet) {
   FrameInput in = RoomScene(6);
   in.config.candidates = 128;
-  SlowVerifierStage stage;
+  FakeClock clock;
+  PreparedVerifierStage stage(&clock, /*beside_a_check=*/false);
   const FrameResult r = PlanFrame(in, stage).value();
-  EXPECT_GE(stage.prepared_, 1);
+  EXPECT_EQ(stage.prepared_, 1);
   EXPECT_FALSE(stage.unprepared_verify_);
   EXPECT_EQ(r.counters.stage_ms.verifier_build_ms, 60.0);
   ASSERT_TRUE(r.best);
@@ -391,7 +588,8 @@ TEST(FramePlanner, WithoutTheSafetyNetTheVerifierIsNeverBuiltNorAsked) {
   FrameInput in = RoomScene(6);
   in.config.candidates = 128;
   in.config.safety_net = false;
-  SlowVerifierStage stage;
+  FakeClock clock;
+  PreparedVerifierStage stage(&clock, /*beside_a_check=*/false);
   RejectFirstVerification rejecting;
   const FrameResult r = PlanFrame(in, stage).value();
   const FrameResult unverified = PlanFrame(in, rejecting).value();
