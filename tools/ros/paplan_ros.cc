@@ -611,12 +611,18 @@ class Node {
       Drop("late", "depth frame at " + Seconds(batch[i].msg->header.stamp.toSec()) +
                        " dropped: a newer frame came while the node was planning");
     }
+    std::vector<PendingFrame> waiting;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       if (late[i]) continue;
+      if (AwaitsOdometry(batch[i])) {
+        waiting.push_back(std::move(batch[i]));
+        continue;
+      }
       --pending_count_;
       PlanFrame(batch[i]);
     }
-    pending_count_ = 0;
+    pending_ = std::move(waiting);
+    pending_count_ = static_cast<long long>(pending_.size());
   }
 
  private:
@@ -698,6 +704,18 @@ class Node {
     while (odometry_.size() > 1 &&
            (odometry_.back().t - odometry_.front().t > odometry_keep_s_ || odometry_.size() > kMaxOdometry))
       odometry_.pop_front();
+  }
+
+  // A frame newer than the newest odometry waits for the odometry to catch up: the latest
+  // message at or before its stamp is known only once one at or after the stamp has come (the
+  // two topics are separate connections, and under load the odometry can come second). It waits
+  // while the odometry is not yet stale at the frame's stamp, and for at most
+  // ~max_odometry_age_s after the frame came; then it is planned with what there is.
+  bool AwaitsOdometry(const PendingFrame& pf) const {
+    if (odometry_.empty()) return false;
+    const double t = pf.msg->header.stamp.toSec(), newest = odometry_.back().t;
+    if (newest >= t || t - newest > max_odometry_age_s_) return false;
+    return std::chrono::duration<double>(Clock::now() - pf.arrival).count() < max_odometry_age_s_;
   }
 
   // The odometry at time t: the latest message at or before it (nullptr: none kept).

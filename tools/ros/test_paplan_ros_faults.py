@@ -16,7 +16,8 @@ synthetic scene of test/plan_command_test.cc with rospy, and checks:
     status "rejected", no trajectory), and the node plans the next frame;
   - depth published faster than the node plans: every frame accounted for, planned + dropped
     (by reason, late among them) + rejected = published, and the node plans the newest;
-  - depth paired with the odometry at its stamp (the latest at or before it), not with odometry
+  - depth paired with the odometry at its stamp (the latest at or before it, waited for when the
+    image comes first), not with odometry
     taken after the image, and that odometry's pose covariance as position_std_m (over
     vio_max_std_m: holding).
 
@@ -389,6 +390,16 @@ class RosFaultsTest(unittest.TestCase):
         self.assertTrue(out["faults"]["vio_lost"], out)
         self.assertEqual(out["status"], "holding", out)
         self.assertEqual(out["stale_odometry"], 0, out)
+        # The image before the odometry at its stamp: the frame waits for it (at most
+        # ~max_odometry_age_s, 0.2 s) instead of taking the older one.
+        c = P0 + np.array([0.15, 0.05, 0.0])
+        n = len(rig.counters) + 1
+        rig.depth(t + 0.15)
+        time.sleep(0.05)
+        rig.odometry(t + 0.15, c)
+        out = rig.wait_line(n)
+        self.assertAlmostEqual(out["odometry"]["stamp"], t + 0.15, places=6, msg=out)
+        np.testing.assert_allclose(out["state"]["p"], c, atol=1e-9)
         rig.alive()
 
 
