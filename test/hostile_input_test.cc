@@ -28,12 +28,12 @@ namespace {
 using nlohmann::json;
 namespace limits = core::limits;
 
-using testing::kSanitized;
+using testing::kSlowBuild;
 
 // The limit is on the command's CPU time (user + system, from the kernel's accounting of waited-for
 // children), so that a loaded machine does not fail it; the wall time is printed. A sanitizer
-// build runs several times slower; its limit grows accordingly.
-constexpr double kSecondsPerCase = kSanitized ? 20.0 : 2.0;
+// build, or one under the emulator, runs several times slower; its limit grows accordingly.
+constexpr double kSecondsPerCase = kSlowBuild ? 20.0 : 2.0;
 
 double ChildCpuSeconds(long* max_rss_kb) {
   rusage u{};
@@ -43,7 +43,7 @@ double ChildCpuSeconds(long* max_rss_kb) {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 // ASan's shadow memory and quarantine add to the resident set.
-constexpr long kMaxRssKb = kSanitized ? 4L << 20 : 1L << 20;  // 1 GB
+constexpr long kMaxRssKb = testing::kSanitized ? 4L << 20 : 1L << 20;  // 1 GB
 
 // An open 160×120 scene: a wall 15 m ahead (f = 96.66, the RAPPIDS planning camera).
 void WriteDepth(const std::filesystem::path& path) {
@@ -179,9 +179,9 @@ TEST_F(HostileInput, SampleStepBelowTheBoundIsBadInput) {
 // flight is a perception group of 16 lanes, several milliseconds: the search itself ends up to
 // that far past its deadline, printed below, and the margin absorbs it.)
 TEST_F(HostileInput, BudgetModeKeepsItsDeadlineAtTheSmallestSampleStep) {
-  // The sanitizers slow the planner 10 to 50 times (Eigen's float64 code most): a 100 ms budget
-  // ends before the first candidate's perception cost, so a sanitized build gets 2 s.
-  const int budget_ms = kSanitized ? 2000 : 100;
+  // The sanitizers (and the emulator) slow the planner 10 to 50 times (Eigen's float64 code
+  // most): a 100 ms budget ends before the first candidate's perception cost, so they get 2 s.
+  const int budget_ms = kSlowBuild ? 2000 : 100;
   json f = Frame();
   f["planner"].erase("candidates");
   f["planner"]["budget_ms"] = budget_ms;
@@ -211,7 +211,7 @@ TEST_F(HostileInput, BudgetModeKeepsItsDeadlineAtTheSmallestSampleStep) {
   EXPECT_TRUE(c.deadline_hit);
   EXPECT_GT(c.evaluated(), 0);
   EXPECT_GE(past_deadline_ms, 0.0);  // it stops on a reading past the deadline, never before
-  if (!kSanitized) {
+  if (!kSlowBuild) {
     EXPECT_LE(c.overrun_ms, 1.0);
   }
 }

@@ -28,11 +28,14 @@ inline constexpr bool kEmulated = true;
 inline constexpr bool kEmulated = false;
 #endif
 
+// Either: the code runs several times to tens of times slower than the plain build's.
+inline constexpr bool kSlowBuild = kSanitized || kEmulated;
+
 // The factor on the budgets of the few tests that need a search to get somewhere within real
 // time (budget mode through the CLI): the emulator is that much slower than the CPU.
 inline constexpr int kWallClockScale = kEmulated ? 20 : 1;
 
 // `plain` in a plain build, `sanitized` in a sanitized or an emulated one.
-constexpr int CasesUnlessSanitized(int plain, int sanitized) { return kSanitized || kEmulated ? sanitized : plain; }
+constexpr int CasesUnlessSanitized(int plain, int sanitized) { return kSlowBuild ? sanitized : plain; }
 
 }  // namespace paplan::testing
