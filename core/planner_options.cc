@@ -255,7 +255,7 @@ std::vector<PlannerOption> MakeOptions() {
                      "The free ball assumed round the first frame's position.",
                      [](const PlannerConfig& c) -> json { return c.memory.launch_clearance; },
                      [](PlannerConfig& c, const json& v) { c.memory.launch_clearance = v.get<double>(); }));
-  // Faults in flight (docs/scheduler.md).
+  // Faults in flight (docs/safety.md).
   t.push_back(Positive(Option("off_track_m", kNum, 0.0, L::kMaxPosition, "m", "extension",
                               "A state further than this from the incumbent at its time is off track: the rest is "
                               "re-planned from the state, and the jump ages the frame memory.",
@@ -387,7 +387,7 @@ const std::vector<FlightSetting>& FlightSettings() {
        "1–3 and 14–18, where every world flies faster and the dense forest arrives more often "
        "(docs/results/flight_profile.md). On the trade-off curve k_perc 30 keeps most of k_perc 100's lower position "
        "std (road −16 % against −18 %, forest −25 % against −29 %) for a speed penalty of 1–6 % against 8–16 % "
-       "(docs/simulator.md, \"The trade-off curve\")."},
+       "(docs/results/tradeoff.md)."},
       {"invalid_depth", "max_range",
        "A hole in a depth image is mostly sky, range or a surface too oblique to return: as a wall at 0.5 m "
        "(occupied) it blocks every outdoor flight at once. As a surface at max_range_m the pyramids stay "

@@ -44,7 +44,7 @@ namespace {
 
 // The collision verdict for what the search does not produce (the incumbent's rest, the stops):
 // the frame's pyramids with the blind zone cleared by the memory, or, for a trajectory the
-// current view does not hold, the memory alone (docs/scheduler.md, "Safety of the receding
+// current view does not hold, the memory alone (docs/safety.md, "Safety of the receding
 // horizon"). Verify: the Embree mesh, or the memory again for what the mesh cannot see.
 class CheckedOrRemembered final : public CollisionStage {
  public:

@@ -161,6 +161,10 @@ set_tests_properties(SimRelativeDrift PROPERTIES TIMEOUT 120)
 # flights.
 add_test(NAME SimTradeoffEqualSpeed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tradeoff_test.py ${PROJECT_SOURCE_DIR})
 
+# Every link between the repository's Markdown pages names a file that exists, and every anchor a
+# heading of its page (the reference pages and docs/results/ link to each other throughout).
+add_test(NAME DocLinks COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_links_test.py ${PROJECT_SOURCE_DIR})
+
 # `paplan sim` killed with SIGKILL at 36 random moments: every output file is the previous run's
 # or the new run's, never a torn one (tools/sim/include/sim/atomic_file.h).
 add_test(NAME SimKill COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim_kill_test.py $<TARGET_FILE:paplan> 36)

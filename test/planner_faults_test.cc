@@ -1,4 +1,4 @@
-// PlannerSession under faults in flight (docs/scheduler.md, "Faults in flight"): each fault
+// PlannerSession under faults in flight (docs/safety.md, "Faults in flight"): each fault
 // class of the contract, on the room scene, checked against what the session must do. Each
 // test fails without its handling: the stamps would be planned, the gap and the jump go
 // unreported, a lost estimator would be planned from, a blind max_range frame would clear

@@ -205,7 +205,7 @@ TEST_F(RunCommand, InvalidJsonAndADecreasingTimeNameTheLine) {
   EXPECT_NE(r.err.find("frames.jsonl:5: t: 0.01 s is before"), std::string::npos) << r.err;
 }
 
-// The faults of a stream (docs/scheduler.md, "Faults in flight"): each gets the contract's
+// The faults of a stream (docs/safety.md, "Faults in flight"): each gets the contract's
 // answer and its line says so; the stream goes on, and none is an input error (exit 0).
 TEST_F(RunCommand, StreamFaultsGetTheContractsAnswerOnTheirLine) {
   std::vector<json> frames = Frames(4);

@@ -131,7 +131,7 @@ TEST_F(SimCommand, TheDepthSensorAndTheLatencyAreOptionsThatTheOutputsName) {
   EXPECT_NE(defaults["runs"][0]["path_length_m"], metrics["runs"][0]["path_length_m"]);
 }
 
-// --faults (docs/simulator.md, "Faults"): the outputs name the spec and count what acted, and
+// --faults (docs/fault_injection.md): the outputs name the spec and count what acted, and
 // frames.csv marks each frame's faults.
 TEST_F(SimCommand, InjectedFaultsAreNamedAndCountedInTheOutputs) {
   const auto out = dir_.path() / "faults";

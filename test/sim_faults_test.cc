@@ -1,5 +1,5 @@
-// Tests of tools/sim/faults.cc and of the faults in the closed loop (docs/simulator.md,
-// "Faults"): the grammar and its errors, the injector's streams, each class doing what it says
+// Tests of tools/sim/faults.cc and of the faults in the closed loop (docs/fault_injection.md):
+// the grammar and its errors, the injector's streams, each class doing what it says
 // in a short flight with the test planner, and fault-free flights unchanged.
 #include "sim/faults.h"
 

@@ -57,7 +57,7 @@ nlohmann::json FaultsJson(const scheduler::FrameFaults& f);
 // search plus "t", "switched", "step" (new_plan | incumbent_kept | rebased | no_solution |
 // goal_reached | braking | rejected | holding | holding_stop), "status" (ok whenever there is a
 // verified trajectory to fly, else no_solution, goal_reached, rejected or holding), "faults"
-// (FaultsJson; docs/scheduler.md, "Faults in flight"), "error" (the reason, when rejected) and
+// (FaultsJson; docs/safety.md, "Faults in flight"), "error" (the reason, when rejected) and
 // "incumbent" (the trajectory being followed after the step, with its "t_start"; or null).
 nlohmann::json StepJson(const scheduler::StepResult& r, const std::optional<scheduler::Incumbent>& incumbent, double t,
                         kernels::Backend backend);

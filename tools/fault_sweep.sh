@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The fault sweep (docs/results/faults.md), as before: the study tools/sweep/studies/faults.yaml
-# (each fault class of docs/scheduler.md's contract alone, then all together, in every world x
+# (each fault class of docs/safety.md's contract alone, then all together, in every world x
 # world seed x planner) with its axes taken from the environment, flown by the sweep tool
 # (docs/sweep.md).
 #

@@ -17,7 +17,7 @@
 // the run exits 2 at its end (docs/decisions.md). A fault of the stream is not bad input: a
 // frame whose t is not after the last planned frame's gets the line {"status": "rejected",
 // "error": "t: ..."} (and a stderr line), and a gap, a jump of the state or an all-invalid
-// image are planned as the fault contract says (docs/scheduler.md, "Faults in flight"), each
+// image are planned as the fault contract says (docs/safety.md, "Faults in flight"), each
 // line's "faults" saying what was noticed.
 #include <algorithm>
 #include <chrono>

@@ -338,7 +338,7 @@ PYBIND11_MODULE(paplan, m) {
            "One receding-horizon step at capture time t (s): one `paplan run` output line as a dict (status, step, "
            "switched, t, faults, best, counters, incumbent, backend). A t not after the last step's is rejected "
            "(status 'rejected'); vio_lost, or a position_std (m) over the planner's vio_max_std_m, stops and holds "
-           "(docs/scheduler.md, 'Faults in flight').")
+           "(docs/safety.md, 'Faults in flight').")
       .def("verify", &Planner::Verify, py::arg("depth"), py::arg("camera"), py::arg("state"), py::arg("trajectory"),
            py::kw_only(), py::arg("depth_scale_m") = 1e-3,
            "Embree's verdict on a trajectory dict (p0, v0, a0, pf, T: a `best` or `incumbent`) against the depth "

@@ -37,7 +37,7 @@
 //                is off track, and the session re-plans the rest from it
 //                (StepResult::faults.off_track), unless nothing clears from that state: then
 //                the cleared trajectory being flown stays, and the controller takes the vehicle
-//                back to it (docs/scheduler.md, "Faults in flight"; a warning); counters'
+//                back to it (docs/safety.md, "Faults in flight"; a warning); counters'
 //                "published" says by how much it starts from the state. Every incumbent ends at rest (SPEC §2), so whatever
 //                happens to the inputs, the last trajectory published ends at rest. Not
 //                published for a rejected frame (the session is as before it)

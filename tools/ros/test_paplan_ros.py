@@ -193,7 +193,7 @@ class RosNodeTest(unittest.TestCase):
         runs = {}
         for ns, estimate in (("accel", True), ("accel_off", False)):
             # Three frames 0.7 s apart, the vehicle accelerating from 0.5 m/s: the frame memory has no frame
-            # of the way in between to clear the first metre of the later ones (docs/scheduler.md),
+            # of the way in between to clear the first metre of the later ones (docs/safety.md),
             # so the launch ball is made to cover the whole flight: this test is about a0.
             planner = dict(PLANNER, launch_clearance=10.0)
             node, log = self.start_node(ns, {"planner": planner, "estimate_acceleration": estimate})

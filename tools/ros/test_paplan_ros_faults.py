@@ -1,5 +1,5 @@
 """paplan_ros under faulty inputs (ctest ros_faults_test): the node's side of the planner's fault
-contract (tools/ros/paplan_ros.cc, "Frames and faults"; docs/scheduler.md, "Faults in flight").
+contract (tools/ros/paplan_ros.cc, "Frames and faults"; docs/safety.md, "Faults in flight").
 Starts its own rosmaster on a free port and one node per test (a namespace each), publishes the
 synthetic scene of test/plan_command_test.cc with rospy, and checks:
   - depth stops: the node warns that no depth frame has come for ~depth_timeout_s, says where

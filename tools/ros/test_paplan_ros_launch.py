@@ -173,7 +173,7 @@ class RosLaunchKitchenTest(unittest.TestCase):
                 else:
                     # The safety net turned down a candidate on this frame: the choice may be one
                     # that the frame memory cleared where this frame's mesh does not see (out of
-                    # view or hidden; docs/scheduler.md, the frame memory), which a one-frame
+                    # view or hidden; docs/safety.md, the frame memory), which a one-frame
                     # Embree check cannot confirm. Counted, and checked to be the exception.
                     memory_checked += 0 if verdict["free"] else 1
         print("kitchen via roslaunch: %d frames, %d planned (first at frame %d), %d new plans (%d not free in their "
@@ -182,7 +182,7 @@ class RosLaunchKitchenTest(unittest.TestCase):
               (len(counters), planned, -1 if first_planned is None else first_planned, switches, memory_checked,
                np.median(evaluated), np.median(totals), np.median(overruns), max(overruns), os.getloadavg()[0]))
         self.assertLessEqual(memory_checked, switches // 4, "most new plans must pass this frame's mesh")
-        # In deterministic mode `paplan run` plans 49 of the 50 (README); in budget mode a frame
+        # In deterministic mode `paplan run` plans 49 of the 50 (docs/cli.md); in budget mode a frame
         # gets what the machine gives it (at load 13 on 2 cores `paplan run` evaluates 1.5 a
         # frame and plans 20 of the 50, from frame 25), so the bounds leave room for that; they
         # fail a node that plans from the wrong pose or not at all.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The estimate's drift between frames, as the frame memory models it (docs/scheduler.md).
+"""The estimate's drift between frames, as the frame memory models it (docs/safety.md).
 
 For every pair of tracking frames i < j of a run, at most 5 s apart and with at least 0.5 m of
 estimated path between them, the relative error e = |(p_est_j - p_est_i) - (p_true_j - p_true_i)|

@@ -27,7 +27,7 @@ inline constexpr double kFrameRateHz = 15.0;
 inline constexpr double kFramePeriodS = 1.0 / kFrameRateHz;  // s, between depth frames (SPEC §10)
 
 // What checks the part of a trajectory that the frame's pyramids and mesh leave out (nearer
-// than min_check_depth): the frame memory (frame_memory.h, docs/scheduler.md "The blind zone"),
+// than min_check_depth): the frame memory (frame_memory.h, docs/safety.md "Cleared"),
 // or nothing, as RAPPIDS does (for comparison only: it lets a trajectory pass beside an
 // obstacle that the camera no longer sees).
 enum class BlindZone { kMemory, kUnchecked };
@@ -107,7 +107,7 @@ struct PlannerConfig {
   // room can still back off, step aside or see past it. 0 turns it off (the paper profile).
   double rest_clearance = 0.0;  // m
   double rest_cost = 10.0;      // m/s, the units of c_speed
-  // Faults (docs/scheduler.md, "Faults in flight"); the same in both profiles.
+  // Faults (docs/safety.md, "Faults in flight"); the same in both profiles.
   // A state further than off_track_m or off_track_mps from the incumbent at the frame's time
   // (a gust, a tracking error, a VIO jump) is off track: the rest is re-planned from the state,
   // and the jump ages the frame memory (FrameMemory::AddJump).

@@ -1,5 +1,6 @@
-// A short memory of depth frames with their poses, as free space (docs/scheduler.md, "The blind
-// zone"; in the spirit of NanoMap, Florence et al., ICRA 2018).
+// A short memory of depth frames with their poses, as free space (docs/safety.md, "Cleared: the
+// frame, the blind zone and the frame memory"; in the spirit of NanoMap, Florence et al., ICRA
+// 2018).
 //
 // The pyramids and the Embree mesh of a frame check a trajectory only from min_check_depth on
 // and only inside the field of view. What lies nearer or beside the camera is checked here,
@@ -45,7 +46,7 @@
 // is where it lies in the current estimate's frame, by the same drift bound d as a view. A
 // later sample p is held by it when the vehicle's true ball fits inside it after the drift:
 // |p − c| + radius_true + d ≤ r_c (ClearedHolds). That is the certificate the receding horizon
-// already keeps an incumbent on (docs/scheduler.md, "Safety of the receding horizon", item 3),
+// already keeps an incumbent on (docs/safety.md, "Safety of the receding horizon", item 3),
 // given to every trajectory that stays within δ − d of a cleared sample (δ = r_c − radius_true,
 // 0.2 m): a turn in place where the vehicle rests, the first decimetres of every candidate
 // along the one being flown, a way back along the flown path. A sample so held is not itself

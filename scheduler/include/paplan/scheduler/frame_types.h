@@ -39,7 +39,7 @@ struct FrameData {
   std::vector<std::int64_t> feature_ids;
   std::vector<core::Mat3> feature_covariances;
   bool record_candidates = false;  // fill FrameResult::candidates (for plots; costs memory)
-  // The estimator's health (docs/scheduler.md, "Faults in flight"): vio_lost when it says it
+  // The estimator's health (docs/safety.md, "Faults in flight"): vio_lost when it says it
   // has failed or is re-initialising; position_std_m, the mean of its position standard
   // deviations (m), when it gives one (NaN: unknown). Either one over its bound
   // (config.vio_max_std_m) makes PlannerSession::Step stop and hold.

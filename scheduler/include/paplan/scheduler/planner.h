@@ -17,7 +17,7 @@
 // turning in place (yaw_mode aware), backing off from the goal's direction, stepping aside,
 // going back along the flown path or climbing, cleared like a stop (way_out); not one it took
 // from the same place before, and the place becomes a dead end that the frame's costs avoid
-// (FrameInput::dead_ends). The argument for these rules is in docs/scheduler.md ("Safety of the
+// (FrameInput::dead_ends). The argument for these rules is in docs/safety.md ("Safety of the
 // receding horizon").
 //
 // Times are seconds on the caller's clock (e.g. simulation time). The rest of a min-jerk
@@ -51,7 +51,7 @@ struct Incumbent {
   core::Trajectory trajectory() const { return choice.trajectory(); }
 };
 
-// What PlannerSession::Step noticed about a frame's input, and did (docs/scheduler.md,
+// What PlannerSession::Step noticed about a frame's input, and did (docs/safety.md,
 // "Faults in flight").
 struct FrameFaults {
   std::string reject_reason;     // kRejected: why ("t: ..."), else empty

@@ -76,7 +76,7 @@ class PlannerSession {
     return planner_.TrackError(state, t);
   }
   // Step's off-track rule: an incumbent, and the state beyond off_track_m or off_track_mps of it
-  // at t (docs/scheduler.md, "Faults in flight").
+  // at t (docs/safety.md, "Faults in flight").
   bool OffTrack(const core::VehicleState& state, double t) const {
     const auto [error_m, error_mps] = TrackError(state, t);
     return OffTrack(error_m, error_mps);

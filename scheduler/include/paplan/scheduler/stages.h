@@ -36,13 +36,13 @@ class CollisionStage {
   // Whether the frame sees an obstacle on the trajectory: a measured point within the planning
   // radius of it. Unlike a failed IsFree (which also fails for what the view does not cover),
   // this is evidence against a trajectory that an earlier frame cleared; the receding horizon
-  // brakes on it (docs/scheduler.md, "Safety of the receding horizon"). The default, for
+  // brakes on it (docs/safety.md, "Safety of the receding horizon"). The default, for
   // stages without measurements, is !IsFree.
   virtual bool SeesObstacle(const core::Trajectory& traj) { return !IsFree(traj); }
   // Whether the frame shows a surface inside the ball B(p_W, r) (world frame), as SeesObstacle
   // tests each sample; false where it cannot tell (room to rest, docs/scheduler.md).
   virtual bool SeesObstacleAt(const core::Vec3&, double) { return false; }
-  // The blind zone (docs/scheduler.md): whether the parts of traj that the pyramids and Verify
+  // The blind zone (docs/safety.md): whether the parts of traj that the pyramids and Verify
   // leave out, nearer to the camera than min_check_depth, are free by the frame memory
   // (core/frame_memory.h). Stages without a blind zone return true.
   virtual bool BlindZoneFree(const core::Trajectory&) { return true; }

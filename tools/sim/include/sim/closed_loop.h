@@ -24,7 +24,7 @@
 //     and ends the run.
 // In closed_loop.cc each step is one method of the run's Flight: Sense (1), Record (the
 // frame's record and its metrics), Ends (2), Request (3), Plan (4) and FlyToNextFrame (5).
-// Faults (SimOptions::faults, sim/faults.h; docs/simulator.md "Faults"): the run's
+// Faults (SimOptions::faults, sim/faults.h; docs/fault_injection.md): the run's
 // FaultInjector draws frame k's faults before step 1. In 1, `starve` cuts the observed features
 // to its `keep`, `vio_reset` has the VIO dead-reckon (lost, not failing) and then re-initialise,
 // `vio_jump` shifts the VIO's estimate and map; in 3, `depth_blind` invalidates pixels before

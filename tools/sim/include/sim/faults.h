@@ -1,4 +1,4 @@
-// Fault injection in the closed loop (docs/simulator.md, "Faults"): the `--faults SPEC`
+// Fault injection in the closed loop (docs/fault_injection.md): the `--faults SPEC`
 // grammar, its parameters, and the per-run injector that draws the faults frame by frame.
 //
 // Grammar: SPEC = "" | "none" | CLASS (";" CLASS)*, CLASS = NAME [":" KEY "=" NUMBER ("," KEY

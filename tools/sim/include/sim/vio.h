@@ -198,7 +198,7 @@ class Vio {
   void SetKnownMap(std::vector<Vec3> points_W) { known_map_ = std::move(points_W); }
   VioEstimate Process(const FeatureFrame& frame, const ImuMeasurement& imu);
 
-  // Fault injection (sim/faults.h, docs/simulator.md "Faults"); never called without faults.
+  // Fault injection (sim/faults.h, docs/fault_injection.md); never called without faults.
   // A re-localisation jump: the whole state (pose, map, tracks, the oracle map, covariances)
   // moves rigidly, rotated by yaw_rad about the current estimated position and then shifted by
   // dp_W; the VIO keeps tracking from the jumped pose against its jumped map. last() moves too.
