@@ -201,7 +201,8 @@ void RunFrames(benchmark::State& state, const char* name, const std::vector<Fram
   }
   for (auto _ : state) {
     const FrameScene& scene = scenes[static_cast<std::size_t>(frames) % scenes.size()];
-    session.config().seed = seed++;
+    config.seed = seed++;
+    session.Reconfigure(config);
     const auto r = session.Plan(scene.input, scene.depth);
     if (!r.ok()) {
       state.SkipWithError(r.status().message().c_str());

@@ -10,10 +10,12 @@
 #include <hwy/aligned_allocator.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include "paplan/kernels/perception_engine.h"
+#include "information_axis.h"
 #include "paplan/kernels/perception_simd.h"
 
 namespace {
@@ -102,8 +104,10 @@ BENCHMARK(BM_PerceptionCost_Scalar)->Apply(Sweep);
 BENCHMARK(BM_PerceptionCost_Simd)->Apply(Sweep);
 BENCHMARK(BM_PerceptionCost_Cuda)->Apply(Sweep)->UseRealTime();
 
-// The information kernel alone, on pre-sampled poses, per vectorisation axis.
-void RunAxis(benchmark::State& state, kernels::SimdAxis axis) {
+// The information kernel alone, on pre-sampled poses, per vectorisation axis: the product's
+// (lanes = features, compacted) or one of the variants it was chosen over (information_axis.h),
+// which must first give the product kernel's sums on the first scene.
+void RunAxis(benchmark::State& state, kernels::InformationFn fn) {
   const int n_features = static_cast<int>(state.range(0)), n_samples = static_cast<int>(state.range(1));
   const kernels::SimdKernels k = kernels::SelectSimdKernels();
   std::vector<Scene> scenes = MakeScenes(n_features, n_samples);
@@ -141,7 +145,28 @@ void RunAxis(benchmark::State& state, kernels::SimdAxis axis) {
   const std::size_t info_stride = static_cast<std::size_t>(max_total) + kernels::kFeaturePad;
   std::vector<double> info(info_stride * kernels::kInfoEntries);
   std::vector<int> visible(static_cast<std::size_t>(max_total));
-  const kernels::InformationFn fn = k.information[static_cast<int>(axis)];
+  {
+    const Prepared& p = prepared.front();
+    std::vector<double> want(info.size());
+    std::vector<int> want_visible(visible.size());
+    k.information(p.camera, p.features.table(), p.pose_table, 0, p.total, aligned, want.data(), info_stride,
+                  want_visible.data());
+    fn(p.camera, p.features.table(), p.pose_table, 0, p.total, aligned, info.data(), info_stride, visible.data());
+    for (int q = 0; q < p.total; ++q) {
+      double scale = 1.0;
+      for (int e = 0; e < kernels::kInfoEntries; ++e)
+        scale = std::max(scale, std::fabs(want[static_cast<std::size_t>(e) * info_stride + static_cast<std::size_t>(q)]));
+      bool same = visible[static_cast<std::size_t>(q)] == want_visible[static_cast<std::size_t>(q)];
+      for (int e = 0; e < kernels::kInfoEntries; ++e) {
+        const std::size_t at = static_cast<std::size_t>(e) * info_stride + static_cast<std::size_t>(q);
+        same = same && std::fabs(info[at] - want[at]) <= 2e-5 * scale;
+      }
+      if (!same) {
+        state.SkipWithError("the kernel's sums differ from the product kernel's");
+        return;
+      }
+    }
+  }
   long long items = 0;
   std::size_t i = 0;
   for (auto _ : state) {
@@ -156,9 +181,9 @@ void RunAxis(benchmark::State& state, kernels::SimdAxis axis) {
   state.SetLabel(k.target);
 }
 
-void BM_InformationAxis_FeaturesCompacted(benchmark::State& s) { RunAxis(s, kernels::SimdAxis::kFeaturesCompacted); }
-void BM_InformationAxis_FeaturesMasked(benchmark::State& s) { RunAxis(s, kernels::SimdAxis::kFeaturesMasked); }
-void BM_InformationAxis_Poses(benchmark::State& s) { RunAxis(s, kernels::SimdAxis::kPoses); }
+void BM_InformationAxis_FeaturesCompacted(benchmark::State& s) { RunAxis(s, kernels::SelectSimdKernels().information); }
+void BM_InformationAxis_FeaturesMasked(benchmark::State& s) { RunAxis(s, paplan::bench::MaskedInformationKernel()); }
+void BM_InformationAxis_Poses(benchmark::State& s) { RunAxis(s, paplan::bench::AcrossPosesInformationKernel()); }
 // The sweep plus the feature counts around the crossover of the two fastest axes.
 void AxisSweep(benchmark::internal::Benchmark* b) {
   Sweep(b);

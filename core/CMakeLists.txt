@@ -7,6 +7,7 @@ add_library(paplan_core
   candidate_sampler.cc
   collision_checker.cc
   config.cc
+  cost_scenario.cc
   depth_image.cc
   feasibility.cc
   flatness.cc
@@ -14,8 +15,10 @@ add_library(paplan_core
   frame_memory.cc
   frame.cc
   json_reader.cc
+  json_text.cc
   polynomial.cc
   planner_options.cc
+  planner_options_text.cc
   pyramid_builder.cc
   trajectory.cc
   yaw_policy.cc

@@ -1,117 +1,14 @@
 #include "paplan/core/json_reader.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
-#include <functional>
-#include <filesystem>
 #include <limits>
 #include <sstream>
-#include <unordered_set>
-#include <vector>
 
 #include "paplan/core/limits.h"
 
 namespace paplan::core {
 
 namespace {
-
-// Markers as decoded strings, and as they are written into the JSON text (escaped U+0001).
-constexpr const char* kNan = "\x01paplan:NaN";
-constexpr const char* kInf = "\x01paplan:Infinity";
-constexpr const char* kNegInf = "\x01paplan:-Infinity";
-constexpr const char* kNanText = "\"\\u0001paplan:NaN\"";
-constexpr const char* kInfText = "\"\\u0001paplan:Infinity\"";
-constexpr const char* kNegInfText = "\"\\u0001paplan:-Infinity\"";
-// A number literal beyond double range (e.g. 1e400) becomes this marker followed by its text,
-// so that the getter that reads it names its field instead of the parser failing on it.
-constexpr const char* kOverflow = "\x01paplan:overflow:";
-constexpr const char* kOverflowText = "\"\\u0001paplan:overflow:";
-
-bool IsDigit(char c) { return c >= '0' && c <= '9'; }
-
-// The length of the JSON number literal at in[i] (0 if there is none).
-std::size_t NumberLength(const std::string& in, std::size_t i) {
-  std::size_t k = i;
-  if (k < in.size() && in[k] == '-') ++k;
-  const std::size_t digits = k;
-  while (k < in.size() && IsDigit(in[k])) ++k;
-  if (k == digits) return 0;
-  if (k < in.size() && in[k] == '.') {
-    ++k;
-    while (k < in.size() && IsDigit(in[k])) ++k;
-  }
-  if (k < in.size() && (in[k] == 'e' || in[k] == 'E')) {
-    std::size_t e = k + 1;
-    if (e < in.size() && (in[e] == '+' || in[e] == '-')) ++e;
-    const std::size_t exp_digits = e;
-    while (e < in.size() && IsDigit(in[e])) ++e;
-    if (e > exp_digits) k = e;
-  }
-  return k - i;
-}
-
-// Replaces bare NaN / Infinity / -Infinity tokens (outside strings), and number literals beyond
-// double range, by marker strings.
-std::string MarkNonFinite(const std::string& in) {
-  std::string out;
-  out.reserve(in.size());
-  bool in_str = false;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const char c = in[i];
-    if (in_str) {
-      out += c;
-      if (c == '\\' && i + 1 < in.size()) out += in[++i];
-      else if (c == '"') in_str = false;
-      continue;
-    }
-    if (c == '"') {
-      in_str = true;
-      out += c;
-      continue;
-    }
-    auto match = [&](const char* tok) { return in.compare(i, std::char_traits<char>::length(tok), tok) == 0; };
-    if (match("NaN")) {
-      out += kNanText;
-      i += 2;
-    } else if (match("-Infinity")) {
-      out += kNegInfText;
-      i += 8;
-    } else if (match("Infinity")) {
-      out += kInfText;
-      i += 7;
-    } else if (const std::size_t n = (c == '-' || IsDigit(c)) ? NumberLength(in, i) : 0; n > 0) {
-      const std::string token = in.substr(i, n);
-      const double v = std::strtod(token.c_str(), nullptr);
-      if (std::isinf(v)) {
-        out += kOverflowText;
-        out += token;
-        out += '"';
-      } else {
-        out += token;
-      }
-      i += n - 1;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-std::string TypeName(const nlohmann::json& j) {
-  if (j.is_string()) {
-    const auto& s = j.get_ref<const std::string&>();
-    if (s == kNan) return "NaN";
-    if (s == kInf) return "Infinity";
-    if (s == kNegInf) return "-Infinity";
-    if (s.rfind(kOverflow, 0) == 0)
-      return s.substr(std::char_traits<char>::length(kOverflow)) + " (out of double range)";
-  }
-  return j.type_name();
-}
 
 std::string Num(double v) {
   std::ostringstream s;
@@ -120,148 +17,18 @@ std::string Num(double v) {
 }
 
 double ToNumber(const nlohmann::json& j, const std::string& path) {
-  if (!j.is_number()) throw FieldError(path + ": expected a number, got " + TypeName(j));
+  if (!j.is_number()) throw FieldError(path + ": expected a number, got " + JsonTypeName(j));
   const double v = j.get<double>();
   if (!std::isfinite(v)) throw FieldError(path + ": expected a finite number, got " + Num(v));
   return v;
 }
 
-// Follows the parser through the document to name the place of a duplicate key, and bounds
-// the nesting depth.
-class KeyTracker {
- public:
-  KeyTracker(const char* streamed_key, const ElementSink* sink) : streamed_key_(streamed_key), sink_(sink) {}
-
-  bool operator()(int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
-    using E = nlohmann::json::parse_event_t;
-    switch (event) {
-      case E::object_start:
-      case E::array_start:
-        if (depth >= limits::kMaxJsonDepth)
-          throw FieldError(Path() + ": nesting deeper than " + std::to_string(limits::kMaxJsonDepth) + " levels");
-        frames_.push_back(Frame{event == E::array_start, 0, {}, {}});
-        break;
-      case E::key: {
-        Frame& f = frames_.back();
-        const std::string& key = parsed.get_ref<const std::string&>();
-        if (!f.keys.insert(key).second) {
-          f.key = key;
-          throw FieldError(Path() + ": duplicate key");
-        }
-        f.key = key;
-        break;
-      }
-      case E::object_end:
-      case E::array_end:
-        frames_.pop_back();
-        return Complete(parsed);
-      case E::value:
-        return Complete(parsed);
-    }
-    return true;
-  }
-
- private:
-  struct Frame {
-    bool array;
-    std::size_t index;
-    std::string key;
-    std::unordered_set<std::string> keys;
-  };
-
-  // A value is complete: an element of the streamed array goes to the sink and is dropped from
-  // the document (the callback's false).
-  bool Complete(const nlohmann::json& parsed) {
-    if (frames_.empty() || !frames_.back().array) return true;
-    const bool streamed = sink_ != nullptr && frames_.size() == 2 && !frames_[0].array && frames_[0].key == streamed_key_;
-    if (streamed) (*sink_)(frames_.back().index, parsed);
-    ++frames_.back().index;
-    return !streamed;
-  }
-
-  std::string Path() const {
-    std::string p;
-    for (const Frame& f : frames_) {
-      if (f.array) {
-        p += "[" + std::to_string(f.index) + "]";
-      } else if (!f.key.empty() || !f.keys.empty()) {
-        if (!p.empty()) p += ".";
-        p += f.key;
-      }
-    }
-    return p.empty() ? "(top level)" : p;
-  }
-
-  const char* streamed_key_;
-  const ElementSink* sink_;
-  std::vector<Frame> frames_;
-};
-
-Expected<nlohmann::json> Parse(std::string text, const std::string& source, const char* streamed_key,
-                               const ElementSink* sink) {
-  if (text.size() > limits::kMaxJsonBytes)
-    return Status::InvalidArgument(source + ": larger than the limit of " + std::to_string(limits::kMaxJsonBytes) +
-                                   " bytes");
-  try {
-    std::string marked = MarkNonFinite(text);
-    std::string().swap(text);  // one copy of the text at a time
-    KeyTracker tracker(streamed_key, sink);
-    return nlohmann::json::parse(marked, std::ref(tracker));
-  } catch (const FieldError& e) {
-    return Status::InvalidArgument(std::string(e.what()) + " (" + source + ")");
-  } catch (const nlohmann::json::exception& e) {
-    std::string what = e.what();
-    // "[json.exception.parse_error.101] parse error at line 1, column 2: ..." → drop the tag.
-    const auto pos = what.find("] ");
-    if (pos != std::string::npos) what = what.substr(pos + 2);
-    return Status::InvalidArgument(source + ": invalid JSON: " + what);
-  }
-}
-
 }  // namespace
-
-Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::string& source) {
-  return Parse(text, source, nullptr, nullptr);
-}
-
-Expected<nlohmann::json> ReadJsonFile(const std::string& path) { return ReadJsonFile(path, "", nullptr); }
-
-Expected<nlohmann::json> ReadJsonFile(const std::string& path, const char* streamed_key, const ElementSink* sink) {
-  // The size is checked before anything is read; a stream without one (a pipe, /dev/zero) is
-  // read in blocks and given up as soon as it passes the limit.
-  const std::string too_large = path + ": larger than the limit of " + std::to_string(limits::kMaxJsonBytes) + " bytes";
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return Status::InvalidArgument(path + ": is a directory, not a file");
-  if (std::filesystem::is_regular_file(path, ec)) {
-    const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    if (!ec && size > limits::kMaxJsonBytes) return Status::InvalidArgument(too_large);
-  }
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return Status::NotFound(path + ": cannot open file");
-  std::string text;
-  std::vector<char> block(1 << 20);
-  bool failed = false, too_big = false;
-  for (;;) {
-    const ssize_t n = ::read(fd, block.data(), block.size());
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) failed = true;
-    if (n <= 0) break;
-    if (text.size() + static_cast<std::size_t>(n) > limits::kMaxJsonBytes) {
-      too_big = true;
-      break;
-    }
-    text.append(block.data(), static_cast<std::size_t>(n));
-  }
-  ::close(fd);
-  if (too_big) return Status::InvalidArgument(too_large);
-  if (failed) return Status::InvalidArgument(path + ": cannot read file");
-  return Parse(std::move(text), path, streamed_key, sink);
-}
 
 JsonObject::JsonObject(const nlohmann::json& j, std::string path) : j_(j), path_(std::move(path)) {
   if (!j_.is_object())
     throw FieldError((path_.empty() ? std::string("(top level)") : path_) + ": expected an object, got " +
-                     TypeName(j_));
+                     JsonTypeName(j_));
 }
 
 std::string JsonObject::Field(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
@@ -304,7 +71,7 @@ double JsonObject::Number(const char* key, double fallback, double min_value, do
 long long JsonObject::Integer(const char* key, long long fallback, long long min_value, long long max_value) const {
   if (!Has(key)) return fallback;
   const auto& j = Raw(key);
-  if (!j.is_number_integer()) Fail(key, "expected an integer, got " + TypeName(j));
+  if (!j.is_number_integer()) Fail(key, "expected an integer, got " + JsonTypeName(j));
   const std::string range = "must be in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "], got ";
   if (j.is_number_unsigned()) {
     const unsigned long long u = j.get<unsigned long long>();
@@ -319,7 +86,7 @@ long long JsonObject::Integer(const char* key, long long fallback, long long min
 std::uint64_t JsonObject::Unsigned(const char* key, std::uint64_t fallback) const {
   if (!Has(key)) return fallback;
   const auto& j = Raw(key);
-  if (!j.is_number_integer()) Fail(key, "expected an integer, got " + TypeName(j));
+  if (!j.is_number_integer()) Fail(key, "expected an integer, got " + JsonTypeName(j));
   if (j.is_number_unsigned()) return j.get<std::uint64_t>();
   const long long v = j.get<long long>();
   if (v < 0) Fail(key, "must be >= 0, got " + std::to_string(v));
@@ -329,21 +96,21 @@ std::uint64_t JsonObject::Unsigned(const char* key, std::uint64_t fallback) cons
 bool JsonObject::Bool(const char* key, bool fallback) const {
   if (!Has(key)) return fallback;
   const auto& j = Raw(key);
-  if (!j.is_boolean()) Fail(key, "expected true or false, got " + TypeName(j));
+  if (!j.is_boolean()) Fail(key, "expected true or false, got " + JsonTypeName(j));
   return j.get<bool>();
 }
 
 std::string JsonObject::String(const char* key, const std::string& fallback) const {
   if (!Has(key)) return fallback;
   const auto& j = Raw(key);
-  if (!j.is_string() || TypeName(j) != "string") Fail(key, "expected a string, got " + TypeName(j));
+  if (!j.is_string() || JsonTypeName(j) != "string") Fail(key, "expected a string, got " + JsonTypeName(j));
   return j.get<std::string>();
 }
 
 double NumberAt(const nlohmann::json& j, const std::string& path) { return ToNumber(j, path); }
 
 Vec3 Vector3At(const nlohmann::json& j, const std::string& path) {
-  if (!j.is_array()) throw FieldError(path + ": expected an array of 3 numbers, got " + TypeName(j));
+  if (!j.is_array()) throw FieldError(path + ": expected an array of 3 numbers, got " + JsonTypeName(j));
   if (j.size() != 3)
     throw FieldError(path + ": expected an array of 3 numbers, got " + std::to_string(j.size()) + " elements");
   Vec3 v;
@@ -386,7 +153,7 @@ JsonObject JsonObject::Object(const char* key) const { return JsonObject(Raw(key
 
 const nlohmann::json& JsonObject::Array(const char* key) const {
   const auto& j = Raw(key);
-  if (!j.is_array()) Fail(key, "expected an array, got " + TypeName(j));
+  if (!j.is_array()) Fail(key, "expected an array, got " + JsonTypeName(j));
   return j;
 }
 

@@ -304,7 +304,7 @@ class SimdEngine final : public FloatEngine {
       scratch_size_ = scratch;
     }
     // Poses in chunks so that the float64 Λ buffer stays small and in cache.
-    const InformationFn information = kernels_.information[static_cast<int>(SimdAxis::kFeaturesCompacted)];
+    const InformationFn information = kernels_.information;
     const double scale = 1.0 / static_cast<double>(kcam_.sigma2);
     for (int p0 = first; p0 < first + count; p0 += kChunk) {
       const int n = std::min(kChunk, first + count - p0);

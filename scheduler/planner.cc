@@ -217,6 +217,10 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
 
 }  // namespace
 
+// Step's rules, in order (docs/scheduler.md, "Receding horizon"): 1 the goal; 2 the
+// incumbent's rest re-checked (RecheckRest); 3 the held stop (VerifiedStop); 4 the frame planned
+// and the better of it and the rest kept (Adopt); 5–6 nothing left to fly: brake or keep
+// (BrakeOrKeep); 7 at rest with nothing: a way out (TakeWayOut).
 core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_in, double t_now,
                                                         CollisionStage& collision, kernels::Backend backend,
                                                         std::optional<FrameClock::time_point> start_at,
@@ -227,58 +231,11 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
     r.status = StepStatus::kGoalReached;
     return r;
   }
-  // Under yaw_mode aware every trajectory of the frame starts at the yaw rate and acceleration
-  // of the incumbent at this time (the yaw being flown; 0 without one): the yaw rate stays
-  // continuous across replans (core/yaw_policy.h).
-  // The dead ends met so far enter the frame's costs (FrameInput::dead_ends).
-  // (The frame is copied only for these.)
-  std::optional<core::YawProfile> incumbent_yaw;
+  const std::optional<core::YawProfile> incumbent_yaw = IncumbentYaw(frame_in);
   std::optional<FrameInput> adjusted;
-  if (frame_in.config.yaw_mode == core::YawMode::kAware && incumbent_) {
-    const Choice& c = incumbent_->choice;
-    incumbent_yaw.emplace(incumbent_->trajectory(), frame_in.config.yaw_policy(frame_in.goal), c.yaw0, c.yaw_end,
-                          c.yaw_rate0, c.yaw_acc0);
-    const double elapsed = t_now - incumbent_->t_start;
-    adjusted.emplace(frame_in);
-    double unused;
-    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &adjusted->yaw_rate);
-    adjusted->yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
-  }
-  if (!way_outs_.empty()) {
-    if (!adjusted) adjusted.emplace(frame_in);
-    adjusted->dead_ends = dead_ends();
-  }
-  const FrameInput& in = adjusted ? *adjusted : frame_in;
+  const FrameInput& in = WithIncumbentState(frame_in, t_now, incumbent_yaw, &adjusted);
 
-  if (incumbent_) {
-    const double elapsed = t_now - incumbent_->t_start;
-    const double rest_T = incumbent_->choice.T - elapsed;
-    if (rest_T > kMinRestS) {
-      const core::Trajectory traj = incumbent_->trajectory();
-      Choice spec;
-      spec.p0 = traj.Position(elapsed);
-      spec.v0 = traj.Velocity(elapsed);
-      spec.a0 = traj.Acceleration(elapsed);
-      spec.pf = incumbent_->choice.pf;
-      spec.T = rest_T;
-      spec.yaw0 = in.yaw;
-      // Aware: the rest of the yaw being flown, from its own state now (Bellman, as the
-      // position's), to the same end yaw.
-      if (incumbent_yaw) incumbent_yaw->Evaluate(traj, elapsed, &spec.yaw0, &spec.yaw_rate0);
-      spec.yaw_acc0 = in.yaw_acceleration;
-      spec.yaw_end = incumbent_->choice.yaw_end;
-      spec.id = incumbent_->choice.id;
-      Choice rest;
-      CheckedOrRemembered checked(collision);
-      const auto stage = EvaluateOne(in, checked, backend, spec, &rest);
-      if (!stage.ok()) return stage.status();
-      r.incumbent_verified = *stage == core::Stage::kEvaluated;
-      // Safe to go on flying: feasible and cleared, whatever its perception verdict.
-      r.incumbent_clear = r.incumbent_verified || *stage == core::Stage::kPerceptionDegenerate;
-      r.incumbent_remembered = r.incumbent_clear && checked.remembered();
-      r.incumbent_rest = rest;
-    }
-  }
+  if (const core::Status s = RecheckRest(in, t_now, incumbent_yaw, collision, backend, &r); !s.ok()) return s;
 
   // The way to stop, held every frame: from the current state, verified on this frame and the
   // memory. Found before the search, inside the frame's time.
@@ -290,54 +247,130 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   if (!frame.ok()) return frame.status();
   r.frame = std::move(*frame);
   if (!DeterministicMode(in.config)) ObserveFrame(r.frame.counters);
-  const bool have_candidate = r.frame.best.has_value();
-  // A rest re-planned from an off-track state that this frame verifies is cleared from now on.
-  if (incumbent_ && !incumbent_->cleared && r.incumbent_verified)
-    incumbent_ = Incumbent{*r.incumbent_rest, t_now, in.odometer, true};
-  if (have_candidate && (!r.incumbent_verified || r.frame.best->c_tot < r.incumbent_rest->c_tot)) {
-    incumbent_ = Incumbent{*r.frame.best, t_now, in.odometer};
-    r.switched = true;
-  } else if (!have_candidate && !r.incumbent_verified) {
-    // Nothing this frame and its memory clear is left to fly: stop on the held stop. Only when
-    // no stop clears either, keep following the incumbent (it ends at rest, and was cleared
-    // when chosen) and report it (docs/scheduler.md). An incumbent that is clear but
-    // perception-degenerate (too few features along it) is kept: that is no danger.
-    // A rest that is not cleared only because the view and the memory no longer cover it was
-    // cleared when chosen; in a static world it stays free while the estimate's drift since
-    // then is within the margin between the planning and the true radius.
-    if (r.incumbent_rest && !r.incumbent_clear) {
-      r.obstacle_seen = collision.SeesObstacle(r.incumbent_rest->trajectory());
-      const double drift = in.config.memory.drift_per_m * (in.odometer - incumbent_->odometer);
-      r.certificate_held =
-          incumbent_->cleared && !r.obstacle_seen && drift < in.config.radius_plan - in.config.radius_true;
-    }
-    if (r.stop && r.incumbent_rest && !r.incumbent_clear && !r.certificate_held) {
-      incumbent_ = Incumbent{*r.stop, t_now, in.odometer};
-      r.switched = true;
-      r.status = StepStatus::kBraking;
-    } else {
-      r.status = StepStatus::kNoSolution;
-    }
-    // At rest with nothing ahead that clears: a way out that changes the view (backing off or
-    // stepping aside into space the memory saw free), rather than hovering for ever.
-    if (!r.incumbent_rest && in.config.way_out && in.state.v.norm() < kWayOutSpeed) {
-      std::vector<int> taken;
-      for (const WayOutTaken& w : way_outs_)
-        if ((w.p - in.state.p).norm() <= kWayOutSamePlace) taken.push_back(w.kind);
-      int kind = -1;
-      auto out = WayOut(in, collision, backend, taken, &kind);
-      if (!out.ok()) return out.status();
-      if (*out) {
-        way_outs_.push_back({in.state.p, kind});
-        if (way_outs_.size() > kMaxWayOuts) way_outs_.erase(way_outs_.begin());
-        incumbent_ = Incumbent{**out, t_now, in.odometer};
-        r.switched = true;
-        r.way_out = true;
-        r.status = StepStatus::kOk;
-      }
-    }
-  }
+  if (Adopt(in, t_now, &r)) return r;
+  BrakeOrKeep(in, t_now, collision, &r);
+  if (const core::Status s = TakeWayOut(in, t_now, collision, backend, &r); !s.ok()) return s;
   return r;
+}
+
+std::optional<core::YawProfile> RecedingHorizonPlanner::IncumbentYaw(const FrameInput& in) const {
+  if (in.config.yaw_mode != core::YawMode::kAware || !incumbent_) return std::nullopt;
+  const Choice& c = incumbent_->choice;
+  return core::YawProfile(incumbent_->trajectory(), in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0,
+                          c.yaw_acc0);
+}
+
+const FrameInput& RecedingHorizonPlanner::WithIncumbentState(const FrameInput& frame_in, double t_now,
+                                                             const std::optional<core::YawProfile>& incumbent_yaw,
+                                                             std::optional<FrameInput>* adjusted) const {
+  // Under yaw_mode aware every trajectory of the frame starts at the yaw rate and acceleration
+  // of the incumbent at this time (the yaw being flown; 0 without one): the yaw rate stays
+  // continuous across replans (core/yaw_policy.h). The dead ends met so far enter the frame's
+  // costs (FrameInput::dead_ends). The frame is copied only for these.
+  if (incumbent_yaw) {
+    const double elapsed = t_now - incumbent_->t_start;
+    adjusted->emplace(frame_in);
+    double unused;
+    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &(*adjusted)->yaw_rate);
+    (*adjusted)->yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
+  }
+  if (!way_outs_.empty()) {
+    if (!*adjusted) adjusted->emplace(frame_in);
+    (*adjusted)->dead_ends = dead_ends();
+  }
+  return *adjusted ? **adjusted : frame_in;
+}
+
+core::Status RecedingHorizonPlanner::RecheckRest(const FrameInput& in, double t_now,
+                                                 const std::optional<core::YawProfile>& incumbent_yaw,
+                                                 CollisionStage& collision, kernels::Backend backend,
+                                                 StepResult* r) const {
+  if (!incumbent_) return core::Status::Ok();
+  const double elapsed = t_now - incumbent_->t_start;
+  const double rest_T = incumbent_->choice.T - elapsed;
+  if (rest_T <= kMinRestS) return core::Status::Ok();
+  const core::Trajectory traj = incumbent_->trajectory();
+  Choice spec;
+  spec.p0 = traj.Position(elapsed);
+  spec.v0 = traj.Velocity(elapsed);
+  spec.a0 = traj.Acceleration(elapsed);
+  spec.pf = incumbent_->choice.pf;
+  spec.T = rest_T;
+  spec.yaw0 = in.yaw;
+  // Aware: the rest of the yaw being flown, from its own state now (Bellman, as the
+  // position's), to the same end yaw.
+  if (incumbent_yaw) incumbent_yaw->Evaluate(traj, elapsed, &spec.yaw0, &spec.yaw_rate0);
+  spec.yaw_acc0 = in.yaw_acceleration;
+  spec.yaw_end = incumbent_->choice.yaw_end;
+  spec.id = incumbent_->choice.id;
+  Choice rest;
+  CheckedOrRemembered checked(collision);
+  const auto stage = EvaluateOne(in, checked, backend, spec, &rest);
+  if (!stage.ok()) return stage.status();
+  r->incumbent_verified = *stage == core::Stage::kEvaluated;
+  // Safe to go on flying: feasible and cleared, whatever its perception verdict.
+  r->incumbent_clear = r->incumbent_verified || *stage == core::Stage::kPerceptionDegenerate;
+  r->incumbent_remembered = r->incumbent_clear && checked.remembered();
+  r->incumbent_rest = rest;
+  return core::Status::Ok();
+}
+
+bool RecedingHorizonPlanner::Adopt(const FrameInput& in, double t_now, StepResult* r) {
+  const bool have_candidate = r->frame.best.has_value();
+  // A rest re-planned from an off-track state that this frame verifies is cleared from now on.
+  if (incumbent_ && !incumbent_->cleared && r->incumbent_verified)
+    incumbent_ = Incumbent{*r->incumbent_rest, t_now, in.odometer, true};
+  if (have_candidate && (!r->incumbent_verified || r->frame.best->c_tot < r->incumbent_rest->c_tot)) {
+    incumbent_ = Incumbent{*r->frame.best, t_now, in.odometer};
+    r->switched = true;
+  }
+  return have_candidate || r->incumbent_verified;
+}
+
+void RecedingHorizonPlanner::BrakeOrKeep(const FrameInput& in, double t_now, CollisionStage& collision,
+                                         StepResult* r) {
+  // Nothing this frame and its memory clear is left to fly: stop on the held stop. Only when
+  // no stop clears either, keep following the incumbent (it ends at rest, and was cleared
+  // when chosen) and report it (docs/safety.md). An incumbent that is clear but
+  // perception-degenerate (too few features along it) is kept: that is no danger.
+  // A rest that is not cleared only because the view and the memory no longer cover it was
+  // cleared when chosen; in a static world it stays free while the estimate's drift since
+  // then is within the margin between the planning and the true radius.
+  if (r->incumbent_rest && !r->incumbent_clear) {
+    r->obstacle_seen = collision.SeesObstacle(r->incumbent_rest->trajectory());
+    const double drift = in.config.memory.drift_per_m * (in.odometer - incumbent_->odometer);
+    r->certificate_held =
+        incumbent_->cleared && !r->obstacle_seen && drift < in.config.radius_plan - in.config.radius_true;
+  }
+  if (r->stop && r->incumbent_rest && !r->incumbent_clear && !r->certificate_held) {
+    incumbent_ = Incumbent{*r->stop, t_now, in.odometer};
+    r->switched = true;
+    r->status = StepStatus::kBraking;
+  } else {
+    r->status = StepStatus::kNoSolution;
+  }
+}
+
+core::Status RecedingHorizonPlanner::TakeWayOut(const FrameInput& in, double t_now, CollisionStage& collision,
+                                                kernels::Backend backend, StepResult* r) {
+  // At rest with nothing ahead that clears: a way out that changes the view (backing off or
+  // stepping aside into space the memory saw free), rather than hovering for ever.
+  if (r->incumbent_rest || !in.config.way_out || in.state.v.norm() >= kWayOutSpeed) return core::Status::Ok();
+  std::vector<int> taken;
+  for (const WayOutTaken& w : way_outs_)
+    if ((w.p - in.state.p).norm() <= kWayOutSamePlace) taken.push_back(w.kind);
+  int kind = -1;
+  auto out = WayOut(in, collision, backend, taken, &kind);
+  if (!out.ok()) return out.status();
+  if (*out) {
+    way_outs_.push_back({in.state.p, kind});
+    if (way_outs_.size() > kMaxWayOuts) way_outs_.erase(way_outs_.begin());
+    incumbent_ = Incumbent{**out, t_now, in.odometer};
+    r->switched = true;
+    r->way_out = true;
+    r->status = StepStatus::kOk;
+  }
+  return core::Status::Ok();
 }
 
 std::pair<double, double> RecedingHorizonPlanner::TrackError(const core::VehicleState& state, double t_now) const {

@@ -22,6 +22,11 @@ void PlannerSession::Reset() {
 // The collision stage gives its mesh back to mesh_cache_: destroy it first.
 PlannerSession::~PlannerSession() { collision_.reset(); }
 
+void PlannerSession::Reconfigure(const core::PlannerConfig& config) {
+  config_ = config;
+  memory_.set_config(config_.memory_config());
+}
+
 core::Expected<FrameInput> PlannerSession::BeginFrame(const FrameData& frame, const core::DepthImage& depth,
                                                       std::uint64_t seed, double* setup_ms, bool remember,
                                                       double jump_m) {

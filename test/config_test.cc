@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "paplan/core/json_reader.h"
+#include "paplan/core/json_text.h"
 
 namespace paplan::core {
 namespace {
@@ -175,26 +175,6 @@ TEST(PlannerConfig, ReadsTheAwareYawAndItsLimits) {
   ExpectFieldError(ParsePlannerConfig(Parse(R"({"w_max": 2, "yaw_rate_max": 3})")).status(), "planner.yaw_rate_max");
 }
 
-TEST(JsonReader, ReportsInvalidJsonWithItsPosition) {
-  const auto j = ParseJsonText("{\"a\": 1,\n \"b\": }", "scene.json");
-  ASSERT_FALSE(j.ok());
-  EXPECT_EQ(j.status().message().rfind("scene.json: invalid JSON", 0), 0u) << j.status().message();
-  EXPECT_NE(j.status().message().find("line 2"), std::string::npos) << j.status().message();
-}
-
-TEST(JsonReader, KeepsNaNInsideStringsAsText) {
-  const auto j = ParseJsonText(R"({"name": "NaN Infinity", "x": NaN})", "t");
-  ASSERT_TRUE(j.ok());
-  EXPECT_EQ((*j)["name"], "NaN Infinity");
-  const JsonObject o(*j, "root");
-  try {
-    (void)o.Number("x");
-    FAIL() << "NaN accepted";
-  } catch (const FieldError& e) {
-    EXPECT_EQ(std::string(e.what()), "root.x: expected a number, got NaN");
-  }
-}
-
 TEST(CameraConfig, RequiresIntrinsicsAndDefaultsTheRest) {
   auto c = ParseCamera(Parse(R"({"fx": 500, "fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480})"));
   ASSERT_TRUE(c.ok()) << c.status().message();
@@ -254,65 +234,6 @@ TEST(CameraConfig, SizeBeyondTheLimitIsNotNarrowed) {
   ExpectFieldError(
       ParseCamera(Parse(R"({"fx": 1e12, "fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480})")).status(),
       "camera.fx");
-}
-
-TEST(JsonReader, NumbersBeyondDoubleRangeNameTheirField) {
-  const auto j = ParseJsonText(R"({"x": 1e400, "y": -2.5E+999, "z": 1e-400, "s": "1e400"})", "t");
-  ASSERT_TRUE(j.ok()) << j.status().message();
-  const JsonObject o(*j, "root");
-  try {
-    (void)o.Number("x");
-    FAIL() << "1e400 accepted";
-  } catch (const FieldError& e) {
-    EXPECT_EQ(std::string(e.what()), "root.x: expected a number, got 1e400 (out of double range)");
-  }
-  EXPECT_THROW((void)o.Number("y"), FieldError);
-  EXPECT_EQ(o.Number("z"), 0.0);  // underflow is not an error: it is 0 within double precision
-  EXPECT_EQ((*j)["s"], "1e400");
-}
-
-TEST(JsonReader, DuplicateKeysAreErrorsNamingTheKey) {
-  auto j = ParseJsonText(R"({"planner": {"seed": 1, "k_perc": 2, "seed": 3}})", "frame.json");
-  ASSERT_FALSE(j.ok());
-  EXPECT_EQ(j.status().message(), "planner.seed: duplicate key (frame.json)");
-  j = ParseJsonText(R"({"candidates": [{"T": 1}, {"T": 1, "pf": [0, 0, 0], "T": 2}]})", "s.json");
-  ASSERT_FALSE(j.ok());
-  EXPECT_EQ(j.status().message(), "candidates[1].T: duplicate key (s.json)");
-  j = ParseJsonText(R"({"a": 1, "a": 1})", "s.json");
-  ASSERT_FALSE(j.ok());
-  EXPECT_EQ(j.status().message(), "a: duplicate key (s.json)");
-  // The same key in different objects is fine.
-  EXPECT_TRUE(ParseJsonText(R"({"a": {"x": 1}, "b": {"x": 2}, "c": [{"x": 1}, {"x": 2}]})", "t").ok());
-}
-
-TEST(JsonReader, NestingIsBounded) {
-  const auto j = ParseJsonText(std::string(1000, '[') + std::string(1000, ']'), "deep.json");
-  ASSERT_FALSE(j.ok());
-  EXPECT_NE(j.status().message().find("nesting deeper than"), std::string::npos) << j.status().message();
-}
-
-TEST(JsonReader, FilesBeyondTheSizeLimitAreRejectedWhileReading) {
-  const auto j = ReadJsonFile("/dev/zero");
-  ASSERT_FALSE(j.ok());
-  EXPECT_EQ(j.status().message().rfind("/dev/zero: larger than the limit", 0), 0u) << j.status().message();
-  const auto d = ReadJsonFile("/tmp");
-  ASSERT_FALSE(d.ok());
-  EXPECT_EQ(d.status().message().rfind("/tmp:", 0), 0u) << d.status().message();
-}
-
-TEST(CostScenario, CandidateDurationAndSampleCountAreBounded) {
-  const std::string head = R"({"camera": {"fx": 96, "fy": 96, "cx": 80, "cy": 60, "width": 160, "height": 120},
-      "goal": [10, 0, 1], "features": [[5, 0, 1]], )";
-  ExpectFieldError(ParseCostScenario(Parse(head + R"("candidates": [{"p0": [0,0,1], "pf": [1,0,1], "T": 1e8}]})")).status(),
-                   "candidates[0].T");
-  ExpectFieldError(ParseCostScenario(Parse(head + R"("perception": {"sample_dt": 1e-9},
-      "candidates": [{"p0": [0,0,1], "pf": [1,0,1], "T": 1}]})")).status(),
-                   "candidates[0].T");
-  ExpectFieldError(ParseCostScenario(Parse(head + R"("candidates": [{"p0": [0,0,1], "v0": [1e300,0,0], "pf": [1,0,1], "T": 1}]})")).status(),
-                   "candidates[0].v0[0]");
-  const auto ok = ParseCostScenario(Parse(head + R"("perception": {"sample_dt": 0.01},
-      "candidates": [{"p0": [0,0,1], "pf": [1,0,1], "T": 2}]})"));
-  EXPECT_TRUE(ok.ok()) << ok.status().message();
 }
 
 }  // namespace

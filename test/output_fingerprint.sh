@@ -27,7 +27,7 @@ py=/usr/bin/python3
 # Drops the wall-clock fields from JSON (one document or one per line) and from CSV columns.
 strip() {
   "$py" - "$1" <<'EOF'
-import csv, io, json, sys
+import csv, io, json, os, re, sys
 path = sys.argv[1]
 TIMING = ("stage_ms", "overrun_ms", "wall_s", "elapsed_s", "frame_ms", "mesh_ms", "plan_ms",
           "setup_ms", "time_ms", "ms")
@@ -43,8 +43,9 @@ if path.endswith(".csv"):
     rows = list(csv.reader(io.StringIO(text)))
     keep = [i for i, name in enumerate(rows[0]) if not (name.endswith("_ms") or name in TIMING)]
     sys.stdout.write("\n".join(",".join(r[i] for i in keep) for r in rows) + "\n")
-elif path.endswith(".md"):
-    sys.stdout.write("\n".join(l for l in text.splitlines() if " ms" not in l and "took" not in l))
+elif path.endswith(".txt"):  # the demo's table: its last column is the frame's wall time
+    text = text.replace(os.path.dirname(path), "OUT")
+    sys.stdout.write("\n".join(re.sub(r"[|][ 0-9.]+$", "|", l) for l in text.splitlines()) + "\n")
 else:
     try:
         docs = [json.loads(text)]
@@ -58,8 +59,8 @@ sum() {  # NAME FILE
   printf '%s  %s\n' "$(strip "$2" | md5sum | cut -d' ' -f1)" "$1"
 }
 
-"$paplan" demo --seed 1 --png "" --write-frame "$out/demo" > "$out/demo.json"
-sum "demo --seed 1" "$out/demo.json"
+"$paplan" demo --seed 1 --png "" --write-frame "$out/demo" > "$out/demo.txt" 2>&1
+sum "demo --seed 1" "$out/demo.txt"
 for t in 1 2; do
   "$paplan" plan "$out/demo/frame.json" --threads $t > "$out/plan_demo_t$t.json"
   sum "plan demo frame, $t threads" "$out/plan_demo_t$t.json"

@@ -91,7 +91,7 @@ TEST(SimdSampler, MatchesTheReferencePosesIncludingYawHolds) {
   std::printf("worst scaled pose-field error %.3g (%s)\n", worst, k.target);
 }
 
-TEST(SimdInformation, EveryAxisMatchesTheFloat64InformationMatrix) {
+TEST(SimdInformation, MatchesTheFloat64InformationMatrix) {
   const SimdKernels k = SelectSimdKernels();
   for (int nf : {0, 1, 7, 150, 500}) {
     testing::PerceptionSceneSpec spec;
@@ -107,11 +107,11 @@ TEST(SimdInformation, EveryAxisMatchesTheFloat64InformationMatrix) {
     const KernelCamera kc = MakeKernelCamera(c);
     auto scratch = hwy::AllocateAligned<float>(3 * (static_cast<std::size_t>(nf) + 2 * kFeaturePad));
     const std::size_t stride = static_cast<std::size_t>(total) + kFeaturePad;
-    for (int axis = 0; axis < 3; ++axis) {
-      SCOPED_TRACE("features " + std::to_string(nf) + ", axis " + std::to_string(axis));
+    {
+      SCOPED_TRACE("features " + std::to_string(nf));
       std::vector<double> info(stride * kInfoEntries, 0.0);
       std::vector<int> visible(static_cast<std::size_t>(total), -1);
-      k.information[axis](kc, table, sampled.table, 0, total, scratch.get(), info.data(), stride, visible.data());
+      k.information(kc, table, sampled.table, 0, total, scratch.get(), info.data(), stride, visible.data());
       int q = 0;
       for (int i = 0; i < s.batch.size(); ++i) {
         for (const PoseSample& p : SamplePoses(s.batch.trajectory(i), s.batch.yaw_profile(i), s.perception.sample_dt)) {

@@ -134,7 +134,9 @@ TEST(PlannerSession, FrameKPlansWithTheSeedOfFrameK) {
   // Frame 0's choice is the one-frame search's with the seed FrameSeed(11, 0); Plan draws with
   // the configured seed itself.
   PlannerSession c(f.in.config);
-  c.config().seed = FrameSeed(11, 0);
+  core::PlannerConfig seeded = f.in.config;
+  seeded.seed = FrameSeed(11, 0);
+  c.Reconfigure(seeded);
   const FrameResult zero = c.Plan(f.in, f.depth).value();
   ASSERT_TRUE(zero.best.has_value() && first[0].best.has_value());
   EXPECT_EQ(zero.best->id, first[0].best->id);

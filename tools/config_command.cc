@@ -5,7 +5,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "paplan/core/json_reader.h"
+#include "paplan/core/json_text.h"
 #include "paplan/core/planner_options.h"
 
 namespace paplan::tools {

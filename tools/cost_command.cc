@@ -7,6 +7,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "paplan/core/config.h"
+#include "paplan/core/cost_scenario.h"
 #include "paplan/core/json_reader.h"
 #include "paplan/kernels/perception_engine.h"
 #include "paplan/scheduler/cost_evaluation.h"

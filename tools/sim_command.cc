@@ -10,7 +10,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "paplan/core/json_reader.h"
+#include "paplan/core/json_text.h"
 #include "paplan/core/planner_options.h"
 #include "paplan/core/yaw_policy.h"
 #include "sim/closed_loop.h"

@@ -53,12 +53,17 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
   // it from frame to frame. Shared by the copies of the PlannerFn.
   auto session = std::make_shared<scheduler::PlannerSession>(options.config, options.backend);
   return [options, session](const sim::PlanRequest& req) -> sim::PlanResult {
-    if (req.frame == 0) session->Reset();
-    core::PlannerConfig& cfg = session->config();
-    cfg.k_perc = req.k_perc;
-    cfg.seed = req.seed;  // the flight's: the session derives each frame's (FrameSeed)
-    cfg.yaw_hold_radius = req.yaw_hold_radius;
-    cfg.yaw_mode = req.yaw_mode;
+    if (req.frame == 0) {
+      // A new flight: the request's perception weight, seed and yaw rule are the flight's, the
+      // same at every frame of it (sim/closed_loop.h).
+      core::PlannerConfig cfg = options.config;
+      cfg.k_perc = req.k_perc;
+      cfg.seed = req.seed;  // the flight's: the session derives each frame's (FrameSeed)
+      cfg.yaw_hold_radius = req.yaw_hold_radius;
+      cfg.yaw_mode = req.yaw_mode;
+      session->Reconfigure(cfg);
+      session->Reset();
+    }
     scheduler::FrameData in;
     in.camera = req.depth_camera;
     in.vio_camera = req.vio_camera;

@@ -16,7 +16,8 @@
 namespace paplan::tools {
 
 struct SimPlannerOptions {
-  // k_perc and seed are taken from each request. Its mode is the flight's: config.candidates
+  // k_perc, the seed and the yaw rule are the flight's, taken from its first request (frame 0;
+  // PlannerSession::Reconfigure). Its mode is the flight's: config.candidates
   // per frame, deterministically, or config.budget_ms (wall time: the flight is then not
   // reproducible); ResolveSimPlanner sets one of them.
   core::PlannerConfig config;

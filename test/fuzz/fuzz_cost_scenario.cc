@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "fuzz_common.h"
-#include "paplan/core/config.h"
-#include "paplan/core/json_reader.h"
+#include "paplan/core/cost_scenario.h"
+#include "paplan/core/json_text.h"
 #include "paplan/scheduler/cost_evaluation.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

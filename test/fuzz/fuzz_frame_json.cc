@@ -5,7 +5,7 @@
 
 #include "fuzz_common.h"
 #include "paplan/core/frame.h"
-#include "paplan/core/json_reader.h"
+#include "paplan/core/json_text.h"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   cv::Mat m(120, 160, CV_16UC1, cv::Scalar(4000));

@@ -4,7 +4,7 @@
 
 #include "fuzz_common.h"
 #include "paplan/core/config.h"
-#include "paplan/core/json_reader.h"
+#include "paplan/core/json_text.h"
 #include "paplan/core/limits.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

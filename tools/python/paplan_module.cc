@@ -29,6 +29,7 @@
 
 #include "cli_common.h"
 #include "paplan/core/config.h"
+#include "paplan/core/cost_scenario.h"
 #include "paplan/core/frame.h"
 #include "paplan/core/json_reader.h"
 #include "paplan/core/planner_options.h"

@@ -1,5 +1,5 @@
-// The planner configuration (its options and profiles: planner_options.h), the camera and the
-// `cost` scenario, and their JSON form (SPEC §9).
+// The planner configuration (its options and profiles: planner_options.h) and the camera, and
+// their JSON form (SPEC §9). The `cost` command's scenario is cost_scenario.h.
 //
 // Every parser returns Expected<T>; its error names the field, e.g. "planner.v_max: must be
 // in (0, 100], got -1". Unknown fields are errors too, so that a typo does not silently fall
@@ -140,30 +140,9 @@ struct PlannerConfig {
   }
 };
 
-// A candidate as the `cost` command takes it: min-jerk from (p0, v0, a0) to rest at pf.
-struct CandidateSpec {
-  Vec3 p0 = Vec3::Zero(), v0 = Vec3::Zero(), a0 = Vec3::Zero(), pf = Vec3::Zero();
-  double T = 1.0;
-  bool has_yaw0 = false;  // yaw to hold if the start is inside the hold radius
-  double yaw0 = 0.0;
-};
-
-struct CostScenario {
-  Camera camera;
-  PerceptionConfig perception;
-  Vec3 goal = Vec3::Zero();
-  std::vector<Vec3> features;  // world frame
-  std::vector<CandidateSpec> candidates;
-  double yaw_hold_radius = kDefaultYawHoldRadius;
-};
-
 Expected<Camera> ParseCamera(const nlohmann::json& j, const std::string& path = "camera");
 Expected<PerceptionConfig> ParsePerception(const nlohmann::json& j, const std::string& path = "perception");
 Expected<PlannerConfig> ParsePlannerConfig(const nlohmann::json& j, const std::string& path = "planner");
 Expected<std::vector<Vec3>> ParseFeatures(const nlohmann::json& j, const std::string& path = "features");
-Expected<CostScenario> ParseCostScenario(const nlohmann::json& j);
-// Reads SCENARIO.json with its candidates parsed one by one as the file is parsed (memory does
-// not hold the candidates' JSON); the same checks and errors as ParseCostScenario.
-Expected<CostScenario> LoadCostScenario(const std::string& path);
 
 }  // namespace paplan::core

@@ -111,6 +111,10 @@ class DepthView {
 class FrameMemory {
  public:
   explicit FrameMemory(const FrameMemoryConfig& config = {}) : config_(config) {}
+  // A new configuration for what comes next: the keyframe rule and count at the next Add (older
+  // keyframes beyond the count are dropped then), the drift bound and the launch ball at the
+  // next query. PlannerSession::Reconfigure calls it between frames.
+  void set_config(const FrameMemoryConfig& config) { config_ = config; }
 
   // Forgets every view and the launch ball (a new flight).
   void Reset();

@@ -1,4 +1,5 @@
-// Field-checked reading of JSON input, so that every error names its field (SPEC §9).
+// Field-checked reading of JSON input, so that every error names its field (SPEC §9). The
+// documents come from json_text.h's parser.
 //
 // JsonObject wraps one JSON object and its dotted path ("planner", "candidates[3]"). Each
 // getter validates the type and finiteness and throws FieldError with a one-line message,
@@ -17,28 +18,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "paplan/core/json_text.h"
 #include "paplan/core/status.h"
 #include "paplan/core/types.h"
 
 namespace paplan::core {
-
-struct FieldError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-// Parses JSON text. NaN, Infinity and -Infinity literals (as Python's json writes them), and
-// number literals beyond double range (1e400), are accepted by the parser and then rejected by
-// the getters with the field's name. A duplicate key is an error naming it ("planner.seed:
-// duplicate key (path)"), and so is nesting deeper than limits::kMaxJsonDepth.
-Expected<nlohmann::json> ParseJsonText(const std::string& text, const std::string& source);
-// Reads and parses a file of at most limits::kMaxJsonBytes (checked before reading, and while
-// reading a stream of unknown size such as a pipe); source errors name the path.
-Expected<nlohmann::json> ReadJsonFile(const std::string& path);
-// The same, handing each element of the top-level array `streamed_key` to `sink` as soon as it
-// is parsed instead of keeping it: that array stays empty in the document, so a long array
-// costs no more memory than one element. The sink may throw FieldError.
-using ElementSink = std::function<void(std::size_t index, const nlohmann::json& element)>;
-Expected<nlohmann::json> ReadJsonFile(const std::string& path, const char* streamed_key, const ElementSink* sink);
 
 // Runs a parser body that throws FieldError (or one of nlohmann's exceptions) and turns the
 // throw into a Status: what the API functions of config.h and planner_options.h return.

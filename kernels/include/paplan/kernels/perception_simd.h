@@ -50,16 +50,10 @@ using InformationFn = void (*)(const KernelCamera& camera, const FeatureTable& f
 using FinishFn = void (*)(const double* info, std::size_t info_stride, const int* visible, int count, double scale,
                           int min_visible, double* pos_std, unsigned char* ok);
 
-// Which vectorisation axis an information kernel uses (docs/kernels.md compares them).
-enum class SimdAxis {
-  kFeaturesCompacted,  // lanes = features; visible features compacted first (the engine's choice)
-  kFeaturesMasked,     // lanes = features; invisible lanes masked out
-  kPoses,              // lanes = poses (samples of all candidates, flattened); features broadcast
-};
-
 struct SimdKernels {
   SamplePosesFn sample_poses = nullptr;
-  InformationFn information[3] = {nullptr, nullptr, nullptr};  // indexed by SimdAxis
+  // Lanes = features, the visible ones compacted first (docs/kernels.md, "Vectorisation axis").
+  InformationFn information = nullptr;
   FinishFn finish = nullptr;
   const char* target = "";  // Highway's name of the chosen target, e.g. "AVX3"
   int float_lanes = 0;      // float32 lanes per vector on that target

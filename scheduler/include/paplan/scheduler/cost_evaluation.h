@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "paplan/core/config.h"
+#include "paplan/core/cost_scenario.h"
 #include "paplan/core/status.h"
 #include "paplan/kernels/perception_engine.h"
 #include "paplan/kernels/perception_reference.h"

@@ -31,6 +31,7 @@
 #include <utility>
 #include <vector>
 
+#include "paplan/core/yaw_policy.h"
 #include "paplan/scheduler/frame_planner.h"
 
 namespace paplan::scheduler {
@@ -144,6 +145,26 @@ class RecedingHorizonPlanner {
   std::vector<core::Vec3> dead_ends() const;
 
  private:
+  // Step's named steps (planner.cc). The incumbent's yaw profile under yaw_mode aware.
+  std::optional<core::YawProfile> IncumbentYaw(const FrameInput& in) const;
+  // The frame with the incumbent's yaw rate and acceleration and the dead ends, copied into
+  // *adjusted only when one of them applies; the frame itself otherwise.
+  const FrameInput& WithIncumbentState(const FrameInput& frame_in, double t_now,
+                                       const std::optional<core::YawProfile>& incumbent_yaw,
+                                       std::optional<FrameInput>* adjusted) const;
+  // Rule 2: the incumbent's rest from t_now, re-evaluated and cleared on this frame
+  // (StepResult::incumbent_rest, incumbent_verified, incumbent_clear, incumbent_remembered).
+  core::Status RecheckRest(const FrameInput& in, double t_now, const std::optional<core::YawProfile>& incumbent_yaw,
+                           CollisionStage& collision, kernels::Backend backend, StepResult* r) const;
+  // Rule 4: switches to the frame's best when it beats the verified rest (or the rest failed).
+  // True when there is something to fly (a candidate or the verified rest): Step ends there.
+  bool Adopt(const FrameInput& in, double t_now, StepResult* r);
+  // Rules 5 and 6: brakes onto the held stop unless the rest's certificate holds; else keeps it.
+  void BrakeOrKeep(const FrameInput& in, double t_now, CollisionStage& collision, StepResult* r);
+  // Rule 7: at rest with nothing to follow, the first way out that clears.
+  core::Status TakeWayOut(const FrameInput& in, double t_now, CollisionStage& collision, kernels::Backend backend,
+                          StepResult* r);
+
   std::optional<Incumbent> incumbent_;
   MeasuredMargin margin_;
   struct WayOutTaken {

@@ -64,9 +64,12 @@ class PlannerSession {
   core::Expected<FrameResult> Plan(const FrameData& frame, const core::DepthImage& depth,
                                    Clock::time_point arrival = Clock::now());
 
-  // The configuration: a change applies from the next frame.
+  // The configuration, fixed at construction and changed only by Reconfigure.
   const core::PlannerConfig& config() const { return config_; }
-  core::PlannerConfig& config() { return config_; }
+  // The one way to change the configuration (e.g. a new k_perc or seed for the next flight):
+  // every part takes it from the next frame on, the frame memory's keyframes and drift bound
+  // included. The incumbent, the memory's views and the frame index stay (Reset forgets them).
+  void Reconfigure(const core::PlannerConfig& config);
   kernels::Backend backend() const { return backend_; }
 
   const std::optional<Incumbent>& incumbent() const { return planner_.incumbent(); }
