@@ -34,25 +34,10 @@ else()
   set(PAPLAN_UNIT_TEST_TIMEOUT 300)
 endif()
 
-# The unit tests share one precompiled header of what every one of them parses (GoogleTest,
-# Eigen, nlohmann-json): about 2.5 s less per test file, a minute and a half off the README's
-# test command on 2 cores. gcc's native builds only; where a file's flags make the header
-# unusable gcc parses the headers as usual, so the result is the same either way.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT CMAKE_CROSSCOMPILING AND NOT PAPLAN_SANITIZE)
-  add_library(paplan_test_pch OBJECT testing/pch.cc)
-  target_link_libraries(paplan_test_pch PRIVATE paplan::scheduler paplan_testing GTest::gtest paplan_warnings)
-  target_precompile_headers(paplan_test_pch PRIVATE <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry>
-                            <nlohmann/json.hpp> <string> <vector>)
-  set(PAPLAN_TEST_PCH paplan_test_pch)
-endif()
-
 # One test binary per source file it covers (STYLE "Tests").
 function(paplan_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE paplan::scheduler paplan_testing GTest::gtest GTest::gtest_main paplan_warnings ${ARGN})
-  if(PAPLAN_TEST_PCH)
-    target_precompile_headers(${name} REUSE_FROM ${PAPLAN_TEST_PCH})
-  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PAPLAN_UNIT_TEST_TIMEOUT})
 endfunction()
 
