@@ -11,12 +11,6 @@ namespace paplan::core {
 
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 Camera ReadCamera(const JsonObject& o) {
   o.RejectUnknown({"fx", "fy", "cx", "cy", "width", "height", "exposure_s", "sigma_px", "R_BC", "t_BC",
                    "z_min", "z_max"});
@@ -38,17 +32,17 @@ Camera ReadCamera(const JsonObject& o) {
   const Status s = c.Validate(o.path().c_str());
   if (!s.ok()) throw FieldError(s.message());
   // Upper bounds (limits.h), after Validate has checked signs and finiteness.
-  if (!(c.fx <= limits::kMaxFocalPx)) o.Fail("fx", "must be <= " + Num(limits::kMaxFocalPx) + ", got " + Num(c.fx));
-  if (!(c.fy <= limits::kMaxFocalPx)) o.Fail("fy", "must be <= " + Num(limits::kMaxFocalPx) + ", got " + Num(c.fy));
+  if (!(c.fx <= limits::kMaxFocalPx)) o.Fail("fx", "must be <= " + NumberText(limits::kMaxFocalPx) + ", got " + NumberText(c.fx));
+  if (!(c.fy <= limits::kMaxFocalPx)) o.Fail("fy", "must be <= " + NumberText(limits::kMaxFocalPx) + ", got " + NumberText(c.fy));
   if (!(std::fabs(c.cx) <= limits::kMaxFocalPx))
-    o.Fail("cx", "must be in [-" + Num(limits::kMaxFocalPx) + ", " + Num(limits::kMaxFocalPx) + "], got " + Num(c.cx));
+    o.Fail("cx", "must be in [-" + NumberText(limits::kMaxFocalPx) + ", " + NumberText(limits::kMaxFocalPx) + "], got " + NumberText(c.cx));
   if (!(std::fabs(c.cy) <= limits::kMaxFocalPx))
-    o.Fail("cy", "must be in [-" + Num(limits::kMaxFocalPx) + ", " + Num(limits::kMaxFocalPx) + "], got " + Num(c.cy));
+    o.Fail("cy", "must be in [-" + NumberText(limits::kMaxFocalPx) + ", " + NumberText(limits::kMaxFocalPx) + "], got " + NumberText(c.cy));
   if (!(c.exposure_s <= limits::kMaxExposureS))
-    o.Fail("exposure_s", "must be <= " + Num(limits::kMaxExposureS) + ", got " + Num(c.exposure_s));
+    o.Fail("exposure_s", "must be <= " + NumberText(limits::kMaxExposureS) + ", got " + NumberText(c.exposure_s));
   if (!(c.sigma_px <= limits::kMaxSigmaPx))
-    o.Fail("sigma_px", "must be <= " + Num(limits::kMaxSigmaPx) + ", got " + Num(c.sigma_px));
-  if (!(c.z_max <= limits::kMaxDepth)) o.Fail("z_max", "must be <= " + Num(limits::kMaxDepth) + ", got " + Num(c.z_max));
+    o.Fail("sigma_px", "must be <= " + NumberText(limits::kMaxSigmaPx) + ", got " + NumberText(c.sigma_px));
+  if (!(c.z_max <= limits::kMaxDepth)) o.Fail("z_max", "must be <= " + NumberText(limits::kMaxDepth) + ", got " + NumberText(c.z_max));
   return c;
 }
 

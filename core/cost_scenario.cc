@@ -1,9 +1,6 @@
 #include "paplan/core/cost_scenario.h"
 
-#include <algorithm>
-#include <cmath>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <utility>
 
 #include "paplan/core/json_reader.h"
@@ -13,15 +10,6 @@
 namespace paplan::core {
 
 namespace {
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-// SPEC §6's N = max(1, ceil(T / Δt − 1e-9)), in double and saturated, so that no ratio overflows.
-double SampleCount(double T, double sample_dt) { return std::max(1.0, std::ceil(T / sample_dt - 1e-9)); }
 
 // The value, or its error thrown again as the FieldError it was (the message names the field).
 template <typename T>
@@ -40,7 +28,7 @@ CandidateSpec ReadCandidate(const nlohmann::json& j, std::size_t i) {
   spec.pf = c.Vector3("pf", limits::kMaxPosition);
   spec.T = c.Number("T");
   if (!(spec.T > 0.0 && spec.T <= limits::kMaxDuration))
-    c.Fail("T", "must be in (0, " + Num(limits::kMaxDuration) + "], got " + Num(spec.T));
+    c.Fail("T", "must be in (0, " + NumberText(limits::kMaxDuration) + "], got " + NumberText(spec.T));
   if (c.Has("yaw0")) {
     spec.has_yaw0 = true;
     spec.yaw0 = c.Number("yaw0", 0.0, -limits::kMaxYaw, limits::kMaxYaw);
@@ -58,9 +46,9 @@ void CheckCandidateCount(std::size_t n) {
 void CheckSampleCounts(const CostScenario& s) {
   for (std::size_t i = 0; i < s.candidates.size(); ++i) {
     const double T = s.candidates[i].T;
-    if (SampleCount(T, s.perception.sample_dt) > limits::kMaxSamplesPerCandidate)
-      throw FieldError("candidates[" + std::to_string(i) + "].T: " + Num(T) + " s at perception.sample_dt " +
-                       Num(s.perception.sample_dt) + " s gives " + Num(SampleCount(T, s.perception.sample_dt)) +
+    if (limits::SampleCount(T, s.perception.sample_dt) > limits::kMaxSamplesPerCandidate)
+      throw FieldError("candidates[" + std::to_string(i) + "].T: " + NumberText(T) + " s at perception.sample_dt " +
+                       NumberText(s.perception.sample_dt) + " s gives " + NumberText(limits::SampleCount(T, s.perception.sample_dt)) +
                        " samples, more than the limit of " + std::to_string(limits::kMaxSamplesPerCandidate));
   }
 }

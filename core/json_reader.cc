@@ -10,20 +10,20 @@ namespace paplan::core {
 
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 double ToNumber(const nlohmann::json& j, const std::string& path) {
   if (!j.is_number()) throw FieldError(path + ": expected a number, got " + JsonTypeName(j));
   const double v = j.get<double>();
-  if (!std::isfinite(v)) throw FieldError(path + ": expected a finite number, got " + Num(v));
+  if (!std::isfinite(v)) throw FieldError(path + ": expected a finite number, got " + NumberText(v));
   return v;
 }
 
 }  // namespace
+
+std::string NumberText(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 JsonObject::JsonObject(const nlohmann::json& j, std::string path) : j_(j), path_(std::move(path)) {
   if (!j_.is_object())
@@ -51,20 +51,20 @@ double JsonObject::Number(const char* key, double fallback) const {
 
 double JsonObject::PositiveNumber(const char* key, double fallback) const {
   const double v = Number(key, fallback);
-  if (!(v > 0.0)) Fail(key, "must be > 0, got " + Num(v));
+  if (!(v > 0.0)) Fail(key, "must be > 0, got " + NumberText(v));
   return v;
 }
 
 double JsonObject::PositiveNumber(const char* key, double fallback, double max_value) const {
   const double v = PositiveNumber(key, fallback);
-  if (!(v <= max_value)) Fail(key, "must be in (0, " + Num(max_value) + "], got " + Num(v));
+  if (!(v <= max_value)) Fail(key, "must be in (0, " + NumberText(max_value) + "], got " + NumberText(v));
   return v;
 }
 
 double JsonObject::Number(const char* key, double fallback, double min_value, double max_value) const {
   const double v = Number(key, fallback);
   if (!(v >= min_value && v <= max_value))
-    Fail(key, "must be in [" + Num(min_value) + ", " + Num(max_value) + "], got " + Num(v));
+    Fail(key, "must be in [" + NumberText(min_value) + ", " + NumberText(max_value) + "], got " + NumberText(v));
   return v;
 }
 
@@ -122,8 +122,8 @@ Vec3 Vector3At(const nlohmann::json& j, const std::string& path, double max_abs)
   const Vec3 v = Vector3At(j, path);
   for (int i = 0; i < 3; ++i)
     if (!(std::fabs(v[i]) <= max_abs))
-      throw FieldError(path + "[" + std::to_string(i) + "]: must be in [-" + Num(max_abs) + ", " + Num(max_abs) +
-                       "], got " + Num(v[i]));
+      throw FieldError(path + "[" + std::to_string(i) + "]: must be in [-" + NumberText(max_abs) + ", " + NumberText(max_abs) +
+                       "], got " + NumberText(v[i]));
   return v;
 }
 

@@ -15,12 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 // One table row. get and set are captureless lambdas (function pointers).
 PlannerOption Option(const char* name, OptionKind kind, double min, double max, const char* unit, const char* source,
                      const char* help, json (*get)(const PlannerConfig&), void (*set)(PlannerConfig&, const json&)) {
@@ -295,7 +289,7 @@ void Range2(const JsonObject& o, const char* key, double min_lo, double max_hi) 
   const double a = NumberAt(j[0], o.Field(key) + "[0]");
   const double b = NumberAt(j[1], o.Field(key) + "[1]");
   if (!(a >= min_lo) || !(b >= a) || !(b <= max_hi))
-    o.Fail(key, "expected " + Num(min_lo) + " <= min <= max <= " + Num(max_hi) + ", got [" + Num(a) + ", " + Num(b) +
+    o.Fail(key, "expected " + NumberText(min_lo) + " <= min <= max <= " + NumberText(max_hi) + ", got [" + NumberText(a) + ", " + NumberText(b) +
                     "]");
 }
 
@@ -321,9 +315,6 @@ json ReadOption(const JsonObject& o, const PlannerOption& opt) {
   return nullptr;
 }
 
-// SPEC §6's N = max(1, ceil(T / Δt − 1e-9)), in double and saturated, so that no ratio overflows.
-double SampleCount(double T, double sample_dt) { return std::max(1.0, std::ceil(T / sample_dt - 1e-9)); }
-
 // What the options mean together, after each was read.
 void CheckTogether(const JsonObject& o, const PlannerConfig& c) {
   if (c.candidates > 0 && c.budget_ms > 0.0)
@@ -331,13 +322,13 @@ void CheckTogether(const JsonObject& o, const PlannerConfig& c) {
   if (c.radius_plan < c.radius_true) o.Fail("radius_plan", "must be >= planner.radius_true");
   if (!(c.limits.f_max > c.limits.f_min)) o.Fail("f_max", "must be > planner.f_min");
   if (!(c.yaw_rate_max <= c.limits.w_max))
-    o.Fail("yaw_rate_max", "must be in (0, " + Num(c.limits.w_max) + "] (planner.w_max), got " + Num(c.yaw_rate_max));
+    o.Fail("yaw_rate_max", "must be in (0, " + NumberText(c.limits.w_max) + "] (planner.w_max), got " + NumberText(c.yaw_rate_max));
   // N = ceil(T / sample_dt) samples per candidate (SPEC §6) is bounded through T_max.
-  if (SampleCount(c.sampling.T_max, c.perception.sample_dt) > limits::kMaxSamplesPerCandidate)
-    o.Fail("sample_dt", "gives ceil(T_max / sample_dt) = " + Num(std::ceil(c.sampling.T_max / c.perception.sample_dt)) +
+  if (limits::SampleCount(c.sampling.T_max, c.perception.sample_dt) > limits::kMaxSamplesPerCandidate)
+    o.Fail("sample_dt", "gives ceil(T_max / sample_dt) = " + NumberText(std::ceil(c.sampling.T_max / c.perception.sample_dt)) +
                             " samples per candidate, more than the limit of " +
-                            std::to_string(limits::kMaxSamplesPerCandidate) + " (T_max " + Num(c.sampling.T_max) +
-                            " s): sample_dt must be >= " + Num(c.sampling.T_max / limits::kMaxSamplesPerCandidate));
+                            std::to_string(limits::kMaxSamplesPerCandidate) + " (T_max " + NumberText(c.sampling.T_max) +
+                            " s): sample_dt must be >= " + NumberText(c.sampling.T_max / limits::kMaxSamplesPerCandidate));
 }
 
 }  // namespace

@@ -7,17 +7,13 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "paplan/core/json_reader.h"
+
 namespace paplan::core {
 
 namespace {
 
 using nlohmann::json;
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 }  // namespace
 
@@ -77,7 +73,7 @@ namespace {
 std::string ValueText(const json& v) {
   if (v.is_null()) return "none";
   if (v.is_string()) return v.get<std::string>();
-  if (v.is_number_float()) return Num(v.get<double>());
+  if (v.is_number_float()) return NumberText(v.get<double>());
   if (v.is_array()) return "[" + ValueText(v[0]) + ", " + ValueText(v[1]) + "]";
   return v.dump();
 }
@@ -85,8 +81,8 @@ std::string ValueText(const json& v) {
 std::string RangeText(const PlannerOption& o) {
   switch (o.kind) {
     case OptionKind::kNumber:
-      return std::string(o.min_open ? "(" : "[") + Num(o.min) + ", " + Num(o.max) + "]" + (o.nullable ? " or none" : "");
-    case OptionKind::kInteger: return "[" + Num(o.min) + ", " + Num(o.max) + "]" + (o.nullable ? " or none" : "");
+      return std::string(o.min_open ? "(" : "[") + NumberText(o.min) + ", " + NumberText(o.max) + "]" + (o.nullable ? " or none" : "");
+    case OptionKind::kInteger: return "[" + NumberText(o.min) + ", " + NumberText(o.max) + "]" + (o.nullable ? " or none" : "");
     case OptionKind::kSeed: return "[0, 2^64)";
     case OptionKind::kBool: return "true, false";
     case OptionKind::kChoice: {
@@ -94,7 +90,7 @@ std::string RangeText(const PlannerOption& o) {
       for (const std::string& c : o.choices) s += (s.empty() ? "" : ", ") + c;
       return s;
     }
-    case OptionKind::kRange: return Num(o.min) + " <= min <= max <= " + Num(o.max);
+    case OptionKind::kRange: return NumberText(o.min) + " <= min <= max <= " + NumberText(o.max);
   }
   return "";
 }

@@ -77,6 +77,9 @@ class JsonObject {
   std::string path_;
 };
 
+// A number as the error messages write it (the stream's default format: 1e+06, 0.5).
+std::string NumberText(double v);
+
 // Element helpers for arrays of numbers.
 double NumberAt(const nlohmann::json& j, const std::string& path);
 Vec3 Vector3At(const nlohmann::json& j, const std::string& path);

@@ -7,6 +7,8 @@
 // reason for each value.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -64,5 +66,9 @@ inline constexpr double kMaxMountOffset = 10.0;
 inline constexpr double kMaxKPerc = 1e6;
 inline constexpr double kMaxBodyRate = 1e3;
 inline constexpr double kMaxYaw = 1e3;
+
+// SPEC §6's sample count N = max(1, ceil(T / Δt − 1e-9)) in double, saturated instead of
+// overflowing, for checking a duration against kMaxSamplesPerCandidate.
+inline double SampleCount(double T, double sample_dt) { return std::max(1.0, std::ceil(T / sample_dt - 1e-9)); }
 
 }  // namespace paplan::core::limits
