@@ -131,14 +131,14 @@ double CandidateBatch::SpeedCost(const Trajectory& traj, const Vec3& goal) {
   return -((goal - traj.Position(0.0)).norm() - (goal - traj.Position(T)).norm()) / T;
 }
 
-int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
-                        std::uint64_t id, double yaw_end, double yaw_rate0, double yaw_acc0) {
+int CandidateBatch::Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T,
+                        const YawState& yaw0, std::uint64_t id, double yaw_end) {
   PAPLAN_DCHECK(T > 0.0);
-  return Add(Trajectory::MinJerk(p0, v0, a0, pf, T), pf, yaw0, id, yaw_end, yaw_rate0, yaw_acc0);
+  return Add(Trajectory::MinJerk(p0, v0, a0, pf, T), pf, yaw0, id, yaw_end);
 }
 
-int CandidateBatch::Add(const Trajectory& traj, const Vec3& pf, double yaw0, std::uint64_t id, double yaw_end,
-                        double yaw_rate0, double yaw_acc0) {
+int CandidateBatch::Add(const Trajectory& traj, const Vec3& pf, const YawState& yaw0, std::uint64_t id,
+                        double yaw_end) {
   const double T = traj.duration();
   if (size_ + 1 > static_cast<int>(stride_)) Grow(2 * static_cast<int>(stride_));
   const int i = size_++;
@@ -147,9 +147,9 @@ int CandidateBatch::Add(const Trajectory& traj, const Vec3& pf, double yaw0, std
     Column(kPf + axis)[i] = pf[axis];
   }
   Column(kT)[i] = T;
-  Column(kYaw0)[i] = yaw0;
+  Column(kYaw0)[i] = yaw0.angle;
   Column(kYawEnd)[i] = yaw_end;
-  const YawProfile yaw(traj, yaw_, yaw0, yaw_end, yaw_rate0, yaw_acc0);
+  const YawProfile yaw(traj, yaw_, yaw0, yaw_end);
   yaw_mode_[static_cast<std::size_t>(i)] = yaw.mode();
   const auto params = yaw.lane_params();
   for (int k = 0; k < kYawParams; ++k) Column(kYawParam + k)[i] = params[static_cast<std::size_t>(k)];
@@ -192,15 +192,13 @@ Trajectory CandidateBatch::trajectory(int lane) const {
 }
 
 YawProfile CandidateBatch::yaw_profile(int lane) const {
-  return YawProfile(trajectory(lane), yaw_, yaw0()[lane], yaw_end()[lane], yaw_rate0(lane), yaw_acc0(lane));
+  return YawProfile(trajectory(lane), yaw_, yaw_start(lane), yaw_end()[lane]);
 }
 
-double CandidateBatch::yaw_rate0(int lane) const {
-  return yaw_mode()[lane] == YawMode::kAware ? yaw_param(1)[lane] : 0.0;
-}
-double CandidateBatch::yaw_acc0(int lane) const {
+YawState CandidateBatch::yaw_start(int lane) const {
+  if (yaw_mode()[lane] != YawMode::kAware) return YawState(yaw0()[lane]);
   // c[2] = ψ̈₀/2 was computed as 0.5 ψ̈₀, so doubling it is exact.
-  return yaw_mode()[lane] == YawMode::kAware ? 2.0 * yaw_param(2)[lane] : 0.0;
+  return YawState(yaw0()[lane], yaw_param(1)[lane], 2.0 * yaw_param(2)[lane]);
 }
 
 void CandidateBatch::UpdateTotalCost(double k_perc) {

@@ -136,8 +136,7 @@ bool ParseYawMode(std::string_view name, YawMode* mode) {
 YawProfile::YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw, double hold_radius)
     : YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw) {}
 
-YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw, double end_yaw,
-                       double current_rate, double current_acceleration)
+YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, const YawState& current, double end_yaw)
     : policy_(policy) {
   if (policy_.mode == YawMode::kAware) {
     // The minimum-jerk quintic to rest, from the position axis' own construction (x = ψ).
@@ -147,9 +146,9 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
     // the turn being flown even where that is more than π from where the yaw is now.
     const double end = std::isfinite(end_yaw)
                            ? end_yaw
-                           : current_yaw + 0.5 * T * current_rate + T * T / 12.0 * current_acceleration;
-    const Trajectory q = Trajectory::MinJerk(Vec3(current_yaw, 0.0, 0.0), Vec3(current_rate, 0.0, 0.0),
-                                             Vec3(current_acceleration, 0.0, 0.0), Vec3(end, 0.0, 0.0), T);
+                           : current.angle + 0.5 * T * current.rate + T * T / 12.0 * current.acceleration;
+    const Trajectory q = Trajectory::MinJerk(Vec3(current.angle, 0.0, 0.0), Vec3(current.rate, 0.0, 0.0),
+                                             Vec3(current.acceleration, 0.0, 0.0), Vec3(end, 0.0, 0.0), T);
     for (int k = 0; k < 6; ++k) aware_[static_cast<std::size_t>(k)] = q.c(0, k);
     return;
   }
@@ -166,7 +165,7 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
   for (std::size_t i = 0; i + 1 < breaks.size(); ++i) {
     const double a = breaks[i], b = breaks[i + 1];
     if (q.Evaluate(0.5 * (a + b)) >= 0.0) continue;  // not held
-    double held = current_yaw, rate;
+    double held = current.angle, rate;
     if (a != 0.0) FreeYaw(policy_, lane_params(), traj, a, &held, &rate);
     if (!holds_.empty() && holds_.back().end == a) {
       holds_.back().end = b;  // a tangency split one held run in two
@@ -184,6 +183,13 @@ YawProfile::YawProfile(const Trajectory& traj, const YawPolicy& policy, double c
 double YawProfile::YawAcceleration(double t) const {
   if (policy_.mode != YawMode::kAware || t < 0.0 || t >= aware_T_) return 0.0;
   return Polynomial(aware_.data(), 6).Derivative().Derivative().Evaluate(t);
+}
+
+YawState YawProfile::StateAt(const Trajectory& traj, double t) const {
+  YawState s;
+  Evaluate(traj, t, &s.angle, &s.rate);
+  s.acceleration = YawAcceleration(t);
+  return s;
 }
 
 void YawProfile::Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const {

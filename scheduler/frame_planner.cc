@@ -33,19 +33,21 @@ using Duration = FrameClock::duration;
 using TimePoint = FrameClock::time_point;
 
 core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                                        const Choice& spec, Choice* out) {
+                                        const Choice& spec, Choice* out, EnginePtr* engine) {
   const core::PlannerConfig& cfg = in.config;
   if (const core::Status s = kernels::CheckBackend(backend); !s.ok()) return s;
   const LaneRunner run(in, collision, SteadyFrameClock::Instance());  // its times are not reported
   core::CandidateBatch batch(cfg.yaw_policy(in.goal));
-  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id, spec.yaw_end, spec.yaw_rate0, spec.yaw_acc0);
+  batch.Add(spec.p0, spec.v0, spec.a0, spec.pf, spec.T, spec.yaw0, spec.id, spec.yaw_end);
   run.Feasibility(&batch);
   run.Collide(batch, 0);
   if (batch.stage()[0] == Stage::kPending && run.use_perception()) {
     const int lane = 0;
-    const EnginePtr engine = MakeEngine(in, backend);
-    if (!engine) return core::Status::InvalidArgument("perception: the scene is invalid for the engine");
-    LaneRunner::Perceive(engine.get(), batch, &lane, 1);
+    EnginePtr own;
+    EnginePtr& use = engine ? *engine : own;
+    if (!use) use = MakeEngine(in, backend);
+    if (!use) return core::Status::InvalidArgument("perception: the scene is invalid for the engine");
+    LaneRunner::Perceive(use.get(), batch, &lane, 1);
   }
   Counters unused;
   TopK top;
@@ -105,8 +107,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
     const core::Trajectory traj = result.best->trajectory();
-    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0, result.best->yaw_end,
-                               result.best->yaw_rate0, result.best->yaw_acc0);
+    const core::YawProfile yaw = result.best->yaw(cfg.yaw_policy(in.goal));
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;

@@ -26,7 +26,7 @@ void LaneRunner::Head(std::uint64_t b, int n, double bound, core::CandidateBatch
     ScopedTimer timer(clock_, &t->generate_ms);
     batch->Reset(cfg_.yaw_policy(in_.goal));
     core::CandidateDraw draws[kBatchSize];
-    core::DrawCandidates({in_.camera, in_.state, in_.yaw, in_.goal}, cfg_, StreamSeed(cfg_.seed, b),
+    core::DrawCandidates({in_.camera, in_.state, in_.yaw.angle, in_.goal}, cfg_, StreamSeed(cfg_.seed, b),
                          StreamSeed(cfg_.seed ^ kYawStreamSalt, b), b == 0, n, draws);
     for (int i = 0; i < n; ++i) {
       const core::CandidateDraw& s = draws[i];
@@ -38,7 +38,7 @@ void LaneRunner::Head(std::uint64_t b, int n, double bound, core::CandidateBatch
         if (records) records->push_back({id, s.pf_W, s.T, Stage::kPruned, std::numeric_limits<double>::quiet_NaN()});
         continue;
       }
-      batch->Add(traj, s.pf_W, in_.yaw, id, s.yaw_end, in_.yaw_rate, in_.yaw_acceleration);
+      batch->Add(traj, s.pf_W, in_.yaw, id, s.yaw_end);
     }
   }
   ScopedTimer timer(clock_, &t->feasibility_ms);

@@ -98,10 +98,8 @@ inline Choice MakeChoice(const core::CandidateBatch& batch, int lane) {
   c.a0 = batch.a0(lane);
   c.pf = batch.end_point(lane);
   c.T = batch.T()[lane];
-  c.yaw0 = batch.yaw0()[lane];
+  c.yaw0 = batch.yaw_start(lane);
   c.yaw_end = batch.yaw_end()[lane];
-  c.yaw_rate0 = batch.yaw_rate0(lane);
-  c.yaw_acc0 = batch.yaw_acc0(lane);
   c.c_perc = batch.c_perc()[lane];
   c.c_speed = batch.c_speed()[lane];
   c.c_tot = batch.c_tot()[lane];

@@ -73,8 +73,6 @@ class CheckedOrRemembered final : public CollisionStage {
 // acceleration are the incumbent's: Step).
 void StartYaw(const FrameInput& in, Choice* c) {
   c->yaw0 = in.yaw;
-  c->yaw_rate0 = in.yaw_rate;
-  c->yaw_acc0 = in.yaw_acceleration;
 }
 
 // The first of `specs` that passes feasibility and the collision check (CheckedOrRemembered)
@@ -84,9 +82,10 @@ void StartYaw(const FrameInput& in, Choice* c) {
 // so that with k_perc > 0 it is not taken when some pose along it sees fewer than
 // min_visible_features (perception-degenerate: a turn in place towards a blank view loses the
 // VIO).
+// engine: the frame's perception engine (EvaluateOne).
 core::Expected<std::optional<Choice>> FirstCleared(const FrameInput& in, CollisionStage& frame,
                                                    kernels::Backend backend, const std::vector<Choice>& specs,
-                                                   std::size_t* index = nullptr,
+                                                   FrameEngine* engine, std::size_t* index = nullptr,
                                                    const std::vector<bool>* keep_view = nullptr) {
   CheckedOrRemembered collision(frame);
   FrameInput safe_in = in;
@@ -95,7 +94,7 @@ core::Expected<std::optional<Choice>> FirstCleared(const FrameInput& in, Collisi
     const Choice& spec = specs[i];
     Choice c;
     const bool view = keep_view && (*keep_view)[i];
-    const auto stage = EvaluateOne(view ? in : safe_in, collision, backend, spec, &c);
+    const auto stage = EvaluateOne(view ? in : safe_in, collision, backend, spec, &c, engine);
     if (!stage.ok()) return stage.status();
     if (*stage != core::Stage::kEvaluated) continue;
     if (in.config.safety_net) {
@@ -115,10 +114,10 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
                                                    kernels::Backend backend) {
   std::vector<Choice> specs;
   for (auto it = std::rbegin(kStopDurations); it != std::rend(kStopDurations); ++it) {
-    specs.push_back(StopCandidate(in.state, in.yaw, *it));
+    specs.push_back(StopCandidate(in.state, in.yaw.angle, *it));
     StartYaw(in, &specs.back());  // aware: the yaw stops too (its end left free)
   }
-  return FirstCleared(in, frame, backend, specs);
+  return FirstCleared(in, frame, backend, specs, nullptr);  // k_perc 0: no engine
 }
 
 // The way out of a dead end: from (near) rest, trajectories that back off from the goal's
@@ -135,7 +134,7 @@ core::Expected<std::optional<Choice>> VerifiedStop(const FrameInput& in, Collisi
 // from this place before) is left out, so that a vehicle that rests at the same dead end again
 // tries the next way out instead of the same one. *kind is the key of the one returned.
 core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStage& frame, kernels::Backend backend,
-                                             const std::vector<int>& taken, int* kind) {
+                                             FrameEngine* engine, const std::vector<int>& taken, int* kind) {
   core::Vec3 ahead = in.goal - in.state.p;
   ahead.z() = 0.0;
   if (ahead.norm() < 1e-6) return std::optional<Choice>();
@@ -157,17 +156,17 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
     const double to_goal = std::atan2(ahead.y(), ahead.x());
     for (const double turn : {kPi / 3.0, 2.0 * kPi / 3.0, kPi}) {
       // Keyed by the side of the goal's direction, whichever is tried first.
-      std::pair<double, int> ends[] = {{core::AwareEndYaw(in.yaw, to_goal + turn), key},
-                                       {core::AwareEndYaw(in.yaw, to_goal - turn), key + 1}};
+      std::pair<double, int> ends[] = {{core::AwareEndYaw(in.yaw.angle, to_goal + turn), key},
+                                       {core::AwareEndYaw(in.yaw.angle, to_goal - turn), key + 1}};
       key += 2;
-      if (std::fabs(ends[1].first - in.yaw) < std::fabs(ends[0].first - in.yaw)) std::swap(ends[0], ends[1]);
+      if (std::fabs(ends[1].first - in.yaw.angle) < std::fabs(ends[0].first - in.yaw.angle)) std::swap(ends[0], ends[1]);
       for (const auto& [end, end_key] : ends) {
-        const double delta = std::fabs(end - in.yaw);
+        const double delta = std::fabs(end - in.yaw.angle);
         // Already looking there (the last way out turned this way): the view would not change.
         if (delta < kWayOutMinTurn) continue;
         // 5 % under the limit, so that the feasibility check's strict bound passes.
         const double T = std::max(1.0, core::kYawBlendPeakRate * delta / (0.95 * in.config.yaw_rate_max));
-        Choice spec = StopCandidate(in.state, in.yaw, T);
+        Choice spec = StopCandidate(in.state, in.yaw.angle, T);
         StartYaw(in, &spec);
         spec.yaw_end = end;
         add_keyed(spec, end_key);
@@ -210,7 +209,7 @@ core::Expected<std::optional<Choice>> WayOut(const FrameInput& in, CollisionStag
     for (int i = 0; i < 3; ++i) move(0.8 * directions[i] + rise * up);
   }
   std::size_t index = 0;
-  auto out = FirstCleared(in, frame, backend, specs, &index, &turns);
+  auto out = FirstCleared(in, frame, backend, specs, engine, &index, &turns);
   if (out.ok() && *out) *kind = keys[index];
   return out;
 }
@@ -235,7 +234,10 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   std::optional<FrameInput> adjusted;
   const FrameInput& in = WithIncumbentState(frame_in, t_now, incumbent_yaw, &adjusted);
 
-  if (const core::Status s = RecheckRest(in, t_now, incumbent_yaw, collision, backend, &r); !s.ok()) return s;
+  // One perception engine for the single candidates of this frame (the rest, the ways out).
+  FrameEngine engine;
+  if (const core::Status s = RecheckRest(in, t_now, incumbent_yaw, collision, backend, &engine, &r); !s.ok())
+    return s;
 
   // The way to stop, held every frame: from the current state, verified on this frame and the
   // memory. Found before the search, inside the frame's time.
@@ -249,15 +251,13 @@ core::Expected<StepResult> RecedingHorizonPlanner::Step(const FrameInput& frame_
   if (!DeterministicMode(in.config)) ObserveFrame(r.frame.counters);
   if (Adopt(in, t_now, &r)) return r;
   BrakeOrKeep(in, t_now, collision, &r);
-  if (const core::Status s = TakeWayOut(in, t_now, collision, backend, &r); !s.ok()) return s;
+  if (const core::Status s = TakeWayOut(in, t_now, collision, backend, &engine, &r); !s.ok()) return s;
   return r;
 }
 
 std::optional<core::YawProfile> RecedingHorizonPlanner::IncumbentYaw(const FrameInput& in) const {
   if (in.config.yaw_mode != core::YawMode::kAware || !incumbent_) return std::nullopt;
-  const Choice& c = incumbent_->choice;
-  return core::YawProfile(incumbent_->trajectory(), in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0,
-                          c.yaw_acc0);
+  return incumbent_->choice.yaw(in.config.yaw_policy(in.goal));
 }
 
 const FrameInput& RecedingHorizonPlanner::WithIncumbentState(const FrameInput& frame_in, double t_now,
@@ -270,9 +270,9 @@ const FrameInput& RecedingHorizonPlanner::WithIncumbentState(const FrameInput& f
   if (incumbent_yaw) {
     const double elapsed = t_now - incumbent_->t_start;
     adjusted->emplace(frame_in);
-    double unused;
-    incumbent_yaw->Evaluate(incumbent_->trajectory(), elapsed, &unused, &(*adjusted)->yaw_rate);
-    (*adjusted)->yaw_acceleration = incumbent_yaw->YawAcceleration(elapsed);
+    const core::YawState flown = incumbent_yaw->StateAt(incumbent_->trajectory(), elapsed);
+    (*adjusted)->yaw.rate = flown.rate;
+    (*adjusted)->yaw.acceleration = flown.acceleration;
   }
   if (!way_outs_.empty()) {
     if (!*adjusted) adjusted->emplace(frame_in);
@@ -284,7 +284,7 @@ const FrameInput& RecedingHorizonPlanner::WithIncumbentState(const FrameInput& f
 core::Status RecedingHorizonPlanner::RecheckRest(const FrameInput& in, double t_now,
                                                  const std::optional<core::YawProfile>& incumbent_yaw,
                                                  CollisionStage& collision, kernels::Backend backend,
-                                                 StepResult* r) const {
+                                                 FrameEngine* engine, StepResult* r) const {
   if (!incumbent_) return core::Status::Ok();
   const double elapsed = t_now - incumbent_->t_start;
   const double rest_T = incumbent_->choice.T - elapsed;
@@ -296,16 +296,14 @@ core::Status RecedingHorizonPlanner::RecheckRest(const FrameInput& in, double t_
   spec.a0 = traj.Acceleration(elapsed);
   spec.pf = incumbent_->choice.pf;
   spec.T = rest_T;
-  spec.yaw0 = in.yaw;
   // Aware: the rest of the yaw being flown, from its own state now (Bellman, as the
   // position's), to the same end yaw.
-  if (incumbent_yaw) incumbent_yaw->Evaluate(traj, elapsed, &spec.yaw0, &spec.yaw_rate0);
-  spec.yaw_acc0 = in.yaw_acceleration;
+  spec.yaw0 = incumbent_yaw ? incumbent_yaw->StateAt(traj, elapsed) : in.yaw;
   spec.yaw_end = incumbent_->choice.yaw_end;
   spec.id = incumbent_->choice.id;
   Choice rest;
   CheckedOrRemembered checked(collision);
-  const auto stage = EvaluateOne(in, checked, backend, spec, &rest);
+  const auto stage = EvaluateOne(in, checked, backend, spec, &rest, engine);
   if (!stage.ok()) return stage.status();
   r->incumbent_verified = *stage == core::Stage::kEvaluated;
   // Safe to go on flying: feasible and cleared, whatever its perception verdict.
@@ -352,7 +350,7 @@ void RecedingHorizonPlanner::BrakeOrKeep(const FrameInput& in, double t_now, Col
 }
 
 core::Status RecedingHorizonPlanner::TakeWayOut(const FrameInput& in, double t_now, CollisionStage& collision,
-                                                kernels::Backend backend, StepResult* r) {
+                                                kernels::Backend backend, FrameEngine* engine, StepResult* r) {
   // At rest with nothing ahead that clears: a way out that changes the view (backing off or
   // stepping aside into space the memory saw free), rather than hovering for ever.
   if (r->incumbent_rest || !in.config.way_out || in.state.v.norm() >= kWayOutSpeed) return core::Status::Ok();
@@ -360,7 +358,7 @@ core::Status RecedingHorizonPlanner::TakeWayOut(const FrameInput& in, double t_n
   for (const WayOutTaken& w : way_outs_)
     if ((w.p - in.state.p).norm() <= kWayOutSamePlace) taken.push_back(w.kind);
   int kind = -1;
-  auto out = WayOut(in, collision, backend, taken, &kind);
+  auto out = WayOut(in, collision, backend, engine, taken, &kind);
   if (!out.ok()) return out.status();
   if (*out) {
     way_outs_.push_back({in.state.p, kind});
@@ -401,14 +399,14 @@ void RecedingHorizonPlanner::Rebase(const FrameInput& in, double t_now, bool sam
   spec.a0 = in.state.a;
   spec.pf = c.pf + offset;
   spec.T = rest_T;
-  spec.yaw0 = in.yaw;
+  spec.yaw0 = in.yaw.angle;
   spec.yaw_end = c.yaw_end;
   spec.id = c.id;
   if (in.config.yaw_mode == core::YawMode::kAware) {
-    const core::YawProfile yaw(flown, in.config.yaw_policy(in.goal), c.yaw0, c.yaw_end, c.yaw_rate0, c.yaw_acc0);
-    double unused;
-    yaw.Evaluate(flown, elapsed, &unused, &spec.yaw_rate0);
-    spec.yaw_acc0 = yaw.YawAcceleration(elapsed);
+    // The estimate's yaw, turning as the flown yaw turns now.
+    const core::YawState now = c.yaw(in.config.yaw_policy(in.goal)).StateAt(flown, elapsed);
+    spec.yaw0.rate = now.rate;
+    spec.yaw0.acceleration = now.acceleration;
   }
   // The same path in the new estimate's terms keeps its certificate (when it was cleared and
   // the odometer then); a new path has none until a frame verifies it.

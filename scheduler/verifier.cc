@@ -26,7 +26,7 @@ void Rescue(const FrameInput& in, CollisionStage& collision, kernels::Backend ba
     const bool mesh_free = in.config.safety_net && collision.Verify(traj) && collision.BlindZoneFree(traj);
     if (!mesh_free && !collision.RememberedFree(traj)) continue;
     batch.Reset(in.config.yaw_policy(in.goal));
-    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id, c.yaw_end, c.yaw_rate0, c.yaw_acc0);
+    batch.Add(c.p0, c.v0, c.a0, c.pf, c.T, c.yaw0, c.id, c.yaw_end);
     if (run.use_perception()) {
       const int lane = 0;
       LaneRunner::Perceive(engine.get(), batch, &lane, 1);

@@ -205,7 +205,7 @@ TEST(FramePlanner, WithoutPerceptionChoosesTheFastestCandidateTowardsTheGoal) {
 
 double MeanBodyRate(const Choice& c, const core::Vec3& goal, double hold_radius) {
   const core::Trajectory tr = c.trajectory();
-  const core::YawProfile yaw(tr, goal, c.yaw0, hold_radius);
+  const core::YawProfile yaw(tr, goal, c.yaw0.angle, hold_radius);
   double sum = 0.0;
   const int n = 100;
   for (int i = 0; i <= n; ++i) sum += core::EvaluateFlat(tr, yaw, c.T * i / n).omega.norm();

@@ -267,8 +267,8 @@ TEST(AwareYaw, FacingAwayFromTheGoalTheCandidatesTurnBackWithinTheRateLimit) {
   ASSERT_TRUE(r.best.has_value());
   EXPECT_GT(r.counters.by_stage[static_cast<int>(core::Stage::kEvaluated)], 100);
   const double reach = 0.95 * in.config.yaw_rate_max * r.best->T / core::kYawBlendPeakRate;
-  EXPECT_LE(std::fabs(r.best->yaw_end - in.yaw), reach + 1e-12);
-  EXPECT_GT(std::fabs(r.best->yaw_end - in.yaw), 0.5 * reach);  // it does turn towards the goal
+  EXPECT_LE(std::fabs(r.best->yaw_end - in.yaw.angle), reach + 1e-12);
+  EXPECT_GT(std::fabs(r.best->yaw_end - in.yaw.angle), 0.5 * reach);  // it does turn towards the goal
 }
 
 // Under the aware rule the receding horizon re-checks the yaw being flown (its rest is the same
@@ -289,12 +289,11 @@ TEST(AwareYaw, ReplansKeepTheYawRateContinuousAndTheRestFeasible) {
   for (int frame = 1; frame <= frames; ++frame) {
     const Incumbent before = *planner.incumbent();
     const core::Trajectory tr = before.trajectory();
-    const core::YawProfile flown(tr, in.config.yaw_policy(in.goal), before.choice.yaw0, before.choice.yaw_end,
-                                 before.choice.yaw_rate0, before.choice.yaw_acc0);
+    const core::YawProfile flown = before.choice.yaw(in.config.yaw_policy(in.goal));
     t += 1.0 / 15.0;
     FollowTo(before, t, &in);
     double rate_now;
-    flown.Evaluate(tr, t - before.t_start, &in.yaw, &rate_now);  // the vehicle flies the yaw too
+    flown.Evaluate(tr, t - before.t_start, &in.yaw.angle, &rate_now);  // the vehicle flies the yaw too
     const double acc_now = flown.YawAcceleration(t - before.t_start);
     in.config.seed = 200 + frame;
     const StepResult r = planner.Step(in, t, wall).value();
@@ -303,9 +302,9 @@ TEST(AwareYaw, ReplansKeepTheYawRateContinuousAndTheRestFeasible) {
     const Choice& now = planner.incumbent()->choice;
     if (r.switched) {
       ++switches;
-      EXPECT_NEAR(now.yaw_rate0, rate_now, 1e-12) << frame;
-      EXPECT_NEAR(now.yaw_acc0, acc_now, 1e-12) << frame;
-      EXPECT_EQ(now.yaw0, in.yaw);
+      EXPECT_NEAR(now.yaw0.rate, rate_now, 1e-12) << frame;
+      EXPECT_NEAR(now.yaw0.acceleration, acc_now, 1e-12) << frame;
+      EXPECT_EQ(now.yaw0.angle, in.yaw.angle);
     } else {
       ++kept;
     }
@@ -336,7 +335,7 @@ TEST(AwareYaw, TurnsTheCameraTowardsTheFeatures) {
   EXPECT_LE(std::fabs(core::WrapAngle(c.yaw_end - std::atan2(to_goal.y(), to_goal.x()))), in.config.yaw_spread + 1e-12);
   EXPECT_GT(c.yaw_end, 0.2);  // turned left, towards the features
   EXPECT_LT(c.c_perc, facing_goal.best->c_perc);
-  EXPECT_LE(core::kYawBlendPeakRate * std::fabs(core::WrapAngle(c.yaw_end - c.yaw0)), in.config.yaw_rate_max * c.T);
+  EXPECT_LE(core::kYawBlendPeakRate * std::fabs(core::WrapAngle(c.yaw_end - c.yaw0.angle)), in.config.yaw_rate_max * c.T);
   EXPECT_TRUE(std::isnan(facing_goal.best->yaw_end));
   std::printf("end yaw %.2f rad; c_perc %.4g (aware) against %.4g (facing the goal)\n", c.yaw_end, c.c_perc,
               facing_goal.best->c_perc);
@@ -432,7 +431,7 @@ TEST(RecedingHorizon, BrakesOnAVerifiedStopWhenTheIncumbentFailsAndNothingIsFree
   // The gentlest stop that is feasible and free: every longer one fails one of the two.
   for (const double T : kStopDurations) {
     if (T <= stop.duration() + 1e-12) continue;
-    const core::Trajectory longer = StopCandidate(in.state, in.yaw, T).trajectory();
+    const core::Trajectory longer = StopCandidate(in.state, in.yaw.angle, T).trajectory();
     const bool feasible = core::CheckInputFeasibility(longer, in.config.limits) == core::InputFeasibility::kFeasible &&
                           core::MaxSpeed(longer) <= in.config.v_max;
     EXPECT_FALSE(feasible && wall.IsFree(longer, 0)) << "T " << T;

@@ -331,7 +331,7 @@ TEST(SimClosedLoop, APlanMadeWhileTiltedIsFlownAsPlannedNotRotated) {
 
 // Under the aware rule the vehicle flies each plan's own end yaw (PlanResult::yaw_end): the true
 // heading turns from the start's to the plan's 1.2 rad by the blend and stays there, and the
-// planner is handed that end yaw back with the incumbent (PlanRequest::incumbent_yaw_end), in the
+// planner is handed that end yaw back with the incumbent (PlanRequest::incumbent_yaw.end), in the
 // estimate's frame.
 TEST(SimClosedLoop, AnAwareYawFlightTurnsToThePlansEndYaw) {
   const World w = MakeWorld("plane").value();
@@ -347,11 +347,11 @@ TEST(SimClosedLoop, AnAwareYawFlightTurnsToThePlansEndYaw) {
     if (q.frame == 0) {
       p.ok = true;
       p.trajectory = core::Trajectory::MinJerk(e.p, e.v, e.a, e.p + Vec3(2.0, 0.5, 0.0), 3.0);
-      p.yaw_end = kEndYaw;
+      p.yaw.end = kEndYaw;
     } else {
       p.status = "kept";
       if (q.has_incumbent) {
-        EXPECT_NEAR(q.incumbent_yaw_end, kEndYaw, 0.02) << q.frame;  // up to the VIO's yaw error
+        EXPECT_NEAR(q.incumbent_yaw.end, kEndYaw, 0.02) << q.frame;  // up to the VIO's yaw error
         ++handed_back;
       }
     }

@@ -287,7 +287,7 @@ TEST(AwareYaw, TheRestFromAnyTimeIsTheSameYaw) {
     const double psi_start = angle(rng);
     const double rate_start = rate(rng);
     const double acc_start = acc(rng);
-    const YawProfile yaw(tr, Aware(), psi_start, end, rate_start, acc_start);
+    const YawProfile yaw(tr, Aware(), {psi_start, rate_start, acc_start}, end);
     const double t0 = T * (0.1 + 0.8 * (i % 9) / 8.0);
     double psi0, rate0;
     yaw.Evaluate(tr, t0, &psi0, &rate0);
@@ -297,7 +297,12 @@ TEST(AwareYaw, TheRestFromAnyTimeIsTheSameYaw) {
     // than π past the wrap keeps turning the same way), or free again.
     double psi_T, unused;
     yaw.Evaluate(tr, T, &psi_T, &unused);
-    const YawProfile rest(rest_tr, Aware(), psi0, std::isnan(end) ? end : psi_T, rate0, yaw.YawAcceleration(t0));
+    // StateAt is Evaluate and YawAcceleration at once, to the bit.
+    const core::YawState at_t0 = yaw.StateAt(tr, t0);
+    EXPECT_EQ(at_t0.angle, psi0);
+    EXPECT_EQ(at_t0.rate, rate0);
+    EXPECT_EQ(at_t0.acceleration, yaw.YawAcceleration(t0));
+    const YawProfile rest(rest_tr, Aware(), at_t0, std::isnan(end) ? end : psi_T);
     for (int k = 0; k <= 20; ++k) {
       const double s = (T - t0) * k / 20.0;
       double a, ra, b, rb;
@@ -310,7 +315,7 @@ TEST(AwareYaw, TheRestFromAnyTimeIsTheSameYaw) {
   std::printf("aware yaw: rest against the profile itself, worst %.3g\n", worst);
   // The free end is where the jerk integral of the yaw is smallest: nearby end yaws cost more.
   const Trajectory tr = Trajectory::MinJerk(Vec3(0, 0, 1), Vec3::Zero(), Vec3::Zero(), Vec3(2, 0, 1), 1.6);
-  const YawProfile free_end(tr, Aware(), 0.2, std::numeric_limits<double>::quiet_NaN(), 1.0, -0.5);
+  const YawProfile free_end(tr, Aware(), {0.2, 1.0, -0.5});
   double end, unused;
   free_end.Evaluate(tr, 1.6, &end, &unused);
   EXPECT_NEAR(end, 0.2 + 0.8 * 1.0 + 1.6 * 1.6 / 12.0 * -0.5, 1e-12);
@@ -324,7 +329,7 @@ TEST(AwareYaw, TheRestFromAnyTimeIsTheSameYaw) {
     return sum;
   };
   for (const double d : {-0.05, 0.05})
-    EXPECT_GT(jerk_integral(YawProfile(tr, Aware(), 0.2, end + d, 1.0, -0.5)), jerk_integral(free_end));
+    EXPECT_GT(jerk_integral(YawProfile(tr, Aware(), {0.2, 1.0, -0.5}, end + d)), jerk_integral(free_end));
 }
 
 // ψ̇ against central differences of ψ, and the body rates it implies against finite

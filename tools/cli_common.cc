@@ -23,13 +23,13 @@ nlohmann::json ChoiceJson(const scheduler::Choice& c) {
                    {"a0", JsonVector(c.a0)},     {"pf", JsonVector(c.pf)},
                    {"T", c.T},                   {"c_perc", NumberOrNull(c.c_perc)},
                    {"c_speed", c.c_speed},       {"c_tot", NumberOrNull(c.c_tot)}};
-  // yaw_mode aware: the yaw goes from (yaw0, yaw_rate0, yaw_acc0) to rest at yaw_end
+  // yaw_mode aware: the yaw goes from yaw0 (angle, rate, acceleration) to rest at yaw_end
   // (docs/input_formats.md); the other rules' yaw follows from the trajectory and the goal, and
   // these keys are absent.
   if (std::isfinite(c.yaw_end)) {
-    j["yaw0"] = c.yaw0;
-    j["yaw_rate0"] = c.yaw_rate0;
-    j["yaw_acc0"] = c.yaw_acc0;
+    j["yaw0"] = c.yaw0.angle;
+    j["yaw_rate0"] = c.yaw0.rate;
+    j["yaw_acc0"] = c.yaw0.acceleration;
     j["yaw_end"] = c.yaw_end;
   }
   return j;

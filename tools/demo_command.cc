@@ -45,7 +45,7 @@ sim::World DemoWorld() {
 
 double MeanBodyRate(const scheduler::Choice& c, const Vec3& goal, double hold_radius) {
   const core::Trajectory tr = c.trajectory();
-  const core::YawProfile yaw(tr, goal, c.yaw0, hold_radius);
+  const core::YawProfile yaw(tr, goal, c.yaw0.angle, hold_radius);
   double sum = 0.0;
   for (int i = 0; i <= 100; ++i) sum += core::EvaluateFlat(tr, yaw, c.T * i / 100.0).omega.norm();
   return sum / 101.0;

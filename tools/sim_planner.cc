@@ -88,10 +88,9 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       inc.choice.a0 = tr.Acceleration(0.0);
       inc.choice.pf = tr.Position(tr.duration());
       inc.choice.T = tr.duration();
-      inc.choice.yaw0 = req.estimated_yaw;
-      inc.choice.yaw_end = req.incumbent_yaw_end;
-      inc.choice.yaw_rate0 = req.incumbent_yaw_rate;
-      inc.choice.yaw_acc0 = req.incumbent_yaw_acceleration;
+      inc.choice.yaw0 = core::YawState(req.estimated_yaw, req.incumbent_yaw.start.rate,
+                                       req.incumbent_yaw.start.acceleration);
+      inc.choice.yaw_end = req.incumbent_yaw.end;
       inc.t_start = req.time_s;
       // The vehicle flies what the session chose: it was cleared where the session's own was.
       inc.odometer = session->incumbent() ? session->incumbent()->odometer : session->memory().odometer();
@@ -132,9 +131,8 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     if (step->switched) {
       out.ok = true;
       out.trajectory = session->incumbent()->trajectory();
-      out.yaw_end = session->incumbent()->choice.yaw_end;
-      out.yaw_rate0 = session->incumbent()->choice.yaw_rate0;
-      out.yaw_acc0 = session->incumbent()->choice.yaw_acc0;
+      const scheduler::Choice& c = session->incumbent()->choice;
+      out.yaw = {c.yaw_end, c.yaw0};
     } else if (step->status == scheduler::StepStatus::kOk) {
       out.status = "kept";
     }

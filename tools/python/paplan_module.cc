@@ -239,7 +239,7 @@ class Planner {
     Input in;
     in.data.camera = Value(core::ParseCamera(ToJson(camera, "camera"), "camera"));
     if (!vio_camera.is_none()) in.data.vio_camera = Value(core::ParseCamera(ToJson(vio_camera, "vio_camera"), "vio_camera"));
-    in.data.state = Value(core::ParseState(ToJson(state, "state"), "state", &in.data.yaw));
+    in.data.state = Value(core::ParseState(ToJson(state, "state"), "state", &in.data.yaw.angle));
     const json holder{{"goal", ToJson(goal, "goal")}};
     try {
       in.data.goal = core::JsonObject(holder, "").Vector3("goal");

@@ -1097,8 +1097,7 @@ class Node {
                                                    const ros::Time& stamp, double t) {
     constexpr double kDt = 0.01;
     const core::Trajectory traj = inc.trajectory();
-    const core::YawProfile yaw(traj, session_->config().yaw_policy(goal), inc.choice.yaw0, inc.choice.yaw_end,
-                               inc.choice.yaw_rate0, inc.choice.yaw_acc0);
+    const core::YawProfile yaw = inc.choice.yaw(session_->config().yaw_policy(goal));
     trajectory_msgs::MultiDOFJointTrajectory jt;
     nav_msgs::Path path;
     jt.header.stamp = path.header.stamp = stamp;

@@ -243,11 +243,7 @@ class Flight {
     req.yaw_mode = o_.yaw_mode;
     // The planner's session plans frame k with FrameSeed(req.seed, k) = DeriveSeed(req.seed, k).
     req.seed = DeriveSeed(seed, kPlannerStream);
-    AwareYaw flown;
-    req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &flown);
-    req.incumbent_yaw_end = flown.end;
-    req.incumbent_yaw_rate = flown.rate;
-    req.incumbent_yaw_acceleration = flown.acceleration;
+    req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &req.incumbent_yaw);
     return req;
   }
 
@@ -290,10 +286,10 @@ class Flight {
                                 " must start at estimated_state.p and last > 0 s");
       const int delay = o_.latency_frames + late;
       if (delay == 0) {
-        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB, {plan.yaw_end, plan.yaw_rate0, plan.yaw_acc0});
+        vehicle_.Follow(plan.trajectory, YawRule(), est.R_WB, plan.yaw);
       } else {
         pending_.push_back({k, k + delay, std::move(plan.trajectory), est.R_WB, vehicle_.state().R_WB,
-                            {plan.yaw_end, plan.yaw_rate0, plan.yaw_acc0}});
+                            plan.yaw});
       }
     }
     result_.metrics.plans.Add(OutcomeOf(plan));
@@ -377,7 +373,7 @@ class Flight {
     int frame = 0;
     core::Trajectory trajectory;
     Mat3 R_WB_est, R_WB_true;
-    AwareYaw aware_yaw;  // PlanResult's yaw_end, yaw_rate0, yaw_acc0
+    AwareYaw aware_yaw;  // PlanResult::yaw
   };
 
   const World& world_;

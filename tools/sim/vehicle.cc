@@ -194,7 +194,7 @@ void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, c
   traj_ = traj;
   const double age = std::clamp(age_s, 0.0, traj.duration());
   anchor_ = r_now - R_delta_ * traj.Position(age);
-  yaw_profile_.emplace(traj, yaw, yaw_est, aware.end, aware.rate, aware.acceleration);
+  yaw_profile_.emplace(traj, yaw, core::YawState(yaw_est, aware.start.rate, aware.start.acceleration), aware.end);
   yaw_end_ = aware.end;
   t0_ = t_ - age;
   has_plan_ = true;
@@ -313,11 +313,10 @@ bool Vehicle::Incumbent(const Vec3& p_est, const Vec3& v_est, const Vec3& a_est,
     // plus the turn the plan has left (its end is literal, not modulo 2π, so the turn is kept
     // whatever the yaw has turned through); the rate and acceleration are the reference's now
     // (a yaw offset leaves them).
-    const double tau = t_ - t0_;
-    double planned_now;
-    yaw_profile_->Evaluate(traj_, tau, &planned_now, &aware->rate);
-    aware->acceleration = yaw_profile_->YawAcceleration(tau);
-    aware->end = std::isfinite(yaw_end_) ? core::YawOfAttitude(R_WB_est) + (yaw_end_ - planned_now) : yaw_end_;
+    const core::YawState planned = yaw_profile_->StateAt(traj_, t_ - t0_);
+    const double yaw_est = core::YawOfAttitude(R_WB_est);
+    aware->start = core::YawState(yaw_est, planned.rate, planned.acceleration);
+    aware->end = std::isfinite(yaw_end_) ? yaw_est + (yaw_end_ - planned.angle) : yaw_end_;
   }
   return true;
 }

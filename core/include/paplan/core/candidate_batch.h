@@ -80,21 +80,19 @@ class CandidateBatch {
 
   // Appends the min-jerk candidate from (p0, v0, a0) to rest at pf after T > 0 s, with stage
   // kPending and costs +∞ (c_speed is computed here: it is cheap and every stage needs it).
-  // Under kAware the yaw starts at (yaw0, yaw_rate0, yaw_acc0) and ends at rest at yaw_end
-  // (YawProfile); the other modes ignore the last three. Returns its lane.
-  int Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, double yaw0,
-          std::uint64_t id, double yaw_end = std::numeric_limits<double>::quiet_NaN(), double yaw_rate0 = 0.0,
-          double yaw_acc0 = 0.0);
+  // Under kAware the yaw starts at yaw0 (angle, rate and acceleration) and ends at rest at
+  // yaw_end (YawProfile); the other modes read yaw0's angle alone. Returns its lane.
+  int Add(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& pf, double T, const YawState& yaw0,
+          std::uint64_t id, double yaw_end = std::numeric_limits<double>::quiet_NaN());
   // The same for a candidate already built by Trajectory::MinJerk (the scheduler builds it first
   // to prune on its SpeedCost before paying for the rest).
-  int Add(const Trajectory& traj, const Vec3& pf, double yaw0, std::uint64_t id,
-          double yaw_end = std::numeric_limits<double>::quiet_NaN(), double yaw_rate0 = 0.0, double yaw_acc0 = 0.0);
+  int Add(const Trajectory& traj, const Vec3& pf, const YawState& yaw0, std::uint64_t id,
+          double yaw_end = std::numeric_limits<double>::quiet_NaN());
   // c_speed = −(‖g − s(0)‖ − ‖g − s(T)‖)/T (SPEC §7), exactly as Add computes it.
   static double SpeedCost(const Trajectory& traj, const Vec3& goal);
-  // kAware: the lane's initial yaw rate and acceleration (ψ̇₀ = c[1], ψ̈₀ = 2 c[2] of its
-  // quintic, exactly); 0 under the other modes.
-  double yaw_rate0(int lane) const;
-  double yaw_acc0(int lane) const;
+  // The lane's yaw0 as Add was given it: the angle; under kAware the rate and acceleration too
+  // (ψ̇₀ = c[1], ψ̈₀ = 2 c[2] of its quintic, exactly), 0 under the other modes.
+  YawState yaw_start(int lane) const;
 
   int size() const { return size_; }
   bool empty() const { return size_ == 0; }

@@ -76,6 +76,19 @@ double WrapAngle(double a);
 // current_yaw + WrapAngle(target − current_yaw).
 double AwareEndYaw(double current_yaw, double target);
 
+// The yaw and its first two derivatives at one instant (rad, rad/s, rad/s²): where a kAware
+// yaw starts, and what a replan continues from the plan being flown. A bare angle converts to
+// the yaw at rest there (ψ̇ = ψ̈ = 0), which is all that the holding modes read.
+struct YawState {
+  double angle = 0.0;
+  double rate = 0.0;
+  double acceleration = 0.0;
+  YawState() = default;
+  YawState(double angle_rad) : angle(angle_rad) {}  // NOLINT(google-explicit-constructor): at rest
+  YawState(double angle_rad, double rate_rad_s, double acceleration_rad_s2)
+      : angle(angle_rad), rate(rate_rad_s), acceleration(acceleration_rad_s2) {}
+};
+
 enum class YawMode : std::uint8_t {
   kFaceGoal = 0,      // "goal"
   kFaceVelocity = 1,  // "velocity"
@@ -109,12 +122,11 @@ inline constexpr int kYawParams = 6;
 // The yaw along one trajectory: the policy with its holds resolved once at construction.
 class YawProfile {
  public:
-  // current_yaw is held when the trajectory starts inside a hold; kAware starts from it, with
-  // current_rate and current_acceleration, and ends at rest at end_yaw (as given, not modulo
-  // 2π; NaN: left free, as a stop's end point). The other modes ignore the last three.
-  YawProfile(const Trajectory& traj, const YawPolicy& policy, double current_yaw,
-             double end_yaw = std::numeric_limits<double>::quiet_NaN(), double current_rate = 0.0,
-             double current_acceleration = 0.0);
+  // current.angle is held when the trajectory starts inside a hold; kAware starts from all of
+  // `current` and ends at rest at end_yaw (as given, not modulo 2π; NaN: left free, as a stop's
+  // end point). The other modes ignore the rate, the acceleration and end_yaw.
+  YawProfile(const Trajectory& traj, const YawPolicy& policy, const YawState& current,
+             double end_yaw = std::numeric_limits<double>::quiet_NaN());
   // The goal-facing rule, YawProfile(traj, FaceGoal(goal, hold_radius), current_yaw).
   YawProfile(const Trajectory& traj, const Vec3& goal, double current_yaw,
              double hold_radius = kDefaultYawHoldRadius);
@@ -123,6 +135,8 @@ class YawProfile {
   void Evaluate(const Trajectory& traj, double t, double* yaw, double* yaw_rate) const;
   // ψ̈(t) (rad/s²) under kAware (where a new plan starts from it); 0 under the other modes.
   double YawAcceleration(double t) const;
+  // (ψ, ψ̇, ψ̈) at t: what a plan that starts at t continues from.
+  YawState StateAt(const Trajectory& traj, double t) const;
   // Intervals [begin, end] (s, closed, ascending, disjoint, in [0, T] except kFaceVelocity's
   // end = +∞ above) in which the yaw is held, with the held value (rad).
   struct Hold {

@@ -37,6 +37,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 
 #include "paplan/core/config.h"
@@ -66,11 +67,18 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
                                       std::optional<FrameClock::time_point> start = std::nullopt,
                                       double margin_ms = kDefaultMarginMs, const FrameControl& control = {});
 
+// A frame's perception engine, kept between the single evaluations of one frame (EvaluateOne).
+using FrameEngine = std::unique_ptr<kernels::PerceptionEngine>;
+
 // Runs one explicit trajectory (min-jerk from p0, v0, a0 to rest at pf after T) through the
 // same stages, without pruning: used to re-evaluate the incumbent on a new frame. Returns the
 // final stage (kEvaluated when it passed everything) and fills *out's costs.
+// engine: where the frame's perception engine is kept between such calls on one frame (the
+// first call that needs one builds it); nullptr builds one for this call alone. The calls that
+// share one must see one scene: in's perception camera, features and config.perception.
 core::Expected<core::Stage> EvaluateOne(const FrameInput& in, CollisionStage& collision, kernels::Backend backend,
-                                        const Choice& spec, Choice* out);
+                                        const Choice& spec, Choice* out,
+                                        FrameEngine* engine = nullptr);
 
 // The one mode switch (SPEC §8): a fixed candidate count (config.candidates > 0) plans in
 // deterministic mode, otherwise the frame runs to its budget. The collision stage's publish

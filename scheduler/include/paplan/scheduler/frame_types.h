@@ -26,11 +26,11 @@ struct FrameData {
   std::optional<core::Camera> vio_camera;
   const core::Camera& perception_camera() const { return vio_camera ? *vio_camera : camera; }
   core::VehicleState state;  // p, v, a, R_WB at the frame's capture time
-  double yaw = 0.0;          // the current yaw (held if a candidate starts inside the hold radius)
-  // yaw_mode aware: the yaw's rate and acceleration that candidates start from (rad/s, rad/s²).
-  // RecedingHorizonPlanner::Step sets them to the incumbent's at the frame's time, so that the
-  // yaw rate is continuous across replans; 0 for a one-off frame.
-  double yaw_rate = 0.0, yaw_acceleration = 0.0;
+  // The current yaw: its angle is held if a candidate starts inside the hold radius; under
+  // yaw_mode aware candidates start from its rate and acceleration too. RecedingHorizonPlanner::
+  // Step sets those to the incumbent's at the frame's time, so that the yaw rate is continuous
+  // across replans; at rest (0) for a one-off frame.
+  core::YawState yaw;
   core::Vec3 goal = core::Vec3::Zero();
   std::vector<core::Vec3> features;
   // Per feature, carried for the perception models; SPEC §6's cost ignores them. Each is empty
@@ -76,14 +76,17 @@ struct CandidateRecord {
 struct Choice {
   core::Vec3 p0 = core::Vec3::Zero(), v0 = core::Vec3::Zero(), a0 = core::Vec3::Zero(), pf = core::Vec3::Zero();
   double T = 0.0;
-  double yaw0 = 0.0;
+  // The yaw at the start: its angle (held inside the hold radius); under yaw_mode aware its rate
+  // and acceleration too.
+  core::YawState yaw0;
   // The end yaw under yaw_mode aware (the yaw goes from yaw0 to it, core/yaw_policy.h); NaN
   // under the other modes, whose yaw follows from the trajectory.
   double yaw_end = std::numeric_limits<double>::quiet_NaN();
-  double yaw_rate0 = 0.0, yaw_acc0 = 0.0;  // aware: the yaw's start rate and acceleration
   double c_perc = 0.0, c_speed = 0.0, c_tot = 0.0;
   std::uint64_t id = 0;  // candidate index within the frame
   core::Trajectory trajectory() const { return core::Trajectory::MinJerk(p0, v0, a0, pf, T); }
+  // Its yaw along trajectory() under `policy` (the frame's, PlannerConfig::yaw_policy).
+  core::YawProfile yaw(const core::YawPolicy& policy) const { return core::YawProfile(trajectory(), policy, yaw0, yaw_end); }
 };
 
 struct StageTimes {

@@ -154,8 +154,10 @@ class RecedingHorizonPlanner {
                                        std::optional<FrameInput>* adjusted) const;
   // Rule 2: the incumbent's rest from t_now, re-evaluated and cleared on this frame
   // (StepResult::incumbent_rest, incumbent_verified, incumbent_clear, incumbent_remembered).
+  // engine: the frame's perception engine, shared with TakeWayOut (EvaluateOne).
   core::Status RecheckRest(const FrameInput& in, double t_now, const std::optional<core::YawProfile>& incumbent_yaw,
-                           CollisionStage& collision, kernels::Backend backend, StepResult* r) const;
+                           CollisionStage& collision, kernels::Backend backend, FrameEngine* engine,
+                           StepResult* r) const;
   // Rule 4: switches to the frame's best when it beats the verified rest (or the rest failed).
   // True when there is something to fly (a candidate or the verified rest): Step ends there.
   bool Adopt(const FrameInput& in, double t_now, StepResult* r);
@@ -163,7 +165,7 @@ class RecedingHorizonPlanner {
   void BrakeOrKeep(const FrameInput& in, double t_now, CollisionStage& collision, StepResult* r);
   // Rule 7: at rest with nothing to follow, the first way out that clears.
   core::Status TakeWayOut(const FrameInput& in, double t_now, CollisionStage& collision, kernels::Backend backend,
-                          StepResult* r);
+                          FrameEngine* engine, StepResult* r);
 
   std::optional<Incumbent> incumbent_;
   MeasuredMargin margin_;

@@ -81,8 +81,7 @@ struct PlanRequest {
   core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
   // Under yaw_mode aware: its end yaw in the estimate's frame (NaN under the other rules), and
   // the yaw rate and acceleration being flown now (rad/s, rad/s²).
-  double incumbent_yaw_end = std::numeric_limits<double>::quiet_NaN();
-  double incumbent_yaw_rate = 0.0, incumbent_yaw_acceleration = 0.0;
+  AwareYaw incumbent_yaw;
   // The estimator's health: vio_lost when the VIO says it is lost (VioStatus::kLost: too few
   // PnP inliers, or re-initialising after an injected vio_reset; its pose is then the IMU's
   // prediction alone); position_std_m, the mean of its pos_std (m, SPEC §6, the frame's
@@ -94,10 +93,9 @@ struct PlanRequest {
 struct PlanResult {
   bool ok = false;              // true: fly `trajectory`; false: keep flying the incumbent
   core::Trajectory trajectory;  // from estimated_state at time_s, in the VIO's frame
-  // The end yaw the trajectory turns to under yaw_mode aware (core/yaw_policy.h), in the VIO's
-  // frame; NaN under the other rules.
-  double yaw_end = std::numeric_limits<double>::quiet_NaN();
-  double yaw_rate0 = 0.0, yaw_acc0 = 0.0;  // aware: the yaw's rate and acceleration at its start
+  // Under yaw_mode aware (core/yaw_policy.h): the end yaw the trajectory turns to, in the VIO's
+  // frame, and the yaw's rate and acceleration at its start; the end is NaN under the other rules.
+  AwareYaw yaw;
   std::string status;           // "ok", "kept", "braking", "no_solution", ...; see PlanOutcome
   // What the planner noticed about the frame and did about it (its fault responses, e.g.
   // "gap+off_track"); "" for none. Recorded, never read by the simulator.
