@@ -123,6 +123,36 @@ TEST(FramePlanner, RepeatedRunsAreBitIdentical) {
   ExpectIdentical(PlanFrame(in, a).value(), PlanFrame(in, b).value());
 }
 
+// EvaluateOne with the frame's engine kept between calls (as RecedingHorizonPlanner::Step keeps
+// one for the rest and the ways out) gives the costs of an engine built per call, to the bit,
+// and builds the engine once.
+TEST(FramePlanner, EvaluateOneKeepsOneEngineAndItsCostsAreAFreshEnginesCosts) {
+  FrameInput in = RoomScene(99);
+  in.config.candidates = 200;
+  WallStage wall(5.0, 0.46);
+  const FrameResult planned = PlanFrame(in, wall, kernels::Backend::kSimd).value();
+  ASSERT_TRUE(planned.best);
+  FrameEngine kept;
+  const kernels::PerceptionEngine* first = nullptr;
+  int evaluated = 0;
+  for (const double scale : {1.0, 0.9, 1.2, 1.5, 0.8}) {
+    Choice spec = *planned.best;
+    spec.T *= scale;
+    Choice fresh, shared;
+    const core::Stage a = EvaluateOne(in, wall, kernels::Backend::kSimd, spec, &fresh).value();
+    const core::Stage b = EvaluateOne(in, wall, kernels::Backend::kSimd, spec, &shared, &kept).value();
+    EXPECT_EQ(a, b) << scale;
+    EXPECT_TRUE(SameBits(fresh.c_perc, shared.c_perc)) << scale;
+    EXPECT_TRUE(SameBits(fresh.c_tot, shared.c_tot)) << scale;
+    if (b != core::Stage::kEvaluated) continue;
+    ++evaluated;
+    if (!first) first = kept.get();
+    EXPECT_EQ(kept.get(), first) << "the engine is built once per frame";
+  }
+  EXPECT_GE(evaluated, 2);
+  ASSERT_NE(first, nullptr);
+}
+
 TEST(FramePlanner, PruningOnAndOffChooseTheSameCandidate) {
   const int frames = CasesUnlessSanitized(8, 2), candidates = CasesUnlessSanitized(300, 150);
   long long pruned_total = 0;
