@@ -258,15 +258,15 @@ def bad(tmp):
                 (command, field, done.stderr)
         assert not os.path.exists(os.path.join(tmp, "out%d" % i, "cells")), i
         print("bad: %s" % done.stderr.strip())
-    # A scheduler that does not answer: named within the timeout (10 s by default).
+    # A scheduler that does not answer: named within the timeout (--timeout, 10 s by default).
     port = free_port()
     start = time.monotonic()
     done = sweep("run", os.path.join(STUDIES, "tiny.yaml"), os.path.join(tmp, "nowhere"), "--scheduler",
-                 "tcp://127.0.0.1:%d" % port, check=False)
+                 "tcp://127.0.0.1:%d" % port, "--timeout", "2", check=False)
     spent = time.monotonic() - start
-    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "--scheduler: cannot reach" in done.stderr, \
-        done.stderr
-    assert spent < 30, spent
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "--scheduler: cannot reach" in done.stderr \
+        and "within 2 s" in done.stderr, done.stderr
+    assert spent < 22, spent
     print("bad: %s (%.1f s)" % (done.stderr.strip(), spent))
     # A binary that is not there.
     done = subprocess.run([PY, SWEEP, "cells", os.path.join(STUDIES, "tiny.yaml"), "--paplan", "/nonexistent"],
