@@ -143,10 +143,6 @@ TEST(SimClosedLoop, ThePlannerSeesTheEstimateAndTheVioMapButNotTheTruth) {
     EXPECT_EQ(q.depth.policy().invalid, core::InvalidDepthPolicy::kMaxRange) << "sky is far, not a wall at 0.5 m";
     EXPECT_EQ(q.k_perc, o.k_perc);
     EXPECT_EQ(q.vio_camera.exposure_s, o.features.camera.exposure_s);
-    EXPECT_EQ(q.has_incumbent, k > 0) << "after the first plan there is always a trajectory being flown";
-    if (q.has_incumbent) {
-      EXPECT_LT((q.incumbent.Position(0.0) - q.estimated_state.p).norm(), 1e-9);
-    }
   }
   EXPECT_GT(largest_offset, 0.0) << "the estimate differs from the truth";
   // The landmarks are the VIO's triangulations, never the world's points.
@@ -329,10 +325,8 @@ TEST(SimClosedLoop, APlanMadeWhileTiltedIsFlownAsPlannedNotRotated) {
   EXPECT_LT(largest_yaw_error, 0.01) << "the VIO's yaw is the vehicle's ψ, up to its own error";
 }
 
-// Under the aware rule the vehicle flies each plan's own end yaw (PlanResult::yaw_end): the true
-// heading turns from the start's to the plan's 1.2 rad by the blend and stays there, and the
-// planner is handed that end yaw back with the incumbent (PlanRequest::incumbent_yaw.end), in the
-// estimate's frame.
+// Under the aware rule the vehicle flies each plan's own end yaw (PlanResult::yaw): the true
+// heading turns from the start's to the plan's 1.2 rad by the blend and stays there.
 TEST(SimClosedLoop, AnAwareYawFlightTurnsToThePlansEndYaw) {
   const World w = MakeWorld("plane").value();
   SimOptions o = ShortOptions(w);
@@ -340,7 +334,6 @@ TEST(SimClosedLoop, AnAwareYawFlightTurnsToThePlansEndYaw) {
   o.max_duration_s = 4.0;
   o.yaw_mode = core::YawMode::kAware;
   constexpr double kEndYaw = 1.2;
-  int handed_back = 0;
   const PlannerFn scripted = [&](const PlanRequest& q) {
     PlanResult p;
     const core::VehicleState& e = q.estimated_state;
@@ -350,16 +343,11 @@ TEST(SimClosedLoop, AnAwareYawFlightTurnsToThePlansEndYaw) {
       p.yaw.end = kEndYaw;
     } else {
       p.status = "kept";
-      if (q.has_incumbent) {
-        EXPECT_NEAR(q.incumbent_yaw.end, kEndYaw, 0.02) << q.frame;  // up to the VIO's yaw error
-        ++handed_back;
-      }
     }
     return p;
   };
   const RunResult r = RunOnce(w, o, scripted, 0).value();
   ASSERT_GT(r.frames.size(), 50u) << ToString(r.metrics.end_reason);
-  EXPECT_GT(handed_back, 30);
   const double yaw_start = r.frames.front().yaw_true;
   EXPECT_NEAR(std::remainder(yaw_start, 2 * M_PI), 0.0, 0.05);
   // Along the plan the yaw follows the blend ψ₀ + Δ b(t/T); after it, it stays at the end yaw.

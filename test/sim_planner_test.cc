@@ -98,8 +98,6 @@ TEST(SimPlanner, APlanStartsAtTheEstimateAndTheSameFlightGivesTheSamePlan) {
   // the same plan, bit for bit.
   const sim::PlanResult b = MakeSimPlanner(o)(Request(0));
   sim::PlanRequest next = Request(1);
-  next.has_incumbent = true;
-  next.incumbent = a.trajectory;
   (void)first(next);
   const sim::PlanResult again = first(Request(0));
   for (const sim::PlanResult* r : {&b, &again}) {

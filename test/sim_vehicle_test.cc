@@ -105,27 +105,6 @@ TEST(SimVehicle, AFirstOrderLagTrailsTheReferenceWithConsistentDerivatives) {
   EXPECT_LT((v.state().position - Vec3(4.0, 0.0, 1.5)).norm(), 1e-6) << "it settles on the end point";
 }
 
-TEST(SimVehicle, TheIncumbentIsTheRestOfThePlanSeenFromTheEstimate) {
-  const Vec3 start(0.0, 0.0, 1.5);
-  Vehicle v(VehicleOptions(), start, 0.0);
-  const Trajectory traj = Trajectory::MinJerk(start, Vec3::Zero(), Vec3::Zero(), Vec3(3.0, 1.0, 1.5), 3.0);
-  v.Follow(traj, kGoal, 0.3, Mat3::Identity());
-  v.AdvanceTo(1.2);
-  const core::FlatState& s = v.state();
-  Trajectory inc;
-  ASSERT_TRUE(v.Incumbent(s.position, s.velocity, s.acceleration, s.R_WB, &inc));
-  const Trajectory rest = traj.Remainder(1.2);
-  EXPECT_NEAR(inc.duration(), rest.duration(), 1e-12);
-  for (double t = 0.0; t <= rest.duration(); t += 0.1)
-    EXPECT_LT((inc.Position(t) - rest.Position(t)).norm(), 1e-9) << t;
-  // Seen from an estimate 0.5 m off, it is the same motion from there.
-  Trajectory shifted;
-  ASSERT_TRUE(v.Incumbent(s.position + Vec3(0.5, 0.0, 0.0), s.velocity, s.acceleration, s.R_WB, &shifted));
-  EXPECT_LT((shifted.Position(rest.duration()) - rest.Position(rest.duration()) - Vec3(0.5, 0.0, 0.0)).norm(), 1e-9);
-  v.AdvanceTo(5.0);
-  EXPECT_FALSE(v.Incumbent(s.position, s.velocity, s.acceleration, s.R_WB, &inc)) << "nothing left";
-}
-
 TEST(SimVehicle, ANewPlanContinuesFromTheCurrentReference) {
   const Vec3 start(0.0, 0.0, 1.5);
   Vehicle v(VehicleOptions(), start, 0.0);
@@ -192,15 +171,6 @@ TEST(SimVehicle, AnEstimateOffByAYawRotationFliesThePlanRotatedByExactlyThat) {
       v.AdvanceTo(t1 + tau);
       const Vec3 want = s.position + RotZ(delta) * (plan.Position(tau) - p_est);
       EXPECT_LT((v.state().position - want).norm(), 1e-3) << "tilt " << tilt << "°, τ " << tau;
-      if (i == 10) {
-        // The incumbent, from the estimate of this moment, ends where the plan ends.
-        const core::FlatState& now = v.state();
-        const Vec3 p_now_est = R_true_to_est * now.position + Vec3(0.3, -0.2, 0.05);
-        Trajectory inc;
-        ASSERT_TRUE(v.Incumbent(p_now_est, R_true_to_est * now.velocity, R_true_to_est * now.acceleration,
-                                R_true_to_est * now.R_WB, &inc));
-        EXPECT_LT((inc.Position(inc.duration()) - plan.Position(2.0)).norm(), 1e-3) << "tilt " << tilt << "°";
-      }
     }
   }
 }

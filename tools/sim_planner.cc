@@ -74,31 +74,9 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
     in.vio_lost = req.vio_lost;
     in.position_std_m = req.position_std_m;
 
-    // The vehicle flies the rest of its trajectory from the estimate: that is the incumbent,
-    // while the estimate is within the session's off-track tolerance of the session's own (the
-    // estimate's drift since the plan began). Beyond it (a gust, a jump of the estimate) the
-    // session's own is left, so that its off-track rule re-plans the rest from the estimate.
-    if (session->OffTrack(req.estimated_state, req.time_s)) {
-      // the session's incumbent stays
-    } else if (req.has_incumbent) {
-      scheduler::Incumbent inc;
-      const core::Trajectory& tr = req.incumbent;
-      inc.choice.p0 = tr.Position(0.0);
-      inc.choice.v0 = tr.Velocity(0.0);
-      inc.choice.a0 = tr.Acceleration(0.0);
-      inc.choice.pf = tr.Position(tr.duration());
-      inc.choice.T = tr.duration();
-      inc.choice.yaw0 = core::YawState(req.estimated_yaw, req.incumbent_yaw.start.rate,
-                                       req.incumbent_yaw.start.acceleration);
-      inc.choice.yaw_end = req.incumbent_yaw.end;
-      inc.t_start = req.time_s;
-      // The vehicle flies what the session chose: it was cleared where the session's own was.
-      inc.odometer = session->incumbent() ? session->incumbent()->odometer : session->memory().odometer();
-      session->SetIncumbent(inc);
-    } else {
-      session->ClearIncumbent();
-    }
-
+    // The session keeps its own incumbent from frame to frame, as the ROS node's does: the
+    // vehicle flies what the session chose, and the session's off-track rule re-plans the rest
+    // from the estimate when the estimate leaves it (a gust, the estimate's drift or jump).
     auto step = session->Step(in, req.depth, req.time_s);
     if (!step.ok()) throw std::runtime_error(step.status().message());
 

@@ -243,7 +243,6 @@ class Flight {
     req.yaw_mode = o_.yaw_mode;
     // The planner's session plans frame k with FrameSeed(req.seed, k) = DeriveSeed(req.seed, k).
     req.seed = DeriveSeed(seed, kPlannerStream);
-    req.has_incumbent = vehicle_.Incumbent(est.p_WB, est.v_W, est.a_W, est.R_WB, &req.incumbent, &req.incumbent_yaw);
     return req;
   }
 

@@ -195,7 +195,6 @@ void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, c
   const double age = std::clamp(age_s, 0.0, traj.duration());
   anchor_ = r_now - R_delta_ * traj.Position(age);
   yaw_profile_.emplace(traj, yaw, core::YawState(yaw_est, aware.start.rate, aware.start.acceleration), aware.end);
-  yaw_end_ = aware.end;
   t0_ = t_ - age;
   has_plan_ = true;
   if (!options_.rigid_body) UpdateState();  // a rigid body keeps its state: only its reference changes
@@ -299,26 +298,5 @@ void Vehicle::SetWind(const Vec3& w, double drag) {
 }
 
 double Vehicle::PlanTimeLeft() const { return has_plan_ ? std::max(0.0, traj_.duration() - (t_ - t0_)) : 0.0; }
-
-bool Vehicle::Incumbent(const Vec3& p_est, const Vec3& v_est, const Vec3& a_est, const Mat3& R_WB_est,
-                        core::Trajectory* out, AwareYaw* aware) const {
-  const double left = PlanTimeLeft();
-  if (left < 1e-3) return false;
-  const Vec3 end_true = R_delta_ * traj_.Position(traj_.duration()) + anchor_;
-  const double true_to_est = WrapAngle(core::YawOfAttitude(R_WB_est) - core::YawOfAttitude(state_.R_WB));
-  const Vec3 end_est = p_est + RotZ(true_to_est) * (end_true - state_.position);
-  *out = core::Trajectory::MinJerk(p_est, v_est, a_est, end_est, left);
-  if (aware) {
-    // The end yaw in this estimate's terms, as the position's end above: the estimate's yaw now
-    // plus the turn the plan has left (its end is literal, not modulo 2π, so the turn is kept
-    // whatever the yaw has turned through); the rate and acceleration are the reference's now
-    // (a yaw offset leaves them).
-    const core::YawState planned = yaw_profile_->StateAt(traj_, t_ - t0_);
-    const double yaw_est = core::YawOfAttitude(R_WB_est);
-    aware->start = core::YawState(yaw_est, planned.rate, planned.acceleration);
-    aware->end = std::isfinite(yaw_end_) ? yaw_est + (yaw_end_ - planned.angle) : yaw_end_;
-  }
-  return true;
-}
 
 }  // namespace paplan::sim

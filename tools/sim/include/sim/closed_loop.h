@@ -77,11 +77,6 @@ struct PlanRequest {
   double yaw_hold_radius = 0.3;      // m (SPEC §3); the vehicle yaws by this rule
   core::YawMode yaw_mode = core::YawMode::kFaceGoal;  // the yaw rule planned and flown (core/yaw_policy.h)
   std::uint64_t seed = 0;            // the planner's seed for this flight (the same every frame)
-  bool has_incumbent = false;
-  core::Trajectory incumbent;        // the rest of the trajectory being flown, from estimated_state
-  // Under yaw_mode aware: its end yaw in the estimate's frame (NaN under the other rules), and
-  // the yaw rate and acceleration being flown now (rad/s, rad/s²).
-  AwareYaw incumbent_yaw;
   // The estimator's health: vio_lost when the VIO says it is lost (VioStatus::kLost: too few
   // PnP inliers, or re-initialising after an injected vio_reset; its pose is then the IMU's
   // prediction alone); position_std_m, the mean of its pos_std (m, SPEC §6, the frame's

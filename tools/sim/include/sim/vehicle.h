@@ -124,15 +124,6 @@ class Vehicle {
   bool has_plan() const { return has_plan_; }
   // Seconds left on the current plan (0 without one).
   double PlanTimeLeft() const;
-  // The rest of the current plan as the planner sees it from an estimate (p, v, a, R_WB): the
-  // min-jerk trajectory from that state to the plan's end point moved into the estimate's
-  // frame (by the yaw rotation ψ_est − ψ_true, as Follow), over the time left. With perfect tracking and a consistent estimate it is the
-  // remainder of the plan itself (a min-jerk trajectory's tail is the min-jerk trajectory of
-  // its own boundary conditions). False without a plan or when less than 1 ms is left.
-  // aware (optional): the plan's end yaw moved into the estimate's frame the same way (NaN when
-  // the plan has none), and the yaw rate and acceleration of the reference now.
-  bool Incumbent(const core::Vec3& p_est, const core::Vec3& v_est, const core::Vec3& a_est, const core::Mat3& R_WB_est,
-                 core::Trajectory* out, AwareYaw* aware = nullptr) const;
 
  private:
   struct Reference {
@@ -153,7 +144,6 @@ class Vehicle {
   bool has_plan_ = false;
   core::Trajectory traj_;
   std::optional<core::YawProfile> yaw_profile_;
-  double yaw_end_ = std::numeric_limits<double>::quiet_NaN();  // the plan's end yaw (aware rule), its estimate's frame
   double t0_ = 0.0;
   core::Mat3 R_delta_ = core::Mat3::Identity();
   double yaw_delta_ = 0.0;
