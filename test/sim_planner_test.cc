@@ -107,5 +107,33 @@ TEST(SimPlanner, APlanStartsAtTheEstimateAndTheSameFlightGivesTheSamePlan) {
   }
 }
 
+// The PlannerFn is a stateful step, as the ROS node's session is: it keeps what it chose as its
+// incumbent, re-checks it on the next frame from where it planned it, and notices an estimate
+// that has left it (its off-track rule, docs/safety.md), without the simulator handing anything
+// back. An estimate on the plan gives no fault response; one 1 m off it is off track and
+// re-planned from there.
+TEST(SimPlanner, ItKeepsItsOwnIncumbentAndNoticesAnEstimateThatLeftIt) {
+  const SimPlannerOptions o = Resolve(R"({"candidates": 300})");
+  for (const double off_m : {0.0, 1.0}) {
+    SCOPED_TRACE(off_m);
+    sim::PlannerFn plan = MakeSimPlanner(o);
+    const sim::PlanResult first = plan(Request(0));
+    ASSERT_TRUE(first.ok) << first.status;
+    sim::PlanRequest next = Request(1);
+    const double t = next.time_s;
+    next.estimated_state.p = first.trajectory.Position(t) + core::Vec3(0.0, off_m, 0.0);
+    next.estimated_state.v = first.trajectory.Velocity(t);
+    next.estimated_state.a = first.trajectory.Acceleration(t);
+    const sim::PlanResult second = plan(next);
+    if (off_m == 0.0) {
+      EXPECT_EQ(second.response, "");
+      EXPECT_TRUE(second.status == "kept" || second.status == "ok") << second.status;
+    } else {
+      EXPECT_NE(second.response.find("off_track"), std::string::npos) << second.response;
+    }
+    if (second.ok) EXPECT_LT((second.trajectory.Position(0.0) - next.estimated_state.p).norm(), 1e-12);
+  }
+}
+
 }  // namespace
 }  // namespace paplan::tools
