@@ -1,7 +1,8 @@
 // The planner across frames: the one object a robot, the CLI, the simulator and the benchmarks
 // drive. Configure it once, then hand it each depth frame with the state estimated at its
 // capture; it plans the frame (SPEC §7–8) and keeps what lives from frame to frame:
-// - the receding-horizon state (the incumbent, RecedingHorizonPlanner in planner.h);
+// - the receding-horizon state (the incumbent, RecedingHorizonPlanner in planner.h), which only
+//   Step (and Reset, a new flight) change: a caller reads it (incumbent()) and flies it;
 // - the collision stage of the last frame (RAPPIDS pyramids + Embree mesh, frame_collision.h),
 //   kept until the next frame begins, so a caller can inspect it (last_collision());
 // - the frame memory (core/frame_memory.h): the recent depth frames with their poses, which
@@ -87,13 +88,9 @@ class PlannerSession {
   bool OffTrack(double error_m, double error_mps) const {
     return planner_.incumbent() && (error_m > config_.off_track_m || error_mps > config_.off_track_mps);
   }
-  // Replaces the incumbent, e.g. with the rest of the trajectory a vehicle is actually flying.
-  void SetIncumbent(const Incumbent& incumbent) { planner_.SetIncumbent(incumbent); }
   // A new flight: forgets the incumbent and the frame memory (the next frame places the launch
   // ball) and starts the frame index again at 0; the mesh storage and the margin stay.
   void Reset();
-  // Forgets the incumbent only (the vehicle hovers and follows nothing).
-  void ClearIncumbent() { planner_.Reset(); }
   const core::FrameMemory& memory() const { return memory_; }
   // The budget-mode margin in use (MeasuredMargin).
   double margin_ms() const { return planner_.margin_ms(); }
