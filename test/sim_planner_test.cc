@@ -131,7 +131,9 @@ TEST(SimPlanner, ItKeepsItsOwnIncumbentAndNoticesAnEstimateThatLeftIt) {
     } else {
       EXPECT_NE(second.response.find("off_track"), std::string::npos) << second.response;
     }
-    if (second.ok) EXPECT_LT((second.trajectory.Position(0.0) - next.estimated_state.p).norm(), 1e-12);
+    if (second.ok) {
+      EXPECT_LT((second.trajectory.Position(0.0) - next.estimated_state.p).norm(), 1e-12);
+    }
   }
 }
 
