@@ -107,7 +107,7 @@ core::Expected<FrameResult> PlanFrame(const FrameInput& in, CollisionStage& coll
   if (result.best && cfg.k_perc == 0.0) {
     // The baseline never needed c_perc; report it for the chosen candidate alone.
     const core::Trajectory traj = result.best->trajectory();
-    const core::YawProfile yaw = result.best->yaw(cfg.yaw_policy(in.goal));
+    const core::YawProfile yaw(traj, cfg.yaw_policy(in.goal), result.best->yaw0, result.best->yaw_end);
     result.best->c_perc = kernels::PerceptionCostReference(kernels::SamplePoses(traj, yaw, cfg.perception.sample_dt),
                                                            in.perception_camera(), in.features, cfg.perception.min_visible_features)
                               .c_perc;

@@ -36,9 +36,10 @@ endif()
 
 # The test sources themselves build at -O1 in Release: the code under test is the libraries',
 # built with the project's flags; what a test file adds is its assertions, and GoogleTest's and
-# Eigen's templates, whose -O3 code generation is a fifth of the suite's build and saves nothing
-# measurable when it runs (docs/decisions.md, "What CI runs"). -O1 keeps IEEE arithmetic as -O3
-# does (no -ffast-math, no contraction on x86-64's baseline), so every value is the same.
+# Eigen's templates, whose -O3 code generation took 43 s of a 405 s clean build and saves a few
+# seconds of the suite (docs/decisions.md, "What CI runs"). -O1 keeps the IEEE arithmetic of -O3:
+# no -ffast-math, and no fused multiply-adds at either level (x86-64's baseline has none, and the
+# arm64 build sets -ffp-contract=off), so every value is the same.
 set(PAPLAN_TEST_OPT $<$<CONFIG:Release>:-O1>)
 
 # One test binary per source file it covers (STYLE "Tests").

@@ -110,7 +110,7 @@ sim::PlannerFn MakeSimPlanner(const SimPlannerOptions& options) {
       out.ok = true;
       out.trajectory = session->incumbent()->trajectory();
       const scheduler::Choice& c = session->incumbent()->choice;
-      out.yaw = {c.yaw_end, c.yaw0};
+      out.yaw = {c.yaw_end, c.yaw0.rate, c.yaw0.acceleration};
     } else if (step->status == scheduler::StepStatus::kOk) {
       out.status = "kept";
     }

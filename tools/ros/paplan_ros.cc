@@ -1097,7 +1097,7 @@ class Node {
                                                    const ros::Time& stamp, double t) {
     constexpr double kDt = 0.01;
     const core::Trajectory traj = inc.trajectory();
-    const core::YawProfile yaw = inc.choice.yaw(session_->config().yaw_policy(goal));
+    const core::YawProfile yaw(traj, session_->config().yaw_policy(goal), inc.choice.yaw0, inc.choice.yaw_end);
     trajectory_msgs::MultiDOFJointTrajectory jt;
     nav_msgs::Path path;
     jt.header.stamp = path.header.stamp = stamp;

@@ -194,7 +194,7 @@ void Vehicle::Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, c
   traj_ = traj;
   const double age = std::clamp(age_s, 0.0, traj.duration());
   anchor_ = r_now - R_delta_ * traj.Position(age);
-  yaw_profile_.emplace(traj, yaw, core::YawState(yaw_est, aware.start.rate, aware.start.acceleration), aware.end);
+  yaw_profile_.emplace(traj, yaw, core::YawState(yaw_est, aware.rate, aware.acceleration), aware.end);
   t0_ = t_ - age;
   has_plan_ = true;
   if (!options_.rigid_body) UpdateState();  // a rigid body keeps its state: only its reference changes

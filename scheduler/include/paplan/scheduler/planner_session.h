@@ -79,12 +79,8 @@ class PlannerSession {
   std::pair<double, double> TrackError(const core::VehicleState& state, double t) const {
     return planner_.TrackError(state, t);
   }
-  // Step's off-track rule: an incumbent, and the state beyond off_track_m or off_track_mps of it
-  // at t (docs/safety.md, "Faults in flight").
-  bool OffTrack(const core::VehicleState& state, double t) const {
-    const auto [error_m, error_mps] = TrackError(state, t);
-    return OffTrack(error_m, error_mps);
-  }
+  // Step's off-track rule: an incumbent, and a state whose TrackError is beyond off_track_m or
+  // off_track_mps (docs/safety.md, "Faults in flight").
   bool OffTrack(double error_m, double error_mps) const {
     return planner_.incumbent() && (error_m > config_.off_track_m || error_mps > config_.off_track_mps);
   }

@@ -72,11 +72,11 @@ struct VehicleOptions {
 };
 
 // The yaw of a plan under the aware rule (core/yaw_policy.h), in its estimate's frame: the end
-// yaw (NaN: none, as under the other rules) and the yaw it starts from. The start's angle is the
-// estimate's yaw when the plan was made (ψ_est below); its rate and acceleration are the plan's.
+// yaw (NaN: none, as under the other rules) and the rate and acceleration it starts with (its
+// start angle is the estimate's, ψ_est below, which Follow takes from the estimated attitude).
 struct AwareYaw {
   double end = std::numeric_limits<double>::quiet_NaN();
-  core::YawState start;
+  double rate = 0.0, acceleration = 0.0;
 };
 
 class Vehicle {
@@ -95,7 +95,7 @@ class Vehicle {
   void Follow(const core::Trajectory& traj, const core::Vec3& goal, double yaw_hold_radius,
               const core::Mat3& R_WB_est, const core::Mat3& R_WB_true, double age_s);
   // The same with any yaw rule (core::YawPolicy, its goal in the estimate's frame): the yaw
-  // follows YawProfile(traj, yaw, {ψ_est, aware.start.rate, aware.start.acceleration}, aware.end), as the
+  // follows YawProfile(traj, yaw, {ψ_est, aware.rate, aware.acceleration}, aware.end), as the
   // planner that planned traj with that rule.
   void Follow(const core::Trajectory& traj, const core::YawPolicy& yaw, const core::Mat3& R_WB_est,
               const AwareYaw& aware = {});
